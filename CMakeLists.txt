@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.20)
+project(quadtune VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the simulator is the tuner's inner loop.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(QUADTUNE_BUILD_TESTS "Build the test suite" ON)
+option(QUADTUNE_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(QUADTUNE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(QUADTUNE_SANITIZE)  # before any target (toolchain note G11)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# A missing dependency stops here and names the Debian package that provides it.
+macro(quadtune_require package debian)
+  find_package(${package} ${ARGN} QUIET)
+  if(NOT ${package}_FOUND)
+    message(FATAL_ERROR "quadtune needs ${package}: install the Debian package '${debian}' "
+                        "(scripts/setup.sh installs everything).")
+  endif()
+endmacro()
+
+quadtune_require(Eigen3 libeigen3-dev 3.4 CONFIG)
+quadtune_require(nlohmann_json nlohmann-json3-dev 3.11 CONFIG)
+quadtune_require(SUNDIALS libsundials-dev 6.4 CONFIG COMPONENTS cvode)
+quadtune_require(NLopt libnlopt-cxx-dev 2.7 CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
+quadtune_require(Ceres libceres-dev 2.1 CONFIG)
+quadtune_require(CLI11 libcli11-dev 2.1 CONFIG)
+find_package(Threads REQUIRED)
+
+set(QUADTUNE_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+add_subdirectory(src)
+
+if(QUADTUNE_BUILD_TESTS)
+  quadtune_require(GTest libgtest-dev CONFIG)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(QUADTUNE_BUILD_BENCHMARKS)
+  quadtune_require(benchmark libbenchmark-dev CONFIG)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,27 @@
+#pragma once
+// CSV files: the rotor-command schedules users replay, and the state traces quadtune writes.
+// Numbers are written with %.10g: the same run gives the same bytes.
+#include <string>
+#include <vector>
+
+#include "quadtune/sim/open_loop.hpp"
+
+namespace quadtune {
+
+// Header: time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps (rotor numbering of
+// runtime/rotor_layout.hpp). Lines starting with '#' are comments. Times start at 0 and increase
+// strictly; speeds are finite and >= 0. Any violation is an InputError naming file, line and column.
+RotorCommandSchedule load_rotor_commands_csv(const std::string& path);
+
+// The state trace of an open-loop flight (columns in README.md, "Trace CSV").
+std::string open_loop_trace_csv(const OpenLoopTrace& trace);
+
+// Column names and values of one state, in trace order.
+std::vector<std::string> state_trace_columns();
+void append_state_columns(const PlantState<double>& x, std::vector<double>& row);
+
+std::string format_number(double x);
+std::string csv_line(const std::vector<double>& row);
+std::string csv_header(const std::vector<std::string>& columns);
+
+}  // namespace quadtune

@@ -1,0 +1,80 @@
+#pragma once
+// Strict reading of every quadtune file format: a required key that is missing, a key nobody
+// reads, a wrong type or a value outside its rule is an InputError whose message names the file,
+// the JSON path (RFC 6901 pointer), the value and the rule. Loading never fills in a silent default.
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace quadtune {
+
+// Bad user input. The command line reports it and exits with status 2, writing nothing.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// An interval of allowed real values, each end open or closed.
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_closed = false;
+  bool hi_closed = false;
+
+  static Range positive(double hi = std::numeric_limits<double>::infinity()) { return {0.0, hi, false, true}; }
+  static Range non_negative(double hi = std::numeric_limits<double>::infinity()) { return {0.0, hi, true, true}; }
+  static Range closed(double lo, double hi) { return {lo, hi, true, true}; }
+  static Range open(double lo, double hi) { return {lo, hi, false, false}; }
+  static Range left_open(double lo, double hi) { return {lo, hi, false, true}; }
+  static Range any() { return {}; }
+
+  bool contains(double x) const;
+  std::string describe() const;  // "must be in (0, 10]"
+};
+
+class JsonReader {
+ public:
+  JsonReader(const nlohmann::json& object, std::string file, std::string pointer = "");
+
+  // Reads and parses a JSON file; a missing file or a syntax error is an InputError.
+  static nlohmann::json parse_file(const std::string& path);
+
+  bool has(const std::string& key) const;
+  double number(const std::string& key, const Range& range);
+  long integer(const std::string& key, long lo, long hi);
+  bool boolean(const std::string& key);
+  std::string string(const std::string& key);
+  // A string that must be one of `allowed`; returns its index in `allowed`.
+  std::size_t choice(const std::string& key, const std::vector<std::string>& allowed);
+  // An array of exactly `size` numbers (size 0: any non-empty length), each within `range`.
+  std::vector<double> numbers(const std::string& key, std::size_t size, const Range& range);
+  std::vector<std::string> strings(const std::string& key);
+  JsonReader object(const std::string& key);
+  std::vector<JsonReader> objects(const std::string& key);
+  // The raw value, for readers that handle a sub-tree themselves (marks the key as read).
+  const nlohmann::json& raw(const std::string& key);
+
+  // Every key must have been read: an unknown key (a typo, say) is an error.
+  void finish() const;
+
+  std::string pointer(const std::string& key) const;
+  const std::string& file() const { return file_; }
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const;
+  [[noreturn]] void fail_at(const std::string& full_pointer, const std::string& message) const;
+
+ private:
+  const nlohmann::json& require(const std::string& key);
+  const nlohmann::json* object_;
+  std::string file_;
+  std::string pointer_;
+  std::set<std::string> read_;
+};
+
+// "-1.5" for numbers, the JSON text for anything else; used in error messages.
+std::string describe_value(const nlohmann::json& value);
+
+}  // namespace quadtune

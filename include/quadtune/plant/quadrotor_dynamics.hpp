@@ -1,0 +1,148 @@
+#pragma once
+// Full rigid-body quadrotor (controller spec section 1; paper eqs. 5-7 without the small-angle eq. 8):
+//   p_dot = v
+//   m v_dot = -m g e3 + R e3 sum(T_i) + F_ext_W - R K_drag R^T (v - v_wind)
+//   q_dot = 1/2 q (x) (0, w)
+//   I w_dot = -w x I w + M_rotors + M_ext_B
+//   Omega_dot_i = (clip(Omega_cmd_i) - Omega_i) / tau_m
+// with T_i = eta_i b Omega_i^2 and reaction torque +-eta_i k Omega_i^2 (rotor_layout.hpp).
+// Written once for any scalar T: double, float and ceres::Jet (the tuner differentiates through it).
+#include <array>
+
+#include "quadtune/plant/airframe.hpp"
+#include "quadtune/plant/quadrotor_state.hpp"
+
+namespace quadtune {
+
+// The true plant the simulator integrates: an airframe, possibly perturbed by a scenario.
+struct PlantModel {
+  double mass_kg = 1.0;
+  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Ones();
+  double gravity_mps2 = 9.81;
+  double thrust_coefficient = 0.0;
+  double torque_coefficient = 0.0;
+  Eigen::Matrix<double, 2, 4> rotor_positions_B_m = Eigen::Matrix<double, 2, 4>::Zero();
+  std::array<double, 4> rotor_yaw_sign{1.0, -1.0, 1.0, -1.0};
+  Eigen::Vector4d motor_efficiency = Eigen::Vector4d::Ones();  // eta_i in (0, 1]
+  double rotor_speed_min_radps = 0.0;
+  double rotor_speed_max_radps = 0.0;
+  double motor_time_constant_s = 0.0;
+  Eigen::Vector3d drag_coefficient_B_Nspm = Eigen::Vector3d::Zero();
+
+  static PlantModel from_airframe(const Airframe& airframe) {
+    PlantModel m;
+    m.mass_kg = airframe.mass_kg;
+    m.inertia_kgm2 = airframe.inertia_kgm2;
+    m.gravity_mps2 = airframe.gravity_mps2;
+    m.thrust_coefficient = airframe.thrust_coefficient;
+    m.torque_coefficient = airframe.torque_coefficient;
+    m.rotor_positions_B_m = airframe.rotors.positions_B_m();
+    for (int i = 0; i < 4; ++i) m.rotor_yaw_sign[static_cast<std::size_t>(i)] = airframe.rotors.yaw_sign(i);
+    m.rotor_speed_min_radps = airframe.rotor_speed_min_radps;
+    m.rotor_speed_max_radps = airframe.rotor_speed_max_radps;
+    m.motor_time_constant_s = airframe.motor_time_constant_s;
+    m.drag_coefficient_B_Nspm = airframe.drag_coefficient_B_Nspm;
+    return m;
+  }
+
+  bool ideal_motors() const { return motor_time_constant_s <= 0.0; }
+};
+
+// What acts on the plant during one control period (held constant across it: zero-order hold).
+template <typename T>
+struct PlantInput {
+  Vec4<T> rotor_speed_cmd_radps = Vec4<T>::Zero();
+  Vec3<T> force_ext_W_N = Vec3<T>::Zero();
+  Vec3<T> torque_ext_B_Nm = Vec3<T>::Zero();
+  Vec3<T> wind_W_mps = Vec3<T>::Zero();
+};
+
+template <typename T>
+T clamp_scalar(const T& value, double lo, double hi) {
+  if (value < T(lo)) return T(lo);
+  if (value > T(hi)) return T(hi);
+  return value;
+}
+
+// Commanded rotor speeds after the speed limits.
+template <typename T>
+Vec4<T> clipped_rotor_command(const PlantModel& model, const Vec4<T>& cmd) {
+  Vec4<T> c;
+  for (int i = 0; i < 4; ++i) c(i) = clamp_scalar(cmd(i), model.rotor_speed_min_radps, model.rotor_speed_max_radps);
+  return c;
+}
+
+// Total thrust along +z_B and torques about the body axes produced by the rotors at speeds Omega.
+template <typename T>
+void rotor_wrench(const PlantModel& model, const Vec4<T>& Omega, T& thrust_N, Vec3<T>& torque_B_Nm) {
+  thrust_N = T(0.0);
+  torque_B_Nm.setZero();
+  for (int i = 0; i < 4; ++i) {
+    const T omega_sq = Omega(i) * Omega(i);
+    const T thrust_i = model.motor_efficiency(i) * model.thrust_coefficient * omega_sq;
+    thrust_N += thrust_i;
+    torque_B_Nm(0) += model.rotor_positions_B_m(1, i) * thrust_i;
+    torque_B_Nm(1) -= model.rotor_positions_B_m(0, i) * thrust_i;
+    torque_B_Nm(2) += model.rotor_yaw_sign[static_cast<std::size_t>(i)] * model.motor_efficiency(i) *
+                      model.torque_coefficient * omega_sq;
+  }
+}
+
+// x_dot = f(x, u).
+template <typename T>
+PlantState<T> plant_derivative(const PlantModel& model, const PlantState<T>& x, const PlantInput<T>& u) {
+  const Vec4<T> q = quaternion_WB(x);
+  const Vec3<T> v_W = velocity_W(x);
+  const Vec3<T> w_B = rates_B(x);
+  const Vec4<T> Omega = rotor_speeds(x);
+  const Mat3<T> R_WB = rotation_WB<T>(q);
+
+  T thrust_N;
+  Vec3<T> torque_B_Nm;
+  rotor_wrench<T>(model, Omega, thrust_N, torque_B_Nm);
+
+  const Vec3<T> v_rel_B = R_WB.transpose() * (v_W - u.wind_W_mps);
+  Vec3<T> force_B_N = -model.drag_coefficient_B_Nspm.cast<T>().cwiseProduct(v_rel_B);
+  force_B_N(2) += thrust_N;
+
+  PlantState<T> dx;
+  dx.template segment<3>(state_index::p) = v_W;
+  Vec3<T> a_W = (R_WB * force_B_N + u.force_ext_W_N) / T(model.mass_kg);
+  a_W(2) -= T(model.gravity_mps2);
+  dx.template segment<3>(state_index::v) = a_W;
+
+  // q_dot = 1/2 q (x) (0, w)
+  const T qw = q(0);
+  const Vec3<T> qv = q.template tail<3>();
+  dx(state_index::q) = T(-0.5) * qv.dot(w_B);
+  dx.template segment<3>(state_index::q + 1) = T(0.5) * (qw * w_B + qv.cross(w_B));
+
+  // Euler's equations (paper eq. 5): I w_dot = M - w x I w
+  const Vec3<T> I = model.inertia_kgm2.cast<T>();
+  const Vec3<T> Iw = I.cwiseProduct(w_B);
+  dx.template segment<3>(state_index::w) = (torque_B_Nm + u.torque_ext_B_Nm - w_B.cross(Iw)).cwiseQuotient(I);
+
+  if (model.ideal_motors()) {
+    dx.template segment<4>(state_index::rotor).setZero();
+  } else {
+    const Vec4<T> cmd = clipped_rotor_command<T>(model, u.rotor_speed_cmd_radps);
+    dx.template segment<4>(state_index::rotor) = (cmd - Omega) / T(model.motor_time_constant_s);
+  }
+  return dx;
+}
+
+// At the start of each control period: ideal motors jump to the (clipped) command.
+template <typename T>
+void apply_held_command(const PlantModel& model, PlantState<T>& x, const PlantInput<T>& u) {
+  if (model.ideal_motors()) rotor_speeds(x) = clipped_rotor_command<T>(model, u.rotor_speed_cmd_radps);
+}
+
+// Projects the attitude back onto the unit quaternions after a step.
+template <typename T>
+void renormalize_attitude(PlantState<T>& x) {
+  using std::sqrt;
+  const T n = sqrt(quaternion_WB(x).squaredNorm());
+  quaternion_WB(x) /= n;
+}
+
+}  // namespace quadtune

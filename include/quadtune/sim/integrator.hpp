@@ -1,0 +1,55 @@
+#pragma once
+// One interface over the two integrators the simulator offers (double precision):
+//   rk4   fixed-step classic Runge-Kutta with `rk4_substeps` steps per control period (sim/rk4.hpp);
+//   cvode SUNDIALS CVODE, adaptive, re-initialised at every control tick because the held input
+//         jumps there (sim/cvode_integrator.hpp).
+#include <memory>
+#include <string>
+
+#include "quadtune/plant/quadrotor_dynamics.hpp"
+
+namespace quadtune {
+
+enum class IntegratorMethod { rk4, cvode };
+enum class CvodeMultistep { adams, bdf };
+
+struct IntegratorOptions {
+  IntegratorMethod method = IntegratorMethod::rk4;
+  int rk4_substeps = 1;
+  double cvode_rtol = 1e-8;
+  double cvode_atol = 1e-10;
+  CvodeMultistep cvode_multistep = CvodeMultistep::adams;  // Adams + fixed point: the plant is not stiff
+  long cvode_max_steps_per_tick = 100000;
+};
+
+// Counters a benchmark or a report can show.
+struct IntegratorStats {
+  long steps = 0;
+  long rhs_evaluations = 0;
+};
+
+class PlantIntegrator {
+ public:
+  virtual ~PlantIntegrator() = default;
+  // Advances x from t0 across one control period dt with the input u held.
+  virtual void advance(PlantState<double>& x, const PlantInput<double>& u, double t0, double dt) = 0;
+  virtual IntegratorStats stats() const = 0;
+};
+
+class Rk4Integrator final : public PlantIntegrator {
+ public:
+  Rk4Integrator(const PlantModel& model, int substeps);
+  void advance(PlantState<double>& x, const PlantInput<double>& u, double t0, double dt) override;
+  IntegratorStats stats() const override { return stats_; }
+
+ private:
+  PlantModel model_;
+  int substeps_;
+  IntegratorStats stats_;
+};
+
+std::unique_ptr<PlantIntegrator> make_integrator(const PlantModel& model, const IntegratorOptions& options);
+
+const char* to_string(IntegratorMethod method);
+
+}  // namespace quadtune

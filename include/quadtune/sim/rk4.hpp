@@ -1,0 +1,28 @@
+#pragma once
+// Classic fourth-order Runge-Kutta across one control period with the input held (zero-order hold).
+// Templated so ceres::Jet derivatives pass through it. (Our own step rather than ARKODE's ERK tables:
+// toolchain note G1, SUNDIALS 6.4.1 treats the classic table as FSAL and loses an order.)
+#include "quadtune/plant/quadrotor_dynamics.hpp"
+
+namespace quadtune {
+
+template <typename T>
+void rk4_step(const PlantModel& model, PlantState<T>& x, const PlantInput<T>& u, double h) {
+  const T h_T(h);
+  const PlantState<T> k1 = plant_derivative<T>(model, x, u);
+  const PlantState<T> k2 = plant_derivative<T>(model, PlantState<T>(x + T(0.5 * h) * k1), u);
+  const PlantState<T> k3 = plant_derivative<T>(model, PlantState<T>(x + T(0.5 * h) * k2), u);
+  const PlantState<T> k4 = plant_derivative<T>(model, PlantState<T>(x + h_T * k3), u);
+  x += (h_T / T(6.0)) * (k1 + T(2.0) * k2 + T(2.0) * k3 + k4);
+  renormalize_attitude(x);
+}
+
+// Advances x by one control period dt in `substeps` equal RK4 steps.
+template <typename T>
+void rk4_advance(const PlantModel& model, PlantState<T>& x, const PlantInput<T>& u, double dt, int substeps) {
+  apply_held_command(model, x, u);
+  const double h = dt / substeps;
+  for (int s = 0; s < substeps; ++s) rk4_step(model, x, u, h);
+}
+
+}  // namespace quadtune

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs every Debian package quadtune needs to build, test, benchmark and plot.
+# Non-interactive and idempotent: when everything is present it returns in about a second.
+set -euo pipefail
+
+packages=(
+  cmake g++ make git
+  libeigen3-dev          # Eigen 3.4: fixed-size math in the plant and controller
+  libceres-dev           # Ceres Solver 2.1: trust-region tuning with ceres::Jet derivatives
+  libnlopt-cxx-dev libnlopt-dev   # NLopt 2.7: global and local searches
+  libsundials-dev        # SUNDIALS 6.4: CVODE adaptive integrator
+  nlohmann-json3-dev     # nlohmann-json 3.11: every file format
+  libcli11-dev           # CLI11: the command line
+  libgtest-dev           # GoogleTest: the test suite
+  libbenchmark-dev       # Google Benchmark: the benchmarks
+  gnuplot-nox            # figures (PNG via the pngcairo terminal)
+)
+
+if dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | grep -vq '^install ok installed$' \
+   || [ "$(dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | wc -l)" -ne "${#packages[@]}" ]; then
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  echo "quadtune setup: installing Debian packages: ${packages[*]}" >&2
+  $sudo apt-get update
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends \
+    -o DPkg::Lock::Timeout=600 "${packages[@]}"
+fi

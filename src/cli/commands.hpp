@@ -1,0 +1,13 @@
+#pragma once
+// Each subcommand registers itself on the CLI11 app and sets `run` to its action when chosen.
+// Exit status: 0 success, 1 a failure of the run itself, 2 bad input (nothing written).
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace quadtune::cli {
+
+using Action = std::function<int()>;
+
+void add_simulate_command(CLI::App& app, Action& run);
+
+}  // namespace quadtune::cli

@@ -1,0 +1,86 @@
+#include "quadtune/io/airframe_file.hpp"
+
+#include <sstream>
+
+#include "quadtune/io/strict_json.hpp"
+
+namespace quadtune {
+
+Airframe read_airframe(const nlohmann::json& json, const std::string& file, const std::string& pointer) {
+  JsonReader r(json, file, pointer);
+  Airframe a;
+  if (r.string("format") != "quadtune.airframe") r.fail("format", "must be \"quadtune.airframe\"");
+  r.integer("version", kAirframeFormatVersion, kAirframeFormatVersion);
+  a.name = r.string("name");
+  if (a.name.empty()) r.fail("name", "must not be empty");
+  a.description = r.string("description");
+  for (JsonReader s : r.objects("sources")) {
+    AirframeSource src;
+    src.reference = s.string("reference");
+    src.repository = s.string("repository");
+    src.file = s.string("file");
+    src.commit = s.string("commit");
+    s.finish();
+    a.sources.push_back(src);
+  }
+  if (a.sources.empty()) r.fail("sources", "must cite at least one source");
+  a.assumptions = r.strings("assumptions");
+
+  a.mass_kg = r.number("mass_kg", Range::positive(1000.0));
+  const auto inertia = r.numbers("inertia_kgm2", 3, Range::positive(100.0));
+  a.inertia_kgm2 = Eigen::Vector3d(inertia[0], inertia[1], inertia[2]);
+  for (int i = 0; i < 3; ++i) {
+    const double others = inertia[static_cast<std::size_t>((i + 1) % 3)] + inertia[static_cast<std::size_t>((i + 2) % 3)];
+    if (inertia[static_cast<std::size_t>(i)] > others * (1.0 + 1e-12))
+      r.fail("inertia_kgm2", "principal moments must satisfy the triangle inequality of a rigid body "
+                             "(each at most the sum of the other two)");
+  }
+  a.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
+
+  JsonReader rotors = r.object("rotors");
+  a.rotors.layout = rotors.choice("layout", {"plus", "x"}) == 0 ? RotorLayout::plus : RotorLayout::x;
+  a.rotors.arm_m = rotors.number("arm_m", Range::positive(10.0));
+  const auto spins = rotors.strings("spin");
+  if (spins.size() != 4) rotors.fail("spin", "must list the spin of the four rotors, got " + std::to_string(spins.size()));
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (spins[i] == "cw") a.rotors.spin[i] = RotorSpin::cw;
+    else if (spins[i] == "ccw") a.rotors.spin[i] = RotorSpin::ccw;
+    else rotors.fail_at(rotors.pointer("spin") + "/" + std::to_string(i), "value \"" + spins[i] + "\" must be \"cw\" or \"ccw\"");
+  }
+  // Opposite rotors share a spin and the two pairs differ, or the yaw torque is not independent.
+  const std::size_t opposite[4] = {2, 3, 0, 1};  // plus: 1-3, 2-4
+  const std::size_t opposite_x[4] = {1, 0, 3, 2};  // x: front-right/back-left, front-left/back-right
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::size_t j = a.rotors.layout == RotorLayout::plus ? opposite[i] : opposite_x[i];
+    if (a.rotors.spin[i] != a.rotors.spin[j])
+      rotors.fail("spin", "opposite rotors (" + std::to_string(i + 1) + " and " + std::to_string(j + 1) +
+                              ") must spin the same way, and the two pairs opposite ways");
+  }
+  if (a.rotors.spin[0] == a.rotors.spin[a.rotors.layout == RotorLayout::plus ? 1 : 2])
+    rotors.fail("spin", "needs two \"cw\" and two \"ccw\" rotors, the pairs of opposite rotors spinning opposite ways");
+  a.thrust_coefficient = rotors.number("thrust_coefficient_N_per_radps2", Range::positive(10.0));
+  a.torque_coefficient = rotors.number("torque_coefficient_Nm_per_radps2", Range::positive(10.0));
+  a.rotor_speed_min_radps = rotors.number("speed_min_radps", Range::non_negative(1e5));
+  a.rotor_speed_max_radps = rotors.number("speed_max_radps", Range::positive(1e5));
+  if (a.rotor_speed_max_radps <= a.rotor_speed_min_radps)
+    rotors.fail("speed_max_radps", "must be greater than speed_min_radps");
+  a.motor_time_constant_s = rotors.number("motor_time_constant_s", Range::closed(0.0, 1.0));
+  rotors.finish();
+
+  const auto drag = r.numbers("drag_coefficient_B_Nspm", 3, Range::closed(0.0, 100.0));
+  a.drag_coefficient_B_Nspm = Eigen::Vector3d(drag[0], drag[1], drag[2]);
+  r.finish();
+
+  if (a.thrust_to_weight() <= 1.0) {
+    std::ostringstream m;
+    m.precision(10);
+    m << "cannot hover: thrust-to-weight ratio 4 b Omega_max^2 / (m g) = " << a.thrust_to_weight()
+      << " must be greater than 1";
+    rotors.fail("speed_max_radps", m.str());
+  }
+  return a;
+}
+
+Airframe load_airframe(const std::string& path) { return read_airframe(JsonReader::parse_file(path), path); }
+
+}  // namespace quadtune

@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+# quadtune_test(<name> <source>... [LIBS <lib>...]): one GoogleTest binary, each TEST a ctest test.
+function(quadtune_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE quadtune::sim GTest::gtest_main ${ARG_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE QUADTUNE_SOURCE_DIR="${QUADTUNE_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+quadtune_test(test_plant_physics plant/test_plant_physics.cc)
+quadtune_test(test_plant_scalars plant/test_plant_scalars.cc LIBS Ceres::ceres)
+quadtune_test(test_integrators sim/test_integrators.cc)
+quadtune_test(test_airframe_file io/test_airframe_file.cc)
+quadtune_test(test_csv io/test_csv.cc)
+
+# The command line: exit status 2 and nothing written on bad input; a replay writes its files.
+add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})

@@ -1,0 +1,110 @@
+// Integrator agreement and order: RK4 against CVODE on an aggressive open-loop manoeuvre, and
+// RK4's fourth-order convergence (toolchain note G1 is why we keep this test).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "quadtune/sim/cvode_integrator.hpp"
+#include "quadtune/sim/open_loop.hpp"
+#include "test_support.hpp"
+
+namespace quadtune {
+namespace {
+
+// Doublets in roll, pitch and yaw and a climb, with commands changing every 50 ms: about
+// 10 rad/s of body rate and tens of degrees of tilt within 5 s.
+RotorCommandSchedule aggressive_manoeuvre(double hover) {
+  RotorCommandSchedule s;
+  for (int k = 0; k <= 100; ++k) {
+    const double t = 0.05 * k;
+    const double roll = 25.0 * std::sin(2.1 * t), pitch = 20.0 * std::sin(1.3 * t + 0.4), yaw = 60.0 * std::cos(0.9 * t);
+    const double climb = 30.0 * std::sin(0.7 * t);
+    // x layout: 1 front-right, 2 back-left, 3 front-left, 4 back-right; 1, 2 ccw and 3, 4 cw.
+    s.time_s.push_back(t);
+    s.speed_radps.emplace_back(hover + climb - roll + pitch + yaw, hover + climb + roll - pitch + yaw,
+                               hover + climb + roll + pitch - yaw, hover + climb - roll - pitch - yaw);
+  }
+  return s;
+}
+
+double attitude_error_rad(const PlantState<double>& a, const PlantState<double>& b) {
+  const Eigen::Quaterniond qa(a(6), a(7), a(8), a(9)), qb(b(6), b(7), b(8), b(9));
+  return qa.angularDistance(qb);
+}
+
+struct Flight {
+  PlantState<double> final_state;
+  double max_rate_radps = 0.0;
+  double max_tilt_rad = 0.0;
+};
+
+Flight fly(PlantIntegrator& integrator, double hover, double duration_s, double rate_hz) {
+  FlightTiming timing{rate_hz, duration_s};
+  const OpenLoopTrace trace = fly_open_loop(state_at_rest<double>(Eigen::Vector3d::Zero(), Eigen::Vector4d::Constant(hover)),
+                                            aggressive_manoeuvre(hover), timing, integrator);
+  Flight f;
+  f.final_state = trace.state.back();
+  for (const auto& x : trace.state) {
+    f.max_rate_radps = std::max(f.max_rate_radps, rates_B(x).norm());
+    f.max_tilt_rad = std::max(f.max_tilt_rad, std::acos(std::min(1.0, rotation_WB<double>(quaternion_WB(x))(2, 2))));
+  }
+  return f;
+}
+
+TEST(Integrators, Rk4AndCvodeAgreeOnAnAggressiveManoeuvre) {
+  const Airframe airframe = test::synthetic_airframe(RotorLayout::x, 0.02);
+  const PlantModel model = PlantModel::from_airframe(airframe);
+  const double hover = airframe.hover_rotor_speed_radps();
+  Rk4Integrator rk4(model, 4);
+  IntegratorOptions options;
+  options.method = IntegratorMethod::cvode;
+  options.cvode_rtol = 1e-11;
+  options.cvode_atol = 1e-12;
+  CvodeIntegrator cvode(model, options);
+  const Flight a = fly(rk4, hover, 5.0, 1000.0);
+  const Flight b = fly(cvode, hover, 5.0, 1000.0);
+  EXPECT_GT(a.max_rate_radps, 3.0) << "the manoeuvre should be aggressive";
+  EXPECT_GT(a.max_tilt_rad, 0.5);
+  EXPECT_LT((position_W(a.final_state) - position_W(b.final_state)).norm(), 1e-6);
+  EXPECT_LT(attitude_error_rad(a.final_state, b.final_state), 1e-6);
+  EXPECT_GT(cvode.stats().steps, 5000) << "CVODE is re-initialised and steps at least once per tick";
+}
+
+TEST(Integrators, CvodeBdfAgreesWithAdams) {
+  const Airframe airframe = test::synthetic_airframe(RotorLayout::x, 0.02);
+  const PlantModel model = PlantModel::from_airframe(airframe);
+  IntegratorOptions options;
+  options.method = IntegratorMethod::cvode;
+  options.cvode_rtol = 1e-10;
+  options.cvode_atol = 1e-12;
+  CvodeIntegrator adams(model, options);
+  options.cvode_multistep = CvodeMultistep::bdf;
+  CvodeIntegrator bdf(model, options);
+  const double hover = airframe.hover_rotor_speed_radps();
+  const Flight a = fly(adams, hover, 2.0, 500.0), b = fly(bdf, hover, 2.0, 500.0);
+  EXPECT_LT((position_W(a.final_state) - position_W(b.final_state)).norm(), 1e-6);
+}
+
+TEST(Integrators, Rk4ConvergesAtFourthOrder) {
+  const Airframe airframe = test::synthetic_airframe(RotorLayout::x, 0.02);
+  const PlantModel model = PlantModel::from_airframe(airframe);
+  const double hover = airframe.hover_rotor_speed_radps();
+  // 50 Hz control periods split into 2^j RK4 steps; the reference uses 256.
+  auto final_state = [&](int substeps) {
+    Rk4Integrator rk4(model, substeps);
+    return fly(rk4, hover, 2.0, 50.0).final_state;
+  };
+  const PlantState<double> reference = final_state(256);
+  std::vector<double> errors;
+  for (int substeps : {4, 8, 16}) errors.push_back((final_state(substeps) - reference).norm());
+  for (std::size_t i = 0; i + 1 < errors.size(); ++i) {
+    const double ratio = errors[i] / errors[i + 1];
+    std::printf("RK4 error ratio %.3f (substeps %d -> %d)\n", ratio, 4 << i, 8 << i);
+    EXPECT_GT(ratio, 14.0) << "error ratio " << ratio << " when the step halves";
+    EXPECT_LT(ratio, 18.0) << "error ratio " << ratio << " when the step halves";
+  }
+}
+
+}  // namespace
+}  // namespace quadtune
