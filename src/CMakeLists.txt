@@ -1,6 +1,6 @@
 # Layers, each a library of its own:
 #   runtime  the deployable controller (Eigen + nlohmann-json only)
-#   sim      plant, integrators, simulator, file formats (adds SUNDIALS)
+#   sim      plant, integrators, references, scenarios, simulator, file formats (adds SUNDIALS)
 #   the quadtune command line
 add_library(quadtune_runtime INTERFACE)
 add_library(quadtune::runtime ALIAS quadtune_runtime)
@@ -9,18 +9,24 @@ target_include_directories(quadtune_runtime INTERFACE
 target_link_libraries(quadtune_runtime INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(quadtune_runtime INTERFACE cxx_std_17)
 
-add_library(quadtune_sim
+add_library(quadtune_sim)
+add_library(quadtune::sim ALIAS quadtune_sim)
+target_link_libraries(quadtune_sim PUBLIC quadtune::runtime PRIVATE SUNDIALS::cvode)
+# plant and integrators
+target_sources(quadtune_sim PRIVATE
   plant/airframe.cc
   sim/integrator.cc
   sim/cvode_integrator.cc
   sim/open_loop.cc
+)
+# file formats
+target_sources(quadtune_sim PRIVATE
   io/strict_json.cc
   io/airframe_file.cc
   io/csv.cc
   io/output_files.cc
 )
-add_library(quadtune::sim ALIAS quadtune_sim)
-target_link_libraries(quadtune_sim PUBLIC quadtune::runtime PRIVATE SUNDIALS::cvode)
+# references and scenarios
 
 add_executable(quadtune
   cli/main.cc
