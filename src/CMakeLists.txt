@@ -2,12 +2,17 @@
 #   runtime  the deployable controller (Eigen + nlohmann-json only)
 #   sim      plant, integrators, references, scenarios, simulator, file formats (adds SUNDIALS)
 #   the quadtune command line
-add_library(quadtune_runtime INTERFACE)
+add_library(quadtune_runtime
+  runtime/gains.cc
+  runtime/gain_set_file.cc
+  io/strict_json.cc
+)
 add_library(quadtune::runtime ALIAS quadtune_runtime)
-target_include_directories(quadtune_runtime INTERFACE
+target_include_directories(quadtune_runtime PUBLIC
   $<BUILD_INTERFACE:${QUADTUNE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(quadtune_runtime INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
-target_compile_features(quadtune_runtime INTERFACE cxx_std_17)
+target_link_libraries(quadtune_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_features(quadtune_runtime PUBLIC cxx_std_20)
+set_target_properties(quadtune_runtime PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(quadtune_sim)
 add_library(quadtune::sim ALIAS quadtune_sim)
@@ -18,15 +23,25 @@ target_sources(quadtune_sim PRIVATE
   sim/integrator.cc
   sim/cvode_integrator.cc
   sim/open_loop.cc
+  sim/closed_loop.cc
+  sim/flight_record.cc
+  sim/starting_gains.cc
 )
 # file formats
 target_sources(quadtune_sim PRIVATE
-  io/strict_json.cc
   io/airframe_file.cc
   io/csv.cc
   io/output_files.cc
 )
 # references and scenarios
+target_sources(quadtune_sim PRIVATE
+  sim/reference.cc
+  sim/scenario.cc
+  io/reference_json.cc
+  io/scenario_json.cc
+)
+# reports
+target_sources(quadtune_sim PRIVATE report/figures.cc)
 
 add_executable(quadtune
   cli/main.cc

@@ -15,7 +15,11 @@ quadtune_test(test_plant_scalars plant/test_plant_scalars.cc LIBS Ceres::ceres)
 quadtune_test(test_integrators sim/test_integrators.cc)
 quadtune_test(test_airframe_file io/test_airframe_file.cc)
 quadtune_test(test_csv io/test_csv.cc)
+quadtune_test(test_reference sim/test_reference.cc)
+quadtune_test(test_scenario sim/test_scenario.cc)
+quadtune_test(test_figures report/test_figures.cc)
 
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.
 add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
+quadtune_test(test_closed_loop runtime/test_closed_loop.cc)

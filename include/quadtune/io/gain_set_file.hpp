@@ -1,0 +1,21 @@
+#pragma once
+// Gain-set files (`quadtune.gainset` version 1): one JSON file fully defines a controller. The
+// format is documented in README.md ("Gain-set files") and schemas/gainset.schema.json.
+// Part of the runtime library: nlohmann-json only.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "quadtune/runtime/gains.hpp"
+
+namespace quadtune {
+
+inline constexpr int kGainSetFormatVersion = 1;
+
+GainSet load_gain_set(const std::string& path);
+GainSet read_gain_set(const nlohmann::json& json, const std::string& file);
+// Canonical JSON: fixed key order, numbers in shortest round-trip form; write, read and write
+// again gives the same bytes.
+nlohmann::ordered_json gain_set_to_json(const GainSet& set);
+std::string gain_set_to_string(const GainSet& set);
+
+}  // namespace quadtune

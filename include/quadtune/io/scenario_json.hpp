@@ -1,0 +1,19 @@
+#pragma once
+// A scenario spec (strict, io/strict_json.hpp); every key is required:
+//   {"name": "gusty", "seed": 1, "mass_error": 0.1, "inertia_error": 0.1,
+//    "disturbances": [{"type": "bounded_channel", "bound": [dz, droll, dpitch, dyaw],
+//                      "frequency_radps": [w_min, w_max]}]}
+// seed: a JSON integer in [0, 2^53]; mass_error, inertia_error in [0, 0.9]; bound (z in m/s^2,
+// the angles in rad/s^2) each in [0, 1000]; frequencies in (0, 1000] with w_min <= w_max.
+// "disturbances" may be empty. The meaning of each value is in sim/scenario.hpp.
+#include "quadtune/io/strict_json.hpp"
+#include "quadtune/sim/scenario.hpp"
+
+namespace quadtune {
+
+inline constexpr long kMaxScenarioSeed = 1L << 53;  // every JSON reader keeps it exact
+
+// `reader` is the scenario object itself; calls finish() on it.
+ScenarioSpec read_scenario_spec(JsonReader& reader);
+
+}  // namespace quadtune

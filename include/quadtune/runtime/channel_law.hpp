@@ -1,0 +1,98 @@
+#pragma once
+// One inner channel (z, roll, pitch or yaw) of the controller: the design model
+//   x_ddot = f(x) + g(x) u + d,  g > 0,  c* = 1/g   (paper eq. 11, spec section 2)
+// A channel law turns the channel's measurement and reference into its virtual input u, and
+// afterwards learns what the mixer actually applied (saturation may have clipped it).
+#include <Eigen/Core>
+
+#include "quadtune/runtime/gains.hpp"
+
+namespace quadtune {
+
+template <typename T>
+struct ChannelSignal {
+  T value;       // x
+  T rate;        // x_dot
+  T ref;         // x_d
+  T ref_rate;    // x_d_dot
+  T ref_accel;   // x_d_ddot
+  bool angle;    // errors wrap to (-pi, pi] (yaw)
+};
+
+template <typename T>
+struct ChannelTelemetry {
+  T error = T(0.0);       // e = x - x_d (eq. 31)
+  T error_rate = T(0.0);  // e_dot
+  T sliding = T(0.0);     // k (eq. 32 or its ntsm form), or s of the baselines
+  T c_hat = T(0.0);       // estimate of c* = 1/g
+  T w_norm = T(0.0);      // ||w_hat||
+  T L_hat = T(0.0);       // switching gain
+  T u = T(0.0);           // virtual input commanded
+};
+
+// What each law knows of its channel's nominal model at construction.
+struct ChannelModel {
+  double dt = 0.001;            // control period
+  double c_nominal = 1.0;       // m or I_axis
+  double f_nominal = 0.0;       // -g in z, 0 for the angles
+  bool has_telemetry_estimates = false;
+};
+
+template <typename T>
+class ChannelLaw {
+ public:
+  virtual ~ChannelLaw() = default;
+  virtual void reset(const ChannelGains<T>& gains) = 0;
+  virtual T compute(const ChannelGains<T>& gains, const ChannelSignal<T>& y) = 0;
+  virtual void observe_applied(const T& u_applied) = 0;
+  const ChannelTelemetry<T>& telemetry() const { return telemetry_; }
+
+ protected:
+  ChannelTelemetry<T> telemetry_;
+};
+
+// Gaussian RBF basis exp(-||zeta - c_j||^2 / (2 b^2)) on a grid_x by grid_v grid of centres over
+// [-1, 1]^2, zeta = (x / scale_x, x_dot / scale_v), plus the constant neuron phi_0 = 1 (first).
+template <typename T>
+using NeuronVector = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxNeurons, 1>;
+
+inline int neuron_count(const ControllerStructure& s) { return s.rbf_grid_x * s.rbf_grid_v + (s.constant_neuron ? 1 : 0); }
+
+template <typename T>
+void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& width, const T& scale_x,
+               const T& scale_v, NeuronVector<T>& phi) {
+  using std::exp;
+  int j = 0;
+  if (s.constant_neuron) phi(j++) = T(1.0);
+  const T zx = x / scale_x, zv = v / scale_v;
+  const T inv_two_b2 = T(1.0) / (T(2.0) * width * width);
+  for (int ix = 0; ix < s.rbf_grid_x; ++ix) {
+    const double cx = s.rbf_grid_x == 1 ? 0.0 : -1.0 + 2.0 * ix / (s.rbf_grid_x - 1);
+    for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
+      const double cv = s.rbf_grid_v == 1 ? 0.0 : -1.0 + 2.0 * iv / (s.rbf_grid_v - 1);
+      const T dx = zx - T(cx), dv = zv - T(cv);
+      phi(j++) = exp(-(dx * dx + dv * dv) * inv_two_b2);
+    }
+  }
+}
+
+// Projects w onto the ball ||w|| <= w_max.
+template <typename T>
+void project_norm(NeuronVector<T>& w, const T& w_max) {
+  using std::sqrt;
+  const T n2 = w.squaredNorm();
+  if (n2 > w_max * w_max) w *= w_max / sqrt(n2);
+}
+
+template <typename T>
+T weight_norm(const NeuronVector<T>& w) {
+  using std::sqrt;
+  return sqrt(w.squaredNorm() + T(1e-300));  // guarded: the Jet of sqrt(0) is NaN (toolchain note G8)
+}
+
+template <typename T>
+T channel_error(const ChannelSignal<T>& y) {
+  return y.angle ? wrap_angle(y.value - y.ref) : y.value - y.ref;
+}
+
+}  // namespace quadtune

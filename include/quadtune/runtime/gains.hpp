@@ -1,0 +1,130 @@
+#pragma once
+// A gain set fully defines one controller (spec section 6): its type, its structure, the gains
+// of each of the four inner channels, the outer loop of position mode, the nominal vehicle it
+// was tuned for, and the control rate. Gains are declared once, in a table per controller type,
+// with unit, range and search scale (the PX4 params.yaml idea); the file format, the validation
+// and the tuner's search space are all driven by these tables.
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "quadtune/runtime/flight_mode.hpp"
+#include "quadtune/runtime/rotor_layout.hpp"
+#include "quadtune/runtime/smooth.hpp"
+
+namespace quadtune {
+
+enum class ControllerType { nntsmc, smc, annc, pid };
+enum class SurfaceForm { ntsm, tsm };           // spec section 4
+enum class SwitchingAdaptation { leakage, paper };  // spec section 4, eq. 43
+enum class LeakageTarget { nominal, zero };     // where sigma pulls W_hat (zero: the paper's eq. 23)
+
+const char* to_string(ControllerType t);
+
+struct GainInfo {
+  const char* name;
+  const char* unit;
+  double min;
+  double max;
+  bool min_inclusive;
+  bool max_inclusive;
+  bool log_scale;  // positive gains that span decades are searched on a log scale
+  const char* description;
+};
+
+inline constexpr int kMaxChannelGains = 24;
+
+// Indices into a channel's gain vector, per controller type.
+namespace nntsmc_gain {
+enum : int {
+  beta, exponent, Gamma, sigma, rho, lambda, boundary_layer, L0, kappa, Delta, dead_zone, L_min, L_max,
+  c_min, c_max, w_max, error_floor, rbf_width, rbf_scale_x, rbf_scale_v, count
+};
+}
+namespace smc_gain {
+enum : int { c, K, boundary_layer, count };
+}
+namespace annc_gain {
+enum : int { c, K, Gamma, sigma, w_max, rbf_width, rbf_scale_x, rbf_scale_v, count };
+}
+namespace pid_gain {
+enum : int { kp, kp_rate, ki_rate, kd_rate, integral_limit, derivative_filter_s, count };
+}
+namespace outer_gain {
+enum : int { kp, kd, tilt_max, filter_omega, filter_zeta, count };
+}
+
+std::span<const GainInfo> channel_gain_table(ControllerType type);
+std::span<const GainInfo> outer_loop_gain_table();
+
+template <typename T>
+using ChannelGains = Eigen::Matrix<T, kMaxChannelGains, 1>;
+template <typename T>
+using OuterLoopGains = Eigen::Matrix<T, outer_gain::count, 1>;
+
+struct ControllerStructure {
+  SurfaceForm surface = SurfaceForm::ntsm;
+  SwitchingFunction switching = SwitchingFunction::sat;
+  SwitchingAdaptation adaptation = SwitchingAdaptation::leakage;
+  LeakageTarget leakage_target = LeakageTarget::nominal;
+  int rbf_grid_x = 3;        // Gaussian centres on a grid_x by grid_v grid over [-1, 1]^2 of the scaled inputs
+  int rbf_grid_v = 3;
+  bool constant_neuron = true;  // phi_0 = 1 (spec section 3)
+  double power_smoothing = 0.0;  // eps of the smoothed sig(x)^p; 0 = exact (smooth.hpp)
+  double tilt_cos_floor = 0.5;   // floor of cos(phi) cos(theta) in U1 = u_z / (cos phi cos theta)
+};
+
+inline constexpr int kMaxNeurons = 26;  // at most 5 x 5 Gaussians plus the constant neuron
+
+// What the controller knows of the vehicle: the nominal values it was tuned for.
+struct NominalVehicle {
+  std::string airframe;  // name of the airframe the values come from
+  double mass_kg = 0.0;
+  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Zero();
+  double gravity_mps2 = 0.0;
+  RotorGeometry rotors;
+  double thrust_coefficient = 0.0;
+  double torque_coefficient = 0.0;
+  double rotor_speed_min_radps = 0.0;
+  double rotor_speed_max_radps = 0.0;
+
+  // c* = 1/g of each inner channel: [m, Ix, Iy, Iz] (spec section 2).
+  Eigen::Vector4d nominal_c() const {
+    return Eigen::Vector4d(mass_kg, inertia_kgm2(0), inertia_kgm2(1), inertia_kgm2(2));
+  }
+};
+
+struct Provenance {
+  std::string tool;           // "quadtune 0.1.0"
+  std::string problem;        // problem name, or "hand-chosen"
+  std::string problem_sha256;
+  std::string note;
+};
+
+template <typename T>
+struct ControllerGains {
+  std::array<ChannelGains<T>, 4> channel;  // z, roll, pitch, yaw
+  OuterLoopGains<T> outer;                 // position mode only
+
+  template <typename U>
+  ControllerGains<U> cast() const {
+    ControllerGains<U> g;
+    for (std::size_t i = 0; i < 4; ++i) g.channel[i] = channel[i].template cast<U>();
+    g.outer = outer.template cast<U>();
+    return g;
+  }
+};
+
+struct GainSet {
+  ControllerType type = ControllerType::nntsmc;
+  FlightMode mode = FlightMode::attitude;
+  double control_rate_hz = 1000.0;
+  ControllerStructure structure;
+  ControllerGains<double> gains;
+  NominalVehicle nominal;
+  Provenance provenance;
+};
+
+}  // namespace quadtune

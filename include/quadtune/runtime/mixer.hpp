@@ -1,0 +1,70 @@
+#pragma once
+// Virtual inputs to rotor speed commands (spec section 5):
+//   U1 = u_z / max(cos(phi) cos(theta), floor)  (tilt compensation keeps g_z close to 1/m)
+//   U2..U4 = u_roll, u_pitch, u_yaw
+//   Omega^2 = A^-1 U (rotor_layout.hpp), clipped to [Omega_min^2, Omega_max^2], Omega = sqrt
+// It reports how many rotors saturated and the virtual inputs actually applied, A Omega_clipped^2
+// mapped back through the tilt compensation, which the estimator filters (spec section 3).
+#include <Eigen/LU>
+#include <cmath>
+
+#include "quadtune/runtime/gains.hpp"
+
+namespace quadtune {
+
+template <typename T>
+struct MixerOutput {
+  Eigen::Matrix<T, 4, 1> rotor_speed_cmd_radps;
+  Eigen::Matrix<T, 4, 1> virtual_input_applied;  // [u_z (N), u_roll, u_pitch, u_yaw (N m)]
+  int saturated_rotors = 0;
+};
+
+class Mixer {
+ public:
+  Mixer(const NominalVehicle& v, double tilt_cos_floor)
+      : allocation_(v.rotors.allocation(v.thrust_coefficient, v.torque_coefficient)),
+        inverse_(allocation_.inverse()),
+        omega2_min_(v.rotor_speed_min_radps * v.rotor_speed_min_radps),
+        omega2_max_(v.rotor_speed_max_radps * v.rotor_speed_max_radps),
+        omega_min_(v.rotor_speed_min_radps),
+        omega_max_(v.rotor_speed_max_radps),
+        tilt_cos_floor_(tilt_cos_floor) {}
+
+  template <typename T>
+  MixerOutput<T> mix(const Eigen::Matrix<T, 4, 1>& u, const T& roll, const T& pitch) const {
+    using std::cos;
+    using std::sqrt;
+    T tilt = cos(roll) * cos(pitch);
+    if (tilt < T(tilt_cos_floor_)) tilt = T(tilt_cos_floor_);
+    Eigen::Matrix<T, 4, 1> U = u;
+    U(0) = u(0) / tilt;
+    const Eigen::Matrix<T, 4, 1> omega2 = inverse_.cast<T>() * U;
+    MixerOutput<T> out;
+    Eigen::Matrix<T, 4, 1> omega2_applied;
+    for (int i = 0; i < 4; ++i) {
+      if (omega2(i) <= T(omega2_min_)) {  // constants: no derivative flows through a clipped rotor
+        omega2_applied(i) = T(omega2_min_);
+        out.rotor_speed_cmd_radps(i) = T(omega_min_);
+        ++out.saturated_rotors;
+      } else if (omega2(i) >= T(omega2_max_)) {
+        omega2_applied(i) = T(omega2_max_);
+        out.rotor_speed_cmd_radps(i) = T(omega_max_);
+        ++out.saturated_rotors;
+      } else {
+        omega2_applied(i) = omega2(i);
+        out.rotor_speed_cmd_radps(i) = sqrt(omega2(i));
+      }
+    }
+    out.virtual_input_applied = allocation_.cast<T>() * omega2_applied;
+    out.virtual_input_applied(0) *= tilt;
+    return out;
+  }
+
+  const Eigen::Matrix4d& allocation() const { return allocation_; }
+
+ private:
+  Eigen::Matrix4d allocation_, inverse_;
+  double omega2_min_, omega2_max_, omega_min_, omega_max_, tilt_cos_floor_;
+};
+
+}  // namespace quadtune

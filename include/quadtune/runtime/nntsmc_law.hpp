@@ -1,0 +1,143 @@
+#pragma once
+// The NN-TSMC channel law (spec sections 3-4; paper eqs. 12-23, 31-50).
+//
+// Non-singular neural estimator: c* and c* f are estimated directly, never 1/g_hat.
+//   filters G = 1/(lambda s + 1), exact discretisation alpha = exp(-dt/lambda):
+//     x_dot_f <- alpha x_dot_f + (1 - alpha) x_dot        (eq. 15)
+//     u_f     <- alpha u_f + (1 - alpha) u_applied        (eq. 16, the control applied last tick)
+//     phi_f   <- alpha phi_f + (1 - alpha) phi            (eq. 17, phi_f(0) = 0)
+//     x_ddot_f = (x_dot - x_dot_f) / lambda               (from eq. 15: no differentiation)
+//   regressor Phi = [x_ddot_f; phi_f], W_hat = [c_hat, -w_hat^T], u_hat = W_hat Phi (eqs. 19-20)
+//   e_u = u_f - u_hat (eq. 21)
+//   W_hat_dot = Gamma (Phi e_u / m_n - sigma (W_hat - W_target)), m_n = Delta + Phi^T Phi (eq. 23)
+//     W_target = the nominal initial weights (`nominal`, default) or 0 (`zero`, the paper's literal
+//     sigma W_hat); explicit Euler per tick, stable for Gamma dt < 2; c_hat projected onto
+//     [c_min, c_max], ||w_hat|| <= w_max.
+// Terminal sliding mode:
+//   ntsm (default): k = e + (1/beta) sig(e_dot)^(1/a);
+//     u = c_hat (x_d_ddot - beta a sig(e_dot)^(2 - 1/a)) - w_hat^T phi - L_hat S(k)
+//   tsm (the paper's eq. 32, 42): k = e_dot + beta sig(e)^a;
+//     u = c_hat (x_d_ddot - beta a max(|e|, error_floor)^(a - 1) e_dot) - w_hat^T phi - L_hat S(k)
+// Adaptive switching gain (eq. 43), projected onto [L_min, L_max]:
+//   paper:   L_hat_dot = rho (k + |k|)
+//   leakage: L_hat_dot = rho (|k|_dz - kappa (L_hat - L0)), |k|_dz = 0 inside the dead zone
+#include "quadtune/runtime/channel_law.hpp"
+
+namespace quadtune {
+
+template <typename T>
+class NntsmcLaw final : public ChannelLaw<T> {
+  using G = ChannelGains<T>;
+
+ public:
+  NntsmcLaw(const ControllerStructure& structure, const ChannelModel& model)
+      : s_(structure), m_(model), n_(neuron_count(structure)) {
+    phi_.resize(n_);
+    phi_f_.resize(n_);
+    w_hat_.resize(n_);
+    w_target_.resize(n_);
+  }
+
+  void reset(const G& g) override {
+    using namespace nntsmc_gain;
+    c_hat_ = clamp_value(T(m_.c_nominal), g(c_min), g(c_max));
+    w_target_.setZero();
+    // c* f contains -m g in z: the constant neuron starts there, so hover needs no learning.
+    if (s_.constant_neuron) w_target_(0) = T(m_.c_nominal * m_.f_nominal);
+    w_hat_ = w_target_;
+    c_target_ = s_.leakage_target == LeakageTarget::nominal ? c_hat_ : T(0.0);
+    if (s_.leakage_target == LeakageTarget::zero) w_target_.setZero();
+    L_hat_ = clamp_value(g(L0), g(L_min), g(L_max));
+    phi_f_.setZero();
+    u_f_ = T(0.0);
+    x_dot_f_ = T(0.0);
+    u_applied_ = T(0.0);
+    first_ = true;
+  }
+
+  T compute(const G& g, const ChannelSignal<T>& y) override {
+    using namespace nntsmc_gain;
+    using std::exp;
+    rbf_basis(s_, y.value, y.rate, g(rbf_width), g(rbf_scale_x), g(rbf_scale_v), phi_);
+    if (first_) {
+      x_dot_f_ = y.rate;                 // starts as if x_dot had been constant: x_ddot_f(0) = 0
+      u_applied_ = -w_hat_.dot(phi_);     // and as if the nominal law had been flying
+      first_ = false;
+    }
+    update_estimator(g, y);
+
+    const T e = channel_error(y);
+    const T e_dot = y.rate - y.ref_rate;
+    const T a = g(exponent);
+    T k, u_eq;
+    if (s_.surface == SurfaceForm::ntsm) {
+      k = e + signed_power(e_dot, T(1.0) / a, s_.power_smoothing) / g(beta);
+      u_eq = c_hat_ * (y.ref_accel - g(beta) * a * signed_power(e_dot, T(2.0) - T(1.0) / a, s_.power_smoothing));
+    } else {
+      k = e_dot + g(beta) * signed_power(e, a, s_.power_smoothing);
+      u_eq = c_hat_ * (y.ref_accel - g(beta) * a * floored_power(e, a - T(1.0), g(error_floor)) * e_dot);
+    }
+    u_eq -= w_hat_.dot(phi_);
+    const T u = u_eq - L_hat_ * switching(s_.switching, k, g(boundary_layer));
+    update_switching_gain(g, k);
+
+    auto& t = this->telemetry_;
+    t.error = e;
+    t.error_rate = e_dot;
+    t.sliding = k;
+    t.c_hat = c_hat_;
+    t.w_norm = weight_norm(w_hat_);
+    t.L_hat = L_hat_;
+    t.u = u;
+    return u;
+  }
+
+  void observe_applied(const T& u_applied) override { u_applied_ = u_applied; }
+
+ private:
+  void update_estimator(const G& g, const ChannelSignal<T>& y) {
+    using namespace nntsmc_gain;
+    using std::exp;
+    using std::isfinite;
+    const T alpha = exp(-T(m_.dt) / g(lambda));
+    const T beta_f = T(1.0) - alpha;
+    x_dot_f_ = alpha * x_dot_f_ + beta_f * y.rate;
+    u_f_ = alpha * u_f_ + beta_f * u_applied_;
+    phi_f_ = alpha * phi_f_ + beta_f * phi_;
+    const T x_ddot_f = (y.rate - x_dot_f_) / g(lambda);
+
+    const T u_hat = c_hat_ * x_ddot_f - w_hat_.dot(phi_f_);
+    const T e_u = u_f_ - u_hat;
+    const T m_n = g(Delta) + x_ddot_f * x_ddot_f + phi_f_.squaredNorm();
+    const T step = T(m_.dt) * g(Gamma);
+    const T c_next = c_hat_ + step * (x_ddot_f * e_u / m_n - g(sigma) * (c_hat_ - c_target_));
+    if (!isfinite(c_next)) return;  // keep the last estimate rather than pass a NaN on
+    c_hat_ = clamp_value(c_next, g(c_min), g(c_max));
+    // -w_hat follows the same law as the other entries of W_hat.
+    w_hat_ += step * (-phi_f_ * (e_u / m_n) - g(sigma) * (w_hat_ - w_target_));
+    project_norm(w_hat_, g(w_max));
+  }
+
+  void update_switching_gain(const G& g, const T& k) {
+    using namespace nntsmc_gain;
+    T rate;
+    const T abs_k = abs_value(k);
+    if (s_.adaptation == SwitchingAdaptation::paper) {
+      rate = g(rho) * (k + abs_k);
+    } else {
+      const T k_dz = abs_k < g(dead_zone) ? T(0.0) : abs_k;
+      rate = g(rho) * (k_dz - g(kappa) * (L_hat_ - g(L0)));
+    }
+    L_hat_ = clamp_value(L_hat_ + T(m_.dt) * rate, g(L_min), g(L_max));
+  }
+
+  ControllerStructure s_;
+  ChannelModel m_;
+  int n_;
+  NeuronVector<T> phi_, phi_f_, w_hat_, w_target_;
+  T c_hat_ = T(0.0), c_target_ = T(0.0), L_hat_ = T(0.0);
+  T u_f_ = T(0.0), x_dot_f_ = T(0.0), u_applied_ = T(0.0);
+  bool first_ = true;
+};
+
+}  // namespace quadtune

@@ -1,0 +1,126 @@
+#pragma once
+// The closed-loop flight: plant + the runtime controller + reference + scenario, under a
+// zero-order hold. Written once for any scalar: the simulator flies it in double (RK4 or CVODE),
+// the tuner in ceres::Jet (RK4). Per tick k at t = k dt:
+//   measure the state -> controller.step(measurement, reference(t)) -> rotor commands
+//   observer(tick) records or accumulates
+//   the scenario's disturbances at t and the commands are held while the plant is advanced by dt
+// A crash (non-finite state, tilt or tracking error beyond the limits) ends the flight early.
+#include <cmath>
+#include <string>
+
+#include "quadtune/plant/quadrotor_dynamics.hpp"
+#include "quadtune/runtime/controller.hpp"
+#include "quadtune/sim/open_loop.hpp"
+#include "quadtune/sim/reference.hpp"
+#include "quadtune/sim/scenario.hpp"
+
+namespace quadtune {
+
+// The flight computer's view of the state: Euler angles and their rates from the body rates,
+// eta_dot = K(eta) w (paper eq. 4).
+template <typename T>
+Measurement<T> measure(const PlantState<T>& x) {
+  using std::cos;
+  using std::sin;
+  using std::tan;
+  Measurement<T> y;
+  y.position_W_m = position_W(x);
+  y.velocity_W_mps = velocity_W(x);
+  y.euler_rad = euler_zyx<T>(rotation_WB<T>(quaternion_WB(x)));
+  const T sphi = sin(y.euler_rad(0)), cphi = cos(y.euler_rad(0));
+  const T ctheta = cos(y.euler_rad(1)), ttheta = tan(y.euler_rad(1));
+  const Vec3<T> w = rates_B(x);
+  y.euler_rate_radps(0) = w(0) + sphi * ttheta * w(1) + cphi * ttheta * w(2);
+  y.euler_rate_radps(1) = cphi * w(1) - sphi * w(2);
+  y.euler_rate_radps(2) = (sphi * w(1) + cphi * w(2)) / ctheta;
+  return y;
+}
+
+struct CrashLimits {
+  double max_tilt_rad = 1.4;          // body z more than 80 deg from vertical
+  double max_tracking_error_m = 20.0;  // position (position mode) or altitude (attitude mode) error
+};
+
+struct FlightOutcome {
+  bool crashed = false;
+  double crash_time_s = 0.0;
+  std::string crash_reason;
+  long ticks = 0;  // control ticks flown
+};
+
+struct ClosedLoopSetup {
+  const PlantModel* true_plant;
+  const Scenario* scenario;
+  const Reference* reference;
+  FlightMode mode;
+  FlightTiming timing;
+  CrashLimits limits;
+};
+
+// The starting state: at the reference's initial position (altitude in attitude mode), level at
+// the reference yaw, at rest, the rotors at the true plant's hover speed.
+PlantState<double> initial_state(const ClosedLoopSetup& setup);
+
+template <typename T>
+struct Tick {
+  long k;
+  double t;
+  const PlantState<T>& state;
+  const ReferenceSample<T>& reference;
+  const ControllerTelemetry<T>& telemetry;
+};
+
+template <typename T>
+std::string crash_reason(const ClosedLoopSetup& setup, const PlantState<T>& x, const ReferenceSample<T>& r) {
+  using std::isfinite;
+  for (int i = 0; i < kStateSize; ++i)
+    if (!isfinite(x(i))) return "non-finite state";
+  const Mat3<T> R = rotation_WB<T>(quaternion_WB(x));
+  if (R(2, 2) < T(std::cos(setup.limits.max_tilt_rad))) return "tilt beyond the limit";
+  T error2;
+  if (setup.mode == FlightMode::position) {
+    const Vec3<T> e = position_W(x) - r.value.template head<3>();
+    error2 = e.squaredNorm();
+  } else {
+    const T e = x(2) - r.value(0);
+    error2 = e * e;
+  }
+  const double limit = setup.limits.max_tracking_error_m;
+  if (error2 > T(limit * limit)) return "tracking error beyond the limit";
+  return {};
+}
+
+// advance(x, input, t, dt) integrates the plant; observe(const Tick<T>&) sees every tick.
+template <typename T, typename Advance, typename Observer>
+FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<T>& controller, PlantState<T> x,
+                              Advance&& advance, Observer&& observe) {
+  using std::isfinite;
+  FlightOutcome outcome;
+  const long n = setup.timing.ticks();
+  const double dt = setup.timing.period_s();
+  PlantInput<T> input;
+  for (long k = 0; k <= n; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
+    const std::string crash = crash_reason(setup, x, r);
+    if (!crash.empty()) {
+      outcome.crashed = true;
+      outcome.crash_time_s = t;
+      outcome.crash_reason = crash;
+      break;
+    }
+    input.rotor_speed_cmd_radps = controller.step(measure<T>(x), r);
+    observe(Tick<T>{k, t, x, r, controller.telemetry()});
+    outcome.ticks = k;
+    if (k == n) break;
+    input.force_ext_W_N.setZero();
+    input.torque_ext_B_Nm.setZero();
+    input.wind_W_mps.setZero();
+    setup.scenario->apply(t, *setup.true_plant, input);
+    advance(x, input, t, dt);
+  }
+  return outcome;
+}
+
+}  // namespace quadtune

@@ -1,0 +1,62 @@
+#pragma once
+// What a closed-loop flight leaves behind: the per-tick record (for the trace CSV and figures),
+// and the metrics computed from it (each defined in README.md, "Metrics").
+#include <array>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadtune/sim/closed_loop.hpp"
+
+namespace quadtune {
+
+struct FlightRecord {
+  FlightMode mode = FlightMode::attitude;
+  std::vector<double> time_s;
+  std::vector<PlantState<double>> state;
+  std::vector<Eigen::Vector4d> reference;        // the mode's channels (flight_mode.hpp)
+  std::vector<Eigen::Vector4d> inner_reference;  // z_d, phi_d, theta_d, psi_d as the inner loop saw them
+  std::vector<Eigen::Vector2d> horizontal_error;
+  std::vector<Eigen::Vector4d> virtual_input;    // applied, after the mixer
+  std::vector<Eigen::Vector4d> rotor_command;
+  std::vector<int> saturated_rotors;
+  std::vector<std::array<ChannelTelemetry<double>, 4>> channel;
+  FlightOutcome outcome;
+
+  void record(const Tick<double>& tick);
+  std::size_t size() const { return time_s.size(); }
+};
+
+struct ChannelMetrics {
+  double rms_error = 0.0;
+  double max_abs_error = 0.0;
+  double iae = 0.0;   // integral of |e| dt
+  double itae = 0.0;  // integral of t |e| dt
+  std::optional<double> settling_time_s;  // step references only: last exit from the 2 % band
+  std::optional<double> overshoot_percent;
+};
+
+struct FlightMetrics {
+  std::vector<std::string> channel_names;  // z, roll, pitch, yaw (+ x, y in position mode)
+  std::vector<ChannelMetrics> channel;
+  double position_rms_error_m = 0.0;   // 3D in position mode, altitude in attitude mode
+  double position_max_error_m = 0.0;
+  Eigen::Vector4d control_effort_rms = Eigen::Vector4d::Zero();  // RMS of u - u_hover, per inner channel
+  double chattering_total_variation = 0.0;       // sum_i sum_k |cmd_i(k+1) - cmd_i(k)| / duration [rad/s per s]
+  double chattering_mean_squared_increment = 0.0;  // mean over k, i of (cmd_i(k+1) - cmd_i(k))^2 [(rad/s)^2]
+  double saturation_time_s = 0.0;
+  double duration_s = 0.0;
+  bool crashed = false;
+  double crash_time_s = 0.0;
+  std::string crash_reason;
+};
+
+// hover_thrust_N: the nominal m g, the reference of the z channel's control effort.
+FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
+nlohmann::ordered_json metrics_to_json(const FlightMetrics& metrics);
+
+// The trace CSV (README.md, "Closed-loop trace CSV").
+std::string flight_trace_csv(const FlightRecord& record, ControllerType type);
+
+}  // namespace quadtune

@@ -1,0 +1,149 @@
+#pragma once
+// Reference trajectories with analytic first and second derivatives (controller spec,
+// "Reference trajectories"). A Reference gives the four channels of flight_mode.hpp:
+// [z, roll, pitch, yaw] in attitude mode, [x, y, z, yaw] in position mode.
+//
+// Two forms, both loaded by io/reference_json.hpp:
+//   ChannelReference  one scalar Signal per channel (hold, smoothed step, sum of sines);
+//   PathReference     position mode only: a 3-D Path in the world frame (z up) plus a yaw Signal.
+// Signals and paths are plain values (std::variant): a new kind is one more struct with at(t).
+#include <array>
+#include <memory>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadtune/runtime/reference_sample.hpp"
+
+namespace quadtune {
+
+class Reference {
+ public:
+  virtual ~Reference() = default;
+  virtual ReferenceSample<double> at(double t) const = 0;  // value, rate, accel, all analytic
+};
+
+// One scalar channel at one instant.
+struct ScalarSample {
+  double value = 0.0;
+  double rate = 0.0;
+  double accel = 0.0;
+};
+
+// The quintic smoothstep s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 with tau clamped to [0, 1]:
+// s(0) = 0, s(1) = 1 and s' = s'' = 0 at both ends (continuous acceleration). Derivatives are
+// with respect to tau.
+ScalarSample smoothstep(double tau);
+
+// ---- scalar signals ----------------------------------------------------------------------------
+
+struct HoldSignal {  // r(t) = value
+  double value = 0.0;
+  ScalarSample at(double t) const;
+};
+
+struct StepSignal {  // r(t) = from + (to - from) s((t - start_s) / rise_time_s); rise_time_s > 0
+  double from = 0.0;
+  double to = 0.0;
+  double start_s = 0.0;
+  double rise_time_s = 1.0;
+  ScalarSample at(double t) const;
+};
+
+struct SineTerm {
+  double amplitude = 0.0;
+  double frequency_radps = 1.0;
+  double phase_rad = 0.0;
+};
+
+struct SinesSignal {  // r(t) = offset + sum_k A_k sin(w_k t + p_k)
+  double offset = 0.0;
+  std::vector<SineTerm> terms;
+  ScalarSample at(double t) const;
+};
+
+using Signal = std::variant<HoldSignal, StepSignal, SinesSignal>;
+ScalarSample evaluate(const Signal& signal, double t);
+
+// ---- 3-D paths (world frame, z up) -------------------------------------------------------------
+
+struct PathSample {
+  Eigen::Vector3d p_W_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_W_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_W_mps2 = Eigen::Vector3d::Zero();
+};
+
+struct CirclePath {  // p = c + r (cos(w t + p0), sin(w t + p0), 0); w > 0 is counter-clockwise from above
+  Eigen::Vector3d center_W_m = Eigen::Vector3d::Zero();
+  double radius_m = 1.0;
+  double angular_rate_radps = 1.0;
+  double phase_rad = 0.0;
+  PathSample at(double t) const;
+};
+
+struct FigureEightPath {  // p = c + (a sin(w t), (a/2) sin(2 w t), 0): a lemniscate of Gerono
+  Eigen::Vector3d center_W_m = Eigen::Vector3d::Zero();
+  double size_m = 1.0;
+  double angular_rate_radps = 1.0;
+  PathSample at(double t) const;
+};
+
+struct Waypoint {
+  double time_s = 0.0;
+  Eigen::Vector3d p_W_m = Eigen::Vector3d::Zero();
+};
+
+// Rest-to-rest quintic segments: between waypoints k and k+1,
+//   p(t) = p_k + (p_k+1 - p_k) s((t - t_k) / (t_k+1 - t_k)),
+// zero velocity and acceleration at every waypoint; the first point is held before t_0 and the
+// last one after t_n. Needs at least 2 points with strictly increasing times (the reader checks).
+struct WaypointPath {
+  std::vector<Waypoint> points;
+  PathSample at(double t) const;
+};
+
+// A natural cubic spline through sampled positions (the CSV path): C2, so the acceleration is
+// continuous; zero second derivative at both ends. The first sample is held before the first
+// time and the last after the last time (velocity and acceleration then jump to zero).
+class SplinePath {
+ public:
+  // At least 2 samples, strictly increasing times; otherwise std::invalid_argument.
+  SplinePath(std::vector<double> time_s, std::vector<Eigen::Vector3d> p_W_m);
+  PathSample at(double t) const;
+  const std::vector<double>& time_s() const { return time_s_; }
+
+ private:
+  std::vector<double> time_s_;
+  std::vector<Eigen::Vector3d> p_W_m_;
+  std::vector<Eigen::Vector3d> second_derivative_;  // the spline's M_k at each knot
+};
+
+using Path = std::variant<CirclePath, FigureEightPath, WaypointPath, SplinePath>;
+PathSample evaluate(const Path& path, double t);
+
+// ---- the two reference forms -------------------------------------------------------------------
+
+// One signal per channel, in the mode's channel order (reference_channel_names()).
+class ChannelReference final : public Reference {
+ public:
+  explicit ChannelReference(std::array<Signal, 4> channels) : channels_(std::move(channels)) {}
+  ReferenceSample<double> at(double t) const override;
+
+ private:
+  std::array<Signal, 4> channels_;
+};
+
+// Position mode: channels [x, y, z] from the path, yaw from its own signal.
+class PathReference final : public Reference {
+ public:
+  PathReference(Path path, Signal yaw) : path_(std::move(path)), yaw_(std::move(yaw)) {}
+  ReferenceSample<double> at(double t) const override;
+
+ private:
+  Path path_;
+  Signal yaw_;
+};
+
+}  // namespace quadtune

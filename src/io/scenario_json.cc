@@ -1,0 +1,47 @@
+#include "quadtune/io/scenario_json.hpp"
+
+namespace quadtune {
+
+namespace {
+
+BoundedChannelDisturbanceSpec read_bounded_channel(JsonReader& r) {
+  BoundedChannelDisturbanceSpec d;
+  const auto bound = r.numbers("bound", 4, Range::non_negative(1000.0));
+  d.bound = Eigen::Vector4d(bound[0], bound[1], bound[2], bound[3]);
+  const auto w = r.numbers("frequency_radps", 2, Range::positive(1000.0));
+  if (w[0] > w[1]) r.fail("frequency_radps", "must be [min, max] with min <= max");
+  d.frequency_min_radps = w[0];
+  d.frequency_max_radps = w[1];
+  return d;
+}
+
+DisturbanceSpec read_disturbance(JsonReader& r) {
+  DisturbanceSpec d;
+  switch (r.choice("type", {"bounded_channel"})) {
+    default:
+      d = read_bounded_channel(r);
+      break;
+  }
+  r.finish();
+  return d;
+}
+
+}  // namespace
+
+ScenarioSpec read_scenario_spec(JsonReader& r) {
+  ScenarioSpec s;
+  s.name = r.string("name");
+  if (s.name.empty()) r.fail("name", "must not be empty");
+  // integer() reads a long: an unsigned JSON value beyond its range must not wrap around first.
+  if (r.has("seed") && r.raw("seed").is_number_unsigned() && r.raw("seed").get<std::uint64_t>() > 1ULL << 53)
+    r.fail("seed", "value " + r.raw("seed").dump() + " is out of range: must be an integer in [0, " +
+                       std::to_string(kMaxScenarioSeed) + "]");
+  s.seed = static_cast<std::uint64_t>(r.integer("seed", 0, kMaxScenarioSeed));
+  s.mass_error = r.number("mass_error", Range::closed(0.0, 0.9));
+  s.inertia_error = r.number("inertia_error", Range::closed(0.0, 0.9));
+  for (JsonReader d : r.objects("disturbances")) s.disturbances.push_back(read_disturbance(d));
+  r.finish();
+  return s;
+}
+
+}  // namespace quadtune

@@ -1,0 +1,215 @@
+#include "quadtune/io/gain_set_file.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "quadtune/io/strict_json.hpp"
+
+namespace quadtune {
+namespace {
+
+const std::vector<std::string> kTypes = {"nntsmc", "smc", "annc", "pid"};
+const std::vector<std::string> kModes = {"attitude", "position"};
+const std::vector<std::string> kSurfaces = {"ntsm", "tsm"};
+const std::vector<std::string> kSwitching = {"sign", "sat", "tanh"};
+const std::vector<std::string> kAdaptation = {"leakage", "paper"};
+const std::vector<std::string> kLeakageTarget = {"nominal", "zero"};
+
+Range range_of(const GainInfo& info) { return {info.min, info.max, info.min_inclusive, info.max_inclusive}; }
+
+std::string number_text(double x) {
+  std::ostringstream s;
+  s.precision(10);
+  s << x;
+  return s.str();
+}
+
+bool uses(ControllerType t, const char* key) {
+  const std::string k = key;
+  if (k == "tilt_cos_floor") return true;
+  if (t == ControllerType::nntsmc) return true;
+  if (t == ControllerType::smc) return k == "switching";
+  if (t == ControllerType::annc) return k == "rbf_grid" || k == "constant_neuron";
+  return false;
+}
+
+ControllerStructure read_structure(JsonReader r, ControllerType type) {
+  ControllerStructure s;
+  if (uses(type, "surface")) s.surface = static_cast<SurfaceForm>(r.choice("surface", kSurfaces));
+  if (uses(type, "switching")) s.switching = static_cast<SwitchingFunction>(r.choice("switching", kSwitching));
+  if (uses(type, "adaptation")) s.adaptation = static_cast<SwitchingAdaptation>(r.choice("adaptation", kAdaptation));
+  if (uses(type, "leakage_target"))
+    s.leakage_target = static_cast<LeakageTarget>(r.choice("leakage_target", kLeakageTarget));
+  if (uses(type, "rbf_grid")) {
+    const auto grid = r.numbers("rbf_grid", 2, Range::closed(0, 5));
+    for (std::size_t i = 0; i < 2; ++i)
+      if (grid[i] != std::floor(grid[i]))
+        r.fail_at(r.pointer("rbf_grid") + "/" + std::to_string(i), "must be an integer number of centres in [0, 5]");
+    s.rbf_grid_x = static_cast<int>(grid[0]);
+    s.rbf_grid_v = static_cast<int>(grid[1]);
+  }
+  if (uses(type, "constant_neuron")) s.constant_neuron = r.boolean("constant_neuron");
+  if (uses(type, "power_smoothing")) s.power_smoothing = r.number("power_smoothing", Range::closed(0.0, 1.0));
+  s.tilt_cos_floor = r.number("tilt_cos_floor", Range::closed(0.1, 1.0));
+  r.finish();
+  return s;
+}
+
+void read_gains(JsonReader r, std::span<const GainInfo> table, double* out) {
+  for (std::size_t i = 0; i < table.size(); ++i) out[i] = r.number(table[i].name, range_of(table[i]));
+  r.finish();
+}
+
+// Rules between gains, each naming the field it puts the blame on.
+void check_channel(JsonReader& channels, const std::string& name, ControllerType type, const ChannelGains<double>& g,
+                   double dt, double c_nominal) {
+  auto fail = [&](const char* key, const std::string& message) {
+    channels.fail_at(channels.pointer(name) + "/" + key, message);
+  };
+  if (type == ControllerType::nntsmc) {
+    using namespace nntsmc_gain;
+    if (g(Gamma) * dt >= 2.0)
+      fail("Gamma", "value " + number_text(g(Gamma)) + " gives Gamma * dt = " + number_text(g(Gamma) * dt) +
+                        ": must be < 2, or the update of eq. (23) is unstable at this control rate");
+    if (g(c_max) <= g(c_min)) fail("c_max", "value " + number_text(g(c_max)) + " must be greater than c_min");
+    if (c_nominal < g(c_min) || c_nominal > g(c_max))
+      fail("c_min", "the nominal c* = " + number_text(c_nominal) + " (mass or inertia) must lie in [c_min, c_max]");
+    if (g(L_max) < g(L_min)) fail("L_max", "value " + number_text(g(L_max)) + " must be >= L_min");
+  }
+  if (type == ControllerType::annc && g(annc_gain::Gamma) * dt >= 2.0)
+    fail("Gamma", "value " + number_text(g(annc_gain::Gamma)) + " gives Gamma * dt >= 2: unstable at this rate");
+}
+
+NominalVehicle read_nominal(JsonReader r) {
+  NominalVehicle v;
+  v.airframe = r.string("airframe");
+  v.mass_kg = r.number("mass_kg", Range::positive(1000.0));
+  const auto I = r.numbers("inertia_kgm2", 3, Range::positive(100.0));
+  v.inertia_kgm2 = Eigen::Vector3d(I[0], I[1], I[2]);
+  v.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
+  JsonReader rotors = r.object("rotors");
+  v.rotors.layout = rotors.choice("layout", {"plus", "x"}) == 0 ? RotorLayout::plus : RotorLayout::x;
+  v.rotors.arm_m = rotors.number("arm_m", Range::positive(10.0));
+  const auto spins = rotors.strings("spin");
+  if (spins.size() != 4) rotors.fail("spin", "must list the spin of the four rotors");
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (spins[i] != "cw" && spins[i] != "ccw")
+      rotors.fail_at(rotors.pointer("spin") + "/" + std::to_string(i), "value \"" + spins[i] + "\" must be \"cw\" or \"ccw\"");
+    v.rotors.spin[i] = spins[i] == "cw" ? RotorSpin::cw : RotorSpin::ccw;
+  }
+  v.thrust_coefficient = rotors.number("thrust_coefficient_N_per_radps2", Range::positive(10.0));
+  v.torque_coefficient = rotors.number("torque_coefficient_Nm_per_radps2", Range::positive(10.0));
+  v.rotor_speed_min_radps = rotors.number("speed_min_radps", Range::non_negative(1e5));
+  v.rotor_speed_max_radps = rotors.number("speed_max_radps", Range::positive(1e5));
+  if (v.rotor_speed_max_radps <= v.rotor_speed_min_radps)
+    rotors.fail("speed_max_radps", "must be greater than speed_min_radps");
+  rotors.finish();
+  const double det = v.rotors.allocation(v.thrust_coefficient, v.torque_coefficient).determinant();
+  if (!(std::abs(det) > 0.0)) rotors.fail("spin", "the rotor allocation is singular: opposite rotors must spin alike");
+  r.finish();
+  return v;
+}
+
+}  // namespace
+
+GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
+  JsonReader r(json, file);
+  GainSet set;
+  if (r.string("format") != "quadtune.gainset") r.fail("format", "must be \"quadtune.gainset\"");
+  r.integer("version", kGainSetFormatVersion, kGainSetFormatVersion);
+  set.type = static_cast<ControllerType>(r.choice("controller", kTypes));
+  set.mode = static_cast<FlightMode>(r.choice("mode", kModes));
+  set.control_rate_hz = r.number("control_rate_hz", Range::closed(10.0, 1e5));
+  set.structure = read_structure(r.object("structure"), set.type);
+  set.nominal = read_nominal(r.object("nominal_vehicle"));
+
+  const auto table = channel_gain_table(set.type);
+  JsonReader channels = r.object("channels");
+  const auto names = inner_channel_names();
+  const Eigen::Vector4d c = set.nominal.nominal_c();
+  for (std::size_t i = 0; i < 4; ++i) {
+    ChannelGains<double>& g = set.gains.channel[i];
+    g.setZero();
+    read_gains(channels.object(names[i]), table, g.data());
+    check_channel(channels, names[i], set.type, g, 1.0 / set.control_rate_hz, c(static_cast<int>(i)));
+  }
+  channels.finish();
+  set.gains.outer.setZero();
+  if (set.mode == FlightMode::position) {
+    read_gains(r.object("outer_loop"), outer_loop_gain_table(), set.gains.outer.data());
+  } else if (r.has("outer_loop")) {
+    r.fail("outer_loop", "only position-mode gain sets have an outer loop (mode is \"attitude\")");
+  }
+
+  JsonReader p = r.object("provenance");
+  set.provenance.tool = p.string("tool");
+  set.provenance.problem = p.string("problem");
+  set.provenance.problem_sha256 = p.string("problem_sha256");
+  set.provenance.note = p.string("note");
+  p.finish();
+  r.finish();
+  return set;
+}
+
+GainSet load_gain_set(const std::string& path) { return read_gain_set(JsonReader::parse_file(path), path); }
+
+nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
+  using nlohmann::ordered_json;
+  ordered_json j;
+  j["format"] = "quadtune.gainset";
+  j["version"] = kGainSetFormatVersion;
+  j["controller"] = kTypes[static_cast<std::size_t>(set.type)];
+  j["mode"] = kModes[static_cast<std::size_t>(set.mode)];
+  j["control_rate_hz"] = set.control_rate_hz;
+  const ControllerStructure& s = set.structure;
+  ordered_json st;
+  if (uses(set.type, "surface")) st["surface"] = kSurfaces[static_cast<std::size_t>(s.surface)];
+  if (uses(set.type, "switching")) st["switching"] = kSwitching[static_cast<std::size_t>(s.switching)];
+  if (uses(set.type, "adaptation")) st["adaptation"] = kAdaptation[static_cast<std::size_t>(s.adaptation)];
+  if (uses(set.type, "leakage_target")) st["leakage_target"] = kLeakageTarget[static_cast<std::size_t>(s.leakage_target)];
+  if (uses(set.type, "rbf_grid")) st["rbf_grid"] = {s.rbf_grid_x, s.rbf_grid_v};
+  if (uses(set.type, "constant_neuron")) st["constant_neuron"] = s.constant_neuron;
+  if (uses(set.type, "power_smoothing")) st["power_smoothing"] = s.power_smoothing;
+  st["tilt_cos_floor"] = s.tilt_cos_floor;
+  j["structure"] = st;
+
+  const auto table = channel_gain_table(set.type);
+  const auto names = inner_channel_names();
+  ordered_json channels;
+  for (std::size_t i = 0; i < 4; ++i) {
+    ordered_json c;
+    for (std::size_t k = 0; k < table.size(); ++k) c[table[k].name] = set.gains.channel[i](static_cast<int>(k));
+    channels[names[i]] = c;
+  }
+  j["channels"] = channels;
+  if (set.mode == FlightMode::position) {
+    ordered_json o;
+    const auto outer = outer_loop_gain_table();
+    for (std::size_t k = 0; k < outer.size(); ++k) o[outer[k].name] = set.gains.outer(static_cast<int>(k));
+    j["outer_loop"] = o;
+  }
+  const NominalVehicle& v = set.nominal;
+  ordered_json rotors;
+  rotors["layout"] = to_string(v.rotors.layout);
+  rotors["arm_m"] = v.rotors.arm_m;
+  rotors["spin"] = ordered_json::array();
+  for (RotorSpin sp : v.rotors.spin) rotors["spin"].push_back(to_string(sp));
+  rotors["thrust_coefficient_N_per_radps2"] = v.thrust_coefficient;
+  rotors["torque_coefficient_Nm_per_radps2"] = v.torque_coefficient;
+  rotors["speed_min_radps"] = v.rotor_speed_min_radps;
+  rotors["speed_max_radps"] = v.rotor_speed_max_radps;
+  j["nominal_vehicle"] = {{"airframe", v.airframe},
+                          {"mass_kg", v.mass_kg},
+                          {"inertia_kgm2", {v.inertia_kgm2(0), v.inertia_kgm2(1), v.inertia_kgm2(2)}},
+                          {"gravity_mps2", v.gravity_mps2},
+                          {"rotors", rotors}};
+  j["provenance"] = {{"tool", set.provenance.tool},
+                     {"problem", set.provenance.problem},
+                     {"problem_sha256", set.provenance.problem_sha256},
+                     {"note", set.provenance.note}};
+  return j;
+}
+
+std::string gain_set_to_string(const GainSet& set) { return gain_set_to_json(set).dump(2) + "\n"; }
+
+}  // namespace quadtune

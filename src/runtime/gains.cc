@@ -1,0 +1,94 @@
+#include "quadtune/runtime/gains.hpp"
+
+namespace quadtune {
+namespace {
+
+
+// name, unit, min, max, min inclusive, max inclusive, log scale, description
+constexpr GainInfo kNntsmcGains[] = {
+    {"beta", "channel units", 0.0, 1e4, false, true, true, "terminal surface gain beta (eq. 32)"},
+    {"exponent", "1", 0.5, 1.0, false, false, false, "exponent a = h/n, h < n < 2h odd (eq. 32)"},
+    {"Gamma", "1/s", 0.0, 1e6, false, true, true, "estimator adaptation rate Gamma (eq. 23); Gamma dt < 2"},
+    {"sigma", "1", 0.0, 1e3, true, true, true, "estimator leakage sigma (eq. 23)"},
+    {"rho", "u / (channel unit s)", 0.0, 1e4, true, true, true, "switching-gain adaptation rate rho (eq. 43)"},
+    {"lambda", "s", 0.0, 10.0, false, true, true, "low-pass filter time constant lambda (eqs. 15-17)"},
+    {"boundary_layer", "channel units", 0.0, 100.0, false, true, true, "boundary layer eps of sat / tanh"},
+    {"L0", "u", 0.0, 1e5, true, true, false, "initial switching gain, and the leakage law's rest value"},
+    {"kappa", "1", 0.0, 1e4, true, true, false, "leakage of the switching gain (leakage law)"},
+    {"Delta", "1", 0.0, 1e6, false, true, true, "normalisation m_n = Delta + Phi^T Phi (eq. 23)"},
+    {"dead_zone", "channel units", 0.0, 100.0, true, true, false, "dead zone of |k| in the leakage law"},
+    {"L_min", "u", 0.0, 1e5, true, true, false, "lower projection bound of L_hat"},
+    {"L_max", "u", 0.0, 1e5, false, true, false, "upper projection bound of L_hat"},
+    {"c_min", "u / (channel unit/s^2)", 0.0, 1e4, false, true, false, "lower projection bound of c_hat (> 0)"},
+    {"c_max", "u / (channel unit/s^2)", 0.0, 1e4, false, true, false, "upper projection bound of c_hat"},
+    {"w_max", "u", 0.0, 1e6, false, true, false, "bound of the RBF weight norm ||w_hat||"},
+    {"error_floor", "channel units", 0.0, 1.0, false, true, true, "floor of |e| in the tsm term |e|^(a-1)"},
+    {"rbf_width", "1", 0.0, 10.0, false, true, true, "Gaussian width b over the scaled inputs"},
+    {"rbf_scale_x", "channel units", 0.0, 1e3, false, true, true, "input scale of the channel's value"},
+    {"rbf_scale_v", "channel units/s", 0.0, 1e3, false, true, true, "input scale of the channel's rate"},
+};
+static_assert(std::size(kNntsmcGains) == nntsmc_gain::count);
+
+constexpr GainInfo kSmcGains[] = {
+    {"c", "1/s", 0.0, 1e4, false, true, true, "sliding surface slope, s = e_dot + c e"},
+    {"K", "u", 0.0, 1e5, true, true, true, "switching gain"},
+    {"boundary_layer", "channel units/s", 0.0, 100.0, false, true, true, "boundary layer eps of sat / tanh"},
+};
+static_assert(std::size(kSmcGains) == smc_gain::count);
+
+constexpr GainInfo kAnncGains[] = {
+    {"c", "1/s", 0.0, 1e4, false, true, true, "sliding surface slope, s = e_dot + c e"},
+    {"K", "u s / channel unit", 0.0, 1e5, true, true, true, "linear feedback gain on s"},
+    {"Gamma", "1/s", 0.0, 1e6, false, true, true, "RBF weight adaptation rate"},
+    {"sigma", "1", 0.0, 1e3, true, true, true, "weight leakage (sigma modification)"},
+    {"w_max", "u", 0.0, 1e6, false, true, false, "bound of the RBF weight norm"},
+    {"rbf_width", "1", 0.0, 10.0, false, true, true, "Gaussian width over the scaled inputs"},
+    {"rbf_scale_x", "channel units", 0.0, 1e3, false, true, true, "input scale of the channel's value"},
+    {"rbf_scale_v", "channel units/s", 0.0, 1e3, false, true, true, "input scale of the channel's rate"},
+};
+static_assert(std::size(kAnncGains) == annc_gain::count);
+
+constexpr GainInfo kPidGains[] = {
+    {"kp", "1/s", 0.0, 1e3, false, true, true, "outer P: rate setpoint per unit of error"},
+    {"kp_rate", "1/s", 0.0, 1e4, true, true, true, "rate P (acceleration per unit of rate error)"},
+    {"ki_rate", "1/s^2", 0.0, 1e5, true, true, true, "rate I"},
+    {"kd_rate", "1", 0.0, 1e2, true, true, true, "rate D"},
+    {"integral_limit", "channel units", 0.0, 1e3, true, true, false, "clamp of the rate integral"},
+    {"derivative_filter_s", "s", 0.0, 1.0, false, true, true, "time constant of the D-term low-pass"},
+};
+static_assert(std::size(kPidGains) == pid_gain::count);
+
+constexpr GainInfo kOuterGains[] = {
+    {"kp", "1/s^2", 0.0, 1e3, false, true, true, "position error to desired acceleration"},
+    {"kd", "1/s", 0.0, 1e3, false, true, true, "velocity error to desired acceleration"},
+    {"tilt_max", "rad", 0.0, 1.2, false, true, false, "limit of the commanded roll and pitch"},
+    {"filter_omega", "rad/s", 0.0, 1e3, false, true, true, "natural frequency of the attitude command filter"},
+    {"filter_zeta", "1", 0.0, 5.0, false, true, false, "damping of the attitude command filter"},
+};
+static_assert(std::size(kOuterGains) == outer_gain::count);
+
+}  // namespace
+
+const char* to_string(ControllerType t) {
+  switch (t) {
+    case ControllerType::nntsmc: return "nntsmc";
+    case ControllerType::smc: return "smc";
+    case ControllerType::annc: return "annc";
+    case ControllerType::pid: return "pid";
+  }
+  return "?";
+}
+
+std::span<const GainInfo> channel_gain_table(ControllerType type) {
+  switch (type) {
+    case ControllerType::nntsmc: return kNntsmcGains;
+    case ControllerType::smc: return kSmcGains;
+    case ControllerType::annc: return kAnncGains;
+    case ControllerType::pid: return kPidGains;
+  }
+  return {};
+}
+
+std::span<const GainInfo> outer_loop_gain_table() { return kOuterGains; }
+
+}  // namespace quadtune

@@ -1,0 +1,23 @@
+#include "quadtune/sim/closed_loop.hpp"
+
+namespace quadtune {
+
+PlantState<double> initial_state(const ClosedLoopSetup& setup) {
+  const ReferenceSample<double> r = setup.reference->at(0.0);
+  Eigen::Vector3d p0;
+  double yaw0;
+  if (setup.mode == FlightMode::position) {
+    p0 = r.value.head<3>();
+    yaw0 = r.value(3);
+  } else {
+    p0 = Eigen::Vector3d(0.0, 0.0, r.value(0));
+    yaw0 = r.value(3);
+  }
+  const PlantModel& m = *setup.true_plant;
+  const double hover = std::sqrt(m.mass_kg * m.gravity_mps2 / (m.thrust_coefficient * m.motor_efficiency.sum()));
+  PlantState<double> x = state_at_rest<double>(p0, Eigen::Vector4d::Constant(hover));
+  quaternion_WB(x) = quaternion_from_euler_zyx(0.0, 0.0, yaw0);
+  return x;
+}
+
+}  // namespace quadtune

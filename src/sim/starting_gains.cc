@@ -1,0 +1,130 @@
+#include "quadtune/sim/starting_gains.hpp"
+
+namespace quadtune {
+
+NominalVehicle nominal_vehicle(const Airframe& a) {
+  NominalVehicle v;
+  v.airframe = a.name;
+  v.mass_kg = a.mass_kg;
+  v.inertia_kgm2 = a.inertia_kgm2;
+  v.gravity_mps2 = a.gravity_mps2;
+  v.rotors = a.rotors;
+  v.thrust_coefficient = a.thrust_coefficient;
+  v.torque_coefficient = a.torque_coefficient;
+  v.rotor_speed_min_radps = a.rotor_speed_min_radps;
+  v.rotor_speed_max_radps = a.rotor_speed_max_radps;
+  return v;
+}
+
+namespace {
+
+// Per channel: z is slower than the angles. omega: the closed-loop bandwidth aimed at [rad/s];
+// beta: the surface gain; the rest follows from c* (m or I) and the design disturbance of
+// 0.5 (m/s^2 or rad/s^2), the paper's delta.
+struct Shape {
+  double omega, beta, scale_x, scale_v;
+};
+constexpr Shape kShape[4] = {{4.0, 3.0, 2.0, 2.0}, {10.0, 8.0, 0.5, 3.0}, {10.0, 8.0, 0.5, 3.0}, {6.0, 5.0, 1.0, 3.0}};
+
+ChannelGains<double> nntsmc_channel(double c, double g, int channel, double dt) {
+  using namespace nntsmc_gain;
+  const Shape& s = kShape[channel];
+  ChannelGains<double> k = ChannelGains<double>::Zero();
+  const double L = 2.0 * 0.5 * c;  // twice the design disturbance, in force / torque units
+  k(beta) = s.beta;
+  k(exponent) = 5.0 / 7.0;          // h/n with h = 5, n = 7
+  k(Gamma) = std::min(50.0, 0.5 / dt);
+  k(sigma) = 0.01;
+  k(rho) = 5.0 * c;
+  k(lambda) = 0.01;                 // the paper's filter constant
+  k(boundary_layer) = L / (c * s.omega * s.omega);  // L / (c eps) = omega^2 inside the layer
+  k(L0) = L;
+  k(kappa) = 2.0;
+  k(Delta) = 1.0;
+  k(dead_zone) = 0.2 * k(boundary_layer);
+  k(L_min) = 0.1 * L;
+  k(L_max) = 20.0 * L;
+  k(c_min) = 0.3 * c;
+  k(c_max) = 3.0 * c;
+  k(w_max) = channel == 0 ? 5.0 * c * g : 100.0 * c;
+  k(error_floor) = 1e-3;
+  k(rbf_width) = 0.5;
+  k(rbf_scale_x) = s.scale_x;
+  k(rbf_scale_v) = s.scale_v;
+  return k;
+}
+
+ChannelGains<double> smc_channel(double c, int channel) {
+  using namespace smc_gain;
+  const Shape& s = kShape[channel];
+  ChannelGains<double> k = ChannelGains<double>::Zero();
+  k(smc_gain::c) = s.omega;
+  k(K) = 2.0 * 0.5 * c;
+  k(boundary_layer) = k(K) / (c * s.omega);  // K / (c eps) = omega
+  return k;
+}
+
+ChannelGains<double> annc_channel(double c, double g, int channel, double dt) {
+  using namespace annc_gain;
+  const Shape& s = kShape[channel];
+  ChannelGains<double> k = ChannelGains<double>::Zero();
+  k(annc_gain::c) = s.omega;
+  k(K) = c * s.omega;
+  k(Gamma) = std::min(20.0 / c, 0.5 / dt);
+  k(sigma) = 0.01;
+  k(w_max) = channel == 0 ? 5.0 * c * g : 100.0 * c;
+  k(rbf_width) = 0.5;
+  k(rbf_scale_x) = s.scale_x;
+  k(rbf_scale_v) = s.scale_v;
+  return k;
+}
+
+ChannelGains<double> pid_channel(int channel) {
+  using namespace pid_gain;
+  const Shape& s = kShape[channel];
+  ChannelGains<double> k = ChannelGains<double>::Zero();
+  k(kp) = 0.5 * s.omega;
+  k(kp_rate) = 2.0 * s.omega;
+  k(ki_rate) = 0.5 * s.omega;
+  k(kd_rate) = 0.0;
+  k(integral_limit) = 1.0;
+  k(derivative_filter_s) = 0.01;
+  return k;
+}
+
+}  // namespace
+
+GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightMode mode, double control_rate_hz) {
+  GainSet set;
+  set.type = type;
+  set.mode = mode;
+  set.control_rate_hz = control_rate_hz;
+  set.nominal = nominal_vehicle(airframe);
+  set.structure = ControllerStructure{};
+  const Eigen::Vector4d c = set.nominal.nominal_c();
+  const double dt = 1.0 / control_rate_hz;
+  for (int i = 0; i < 4; ++i) {
+    ChannelGains<double>& k = set.gains.channel[static_cast<std::size_t>(i)];
+    switch (type) {
+      case ControllerType::nntsmc: k = nntsmc_channel(c(i), airframe.gravity_mps2, i, dt); break;
+      case ControllerType::smc: k = smc_channel(c(i), i); break;
+      case ControllerType::annc: k = annc_channel(c(i), airframe.gravity_mps2, i, dt); break;
+      case ControllerType::pid: k = pid_channel(i); break;
+    }
+  }
+  set.gains.outer.setZero();
+  if (mode == FlightMode::position) {
+    using namespace outer_gain;
+    set.gains.outer(kp) = 2.0;
+    set.gains.outer(kd) = 2.5;
+    set.gains.outer(tilt_max) = 0.5;
+    set.gains.outer(filter_omega) = 30.0;
+    set.gains.outer(filter_zeta) = 0.9;
+  }
+  set.provenance.tool = "quadtune";
+  set.provenance.problem = "hand-chosen";
+  set.provenance.note = "starting gains from the rule of thumb in src/sim/starting_gains.cc, scaled to " + airframe.name;
+  return set;
+}
+
+}  // namespace quadtune
