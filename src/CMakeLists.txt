@@ -17,6 +17,7 @@ set_target_properties(quadtune_runtime PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(quadtune_sim)
 add_library(quadtune::sim ALIAS quadtune_sim)
 target_link_libraries(quadtune_sim PUBLIC quadtune::runtime PRIVATE SUNDIALS::cvode)
+target_compile_definitions(quadtune_sim PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}")
 # plant and integrators
 target_sources(quadtune_sim PRIVATE
   plant/airframe.cc
@@ -26,12 +27,15 @@ target_sources(quadtune_sim PRIVATE
   sim/closed_loop.cc
   sim/flight_record.cc
   sim/starting_gains.cc
+  sim/simulation.cc
 )
 # file formats
 target_sources(quadtune_sim PRIVATE
   io/airframe_file.cc
   io/csv.cc
   io/output_files.cc
+  io/sha256.cc
+  io/problem_file.cc
 )
 # references and scenarios
 target_sources(quadtune_sim PRIVATE
@@ -46,6 +50,7 @@ target_sources(quadtune_sim PRIVATE report/figures.cc)
 add_executable(quadtune
   cli/main.cc
   cli/simulate_command.cc
+  cli/init_gains_command.cc
 )
 target_link_libraries(quadtune PRIVATE quadtune::sim CLI11::CLI11)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -23,3 +23,6 @@ quadtune_test(test_figures report/test_figures.cc)
 add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 quadtune_test(test_closed_loop runtime/test_closed_loop.cc)
+quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ceres::ceres)
+quadtune_test(test_smooth runtime/test_smooth.cc LIBS Ceres::ceres)
+quadtune_test(test_gain_set_file io/test_gain_set_file.cc)

@@ -9,5 +9,6 @@ namespace quadtune::cli {
 using Action = std::function<int()>;
 
 void add_simulate_command(CLI::App& app, Action& run);
+void add_init_gains_command(CLI::App& app, Action& run);
 
 }  // namespace quadtune::cli

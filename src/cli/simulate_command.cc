@@ -1,5 +1,6 @@
-// quadtune simulate: fly an airframe and write the trace.
-// Open-loop replay: --rotor-commands FILE flies a CSV of commanded rotor speeds.
+// quadtune simulate: one flight, written as a trace (CSV), metrics or a summary (JSON) and figures.
+//   closed loop:  --problem FILE [--gains FILE] [--seed N | --nominal]
+//   open loop:    --airframe FILE --rotor-commands FILE  (replay of commanded rotor speeds)
 #include <chrono>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -7,25 +8,37 @@
 #include "cli/commands.hpp"
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/csv.hpp"
+#include "quadtune/io/gain_set_file.hpp"
 #include "quadtune/io/output_files.hpp"
+#include "quadtune/io/problem_file.hpp"
 #include "quadtune/io/strict_json.hpp"
+#include "quadtune/report/figures.hpp"
 #include "quadtune/sim/open_loop.hpp"
+#include "quadtune/sim/simulation.hpp"
 
 namespace quadtune::cli {
 namespace {
 
 struct SimulateOptions {
+  std::string problem_file;
+  std::string gains_file;
+  long seed = -1;
+  bool nominal = false;
   std::string airframe_file;
   std::string rotor_commands_file;
-  std::string out_dir = "results/simulate";
+  std::string out_dir;
   double control_rate_hz = 1000.0;
-  double duration_s = 0.0;  // 0: the command schedule's last time
+  double duration_s = 0.0;
   std::string integrator = "rk4";
   int substeps = 1;
   double rtol = IntegratorOptions{}.cvode_rtol;
   double atol = IntegratorOptions{}.cvode_atol;
   std::vector<double> initial_position_m{0.0, 0.0, 0.0};
+  bool figures = true;
   bool quiet = false;
+  // Which options the user gave (they override the problem's values).
+  bool has_rate = false, has_duration = false, has_integrator = false, has_substeps = false, has_rtol = false,
+       has_atol = false;
 };
 
 nlohmann::json state_json(const PlantState<double>& x) {
@@ -40,15 +53,78 @@ nlohmann::json state_json(const PlantState<double>& x) {
           {"rates_B_radps", vec(rates_B(x))},    {"rotor_speeds_radps", vec(rotor_speeds(x))}};
 }
 
-int run_simulate(const SimulateOptions& o) {
-  // Everything is read and checked before anything is written.
-  if (o.rotor_commands_file.empty())
-    throw InputError("--rotor-commands: required (closed-loop flights come with the controller)");
+void apply_integrator_overrides(const SimulateOptions& o, IntegratorOptions& integrator) {
+  if (o.has_integrator) integrator.method = o.integrator == "cvode" ? IntegratorMethod::cvode : IntegratorMethod::rk4;
+  if (o.has_substeps) integrator.rk4_substeps = o.substeps;
+  if (o.has_rtol) integrator.cvode_rtol = o.rtol;
+  if (o.has_atol) integrator.cvode_atol = o.atol;
+}
+
+nlohmann::ordered_json integrator_json(const IntegratorOptions& o, const IntegratorStats& s) {
+  return {{"method", to_string(o.method)},     {"rk4_substeps", o.rk4_substeps}, {"cvode_rtol", o.cvode_rtol},
+          {"cvode_atol", o.cvode_atol},        {"steps", s.steps},               {"rhs_evaluations", s.rhs_evaluations}};
+}
+
+int run_closed_loop(const SimulateOptions& o) {
+  Problem problem = load_problem(o.problem_file);
+  const GainSet gains = o.gains_file.empty() ? problem.gain_set : load_gain_set(o.gains_file);
+  if (gains.mode != problem.mode)
+    throw InputError(o.gains_file + ": /mode: the gain set is for " + to_string(gains.mode) + " mode, the problem " +
+                     problem.file + " flies " + to_string(problem.mode) + " mode");
+  if (o.has_rate && o.control_rate_hz != gains.control_rate_hz)
+    throw InputError("--rate: the gain set was made for " + describe_value(gains.control_rate_hz) +
+                     " Hz; a controller flies at the rate it was tuned for");
+  problem.timing.control_rate_hz = gains.control_rate_hz;
+  if (o.has_duration) problem.timing.duration_s = o.duration_s;
+  apply_integrator_overrides(o, problem.integrator);
+  ScenarioSpec spec = problem.scenario;
+  if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
+  const Scenario scenario = o.nominal ? Scenario::nominal() : Scenario::realise(spec);
+
+  const auto start = std::chrono::steady_clock::now();
+  const SimulationResult result = simulate_flight(problem, gains, scenario);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  nlohmann::ordered_json report;
+  report["problem"] = problem.name;
+  report["problem_file"] = problem.file;
+  report["problem_sha256"] = problem.sha256;
+  report["gain_set_file"] = o.gains_file.empty() ? problem.gain_set_file : o.gains_file;
+  report["controller"] = to_string(gains.type);
+  report["mode"] = to_string(gains.mode);
+  report["control_rate_hz"] = problem.timing.control_rate_hz;
+  report["scenario"] = nlohmann::ordered_json::parse(scenario.to_json().dump());
+  report["integrator"] = integrator_json(problem.integrator, result.integrator);
+  report["metrics"] = metrics_to_json(result.metrics);
+
+  const std::string out = o.out_dir.empty() ? "results/" + problem.name + "/simulate" : o.out_dir;
+  ensure_directory(out);
+  write_file_atomically(out + "/trace.csv", flight_trace_csv(result.record, gains.type));
+  write_file_atomically(out + "/metrics.json", report.dump(2) + "\n");
+  std::vector<std::string> written = {"trace.csv", "metrics.json"};
+  if (o.figures) {
+    const FigureSet figures =
+        write_flight_figures(out + "/trace.csv", out, problem.name + ", " + to_string(gains.type) + ", " + scenario.name());
+    written.push_back(std::to_string(figures.files.size()) + " figures");
+  }
+  if (!o.quiet) {
+    std::cerr << "quadtune simulate: " << problem.name << " with " << to_string(gains.type) << " under " << scenario.name()
+              << ": " << (result.metrics.crashed ? "CRASHED (" + result.metrics.crash_reason + ")" : "flown") << " in "
+              << wall_s * 1e3 << " ms; position RMS error " << result.metrics.position_rms_error_m << " m; wrote";
+    for (const auto& w : written) std::cerr << " " << w;
+    std::cerr << " to " << out << "\n";
+  }
+  return 0;
+}
+
+int run_replay(const SimulateOptions& o) {
+  if (o.airframe_file.empty() || o.rotor_commands_file.empty())
+    throw InputError("--problem FILE flies a closed loop; --airframe FILE --rotor-commands FILE replays commands: give one");
   const Airframe airframe = load_airframe(o.airframe_file);
   const RotorCommandSchedule commands = load_rotor_commands_csv(o.rotor_commands_file);
   FlightTiming timing;
   timing.control_rate_hz = o.control_rate_hz;
-  timing.duration_s = o.duration_s > 0.0 ? o.duration_s : commands.end_time_s();
+  timing.duration_s = o.has_duration ? o.duration_s : commands.end_time_s();
   if (timing.ticks() < 1)
     throw InputError("--duration: the flight must last at least one control period (" +
                      std::to_string(timing.period_s()) + " s)");
@@ -60,62 +136,69 @@ int run_simulate(const SimulateOptions& o) {
 
   const PlantModel model = PlantModel::from_airframe(airframe);
   const Eigen::Vector3d p0(o.initial_position_m[0], o.initial_position_m[1], o.initial_position_m[2]);
-  const PlantState<double> x0 =
-      state_at_rest<double>(p0, clipped_rotor_command<double>(model, commands.at(0.0)));
+  const PlantState<double> x0 = state_at_rest<double>(p0, clipped_rotor_command<double>(model, commands.at(0.0)));
   auto integrator = make_integrator(model, integrator_options);
 
   const auto start = std::chrono::steady_clock::now();
   const OpenLoopTrace trace = fly_open_loop(x0, commands, timing, *integrator);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  nlohmann::json summary = {
-      {"airframe", airframe.name},
-      {"airframe_file", o.airframe_file},
-      {"rotor_commands_file", o.rotor_commands_file},
-      {"control_rate_hz", timing.control_rate_hz},
-      {"duration_s", timing.duration_s},
-      {"ticks", timing.ticks()},
-      {"integrator",
-       {{"method", o.integrator},
-        {"rk4_substeps", o.substeps},
-        {"cvode_rtol", o.rtol},
-        {"cvode_atol", o.atol},
-        {"steps", integrator->stats().steps},
-        {"rhs_evaluations", integrator->stats().rhs_evaluations}}},
-      {"final_state", state_json(trace.state.back())}};
+  nlohmann::ordered_json summary;
+  summary["airframe"] = airframe.name;
+  summary["airframe_file"] = o.airframe_file;
+  summary["rotor_commands_file"] = o.rotor_commands_file;
+  summary["control_rate_hz"] = timing.control_rate_hz;
+  summary["duration_s"] = timing.duration_s;
+  summary["ticks"] = timing.ticks();
+  summary["integrator"] = integrator_json(integrator_options, integrator->stats());
+  summary["final_state"] = nlohmann::ordered_json::parse(state_json(trace.state.back()).dump());
 
-  ensure_directory(o.out_dir);
-  write_file_atomically(o.out_dir + "/trace.csv", open_loop_trace_csv(trace));
-  write_file_atomically(o.out_dir + "/flight.json", summary.dump(2) + "\n");
+  const std::string out = o.out_dir.empty() ? "results/simulate" : o.out_dir;
+  ensure_directory(out);
+  write_file_atomically(out + "/trace.csv", open_loop_trace_csv(trace));
+  write_file_atomically(out + "/flight.json", summary.dump(2) + "\n");
   if (!o.quiet)
-    std::cerr << "quadtune simulate: " << timing.ticks() << " ticks of " << airframe.name << " with " << o.integrator
-              << " in " << wall_s * 1e3 << " ms; wrote " << o.out_dir << "/trace.csv and flight.json\n";
+    std::cerr << "quadtune simulate: replayed " << timing.ticks() << " ticks of " << airframe.name << " with "
+              << to_string(integrator_options.method) << " in " << wall_s * 1e3 << " ms; wrote " << out
+              << "/trace.csv and flight.json\n";
   return 0;
 }
 
 }  // namespace
 
 void add_simulate_command(CLI::App& app, Action& run) {
-  auto options = std::make_shared<SimulateOptions>();
-  CLI::App* cmd = app.add_subcommand("simulate", "Fly an airframe and write its state trace (CSV) and a summary (JSON)");
-  cmd->add_option("--airframe", options->airframe_file, "Airframe file (problems/airframes/*.json)")->required();
-  cmd->add_option("--rotor-commands", options->rotor_commands_file,
+  auto o = std::make_shared<SimulateOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "simulate", "Fly a problem in closed loop (trace CSV, metrics JSON, figures), or replay rotor commands open loop");
+  cmd->add_option("--problem", o->problem_file, "Problem file (problems/*.json): closed-loop flight");
+  cmd->add_option("--gains", o->gains_file, "Gain set to fly instead of the problem's starting gain set");
+  cmd->add_option("--seed", o->seed, "Scenario seed instead of the problem's")->check(CLI::Range(0L, 1L << 53));
+  cmd->add_flag("--nominal", o->nominal, "Fly the nominal plant: no parameter errors, no disturbances");
+  cmd->add_option("--airframe", o->airframe_file, "Open-loop replay: airframe file (problems/airframes/*.json)");
+  cmd->add_option("--rotor-commands", o->rotor_commands_file,
                   "Open-loop replay: CSV time_s,omega1_radps..omega4_radps, each row held until the next");
-  cmd->add_option("--out", options->out_dir, "Output directory")->capture_default_str();
-  cmd->add_option("--rate", options->control_rate_hz, "Control (zero-order-hold) rate in Hz")
-      ->capture_default_str()->check(CLI::Range(1.0, 1e6));
-  cmd->add_option("--duration", options->duration_s, "Flight duration in s (default: the last command row's time)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--integrator", options->integrator, "rk4 (fixed step) or cvode (adaptive)")
-      ->capture_default_str()->check(CLI::IsMember({"rk4", "cvode"}));
-  cmd->add_option("--substeps", options->substeps, "RK4 steps per control period")
-      ->capture_default_str()->check(CLI::Range(1, 100000));
-  cmd->add_option("--rtol", options->rtol, "CVODE relative tolerance")->capture_default_str()->check(CLI::Range(1e-14, 1e-1));
-  cmd->add_option("--atol", options->atol, "CVODE absolute tolerance")->capture_default_str()->check(CLI::Range(1e-16, 1.0));
-  cmd->add_option("--position", options->initial_position_m, "Initial position x y z in m (world, z up)")
-      ->expected(3)->capture_default_str();
-  cmd->add_flag("--quiet", options->quiet, "Print nothing on success");
-  cmd->callback([&run, options] { run = [options] { return run_simulate(*options); }; });
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/simulate, or results/simulate)");
+  auto* rate = cmd->add_option("--rate", o->control_rate_hz, "Replay: control (zero-order-hold) rate in Hz [1000]")
+                   ->check(CLI::Range(1.0, 1e6));
+  auto* duration = cmd->add_option("--duration", o->duration_s, "Flight duration in s (default: the problem's, or the last command row's time)")
+                       ->check(CLI::PositiveNumber);
+  auto* integrator = cmd->add_option("--integrator", o->integrator, "rk4 (fixed step) or cvode (adaptive)")
+                         ->check(CLI::IsMember({"rk4", "cvode"}));
+  auto* substeps = cmd->add_option("--substeps", o->substeps, "RK4 steps per control period")->check(CLI::Range(1, 100000));
+  auto* rtol = cmd->add_option("--rtol", o->rtol, "CVODE relative tolerance")->check(CLI::Range(1e-14, 1e-1));
+  auto* atol = cmd->add_option("--atol", o->atol, "CVODE absolute tolerance")->check(CLI::Range(1e-16, 1.0));
+  cmd->add_option("--position", o->initial_position_m, "Replay: initial position x y z in m (world, z up)")->expected(3);
+  cmd->add_flag("!--no-figures", o->figures, "Do not draw the figures");
+  cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
+  cmd->callback([&run, o, rate, duration, integrator, substeps, rtol, atol] {
+    o->has_rate = rate->count() > 0;
+    o->has_duration = duration->count() > 0;
+    o->has_integrator = integrator->count() > 0;
+    o->has_substeps = substeps->count() > 0;
+    o->has_rtol = rtol->count() > 0;
+    o->has_atol = atol->count() > 0;
+    run = [o] { return o->problem_file.empty() ? run_replay(*o) : run_closed_loop(*o); };
+  });
 }
 
 }  // namespace quadtune::cli

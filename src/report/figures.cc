@@ -3,71 +3,25 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "quadtune/io/csv.hpp"
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/strict_json.hpp"
 
 namespace quadtune {
 namespace {
-
-// ---------------------------------------------------------------------------------------------
-// The trace's header: which columns exist.
-
-struct TraceHeader {
-  std::string path;
-  std::set<std::string> columns;
-  bool has(const std::string& column) const { return columns.count(column) > 0; }
-};
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
-TraceHeader read_trace_header(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the trace file");
-  TraceHeader header{path, {}};
-  std::string line;
-  bool header_seen = false;
-  bool data_seen = false;
-  while (std::getline(in, line)) {
-    const std::string text = trim(line);
-    if (text.empty() || text[0] == '#') continue;
-    if (header_seen) {
-      data_seen = true;
-      break;
-    }
-    std::stringstream cells(text);
-    std::string cell;
-    while (std::getline(cells, cell, ',')) {
-      const std::string name = trim(cell);
-      if (name.empty()) throw InputError(path + ": the header has an empty column name");
-      if (!header.columns.insert(name).second) throw InputError(path + ": the header repeats the column " + name);
-    }
-    header_seen = true;
-  }
-  if (!header_seen) throw InputError(path + ": no header line (the file is empty)");
-  if (!data_seen) throw InputError(path + ": no data rows after the header");
-  return header;
-}
-
-void require_columns(const TraceHeader& header, const std::vector<std::string>& required, const std::string& why) {
-  std::string missing;
-  for (const auto& c : required) {
-    if (!header.has(c)) missing += (missing.empty() ? "" : ", ") + c;
-  }
-  if (!missing.empty()) throw InputError(header.path + ": " + why + ": missing column(s) " + missing);
-}
 
 // ---------------------------------------------------------------------------------------------
 // Channels and their columns.
@@ -99,6 +53,11 @@ const std::array<AdaptiveParameter, 3> kAdaptiveParameters = {{
     {"L_hat_", "L̂", "adaptive switching gain"},
 }};
 
+const std::array<const char*, 4> kInputColumns = {"u_z_N", "u_roll_Nm", "u_pitch_Nm", "u_yaw_Nm"};
+const std::array<const char*, 4> kInputLabels = {"thrust u_z (N)", "roll torque u_φ (N m)", "pitch torque u_θ (N m)",
+                                                 "yaw torque u_ψ (N m)"};
+std::string rotor_column(const char* stem, int i) { return stem + std::to_string(i + 1) + "_radps"; }
+
 const char* const kMeasuredColour = "#1f77b4";
 const char* const kReferenceColour = "#d62728";
 const char* const kErrorColour = "#2ca02c";
@@ -107,27 +66,244 @@ const std::array<const char*, 4> kRotorColours = {"#1f77b4", "#ff7f0e", "#2ca02c
 const std::array<const char*, 4> kChannelColours = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd"};
 
 // ---------------------------------------------------------------------------------------------
+// Reading the trace.
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  const auto e = s.find_last_not_of(" \t\r");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+std::vector<std::string> split_cells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream in(line);
+  std::string cell;
+  while (std::getline(in, cell, ',')) cells.push_back(trim(cell));
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+bool is_data_line(const std::string& text) { return !text.empty() && text[0] != '#'; }
+
+struct TraceHeader {
+  std::string path;
+  std::vector<std::string> names;  // in file order
+  std::map<std::string, std::size_t> index;
+  std::size_t rows = 0;
+  bool has(const std::string& column) const { return index.count(column) > 0; }
+};
+
+// The header, and the number of data rows. Lines starting with '#' are comments.
+TraceHeader read_trace_header(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the trace file");
+  TraceHeader h;
+  h.path = path;
+  std::string line;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    const std::string text = trim(line);
+    if (!is_data_line(text)) continue;
+    if (header_seen) {
+      ++h.rows;
+      continue;
+    }
+    for (const std::string& name : split_cells(text)) {
+      if (name.empty()) throw InputError(path + ": the header has an empty column name");
+      if (!h.index.emplace(name, h.names.size()).second) {
+        throw InputError(path + ": the header repeats the column " + name);
+      }
+      h.names.push_back(name);
+    }
+    header_seen = true;
+  }
+  if (!header_seen) throw InputError(path + ": no header line (the file is empty)");
+  if (h.rows == 0) throw InputError(path + ": no data rows after the header");
+  return h;
+}
+
+void require_columns(const TraceHeader& h, const std::vector<std::string>& required, const std::string& why) {
+  std::string missing;
+  for (const auto& c : required) {
+    if (!h.has(c)) missing += (missing.empty() ? "" : ", ") + c;
+  }
+  if (!missing.empty()) throw InputError(h.path + ": " + why + ": missing column(s) " + missing);
+}
+
+// What gnuplot reads: the plotted columns only, at most kEnvelopeBuckets min/max pairs. A figure
+// panel is a few hundred pixels wide, so the envelope of each column over 1/2000 of the flight
+// draws exactly what every sample would (chattering included) at a fraction of gnuplot's time.
+constexpr std::size_t kEnvelopeBuckets = 2000;
+
+struct DrawData {
+  std::vector<std::string> columns;
+  std::map<std::string, std::pair<double, double>> range;  // finite min, max over the whole trace
+  std::string envelope_csv;                                 // time histories
+  std::string path_csv;                                     // every stride-th row, for x-y paths
+  std::size_t path_rows = 0;
+};
+
+std::string cell_text(double v) { return std::isfinite(v) ? format_number(v) : "nan"; }
+
+DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& columns,
+                        const std::vector<std::string>& path_columns) {
+  DrawData d;
+  d.columns = columns;
+  const std::size_t n_cols = columns.size();
+  std::vector<std::size_t> source(n_cols);
+  for (std::size_t j = 0; j < n_cols; ++j) source[j] = h.index.at(columns[j]);
+  std::vector<std::size_t> path_pick;  // positions within `columns`
+  for (const auto& c : path_columns) {
+    path_pick.push_back(static_cast<std::size_t>(std::find(columns.begin(), columns.end(), c) - columns.begin()));
+  }
+  const std::size_t stride = (h.rows + kEnvelopeBuckets - 1) / kEnvelopeBuckets;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& c : columns) d.range[c] = {kNaN, kNaN};
+
+  std::string envelope = csv_header(columns) + "\n";
+  std::string path = csv_header(path_columns) + "\n";
+  // The current bucket: each column's finite min and max and the rows where they occur.
+  std::vector<double> lo(n_cols), hi(n_cols);
+  std::vector<std::size_t> lo_at(n_cols), hi_at(n_cols);
+  std::size_t in_bucket = 0;
+  const auto reset_bucket = [&] {
+    std::fill(lo.begin(), lo.end(), kNaN);
+    std::fill(hi.begin(), hi.end(), kNaN);
+    in_bucket = 0;
+  };
+  // Two rows per bucket, each column's extremes in the order they occurred; time_s's are the
+  // bucket's first and last times, so the drawn line passes through both extremes.
+  const auto flush_bucket = [&] {
+    if (in_bucket == 0) return;
+    for (int pass = 0; pass < (in_bucket > 1 ? 2 : 1); ++pass) {
+      for (std::size_t j = 0; j < n_cols; ++j) {
+        const bool min_first = lo_at[j] <= hi_at[j];
+        const double v = (pass == 0) == min_first ? lo[j] : hi[j];
+        if (j > 0) envelope += ',';
+        envelope += cell_text(v);
+      }
+      envelope += "\n";
+    }
+    reset_bucket();
+  };
+  reset_bucket();
+
+  std::ifstream in(h.path);
+  if (!in) throw InputError(h.path + ": cannot open the trace file");
+  std::string line;
+  std::size_t line_number = 0, row = 0;
+  bool header_skipped = false;
+  std::vector<double> values(n_cols);
+  while (std::getline(in, line)) {
+    ++line_number;
+    const std::string text = trim(line);
+    if (!is_data_line(text)) continue;
+    if (!header_skipped) {
+      header_skipped = true;
+      continue;
+    }
+    const std::vector<std::string> cells = split_cells(text);
+    if (cells.size() != h.names.size()) {
+      throw InputError(h.path + ": line " + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
+                       " cells, the header has " + std::to_string(h.names.size()));
+    }
+    for (std::size_t j = 0; j < n_cols; ++j) {
+      const std::string& cell = cells[source[j]];
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || *end != '\0') {
+        throw InputError(h.path + ": line " + std::to_string(line_number) + ": column " + columns[j] + ": \"" +
+                         cell + "\" is not a number");
+      }
+      values[j] = v;
+      if (!std::isfinite(v)) continue;
+      auto& [mn, mx] = d.range[columns[j]];
+      if (!(v >= mn)) mn = v;  // NaN-safe: the first finite value sets both ends
+      if (!(v <= mx)) mx = v;
+      if (!(v >= lo[j])) lo[j] = v, lo_at[j] = row;
+      if (!(v <= hi[j])) hi[j] = v, hi_at[j] = row;
+    }
+    ++in_bucket;
+    if (in_bucket == stride) flush_bucket();
+    if (!path_columns.empty() && (row % stride == 0 || row + 1 == h.rows)) {
+      for (std::size_t k = 0; k < path_pick.size(); ++k) {
+        if (k > 0) path += ',';
+        path += cell_text(values[path_pick[k]]);
+      }
+      path += "\n";
+      ++d.path_rows;
+    }
+    ++row;
+  }
+  flush_bucket();
+  d.envelope_csv = std::move(envelope);
+  d.path_csv = std::move(path);
+  return d;
+}
+
+// Removes the files it holds when it goes out of scope.
+struct TemporaryFiles {
+  std::vector<std::string> paths;
+  ~TemporaryFiles() {
+    for (const auto& p : paths) std::remove(p.c_str());
+  }
+  std::string write(const std::string& path, const std::string& content) {
+    paths.push_back(path);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << content;
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + path);
+    return path;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
 // Script pieces.
 
 struct Curve {
   std::vector<std::string> columns;  // x, y (and z for splot): header names, or "(expr)" literals
   std::string style;                 // "with lines ..."
-  std::string title;                 // legend entry
+  std::string title;                 // legend entry (3D and top-view paths)
   std::string every;                 // optional "every ..." clause
   bool on_y2 = false;                // drawn against y2 (left out of the y tic step)
 };
 
-std::string plot_command(const std::string& verb, const std::string& data, const std::vector<Curve>& curves,
+bool is_expression(const std::string& column) { return column.front() == '('; }
+
+// A CSV that gnuplot reads. Scripts name its columns through variables <prefix><column> holding
+// the column numbers: as readable as gnuplot's `using "name"`, which looks the name up again on
+// every row and triples the drawing time.
+struct DataFile {
+  std::string path;
+  std::string prefix;
+  std::vector<std::string> columns;
+
+  std::string definitions() const {
+    std::string s = "set datafile columnheaders\n";
+    for (std::size_t j = 0; j < columns.size(); ++j) s += prefix + columns[j] + " = " + std::to_string(j + 1) + "\n";
+    return s;
+  }
+  std::string column(const std::string& name) const {
+    if (is_expression(name)) return name;
+    if (std::find(columns.begin(), columns.end(), name) == columns.end()) {
+      throw std::logic_error("figures: column " + name + " is not in " + path);
+    }
+    return prefix + name;
+  }
+};
+
+std::string plot_command(const std::string& verb, const DataFile& data, const std::vector<Curve>& curves,
                          bool with_titles) {
   std::string out = verb + " ";
   for (std::size_t i = 0; i < curves.size(); ++i) {
     const Curve& c = curves[i];
     if (i > 0) out += ", \\\n     ";
-    out += gnuplot_quote(data) + " ";
+    out += gnuplot_quote(data.path) + " ";
     if (!c.every.empty()) out += c.every + " ";
     out += "using ";
     for (std::size_t k = 0; k < c.columns.size(); ++k) {
-      out += (k > 0 ? ":" : "") + (c.columns[k].front() == '(' ? c.columns[k] : gnuplot_quote(c.columns[k]));
+      if (k > 0) out += ':';
+      out += data.column(c.columns[k]);
     }
     if (c.on_y2) out += " axes x1y2";
     out += " " + c.style + " " + (with_titles && !c.title.empty() ? "title " + gnuplot_quote(c.title) : "notitle");
@@ -143,18 +319,27 @@ std::string line_style(const char* colour, double width = 1.5, int dash = 1) {
   return s;
 }
 
-// Settings shared by every figure. nice_step(r): the smallest 1-2-5 tic step that puts at most
-// qt_tics tics over a span r (gnuplot's own choice crowds the small panels of a multiplot).
+// The smallest 1-2-5 tic step that puts at most max_tics intervals over `span` (gnuplot's own
+// choice crowds the small panels of a multiplot); "autofreq" when the span is empty.
+std::string ytics_setting(double span, int max_tics) {
+  if (!(span > 0.0) || !std::isfinite(span)) return "set ytics autofreq\n";
+  const double raw = span / max_tics;
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / decade;
+  const double step = (f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0) * decade;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", step);
+  return std::string("set ytics ") + buf + "\n";
+}
+
+// Settings shared by every figure.
 std::string common_settings() {
   return "set encoding utf8\n"
          "set datafile separator ','\n"
          "set grid xtics ytics lc rgb '#d9d9d9' lw 1 dt 1\n"
          "set border lc rgb '#404040'\n"
          "set key top right opaque box lc rgb '#bfbfbf' samplen 2.5 spacing 1.1 font ',9'\n"
-         "set tics font ',9'\n"
-         "qt_tics = 8\n"
-         "nice_step(r) = (qt_e = 10.0**floor(log10(r/qt_tics)), qt_f = r/qt_tics/qt_e, "
-         "(qt_f <= 1 ? 1 : qt_f <= 2 ? 2 : qt_f <= 5 ? 5 : 10) * qt_e)\n";
+         "set tics font ',9'\n";
 }
 
 // One panel of a multiplot; without curves it is an empty slot of the layout.
@@ -163,41 +348,63 @@ struct Panel {
   std::vector<Curve> curves;
   std::string settings;  // extra settings for this panel only
   std::string heading;   // a title over the panel
-  bool legend = false;   // this panel's curve titles form the figure's legend, under the figure title
 };
 
-std::string panel_script(const Panel& p, const std::string& data) {
+// An entry of a figure's legend: a gnuplot style whose key sample matches the curves it names.
+struct LegendEntry {
+  std::string style;
+  std::string title;
+};
+
+std::string panel_script(const Panel& p, const DrawData& d, const DataFile& data, int max_tics) {
   if (p.curves.empty()) return "set multiplot next\n";
   std::string s = "set ylabel " + gnuplot_quote(p.ylabel) + " offset 0.5,0\n";
   s += p.heading.empty() ? "unset title\n" : "set title " + gnuplot_quote(p.heading) + " font ',10' offset 0,-0.4\n";
-  s += p.legend ? "set key at screen 0.975, 0.948 right center horizontal maxrows 1 noopaque nobox samplen 3 width 1 font ',10'\n"
-                : "unset key\n";
+  s += "unset key\n";
   s += "unset xzeroaxis\nunset y2tics\nset y2range [*:*]\n";
-  // The y tic step from the span of the plotted columns.
-  s += "qt_lo = 1e308; qt_hi = -1e308\n";
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const Curve& c : p.curves) {
-    if (c.on_y2 || c.columns.size() < 2 || c.columns[1].front() == '(') continue;
-    s += "undefine QT_*\nstats " + gnuplot_quote(data) + " using " + gnuplot_quote(c.columns[1]) +
-         " nooutput prefix 'QT'\n"
-         "if (exists('QT_min')) { qt_lo = QT_min < qt_lo ? QT_min : qt_lo; qt_hi = QT_max > qt_hi ? QT_max : qt_hi }\n";
+    if (c.on_y2 || c.columns.size() < 2 || is_expression(c.columns[1])) continue;
+    const auto& [mn, mx] = d.range.at(c.columns[1]);
+    if (std::isfinite(mn)) lo = std::min(lo, mn), hi = std::max(hi, mx);
   }
-  s += "if (qt_hi > qt_lo) { set ytics nice_step(qt_hi - qt_lo) } else { set ytics autofreq }\n";
+  s += ytics_setting(hi - lo, max_tics);
   s += p.settings;
-  return s + plot_command("plot", data, p.curves, p.legend);
+  return s + plot_command("plot", data, p.curves, false);
+}
+
+// One legend for the whole multiplot, in a strip under its title: a key-only plot spanning the
+// panels' width (a panel's own key could only be as wide as the panel).
+std::string legend_strip(const std::vector<LegendEntry>& entries) {
+  if (entries.empty()) return "";
+  std::string s =
+      "unset title\nunset xlabel\nunset ylabel\nunset border\nunset tics\nunset grid\nunset xzeroaxis\n"
+      "set offsets 0, 0, 0, 0\nset xrange [0:1]\nset yrange [0:1]\n"
+      "set lmargin at screen 0.085\nset rmargin at screen 0.975\nset tmargin at screen 0.955\n"
+      "set bmargin at screen 0.925\n"
+      "set key inside center center horizontal maxrows 1 noopaque nobox samplen 3 width 1 font ',10'\n"
+      "plot ";
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    if (i > 0) s += ", ";
+    s += "NaN " + entries[i].style + " title " + gnuplot_quote(entries[i].title);
+  }
+  return s + "\n";
 }
 
 // A multiplot of time histories, the panels filling the layout row by row (or column by column).
-std::string time_multiplot(const std::string& title, const std::string& data, int rows, int cols,
-                           bool columns_first, const std::vector<Panel>& panels) {
-  std::string s = common_settings();
+std::string time_multiplot(const std::string& title, const DrawData& d, const DataFile& data, int rows,
+                           int cols, bool columns_first, const std::vector<Panel>& panels,
+                           const std::vector<LegendEntry>& legend = {}) {
+  std::string s = common_settings() + data.definitions();
   s += "set autoscale xfixmin\nset autoscale xfixmax\n";
   s += "set offsets 0, 0, graph 0.06, graph 0.06\n";
   s += "set xlabel 'time (s)' offset 0,0.4\n";
-  s += "qt_tics = " + std::to_string(rows <= 2 ? 7 : rows == 3 ? 5 : 4) + "\n";
   s += "set multiplot layout " + std::to_string(rows) + "," + std::to_string(cols) +
        (columns_first ? " columnsfirst" : " rowsfirst") + " title " + gnuplot_quote(title) +
        " font ',12' margins 0.085,0.975,0.065,0.905 spacing 0.085,0.085\n";
-  for (const Panel& p : panels) s += panel_script(p, data);
+  const int max_tics = rows <= 2 ? 7 : rows == 3 ? 5 : 4;
+  for (const Panel& p : panels) s += panel_script(p, d, data, max_tics);
+  s += legend_strip(legend);
   s += "unset multiplot\n";
   return s;
 }
@@ -205,151 +412,157 @@ std::string time_multiplot(const std::string& title, const std::string& data, in
 std::string axis_label(const Channel& c) { return c.label + " (" + c.unit + ")"; }
 
 // ---------------------------------------------------------------------------------------------
-// The figures.
+// The figures. Each takes the trace's header (which columns exist), the reduced data and the
+// path of the file gnuplot reads.
 
-std::vector<Channel> tracked_channels(bool position_mode) {
-  if (position_mode) return {kX, kY, kZ, kRoll, kPitch, kYaw};  // columns: position | attitude
-  return {kZ, kRoll, kPitch, kYaw};
-}
+struct Figures {
+  const TraceHeader& h;
+  const DrawData& d;
+  DataFile data;       // the envelope CSV
+  DataFile path_data;  // the path CSV (position mode)
+  bool position_mode;
+  std::string title;
 
-std::string tracking_script(const TraceHeader& h, bool position_mode, const std::string& title) {
-  std::vector<Panel> panels;
-  for (const Channel& c : tracked_channels(position_mode)) {
-    panels.push_back({axis_label(c),
-                      {{{"time_s", c.measured}, line_style(kMeasuredColour), "measured", ""},
-                       {{"time_s", "ref_" + c.name}, line_style(kReferenceColour, 1.5, 2), "reference", ""}},
-                      "",
-                      "",
-                      panels.empty()});
+  std::vector<Channel> tracked_channels() const {
+    if (position_mode) return {kX, kY, kZ, kRoll, kPitch, kYaw};  // columns: position | attitude
+    return {kZ, kRoll, kPitch, kYaw};
   }
-  return time_multiplot(title + ": tracking", h.path, position_mode ? 3 : 2, 2, position_mode, panels);
-}
+  int channel_rows() const { return position_mode ? 3 : 2; }
 
-std::string tracking_error_script(const TraceHeader& h, bool position_mode, const std::string& title) {
-  std::vector<Panel> panels;
-  for (const Channel& c : tracked_channels(position_mode)) {
-    panels.push_back({"error " + axis_label(c),
-                      {{{"time_s", "err_" + c.name}, line_style(kErrorColour), "", ""}},
-                      "set xzeroaxis lt -1 lw 1\n",
-                      "",
-                      false});
-  }
-  return time_multiplot(title + ": tracking error (measured − reference)", h.path, position_mode ? 3 : 2, 2,
-                        position_mode, panels);
-}
-
-std::string control_inputs_script(const TraceHeader& h, const std::string& title) {
-  const std::array<std::pair<const char*, const char*>, 4> inputs = {{
-      {"u_z_N", "thrust u_z (N)"},
-      {"u_roll_Nm", "roll torque u_φ (N m)"},
-      {"u_pitch_Nm", "pitch torque u_θ (N m)"},
-      {"u_yaw_Nm", "yaw torque u_ψ (N m)"},
-  }};
-  std::vector<Panel> panels;
-  for (const auto& [column, label] : inputs) {
-    panels.push_back({label, {{{"time_s", column}, line_style(kInputColour), "", ""}}, "", "", false});
-  }
-  Panel commands{"rotor command Ω_cmd (rad/s)", {}, "", "", true};
-  if (h.has("saturated")) {
-    // Ticks where the mixer clipped a rotor command, shaded over the panel's full height.
-    commands.curves.push_back({{"time_s", "(0)", "saturated"},
-                               "with filledcurves fs solid 0.35 noborder lc rgb '#f08080'",
-                               "saturated",
-                               "",
-                               true});
-    commands.settings = "set y2range [0:1]\n";
-  }
-  Panel speeds{"rotor speed Ω (rad/s)", {}, "", "", false};
-  bool have_speeds = true;
-  for (int i = 0; i < 4; ++i) {
-    const std::string n = std::to_string(i + 1);
-    commands.curves.push_back({{"time_s", "cmd" + n + "_radps"}, line_style(kRotorColours[i], 1.2), "rotor " + n, ""});
-    have_speeds = have_speeds && h.has("omega" + n + "_radps");
-    speeds.curves.push_back({{"time_s", "omega" + n + "_radps"}, line_style(kRotorColours[i], 1.2), "", ""});
-  }
-  panels.push_back(commands);
-  if (have_speeds) panels.push_back(speeds);
-  return time_multiplot(title + ": control inputs", h.path, 3, 2, false, panels);
-}
-
-bool has_adaptive_columns(const TraceHeader& h) {
-  for (const auto& p : kAdaptiveParameters) {
-    for (const auto& c : kInnerChannels) {
-      if (h.has(p.prefix + c.name)) return true;
+  std::string tracking() const {
+    std::vector<Panel> panels;
+    for (const Channel& c : tracked_channels()) {
+      panels.push_back({axis_label(c),
+                        {{{"time_s", c.measured}, line_style(kMeasuredColour), "measured", ""},
+                         {{"time_s", "ref_" + c.name}, line_style(kReferenceColour, 1.5, 2), "reference", ""}},
+                        "",
+                        ""});
     }
+    return time_multiplot(title + ": tracking", d, data, channel_rows(), 2, position_mode, panels,
+                          {{line_style(kMeasuredColour), "measured"}, {line_style(kReferenceColour, 1.5, 2), "reference"}});
   }
-  return false;
-}
 
-// Rows: the inner channels with any adaptive column; columns: the parameters any channel has. A
-// missing column leaves its slot empty.
-std::string adaptive_parameters_script(const TraceHeader& h, const std::string& title) {
-  std::vector<const AdaptiveParameter*> parameters;
-  for (const auto& p : kAdaptiveParameters) {
-    for (const auto& c : kInnerChannels) {
-      if (h.has(p.prefix + c.name)) {
-        parameters.push_back(&p);
-        break;
+  std::string tracking_error() const {
+    std::vector<Panel> panels;
+    for (const Channel& c : tracked_channels()) {
+      panels.push_back({"error " + axis_label(c),
+                        {{{"time_s", "err_" + c.name}, line_style(kErrorColour), "", ""}},
+                        "set xzeroaxis lt -1 lw 1\n",
+                        ""});
+    }
+    return time_multiplot(title + ": tracking error (measured − reference)", d, data, channel_rows(), 2,
+                          position_mode, panels);
+  }
+
+  std::string control_inputs() const {
+    std::vector<Panel> panels;
+    for (std::size_t k = 0; k < kInputColumns.size(); ++k) {
+      panels.push_back({kInputLabels[k], {{{"time_s", kInputColumns[k]}, line_style(kInputColour), "", ""}}, "", ""});
+    }
+    Panel commands{"rotor command Ω_cmd (rad/s)", {}, "", ""};
+    std::vector<LegendEntry> legend;
+    if (h.has("saturated")) {
+      // Ticks where the mixer clipped a rotor command, shaded over the panel's full height.
+      commands.curves.push_back({{"time_s", "(0)", "saturated"},
+                                 "with filledcurves fs solid 0.35 noborder lc rgb '#f08080'",
+                                 "saturated",
+                                 "",
+                                 true});
+      commands.settings = "set y2range [0:1]\n";
+      legend.push_back({"with boxes fs solid 0.35 noborder lc rgb '#f08080'", "saturated"});
+    }
+    Panel speeds{"rotor speed Ω (rad/s)", {}, "", ""};
+    for (int i = 0; i < 4; ++i) {
+      const std::string n = std::to_string(i + 1);
+      commands.curves.push_back({{"time_s", rotor_column("cmd", i)}, line_style(kRotorColours[i], 1.2), "rotor " + n, ""});
+      speeds.curves.push_back({{"time_s", rotor_column("omega", i)}, line_style(kRotorColours[i], 1.2), "", ""});
+      legend.push_back({line_style(kRotorColours[i], 1.5), "rotor " + n});
+    }
+    panels.push_back(commands);
+    if (has_rotor_speeds(h)) panels.push_back(speeds);
+    return time_multiplot(title + ": control inputs", d, data, 3, 2, false, panels, legend);
+  }
+
+  static bool has_rotor_speeds(const TraceHeader& h) {
+    for (int i = 0; i < 4; ++i) {
+      if (!h.has(rotor_column("omega", i))) return false;
+    }
+    return true;
+  }
+
+  // The parameters that at least one channel has.
+  static std::vector<const AdaptiveParameter*> adaptive_parameters_present(const TraceHeader& h) {
+    std::vector<const AdaptiveParameter*> present;
+    for (const auto& p : kAdaptiveParameters) {
+      for (const auto& c : kInnerChannels) {
+        if (h.has(p.prefix + c.name)) {
+          present.push_back(&p);
+          break;
+        }
       }
     }
+    return present;
   }
-  std::vector<Panel> panels;
-  int rows = 0;
-  for (std::size_t ci = 0; ci < kInnerChannels.size(); ++ci) {
-    const Channel& c = kInnerChannels[ci];
-    std::vector<Panel> row;
-    bool any = false;
-    for (const AdaptiveParameter* p : parameters) {
-      const std::string column = p->prefix + c.name;
-      Panel panel{p->symbol + " " + c.name, {}, "", rows == 0 ? p->symbol + ": " + p->meaning : "", false};
-      if (h.has(column)) {
-        any = true;
-        panel.curves.push_back({{"time_s", column}, line_style(kChannelColours[ci]), "", ""});
+
+  // Rows: the inner channels with any adaptive column; columns: the parameters present. A missing
+  // column leaves its slot empty.
+  std::string adaptive_parameters() const {
+    const auto parameters = adaptive_parameters_present(h);
+    std::vector<Panel> panels;
+    int rows = 0;
+    for (std::size_t ci = 0; ci < kInnerChannels.size(); ++ci) {
+      const Channel& c = kInnerChannels[ci];
+      std::vector<Panel> row;
+      bool any = false;
+      for (const AdaptiveParameter* p : parameters) {
+        const std::string column = p->prefix + c.name;
+        Panel panel{p->symbol + " " + c.name, {}, "", rows == 0 ? p->symbol + ": " + p->meaning : ""};
+        if (h.has(column)) {
+          any = true;
+          panel.curves.push_back({{"time_s", column}, line_style(kChannelColours[ci]), "", ""});
+        }
+        row.push_back(panel);
       }
-      row.push_back(panel);
+      if (!any) continue;
+      ++rows;
+      panels.insert(panels.end(), row.begin(), row.end());
     }
-    if (!any) continue;
-    ++rows;
-    panels.insert(panels.end(), row.begin(), row.end());
+    return time_multiplot(title + ": adaptive parameters", d, data, rows, static_cast<int>(parameters.size()), false,
+                          panels);
   }
-  return time_multiplot(title + ": adaptive parameters", h.path, rows, static_cast<int>(parameters.size()), false,
-                        panels);
-}
 
-// The start (filled) and end (open circle) of the measured path. qt_last: the last data row.
-std::vector<Curve> path_end_markers(const std::vector<std::string>& xyz) {
-  return {{xyz, "with points pt 7 ps 1.4 lc rgb '#000000'", "start", "every ::0::0"},
-          {xyz, "with points pt 6 ps 1.6 lw 2 lc rgb '#000000'", "end", "every ::qt_last::qt_last"}};
-}
+  // The start (filled) and end (open circle) of the measured path.
+  std::vector<Curve> path_end_markers(const std::vector<std::string>& xyz) const {
+    const std::string last = std::to_string(d.path_rows - 1);
+    return {{xyz, "with points pt 7 ps 1.4 lc rgb '#000000'", "start", "every ::0::0"},
+            {xyz, "with points pt 6 ps 1.6 lw 2 lc rgb '#000000'", "end", "every ::" + last + "::" + last}};
+  }
 
-std::string last_row(const std::string& data) {
-  return "stats " + gnuplot_quote(data) + " using 'time_s' nooutput prefix 'QT'\nqt_last = QT_records - 1\n";
-}
+  std::string path_3d() const {
+    std::string s = common_settings() + path_data.definitions();
+    s += "set title " + gnuplot_quote(title + ": 3D path") + " font ',12'\n";
+    s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset zlabel 'z (m)' rotate parallel\n";
+    s += "set view 58, 35, 1.15, 1\nset view equal xy\nset xyplane at 0\nset grid xtics ytics ztics\n";
+    // The ground track at z = 0 (world z up) shows the path's height above the ground.
+    std::vector<Curve> curves = {
+        {{"x_m", "y_m", "z_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
+        {{"ref_x", "ref_y", "ref_z"}, line_style(kReferenceColour, 1.5, 2), "reference", ""},
+        {{"x_m", "y_m", "(0)"}, "with lines lw 1 lc rgb '#a0a0a0'", "ground track", ""}};
+    for (auto& m : path_end_markers({"x_m", "y_m", "z_m"})) curves.push_back(m);
+    return s + plot_command("splot", path_data, curves, true);
+  }
 
-std::string path_3d_script(const TraceHeader& h, const std::string& title) {
-  std::string s = common_settings() + last_row(h.path);
-  s += "set title " + gnuplot_quote(title + ": 3D path") + " font ',12'\n";
-  s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset zlabel 'z (m)' rotate parallel\n";
-  s += "set view 58, 35, 1.15, 1\nset view equal xy\nset xyplane at 0\nset grid xtics ytics ztics\n";
-  // The ground track at z = 0 and the path's height above it: the world frame is z up.
-  std::vector<Curve> curves = {
-      {{"x_m", "y_m", "z_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
-      {{"ref_x", "ref_y", "ref_z"}, line_style(kReferenceColour, 1.5, 2), "reference", ""},
-      {{"x_m", "y_m", "(0)"}, "with lines lw 1 lc rgb '#a0a0a0'", "ground track", ""}};
-  for (auto& m : path_end_markers({"x_m", "y_m", "z_m"})) curves.push_back(m);
-  return s + plot_command("splot", h.path, curves, true);
-}
-
-std::string path_top_script(const TraceHeader& h, const std::string& title) {
-  std::string s = common_settings() + last_row(h.path);
-  s += "set title " + gnuplot_quote(title + ": path, top view") + " font ',12'\n";
-  s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\n";
-  s += "set size ratio -1\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
-  std::vector<Curve> curves = {{{"x_m", "y_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
-                               {{"ref_x", "ref_y"}, line_style(kReferenceColour, 1.5, 2), "reference", ""}};
-  for (auto& m : path_end_markers({"x_m", "y_m"})) curves.push_back(m);
-  return s + plot_command("plot", h.path, curves, true);
-}
+  std::string path_top() const {
+    std::string s = common_settings() + path_data.definitions();
+    s += "set title " + gnuplot_quote(title + ": path, top view") + " font ',12'\n";
+    s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\n";
+    s += "set size ratio -1\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+    std::vector<Curve> curves = {{{"x_m", "y_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
+                                 {{"ref_x", "ref_y"}, line_style(kReferenceColour, 1.5, 2), "reference", ""}};
+    for (auto& m : path_end_markers({"x_m", "y_m"})) curves.push_back(m);
+    return s + plot_command("plot", path_data, curves, true);
+  }
+};
 
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
@@ -438,33 +651,59 @@ void render_png(const std::string& png_path, const std::string& body, int width_
 FigureSet write_flight_figures(const std::string& trace_csv, const std::string& out_dir, const std::string& title) {
   const TraceHeader h = read_trace_header(trace_csv);
 
-  std::vector<std::string> required = {"time_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad",
-                                       "u_z_N", "u_roll_Nm", "u_pitch_Nm", "u_yaw_Nm"};
+  // The columns every closed-loop trace has, then the optional ones (position mode, saturation,
+  // rotor speeds, adaptive estimates) that are drawn when present.
+  std::vector<std::string> columns = {"time_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"};
   for (const auto& c : kInnerChannels) {
-    required.push_back("ref_" + c.name);
-    required.push_back("err_" + c.name);
+    columns.push_back("ref_" + c.name);
+    columns.push_back("err_" + c.name);
   }
-  for (int i = 1; i <= 4; ++i) required.push_back("cmd" + std::to_string(i) + "_radps");
-  require_columns(h, required, "a closed-loop trace needs these columns");
+  for (const char* u : kInputColumns) columns.emplace_back(u);
+  for (int i = 0; i < 4; ++i) columns.push_back(rotor_column("cmd", i));
+  require_columns(h, columns, "a closed-loop trace needs these columns");
   const std::vector<std::string> position_columns = {"ref_x", "ref_y", "err_x", "err_y"};
   bool position_mode = false;
   for (const auto& c : position_columns) position_mode = position_mode || h.has(c);
-  if (position_mode) require_columns(h, position_columns, "a position-mode trace needs all of ref_x, ref_y, err_x, err_y");
+  if (position_mode) {
+    require_columns(h, position_columns, "a position-mode trace needs all of ref_x, ref_y, err_x, err_y");
+    columns.insert(columns.end(), position_columns.begin(), position_columns.end());
+  }
+  if (h.has("saturated")) columns.emplace_back("saturated");
+  if (Figures::has_rotor_speeds(h)) {
+    for (int i = 0; i < 4; ++i) columns.push_back(rotor_column("omega", i));
+  }
+  for (const auto* p : Figures::adaptive_parameters_present(h)) {
+    for (const auto& c : kInnerChannels) {
+      if (h.has(p->prefix + c.name)) columns.push_back(p->prefix + c.name);
+    }
+  }
+  std::vector<std::string> path_columns;
+  if (position_mode) path_columns = {"time_s", "x_m", "y_m", "z_m", "ref_x", "ref_y", "ref_z"};
+  const DrawData d = read_draw_data(h, columns, path_columns);
 
   ensure_directory(out_dir);
+  const std::filesystem::path dir(out_dir);
+  const std::string suffix = ".tmp." + std::to_string(::getpid());
+  TemporaryFiles temporaries;
+  const DataFile data{temporaries.write((dir / ("figure_data.csv" + suffix)).string(), d.envelope_csv), "d_",
+                      columns};
+  const DataFile path_data{
+      position_mode ? temporaries.write((dir / ("figure_path.csv" + suffix)).string(), d.path_csv) : "", "p_",
+      path_columns};
+  const Figures figures{h, d, data, path_data, position_mode, title};
   FigureSet set;
   const auto draw = [&](const std::string& name, const std::string& body) {
-    const std::string path = (std::filesystem::path(out_dir) / name).string();
+    const std::string path = (dir / name).string();
     render_png(path, body);
     set.files.push_back(path);
   };
-  draw("tracking.png", tracking_script(h, position_mode, title));
-  draw("tracking_error.png", tracking_error_script(h, position_mode, title));
-  draw("control_inputs.png", control_inputs_script(h, title));
-  if (has_adaptive_columns(h)) draw("adaptive_parameters.png", adaptive_parameters_script(h, title));
+  draw("tracking.png", figures.tracking());
+  draw("tracking_error.png", figures.tracking_error());
+  draw("control_inputs.png", figures.control_inputs());
+  if (!Figures::adaptive_parameters_present(h).empty()) draw("adaptive_parameters.png", figures.adaptive_parameters());
   if (position_mode) {
-    draw("path_3d.png", path_3d_script(h, title));
-    draw("path_top.png", path_top_script(h, title));
+    draw("path_3d.png", figures.path_3d());
+    draw("path_top.png", figures.path_top());
   }
   return set;
 }

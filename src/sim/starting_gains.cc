@@ -121,7 +121,7 @@ GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightM
     set.gains.outer(filter_omega) = 30.0;
     set.gains.outer(filter_zeta) = 0.9;
   }
-  set.provenance.tool = "quadtune";
+  set.provenance.tool = "quadtune " QUADTUNE_VERSION;
   set.provenance.problem = "hand-chosen";
   set.provenance.note = "starting gains from the rule of thumb in src/sim/starting_gains.cc, scaled to " + airframe.name;
   return set;

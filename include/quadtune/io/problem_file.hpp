@@ -1,0 +1,41 @@
+#pragma once
+// Problem files (problems/*.json, `quadtune.problem` version 1): what to fly and how. Paths inside
+// (airframe, gain set, CSV references) are relative to the problem file's directory.
+// The format is documented in README.md ("Problem files") and schemas/problem.schema.json.
+#include <memory>
+#include <string>
+
+#include "quadtune/plant/airframe.hpp"
+#include "quadtune/runtime/gains.hpp"
+#include "quadtune/sim/closed_loop.hpp"
+#include "quadtune/sim/integrator.hpp"
+#include "quadtune/sim/reference.hpp"
+#include "quadtune/sim/scenario.hpp"
+
+namespace quadtune {
+
+inline constexpr int kProblemFormatVersion = 1;
+
+struct Problem {
+  std::string file;
+  std::string sha256;  // of the file's bytes: provenance of everything produced from it
+  std::string name;
+  std::string description;
+  std::string airframe_file;
+  Airframe airframe;
+  std::string gain_set_file;
+  GainSet gain_set;  // the starting gain set
+  FlightMode mode = FlightMode::attitude;
+  std::shared_ptr<const Reference> reference;
+  FlightTiming timing;
+  IntegratorOptions integrator;
+  CrashLimits limits;
+  ScenarioSpec scenario;  // the flight `quadtune simulate` flies
+};
+
+Problem load_problem(const std::string& path);
+
+// Resolves `relative` against the directory of `file`.
+std::string resolve_path(const std::string& file, const std::string& relative);
+
+}  // namespace quadtune

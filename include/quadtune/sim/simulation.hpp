@@ -1,0 +1,19 @@
+#pragma once
+// One closed-loop flight of a problem in double precision, with the problem's integrator (RK4 or
+// CVODE): what `quadtune simulate` and `quadtune validate` run.
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/sim/flight_record.hpp"
+
+namespace quadtune {
+
+struct SimulationResult {
+  FlightRecord record;
+  FlightMetrics metrics;
+  IntegratorStats integrator;
+};
+
+// Flies `gains` on the problem's airframe under `scenario` (the problem's own reference, timing,
+// integrator and crash limits).
+SimulationResult simulate_flight(const Problem& problem, const GainSet& gains, const Scenario& scenario);
+
+}  // namespace quadtune

@@ -1,0 +1,86 @@
+#include "quadtune/io/problem_file.hpp"
+
+#include <filesystem>
+
+#include "quadtune/io/airframe_file.hpp"
+#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/io/reference_json.hpp"
+#include "quadtune/io/scenario_json.hpp"
+#include "quadtune/io/sha256.hpp"
+#include "quadtune/io/strict_json.hpp"
+
+namespace quadtune {
+
+std::string resolve_path(const std::string& file, const std::string& relative) {
+  const std::filesystem::path p(relative);
+  if (p.is_absolute()) return relative;
+  return (std::filesystem::path(file).parent_path() / p).lexically_normal().string();
+}
+
+namespace {
+
+IntegratorOptions read_integrator(JsonReader r) {
+  IntegratorOptions o;
+  o.method = r.choice("method", {"rk4", "cvode"}) == 0 ? IntegratorMethod::rk4 : IntegratorMethod::cvode;
+  o.rk4_substeps = static_cast<int>(r.integer("rk4_substeps", 1, 1000));
+  o.cvode_rtol = r.number("cvode_rtol", Range::closed(1e-14, 1e-2));
+  o.cvode_atol = r.number("cvode_atol", Range::closed(1e-16, 1.0));
+  o.cvode_multistep = r.choice("cvode_multistep", {"adams", "bdf"}) == 0 ? CvodeMultistep::adams : CvodeMultistep::bdf;
+  r.finish();
+  return o;
+}
+
+}  // namespace
+
+Problem load_problem(const std::string& path) {
+  Problem p;
+  p.file = path;
+  const std::string bytes = read_file_bytes(path);
+  p.sha256 = sha256_hex(bytes);
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(bytes);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(path + ": not valid JSON: " + e.what());
+  }
+  JsonReader r(json, path);
+  if (r.string("format") != "quadtune.problem") r.fail("format", "must be \"quadtune.problem\"");
+  r.integer("version", kProblemFormatVersion, kProblemFormatVersion);
+  p.name = r.string("name");
+  if (p.name.empty() || p.name.find_first_of("/\\ ") != std::string::npos)
+    r.fail("name", "must be a non-empty name without spaces or slashes (it names the results directory)");
+  p.description = r.string("description");
+  p.airframe_file = resolve_path(path, r.string("airframe"));
+  p.airframe = load_airframe(p.airframe_file);
+  p.mode = r.choice("mode", {"attitude", "position"}) == 0 ? FlightMode::attitude : FlightMode::position;
+  p.gain_set_file = resolve_path(path, r.string("gain_set"));
+  p.gain_set = load_gain_set(p.gain_set_file);
+  if (p.gain_set.mode != p.mode)
+    r.fail("gain_set", "the gain set " + p.gain_set_file + " is for " + to_string(p.gain_set.mode) +
+                           " mode, the problem flies " + to_string(p.mode) + " mode");
+  {
+    JsonReader ref = r.object("reference");
+    p.reference = read_reference(ref, p.mode);
+  }
+  JsonReader flight = r.object("flight");
+  p.timing.duration_s = flight.number("duration_s", Range::positive(3600.0));
+  p.timing.control_rate_hz = flight.number("control_rate_hz", Range::closed(10.0, 1e5));
+  if (p.timing.control_rate_hz != p.gain_set.control_rate_hz)
+    flight.fail("control_rate_hz", "value " + describe_value(p.timing.control_rate_hz) +
+                                       " differs from the gain set's control_rate_hz " +
+                                       describe_value(p.gain_set.control_rate_hz));
+  p.integrator = read_integrator(flight.object("integrator"));
+  JsonReader crash = flight.object("crash_limits");
+  p.limits.max_tilt_rad = crash.number("max_tilt_rad", Range::left_open(0.0, 3.14159));
+  p.limits.max_tracking_error_m = crash.number("max_tracking_error_m", Range::positive(1e4));
+  crash.finish();
+  flight.finish();
+  {
+    JsonReader sc = r.object("scenario");
+    p.scenario = read_scenario_spec(sc);
+  }
+  r.finish();
+  return p;
+}
+
+}  // namespace quadtune
