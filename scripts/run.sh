@@ -6,5 +6,4 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j"$(nproc)" --target quadtune
-./build/quadtune simulate --airframe problems/airframes/x500.json \
-  --rotor-commands problems/replays/x500_manoeuvre.csv --out results/x500_replay "$@"
+./build/quadtune simulate --problem problems/paper.json "$@"

@@ -47,11 +47,37 @@ target_sources(quadtune_sim PRIVATE
 # reports
 target_sources(quadtune_sim PRIVATE report/figures.cc)
 
+# tune: the simulation as a cost, searched by NLopt and Ceres
+add_library(quadtune_tune
+  tune/search_space.cc
+  tune/tuning_spec.cc
+  tune/flight_cost.cc
+  tune/jet_cost.cc
+  tune/jet_cost_4.cc
+  tune/jet_cost_8.cc
+  tune/jet_cost_16.cc
+  tune/jet_cost_32.cc
+  tune/tuning_cost.cc
+  tune/tuner.cc
+  tune/nlopt_stage.cc
+  tune/ceres_stage.cc
+)
+add_library(quadtune::tune ALIAS quadtune_tune)
+target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cxx Ceres::ceres Threads::Threads)
+
 add_executable(quadtune
   cli/main.cc
   cli/simulate_command.cc
   cli/init_gains_command.cc
+  cli/tune_command.cc
 )
-target_link_libraries(quadtune PRIVATE quadtune::sim CLI11::CLI11)
+target_link_libraries(quadtune PRIVATE quadtune::tune CLI11::CLI11)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(quadtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# The commit of the checkout at configure time, recorded in tuned gain sets.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${QUADTUNE_SOURCE_DIR}
+                OUTPUT_VARIABLE QUADTUNE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT QUADTUNE_GIT_COMMIT)
+  set(QUADTUNE_GIT_COMMIT unknown)
+endif()
+target_compile_definitions(quadtune PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}" QUADTUNE_GIT_COMMIT="${QUADTUNE_GIT_COMMIT}")

@@ -47,17 +47,7 @@ Airframe read_airframe(const nlohmann::json& json, const std::string& file, cons
     else if (spins[i] == "ccw") a.rotors.spin[i] = RotorSpin::ccw;
     else rotors.fail_at(rotors.pointer("spin") + "/" + std::to_string(i), "value \"" + spins[i] + "\" must be \"cw\" or \"ccw\"");
   }
-  // Opposite rotors share a spin and the two pairs differ, or the yaw torque is not independent.
-  const std::size_t opposite[4] = {2, 3, 0, 1};  // plus: 1-3, 2-4
-  const std::size_t opposite_x[4] = {1, 0, 3, 2};  // x: front-right/back-left, front-left/back-right
-  for (std::size_t i = 0; i < 4; ++i) {
-    const std::size_t j = a.rotors.layout == RotorLayout::plus ? opposite[i] : opposite_x[i];
-    if (a.rotors.spin[i] != a.rotors.spin[j])
-      rotors.fail("spin", "opposite rotors (" + std::to_string(i + 1) + " and " + std::to_string(j + 1) +
-                              ") must spin the same way, and the two pairs opposite ways");
-  }
-  if (a.rotors.spin[0] == a.rotors.spin[a.rotors.layout == RotorLayout::plus ? 1 : 2])
-    rotors.fail("spin", "needs two \"cw\" and two \"ccw\" rotors, the pairs of opposite rotors spinning opposite ways");
+  if (const std::string problem = a.rotors.spin_problem(); !problem.empty()) rotors.fail("spin", problem);
   a.thrust_coefficient = rotors.number("thrust_coefficient_N_per_radps2", Range::positive(10.0));
   a.torque_coefficient = rotors.number("torque_coefficient_Nm_per_radps2", Range::positive(10.0));
   a.rotor_speed_min_radps = rotors.number("speed_min_radps", Range::non_negative(1e5));

@@ -79,6 +79,10 @@ Problem load_problem(const std::string& path) {
     JsonReader sc = r.object("scenario");
     p.scenario = read_scenario_spec(sc);
   }
+  if (r.has("tuning")) {
+    p.tuning = r.raw("tuning");
+    if (!p.tuning.is_object()) r.fail("tuning", "must be a JSON object");
+  }
   r.finish();
   return p;
 }

@@ -138,8 +138,8 @@ constexpr std::size_t kEnvelopeBuckets = 2000;
 struct DrawData {
   std::vector<std::string> columns;
   std::map<std::string, std::pair<double, double>> range;  // finite min, max over the whole trace
-  std::string envelope_csv;                                 // time histories
-  std::string path_csv;                                     // every stride-th row, for x-y paths
+  std::string envelope_csv;                                // time histories
+  std::string path_csv;                                    // every stride-th row, for x-y paths
   std::size_t path_rows = 0;
 };
 
@@ -212,8 +212,8 @@ DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& co
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
       if (cell.empty() || *end != '\0') {
-        throw InputError(h.path + ": line " + std::to_string(line_number) + ": column " + columns[j] + ": \"" +
-                         cell + "\" is not a number");
+        throw InputError(h.path + ": line " + std::to_string(line_number) + ": column " + columns[j] + ": \"" + cell +
+                         "\" is not a number");
       }
       values[j] = v;
       if (!std::isfinite(v)) continue;
@@ -321,15 +321,16 @@ std::string line_style(const char* colour, double width = 1.5, int dash = 1) {
 
 // The smallest 1-2-5 tic step that puts at most max_tics intervals over `span` (gnuplot's own
 // choice crowds the small panels of a multiplot); "autofreq" when the span is empty.
-std::string ytics_setting(double span, int max_tics) {
-  if (!(span > 0.0) || !std::isfinite(span)) return "set ytics autofreq\n";
+std::string tics_setting(const char* axis, double span, int max_tics) {
+  const std::string set = std::string("set ") + axis + "tics ";
+  if (!(span > 0.0) || !std::isfinite(span)) return set + "autofreq\n";
   const double raw = span / max_tics;
   const double decade = std::pow(10.0, std::floor(std::log10(raw)));
   const double f = raw / decade;
   const double step = (f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0) * decade;
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", step);
-  return std::string("set ytics ") + buf + "\n";
+  return set + buf + "\n";
 }
 
 // Settings shared by every figure.
@@ -356,6 +357,50 @@ struct LegendEntry {
   std::string title;
 };
 
+// gnuplot refuses a plot in which some axis gets no defined point ("all points y value
+// undefined!"), as when an estimate is NaN from the first tick. Such a plot is drawn as an empty
+// frame that says so.
+bool drawable(const std::vector<Curve>& curves, const DrawData& d) {
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    bool used = false, defined = false;
+    for (const Curve& c : curves) {
+      if (c.on_y2 || c.columns.size() <= axis) continue;
+      used = true;
+      const std::string& column = c.columns[axis];
+      defined = defined || is_expression(column) || std::isfinite(d.range.at(column).first);
+    }
+    if (used && !defined) return false;
+  }
+  return true;
+}
+
+std::string undefined_columns(const std::vector<Curve>& curves) {
+  std::set<std::string> names;
+  for (const Curve& c : curves) {
+    for (const auto& column : c.columns) {
+      if (!is_expression(column) && column != "time_s") names.insert(column);
+    }
+  }
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  return list;
+}
+
+// x_range: "[a:b]" or "[-1:1]"; the settings changed here are restored by the caller's next plot.
+std::string empty_frame(const std::string& verb, const std::vector<Curve>& curves, const std::string& x_range) {
+  std::string s = "set label 1 " + gnuplot_quote("no finite values in " + undefined_columns(curves)) +
+                  " at graph 0.5, 0.5 center textcolor rgb '#a00000'\n";
+  s += "set xrange " + x_range + "\nset yrange [-1:1]\nset zrange [-1:1]\nset ytics autofreq\n";
+  s += verb + " NaN notitle\n";
+  return s + "unset label 1\nset xrange [*:*]\nset yrange [*:*]\nset zrange [*:*]\n";
+}
+
+std::string time_range(const DrawData& d) {
+  const auto [t0, t1] = d.range.at("time_s");
+  if (!(t1 > t0)) return "[-1:1]";
+  return "[" + format_number(t0) + ":" + format_number(t1) + "]";
+}
+
 std::string panel_script(const Panel& p, const DrawData& d, const DataFile& data, int max_tics) {
   if (p.curves.empty()) return "set multiplot next\n";
   std::string s = "set ylabel " + gnuplot_quote(p.ylabel) + " offset 0.5,0\n";
@@ -368,8 +413,11 @@ std::string panel_script(const Panel& p, const DrawData& d, const DataFile& data
     const auto& [mn, mx] = d.range.at(c.columns[1]);
     if (std::isfinite(mn)) lo = std::min(lo, mn), hi = std::max(hi, mx);
   }
-  s += ytics_setting(hi - lo, max_tics);
+  s += tics_setting("y", hi - lo, max_tics);
   s += p.settings;
+  if (!drawable(p.curves, d)) {
+    return s + empty_frame("plot", p.curves, time_range(d)) + "set autoscale xfixmin\nset autoscale xfixmax\n";
+  }
   return s + plot_command("plot", data, p.curves, false);
 }
 
@@ -392,8 +440,8 @@ std::string legend_strip(const std::vector<LegendEntry>& entries) {
 }
 
 // A multiplot of time histories, the panels filling the layout row by row (or column by column).
-std::string time_multiplot(const std::string& title, const DrawData& d, const DataFile& data, int rows,
-                           int cols, bool columns_first, const std::vector<Panel>& panels,
+std::string time_multiplot(const std::string& title, const DrawData& d, const DataFile& data, int rows, int cols,
+                           bool columns_first, const std::vector<Panel>& panels,
                            const std::vector<LegendEntry>& legend = {}) {
   std::string s = common_settings() + data.definitions();
   s += "set autoscale xfixmin\nset autoscale xfixmax\n";
@@ -402,6 +450,8 @@ std::string time_multiplot(const std::string& title, const DrawData& d, const Da
   s += "set multiplot layout " + std::to_string(rows) + "," + std::to_string(cols) +
        (columns_first ? " columnsfirst" : " rowsfirst") + " title " + gnuplot_quote(title) +
        " font ',12' margins 0.085,0.975,0.065,0.905 spacing 0.085,0.085\n";
+  const auto [t0, t1] = d.range.at("time_s");
+  s += tics_setting("x", t1 - t0, cols <= 2 ? 8 : 5);
   const int max_tics = rows <= 2 ? 7 : rows == 3 ? 5 : 4;
   for (const Panel& p : panels) s += panel_script(p, d, data, max_tics);
   s += legend_strip(legend);
@@ -438,8 +488,9 @@ struct Figures {
                         "",
                         ""});
     }
-    return time_multiplot(title + ": tracking", d, data, channel_rows(), 2, position_mode, panels,
-                          {{line_style(kMeasuredColour), "measured"}, {line_style(kReferenceColour, 1.5, 2), "reference"}});
+    return time_multiplot(
+        title + ": tracking", d, data, channel_rows(), 2, position_mode, panels,
+        {{line_style(kMeasuredColour), "measured"}, {line_style(kReferenceColour, 1.5, 2), "reference"}});
   }
 
   std::string tracking_error() const {
@@ -450,8 +501,8 @@ struct Figures {
                         "set xzeroaxis lt -1 lw 1\n",
                         ""});
     }
-    return time_multiplot(title + ": tracking error (measured − reference)", d, data, channel_rows(), 2,
-                          position_mode, panels);
+    return time_multiplot(title + ": tracking error (measured − reference)", d, data, channel_rows(), 2, position_mode,
+                          panels);
   }
 
   std::string control_inputs() const {
@@ -461,7 +512,7 @@ struct Figures {
     }
     Panel commands{"rotor command Ω_cmd (rad/s)", {}, "", ""};
     std::vector<LegendEntry> legend;
-    if (h.has("saturated")) {
+    if (h.has("saturated") && d.range.at("saturated").second > 0.0) {
       // Ticks where the mixer clipped a rotor command, shaded over the panel's full height.
       commands.curves.push_back({{"time_s", "(0)", "saturated"},
                                  "with filledcurves fs solid 0.35 noborder lc rgb '#f08080'",
@@ -474,7 +525,8 @@ struct Figures {
     Panel speeds{"rotor speed Ω (rad/s)", {}, "", ""};
     for (int i = 0; i < 4; ++i) {
       const std::string n = std::to_string(i + 1);
-      commands.curves.push_back({{"time_s", rotor_column("cmd", i)}, line_style(kRotorColours[i], 1.2), "rotor " + n, ""});
+      commands.curves.push_back(
+          {{"time_s", rotor_column("cmd", i)}, line_style(kRotorColours[i], 1.2), "rotor " + n, ""});
       speeds.curves.push_back({{"time_s", rotor_column("omega", i)}, line_style(kRotorColours[i], 1.2), "", ""});
       legend.push_back({line_style(kRotorColours[i], 1.5), "rotor " + n});
     }
@@ -544,11 +596,11 @@ struct Figures {
     s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset zlabel 'z (m)' rotate parallel\n";
     s += "set view 58, 35, 1.15, 1\nset view equal xy\nset xyplane at 0\nset grid xtics ytics ztics\n";
     // The ground track at z = 0 (world z up) shows the path's height above the ground.
-    std::vector<Curve> curves = {
-        {{"x_m", "y_m", "z_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
-        {{"ref_x", "ref_y", "ref_z"}, line_style(kReferenceColour, 1.5, 2), "reference", ""},
-        {{"x_m", "y_m", "(0)"}, "with lines lw 1 lc rgb '#a0a0a0'", "ground track", ""}};
+    std::vector<Curve> curves = {{{"x_m", "y_m", "z_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
+                                 {{"ref_x", "ref_y", "ref_z"}, line_style(kReferenceColour, 1.5, 2), "reference", ""},
+                                 {{"x_m", "y_m", "(0)"}, "with lines lw 1 lc rgb '#a0a0a0'", "ground track", ""}};
     for (auto& m : path_end_markers({"x_m", "y_m", "z_m"})) curves.push_back(m);
+    if (!drawable(curves, d)) return s + empty_frame("splot", curves, "[-1:1]");
     return s + plot_command("splot", path_data, curves, true);
   }
 
@@ -560,6 +612,7 @@ struct Figures {
     std::vector<Curve> curves = {{{"x_m", "y_m"}, line_style(kMeasuredColour, 2.0), "measured", ""},
                                  {{"ref_x", "ref_y"}, line_style(kReferenceColour, 1.5, 2), "reference", ""}};
     for (auto& m : path_end_markers({"x_m", "y_m"})) curves.push_back(m);
+    if (!drawable(curves, d)) return s + empty_frame("plot", curves, "[-1:1]");
     return s + plot_command("plot", path_data, curves, true);
   }
 };
@@ -629,8 +682,8 @@ void render_png(const std::string& png_path, const std::string& body, int width_
   const std::string tmp_png = png_path + suffix;
   const std::string script_path = png_path + ".gp" + suffix;
   const std::string script = "set terminal pngcairo noenhanced size " + std::to_string(width_px) + "," +
-                             std::to_string(height_px) + " font ',10'\n" + "set output " +
-                             gnuplot_quote(tmp_png) + "\n" + body + "unset output\n";
+                             std::to_string(height_px) + " font ',10'\n" + "set output " + gnuplot_quote(tmp_png) +
+                             "\n" + body + "unset output\n";
   try {
     run_gnuplot(script, script_path);
   } catch (...) {
@@ -685,8 +738,7 @@ FigureSet write_flight_figures(const std::string& trace_csv, const std::string& 
   const std::filesystem::path dir(out_dir);
   const std::string suffix = ".tmp." + std::to_string(::getpid());
   TemporaryFiles temporaries;
-  const DataFile data{temporaries.write((dir / ("figure_data.csv" + suffix)).string(), d.envelope_csv), "d_",
-                      columns};
+  const DataFile data{temporaries.write((dir / ("figure_data.csv" + suffix)).string(), d.envelope_csv), "d_", columns};
   const DataFile path_data{
       position_mode ? temporaries.write((dir / ("figure_path.csv" + suffix)).string(), d.path_csv) : "", "p_",
       path_columns};

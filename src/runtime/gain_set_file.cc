@@ -44,7 +44,8 @@ ControllerStructure read_structure(JsonReader r, ControllerType type) {
     const auto grid = r.numbers("rbf_grid", 2, Range::closed(0, 5));
     for (std::size_t i = 0; i < 2; ++i)
       if (grid[i] != std::floor(grid[i]))
-        r.fail_at(r.pointer("rbf_grid") + "/" + std::to_string(i), "must be an integer number of centres in [0, 5]");
+        r.fail_at(r.pointer("rbf_grid") + "/" + std::to_string(i),
+                  "value " + number_text(grid[i]) + " must be an integer number of centres in [0, 5]");
     s.rbf_grid_x = static_cast<int>(grid[0]);
     s.rbf_grid_v = static_cast<int>(grid[1]);
   }
@@ -71,13 +72,23 @@ void check_channel(JsonReader& channels, const std::string& name, ControllerType
     if (g(Gamma) * dt >= 2.0)
       fail("Gamma", "value " + number_text(g(Gamma)) + " gives Gamma * dt = " + number_text(g(Gamma) * dt) +
                         ": must be < 2, or the update of eq. (23) is unstable at this control rate");
-    if (g(c_max) <= g(c_min)) fail("c_max", "value " + number_text(g(c_max)) + " must be greater than c_min");
-    if (c_nominal < g(c_min) || c_nominal > g(c_max))
-      fail("c_min", "the nominal c* = " + number_text(c_nominal) + " (mass or inertia) must lie in [c_min, c_max]");
-    if (g(L_max) < g(L_min)) fail("L_max", "value " + number_text(g(L_max)) + " must be >= L_min");
+    if (g(c_max) <= g(c_min))
+      fail("c_max", "value " + number_text(g(c_max)) + " must be greater than c_min = " + number_text(g(c_min)));
+    if (c_nominal < g(c_min))
+      fail("c_min", "value " + number_text(g(c_min)) + " must be <= the nominal c* = " + number_text(c_nominal) +
+                        " (mass or inertia): c_hat starts there");
+    if (c_nominal > g(c_max))
+      fail("c_max", "value " + number_text(g(c_max)) + " must be >= the nominal c* = " + number_text(c_nominal) +
+                        " (mass or inertia): c_hat starts there");
+    if (g(L_max) < g(L_min))
+      fail("L_max", "value " + number_text(g(L_max)) + " must be >= L_min = " + number_text(g(L_min)));
+    if (g(L0) < g(L_min) || g(L0) > g(L_max))
+      fail("L0", "value " + number_text(g(L0)) + " must lie in [L_min, L_max] = [" + number_text(g(L_min)) + ", " +
+                     number_text(g(L_max)) + "]");
   }
   if (type == ControllerType::annc && g(annc_gain::Gamma) * dt >= 2.0)
-    fail("Gamma", "value " + number_text(g(annc_gain::Gamma)) + " gives Gamma * dt >= 2: unstable at this rate");
+    fail("Gamma", "value " + number_text(g(annc_gain::Gamma)) + " gives Gamma * dt = " +
+                      number_text(g(annc_gain::Gamma) * dt) + ": must be < 2, or the weight update is unstable at this rate");
 }
 
 NominalVehicle read_nominal(JsonReader r) {
@@ -91,7 +102,8 @@ NominalVehicle read_nominal(JsonReader r) {
   v.rotors.layout = rotors.choice("layout", {"plus", "x"}) == 0 ? RotorLayout::plus : RotorLayout::x;
   v.rotors.arm_m = rotors.number("arm_m", Range::positive(10.0));
   const auto spins = rotors.strings("spin");
-  if (spins.size() != 4) rotors.fail("spin", "must list the spin of the four rotors");
+  if (spins.size() != 4)
+    rotors.fail("spin", "must list the spin of the four rotors, got " + std::to_string(spins.size()) + " entries");
   for (std::size_t i = 0; i < 4; ++i) {
     if (spins[i] != "cw" && spins[i] != "ccw")
       rotors.fail_at(rotors.pointer("spin") + "/" + std::to_string(i), "value \"" + spins[i] + "\" must be \"cw\" or \"ccw\"");
@@ -104,8 +116,7 @@ NominalVehicle read_nominal(JsonReader r) {
   if (v.rotor_speed_max_radps <= v.rotor_speed_min_radps)
     rotors.fail("speed_max_radps", "must be greater than speed_min_radps");
   rotors.finish();
-  const double det = v.rotors.allocation(v.thrust_coefficient, v.torque_coefficient).determinant();
-  if (!(std::abs(det) > 0.0)) rotors.fail("spin", "the rotor allocation is singular: opposite rotors must spin alike");
+  if (const std::string problem = v.rotors.spin_problem(); !problem.empty()) rotors.fail("spin", problem);
   r.finish();
   return v;
 }
@@ -115,7 +126,8 @@ NominalVehicle read_nominal(JsonReader r) {
 GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   JsonReader r(json, file);
   GainSet set;
-  if (r.string("format") != "quadtune.gainset") r.fail("format", "must be \"quadtune.gainset\"");
+  if (const std::string f = r.string("format"); f != "quadtune.gainset")
+    r.fail("format", "value \"" + f + "\" must be \"quadtune.gainset\"");
   r.integer("version", kGainSetFormatVersion, kGainSetFormatVersion);
   set.type = static_cast<ControllerType>(r.choice("controller", kTypes));
   set.mode = static_cast<FlightMode>(r.choice("mode", kModes));
@@ -146,6 +158,10 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   set.provenance.problem = p.string("problem");
   set.provenance.problem_sha256 = p.string("problem_sha256");
   set.provenance.note = p.string("note");
+  const nlohmann::json& tuning = p.raw("tuning");
+  if (!tuning.is_null() && !tuning.is_object())
+    p.fail("tuning", "value " + describe_value(tuning) + " must be null (hand-chosen gains) or the tuning record object");
+  if (tuning.is_object()) set.provenance.tuning_json = tuning.dump();
   p.finish();
   r.finish();
   return set;
@@ -206,7 +222,10 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
   j["provenance"] = {{"tool", set.provenance.tool},
                      {"problem", set.provenance.problem},
                      {"problem_sha256", set.provenance.problem_sha256},
-                     {"note", set.provenance.note}};
+                     {"note", set.provenance.note},
+                     // sorted keys (nlohmann::json), so that write, read, write gives the same bytes
+                     {"tuning", set.provenance.tuning_json.empty() ? nlohmann::ordered_json()
+                                                                   : nlohmann::ordered_json(nlohmann::json::parse(set.provenance.tuning_json))}};
   return j;
 }
 

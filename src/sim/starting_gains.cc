@@ -70,7 +70,7 @@ ChannelGains<double> annc_channel(double c, double g, int channel, double dt) {
   ChannelGains<double> k = ChannelGains<double>::Zero();
   k(annc_gain::c) = s.omega;
   k(K) = c * s.omega;
-  k(Gamma) = std::min(20.0 / c, 0.5 / dt);
+  k(Gamma) = std::min(20.0 * c, 0.5 / dt);  // w_hat_dot = Gamma phi s: Gamma in u per (channel unit/s) per s
   k(sigma) = 0.01;
   k(w_max) = channel == 0 ? 5.0 * c * g : 100.0 * c;
   k(rbf_width) = 0.5;

@@ -3,8 +3,13 @@
 // and every rejection rule names the file, the JSON path, the value and the rule.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "quadtune/io/gain_set_file.hpp"
 #include "quadtune/io/strict_json.hpp"
@@ -37,7 +42,9 @@ TEST(GainSetFile, WriteReadWriteGivesTheSameBytes) {
           for (std::size_t i = 0; i < 4; ++i)
             for (std::size_t k = 0; k < channel_gain_table(type).size(); ++k)
               EXPECT_EQ(loaded.gains.channel[i](static_cast<int>(k)), set.gains.channel[i](static_cast<int>(k)));
-          if (mode == FlightMode::position) EXPECT_EQ(loaded.gains.outer, set.gains.outer);
+          if (mode == FlightMode::position) {
+            EXPECT_EQ(loaded.gains.outer, set.gains.outer);
+          }
           EXPECT_EQ(loaded.nominal.mass_kg, set.nominal.mass_kg);
           EXPECT_EQ(loaded.nominal.inertia_kgm2, set.nominal.inertia_kgm2);
           EXPECT_EQ(loaded.nominal.rotors.spin, set.nominal.rotors.spin);
@@ -73,6 +80,38 @@ TEST(GainSetFile, NonDefaultStructureRoundTrips) {
   EXPECT_EQ(loaded.gains.channel[1](nntsmc_gain::beta), 0.1 + 0.2);
 }
 
+TEST(GainSetFile, ShippedGainSetsLoadAndAreCanonical) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::source_path("problems/gainsets"))) {
+    if (entry.path().extension() != ".json") continue;
+    ++count;
+    const std::string path = entry.path().string();
+    std::ifstream in(path);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    try {
+      const GainSet set = load_gain_set(path);
+      EXPECT_EQ(gain_set_to_string(set), bytes.str()) << path << " is not in the canonical form";
+    } catch (const InputError& e) {
+      ADD_FAILURE() << e.what();
+    }
+  }
+  EXPECT_GT(count, 0);
+}
+
+TEST(GainSetFile, TuningRecordRoundTrips) {
+  // A tuned set carries its tuning record; its keys in the tuner's order (not alphabetical).
+  GainSet set = starting_gain_set(test::shipped_airframe("paper"), ControllerType::nntsmc, FlightMode::attitude, 1000.0);
+  set.provenance.tuning_json = R"({"optimizer":"nlopt","seed":42,"cost":{"value":0.125,"evaluations":300}})";
+  const std::string text = gain_set_to_string(set);
+  const GainSet loaded = read_gain_set(json::parse(text), "memory.json");
+  const std::string again = gain_set_to_string(loaded);
+  auto tuning_part = [](const std::string& s) { return s.substr(s.find("\"tuning\"")); };
+  EXPECT_EQ(tuning_part(again), tuning_part(text));  // the differing part only, for a short message
+  EXPECT_TRUE(again == text);
+  EXPECT_EQ(json::parse(loaded.provenance.tuning_json), json::parse(set.provenance.tuning_json));
+}
+
 void expect_identical(const FlightRecord& a, const FlightRecord& b) {
   ASSERT_EQ(a.size(), b.size());
   ASSERT_GT(a.size(), 1000u);
@@ -104,6 +143,8 @@ TEST(GainSetFile, FlightFromTheLoadedFileIsBitwiseTheInMemoryFlight) {
       const auto from_memory = test::fly(paper, set, reference, scenario, 3.0);
       const auto from_file = test::fly(paper, loaded, reference, scenario, 3.0);
       SCOPED_TRACE(std::string(to_string(type)) + " " + to_string(mode));
+      std::printf("%s %s: %zu ticks, crashed %d\n", to_string(type), to_string(mode), from_memory.record.size(),
+                  from_memory.record.outcome.crashed);
       expect_identical(from_memory.record, from_file.record);
     }
 }
@@ -179,9 +220,16 @@ TEST(GainSetFileRejects, WrongTypes) {
   EXPECT_EQ(rejection([](json& j) { j["mode"] = 0; }), "edited.json: /mode: must be a string, got number 0");
 }
 
+TEST(GainSetFileRejects, TuningRecordThatIsNotAnObject) {
+  EXPECT_EQ(rejection([](json& j) { j["provenance"]["tuning"] = "tuned"; }),
+            "edited.json: /provenance/tuning: value \"tuned\" must be null (hand-chosen gains) or the tuning record object");
+  EXPECT_EQ(rejection([](json& j) { j["provenance"].erase("tuning"); }),
+            "edited.json: /provenance/tuning: missing required key");
+}
+
 TEST(GainSetFileRejects, FormatAndVersion) {
   EXPECT_EQ(rejection([](json& j) { j["format"] = "quadtune.airframe"; }),
-            "edited.json: /format: must be \"quadtune.gainset\"");
+            "edited.json: /format: value \"quadtune.airframe\" must be \"quadtune.gainset\"");
   EXPECT_EQ(rejection([](json& j) { j["version"] = 2; }),
             "edited.json: /version: value 2 is out of range: must be an integer in [1, 1]");
 }
@@ -225,7 +273,8 @@ TEST(GainSetFileRejects, GammaTimesDtAtOrAboveTwo) {
             "edited.json: /channels/z/Gamma: value 1000 gives Gamma * dt = 2.5: must be < 2, or the update of eq. (23) "
             "is unstable at this control rate");
   EXPECT_EQ(rejection([](json& j) { j["channels"]["roll"]["Gamma"] = 3000.0; }, ControllerType::annc),
-            "edited.json: /channels/roll/Gamma: value 3000 gives Gamma * dt >= 2: unstable at this rate");
+            "edited.json: /channels/roll/Gamma: value 3000 gives Gamma * dt = 3: must be < 2, or the weight update is "
+            "unstable at this rate");
 }
 
 TEST(GainSetFileRejects, CMinMustBePositive) {
@@ -238,17 +287,18 @@ TEST(GainSetFileRejects, CMinMustBePositive) {
 TEST(GainSetFileRejects, CMaxNotAboveCMin) {
   // paper z: c* = m = 1 kg, c_min = 0.3, c_max = 3
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["c_max"] = 0.3; }),
-            "edited.json: /channels/z/c_max: value 0.3 must be greater than c_min");
+            "edited.json: /channels/z/c_max: value 0.3 must be greater than c_min = 0.3");
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["c_max"] = 0.2; }),
-            "edited.json: /channels/z/c_max: value 0.2 must be greater than c_min");
+            "edited.json: /channels/z/c_max: value 0.2 must be greater than c_min = 0.3");
 }
 
 TEST(GainSetFileRejects, NominalCOutsideTheProjectionInterval) {
   // paper roll: c* = Ix = 0.0075
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["c_min"] = 1.5; }),
-            "edited.json: /channels/z/c_min: the nominal c* = 1 (mass or inertia) must lie in [c_min, c_max]");
+            "edited.json: /channels/z/c_min: value 1.5 must be <= the nominal c* = 1 (mass or inertia): c_hat starts there");
   EXPECT_EQ(rejection([](json& j) { j["channels"]["roll"]["c_max"] = 0.005; }),
-            "edited.json: /channels/roll/c_min: the nominal c* = 0.0075 (mass or inertia) must lie in [c_min, c_max]");
+            "edited.json: /channels/roll/c_max: value 0.005 must be >= the nominal c* = 0.0075 (mass or inertia): c_hat "
+            "starts there");
   // at the ends of the interval is accepted
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["c_min"] = 1.0; }), "accepted");
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["c_max"] = 1.0; }), "accepted");
@@ -259,8 +309,10 @@ TEST(GainSetFileRejects, LMaxBelowLMin) {
               j["channels"]["yaw"]["L_min"] = 5.0;
               j["channels"]["yaw"]["L_max"] = 2.0;
             }),
-            "edited.json: /channels/yaw/L_max: value 2 must be >= L_min");
-  EXPECT_EQ(rejection([](json& j) { j["channels"]["yaw"]["L_max"] = j["channels"]["yaw"]["L_min"]; }), "accepted");
+            "edited.json: /channels/yaw/L_max: value 2 must be >= L_min = 5");
+  EXPECT_EQ(rejection([](json& j) { j["channels"]["yaw"]["L_max"] = j["channels"]["yaw"]["L0"]; }), "accepted");
+  EXPECT_EQ(rejection([](json& j) { j["channels"]["yaw"]["L_max"] = j["channels"]["yaw"]["L_min"]; }),
+            "edited.json: /channels/yaw/L0: value 0.013 must lie in [L_min, L_max] = [0.0013, 0.0013]");
 }
 
 TEST(GainSetFileRejects, UnknownControllerAndStructureNames) {
@@ -293,7 +345,7 @@ TEST(GainSetFileRejects, OuterLoopOnlyInPositionMode) {
 
 TEST(GainSetFileRejects, BadRbfGrid) {
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {2.5, 3}; }),
-            "edited.json: /structure/rbf_grid/0: must be an integer number of centres in [0, 5]");
+            "edited.json: /structure/rbf_grid/0: value 2.5 must be an integer number of centres in [0, 5]");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {3, 6}; }),
             "edited.json: /structure/rbf_grid/1: value 6 is out of range: must be in [0, 5]");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {-1, 3}; }),
@@ -311,15 +363,39 @@ TEST(GainSetFileRejects, BadSpin) {
   EXPECT_EQ(rejection([](json& j) { j["nominal_vehicle"]["rotors"]["spin"] = {"cw", "ccw", "left", "ccw"}; }),
             "edited.json: /nominal_vehicle/rotors/spin/2: value \"left\" must be \"cw\" or \"ccw\"");
   EXPECT_EQ(rejection([](json& j) { j["nominal_vehicle"]["rotors"]["spin"] = {"cw", "ccw", "cw"}; }),
-            "edited.json: /nominal_vehicle/rotors/spin: must list the spin of the four rotors");
+            "edited.json: /nominal_vehicle/rotors/spin: must list the spin of the four rotors, got 3 entries");
   EXPECT_EQ(rejection([](json& j) { j["nominal_vehicle"]["rotors"]["spin"] = {"cw", 1, "cw", "ccw"}; }),
             "edited.json: /nominal_vehicle/rotors/spin/1: must be a string, got number");
   EXPECT_EQ(rejection([](json& j) { j["nominal_vehicle"]["rotors"]["spin"] = {"cw", "cw", "ccw", "ccw"}; }),
-            "edited.json: /nominal_vehicle/rotors/spin: the rotor allocation is singular: opposite rotors must spin "
-            "alike");
+            "edited.json: /nominal_vehicle/rotors/spin: opposite rotors (1 and 3) must spin the same way, and the two "
+            "pairs opposite ways");
   EXPECT_EQ(rejection([](json& j) { j["nominal_vehicle"]["rotors"]["spin"] = {"cw", "cw", "cw", "cw"}; }),
-            "edited.json: /nominal_vehicle/rotors/spin: the rotor allocation is singular: opposite rotors must spin "
-            "alike");
+            "edited.json: /nominal_vehicle/rotors/spin: needs two \"cw\" and two \"ccw\" rotors, the pairs of opposite "
+            "rotors spinning opposite ways");
+}
+
+TEST(GainSetFileRejects, SingularSpinOnRealAirframes) {
+  // The same rule on airframes with physical coefficients (b ~ 1e-5, k ~ 1e-7: det(A) of a valid
+  // x500 is ~4e-23, and a singular pattern leaves a rounding residue of ~1e-39: the rule is on the spins).
+  const std::string singular =
+      "edited.json: /nominal_vehicle/rotors/spin: needs two \"cw\" and two \"ccw\" rotors, the pairs of opposite "
+      "rotors spinning opposite ways";
+  for (const char* airframe : {"x500", "crazyflie2", "hummingbird"}) {
+    const GainSet set = starting_gain_set(test::shipped_airframe(airframe), ControllerType::nntsmc,
+                                          FlightMode::attitude, 1000.0);
+    for (const std::vector<std::string>& spin : std::vector<std::vector<std::string>>{
+             {"cw", "cw", "cw", "cw"}, {"ccw", "ccw", "ccw", "ccw"}}) {
+      json j = json::parse(gain_set_to_string(set));
+      j["nominal_vehicle"]["rotors"]["spin"] = spin;
+      std::string message = "accepted";
+      try {
+        read_gain_set(j, "edited.json");
+      } catch (const InputError& e) {
+        message = e.what();
+      }
+      EXPECT_EQ(message, singular) << airframe << " " << spin[0] << " x 4";
+    }
+  }
 }
 
 TEST(GainSetFileRejects, OtherRanges) {

@@ -4,9 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -25,10 +28,14 @@ struct TraceOptions {
   bool position_mode = false;
   // Prefixes of the adaptive columns written for every channel ("c_hat_", "w_norm_", "L_hat_", "s_").
   std::vector<std::string> adaptive = {"c_hat_", "w_norm_", "L_hat_", "s_"};
-  std::vector<std::string> drop;  // columns left out
+  std::vector<std::string> drop;                                 // columns left out
+  std::map<std::string, std::function<double(double)>> replace;  // columns given other values
+  int rows = 2001;
+  double rate_hz = 200.0;
 };
 
-// A 10 s flight at 200 Hz: the error decays from a disturbed start, the adaptive estimates settle.
+// By default a 10 s flight at 200 Hz: the error decays from a disturbed start, the adaptive
+// estimates settle.
 std::string synthetic_trace(const TraceOptions& o) {
   std::vector<std::string> names;
   std::vector<std::function<double(double)>> values;
@@ -37,7 +44,8 @@ std::string synthetic_trace(const TraceOptions& o) {
       if (d == name) return;
     }
     names.push_back(name);
-    values.push_back(std::move(f));
+    const auto r = o.replace.find(name);
+    values.push_back(r == o.replace.end() ? std::move(f) : r->second);
   };
   const auto decay = [](double t, double a, double w) { return a * std::exp(-1.5 * t) * std::cos(w * t); };
   // References: attitude mode, sinusoids; position mode, a circle of radius 1 m at 1.5 m height.
@@ -66,9 +74,8 @@ std::string synthetic_trace(const TraceOptions& o) {
   add("yaw_rad", [&](double t) { return ref_yaw(t) + err_yaw(t); });
   for (const char* w : {"p_radps", "q_radps", "r_radps"}) add(w, [](double) { return 0.0; });
   for (int i = 0; i < 4; ++i) {
-    add("omega" + std::to_string(i + 1) + "_radps", [i](double t) {
-      return 620.0 + 40.0 * std::exp(-t) * std::sin(4 * t + i) + 8.0 * std::sin(0.5 * t + i);
-    });
+    add("omega" + std::to_string(i + 1) + "_radps",
+        [i](double t) { return 620.0 + 40.0 * std::exp(-t) * std::sin(4 * t + i) + 8.0 * std::sin(0.5 * t + i); });
   }
   const std::vector<std::function<double(double)>> refs = {ref_z, ref_roll, ref_pitch, ref_yaw};
   const std::vector<std::function<double(double)>> errs = {err_z, err_roll, err_pitch, err_yaw};
@@ -109,9 +116,8 @@ std::string synthetic_trace(const TraceOptions& o) {
   out.precision(10);
   for (std::size_t i = 0; i < names.size(); ++i) out << (i ? "," : "") << names[i];
   out << "\n";
-  const int rows = 2001;
-  for (int k = 0; k < rows; ++k) {
-    const double t = k / 200.0;
+  for (int k = 0; k < o.rows; ++k) {
+    const double t = k / o.rate_hz;
     for (std::size_t i = 0; i < values.size(); ++i) out << (i ? "," : "") << values[i](t);
     out << "\n";
   }
@@ -169,8 +175,8 @@ TEST(FlightFigures, AttitudeTraceGivesTrackingErrorInputsAndAdaptiveFigures) {
   EXPECT_EQ(set.files, paths(out, expected));
   for (const auto& f : set.files) expect_png(f);
   // Only the PNGs remain: no temporaries, no scripts.
-  EXPECT_EQ(names_in(out), (std::vector<std::string>{"adaptive_parameters.png", "control_inputs.png",
-                                                     "tracking.png", "tracking_error.png"}));
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"adaptive_parameters.png", "control_inputs.png", "tracking.png",
+                                                     "tracking_error.png"}));
 }
 
 TEST(FlightFigures, PositionTraceAddsThe3dPathAndTopView) {
@@ -179,8 +185,9 @@ TEST(FlightFigures, PositionTraceAddsThe3dPathAndTopView) {
   TraceOptions o;
   o.position_mode = true;
   const FigureSet set = write_flight_figures(write_trace(dir, o), dir, "circle, nntsmc");
-  const std::vector<std::string> expected = {"tracking.png",           "tracking_error.png", "control_inputs.png",
-                                             "adaptive_parameters.png", "path_3d.png",        "path_top.png"};
+  const std::vector<std::string> expected = {"tracking.png",       "tracking_error.png",
+                                             "control_inputs.png", "adaptive_parameters.png",
+                                             "path_3d.png",        "path_top.png"};
   EXPECT_EQ(set.files, paths(dir, expected));
   for (const auto& f : set.files) expect_png(f);
 }
@@ -205,6 +212,57 @@ TEST(FlightFigures, SomeAdaptiveColumnsGiveAFigureWithThosePanelsOnly) {
   const FigureSet set = write_flight_figures(write_trace(dir, o), dir, "synthetic problem, smc");
   ASSERT_EQ(set.files.size(), 4u);
   expect_png(dir + "/adaptive_parameters.png");
+}
+
+TEST(FlightFigures, AnEstimateWithoutFiniteValuesIsDrawnAsAnEmptyFrame) {
+  REQUIRE_GNUPLOT();
+  const std::string dir = fresh_dir("nan");
+  TraceOptions o;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  o.replace["c_hat_z"] = [nan](double) { return nan; };                       // diverged from the start
+  o.replace["err_yaw"] = [nan](double t) { return t < 5 ? 0.01 * t : nan; };  // diverged half way
+  o.replace["u_yaw_Nm"] = [](double) { return 0.0; };                         // constant
+  const FigureSet set = write_flight_figures(write_trace(dir, o), dir, "diverged");
+  ASSERT_EQ(set.files.size(), 4u);
+  for (const auto& f : set.files) expect_png(f);
+}
+
+// 60 s at 1 kHz with a chattering torque: gnuplot draws the min/max envelope of each column.
+TEST(FlightFigures, LongChatteringTraceIsDrawn) {
+  REQUIRE_GNUPLOT();
+  const std::string dir = fresh_dir("long");
+  TraceOptions o;
+  o.position_mode = true;
+  o.rows = 60001;
+  o.rate_hz = 1000.0;
+  o.replace["u_roll_Nm"] = [](double t) {
+    return 0.02 * std::sin(t) + (std::fmod(t * 1000.0, 2.0) < 1.0 ? 0.03 : -0.03);
+  };
+  const FigureSet set = write_flight_figures(write_trace(dir, o), dir, "long flight");
+  ASSERT_EQ(set.files.size(), 6u);
+  for (const auto& f : set.files) expect_png(f);
+  EXPECT_EQ(names_in(dir).size(), 7u);  // the six PNGs and the trace: no temporaries
+  fs::remove(dir + "/trace.csv");       // 35 MB
+}
+
+TEST(FlightFigures, ANonNumericCellIsAnErrorNamingLineAndColumn) {
+  const std::string dir = fresh_dir("bad_cell");
+  std::string text = synthetic_trace({});
+  // Line 4 (the third data row): its fourth cell, z_m.
+  std::size_t at = 0;
+  for (int line = 1; line < 4; ++line) at = text.find('\n', at) + 1;
+  for (int cell = 0; cell < 3; ++cell) at = text.find(',', at) + 1;
+  text.replace(at, text.find(',', at) - at, "1.2.3");
+  const std::string path = dir + "/trace.csv";
+  std::ofstream(path) << text;
+  try {
+    write_flight_figures(path, dir + "/out", "t");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("trace.csv: line 4: column z_m: \"1.2.3\" is not a number"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
 TEST(FlightFigures, MissingTraceThrowsNamingTheFile) {
@@ -270,6 +328,21 @@ TEST(RunGnuplot, RenderPngWritesOnlyTheImage) {
   render_png(dir + "/curve.png", "set title 'it''s a sine: a_b'\nplot sin(x) title 'sin'\n", 640, 480);
   expect_png(dir + "/curve.png");
   EXPECT_EQ(names_in(dir), std::vector<std::string>{"curve.png"});
+}
+
+TEST(RunGnuplot, NoGnuplotOnPathIsAnErrorNamingThePackage) {
+  const char* saved = std::getenv("PATH");
+  const std::string path = saved == nullptr ? "" : saved;
+  ::setenv("PATH", "/nonexistent", 1);
+  std::string message;
+  try {
+    run_gnuplot("print 1\n", fresh_dir("no_gnuplot") + "/s.gp");
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_NE(message.find("gnuplot is not on PATH"), std::string::npos) << message;
+  EXPECT_NE(message.find("gnuplot-nox"), std::string::npos) << message;
 }
 
 TEST(GnuplotQuote, DoublesSingleQuotesAndDropsNewlines) {

@@ -3,6 +3,7 @@
 // (airframe, gain set, CSV references) are relative to the problem file's directory.
 // The format is documented in README.md ("Problem files") and schemas/problem.schema.json.
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "quadtune/plant/airframe.hpp"
@@ -31,6 +32,8 @@ struct Problem {
   IntegratorOptions integrator;
   CrashLimits limits;
   ScenarioSpec scenario;  // the flight `quadtune simulate` flies
+  // The "tuning" section, read strictly by the tune layer (tune/tuning_spec.hpp); null if absent.
+  nlohmann::json tuning;
 };
 
 Problem load_problem(const std::string& path);

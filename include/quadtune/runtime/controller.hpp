@@ -9,8 +9,8 @@
 //   position mode: the outer loop turns the x, y errors into roll and pitch references
 //   each inner channel (z, roll, pitch, yaw) computes its virtual input u_i
 //   the mixer turns u into rotor commands, and each channel learns the u actually applied
-// A non-finite measurement or reference holds the last command (and is flagged) instead of
-// passing a NaN to the motors.
+// A non-finite measurement, reference or command holds the last command (and is flagged)
+// instead of passing a NaN to the motors.
 #include <array>
 #include <memory>
 #include <stdexcept>
@@ -99,6 +99,10 @@ class QuadrotorController {
       telemetry_.inner_reference(static_cast<int>(i)) = channel[i].ref;
     }
     const MixerOutput<T> mixed = mixer_.mix(u, y.euler_rad(0), y.euler_rad(1));
+    if (!finite_vector(mixed.rotor_speed_cmd_radps)) {  // a NaN never reaches the motors
+      telemetry_.input_fault = true;
+      return last_command_;
+    }
     for (std::size_t i = 0; i < 4; ++i) {
       laws_[i]->observe_applied(mixed.virtual_input_applied(static_cast<int>(i)));
       telemetry_.channel[i] = laws_[i]->telemetry();
@@ -125,15 +129,16 @@ class QuadrotorController {
     throw std::invalid_argument("unknown controller type");
   }
 
-  static bool all_finite(const Measurement<T>& y, const ReferenceSample<T>& r) {
+  template <typename V>
+  static bool finite_vector(const V& v) {
     using std::isfinite;
-    auto finite = [](const auto& v) {
-      for (int i = 0; i < v.size(); ++i)
-        if (!isfinite(v(i))) return false;
-      return true;
-    };
-    return finite(y.position_W_m) && finite(y.velocity_W_mps) && finite(y.euler_rad) && finite(y.euler_rate_radps) &&
-           finite(r.value) && finite(r.rate) && finite(r.accel);
+    for (int i = 0; i < v.size(); ++i)
+      if (!isfinite(v(i))) return false;
+    return true;
+  }
+  static bool all_finite(const Measurement<T>& y, const ReferenceSample<T>& r) {
+    return finite_vector(y.position_W_m) && finite_vector(y.velocity_W_mps) && finite_vector(y.euler_rad) &&
+           finite_vector(y.euler_rate_radps) && finite_vector(r.value) && finite_vector(r.rate) && finite_vector(r.accel);
   }
 
   GainSet set_;

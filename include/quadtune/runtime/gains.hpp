@@ -101,6 +101,7 @@ struct Provenance {
   std::string problem;        // problem name, or "hand-chosen"
   std::string problem_sha256;
   std::string note;
+  std::string tuning_json;  // the tuning record (serialised JSON object), empty for hand-chosen gains
 };
 
 template <typename T>

@@ -45,6 +45,22 @@ struct RotorGeometry {
   // Sign of rotor i's reaction torque about +z_B.
   double yaw_sign(int i) const { return spin[static_cast<std::size_t>(i)] == RotorSpin::cw ? 1.0 : -1.0; }
 
+  // Empty if the spins give independent yaw authority, else what is wrong: opposite rotors must
+  // share a spin and the two pairs must spin opposite ways.
+  std::string spin_problem() const {
+    const std::size_t plus_opposite[4] = {2, 3, 0, 1};  // plus: 1-3, 2-4
+    const std::size_t x_opposite[4] = {1, 0, 3, 2};     // x: front-right/back-left, front-left/back-right
+    for (std::size_t i = 0; i < 4; ++i) {
+      const std::size_t j = layout == RotorLayout::plus ? plus_opposite[i] : x_opposite[i];
+      if (spin[i] != spin[j])
+        return "opposite rotors (" + std::to_string(i + 1) + " and " + std::to_string(j + 1) +
+               ") must spin the same way, and the two pairs opposite ways";
+    }
+    if (spin[0] == spin[layout == RotorLayout::plus ? 1 : 2])
+      return "needs two \"cw\" and two \"ccw\" rotors, the pairs of opposite rotors spinning opposite ways";
+    return {};
+  }
+
   // A with U = A * (eta_i Omega_i^2) for thrust coefficient b [N/(rad/s)^2] and torque coefficient
   // k [N m/(rad/s)^2].
   Eigen::Matrix4d allocation(double b, double k) const {

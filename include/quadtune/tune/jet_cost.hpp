@@ -1,0 +1,23 @@
+#pragma once
+// Exact derivatives of a training flight's residuals with respect to the search coordinates theta:
+// the whole flight (plant, controller, RK4) runs once in ceres::Jet<double, N>, forward mode, with
+// N the smallest supported size >= the number of searched gains (toolchain note G13: one pass).
+// Ceres stays out of this header; each N is instantiated in its own translation unit.
+#include <vector>
+
+#include "quadtune/tune/flight_cost.hpp"
+
+namespace quadtune {
+
+inline constexpr int kJetSizes[] = {4, 8, 16, 32};
+inline constexpr int kMaxSearchParameters = 32;
+
+// residuals: residual_count(); jacobian: residual_count() x space.size(), row-major.
+FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
+                                             const double* theta, std::vector<double>& jacobian);
+
+template <int N>
+FlightCost<double> jet_flight_cost(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
+                                   const double* theta, std::vector<double>& jacobian);
+
+}  // namespace quadtune

@@ -1,0 +1,57 @@
+#pragma once
+// The tuning objective J(theta) = 1/S sum_s J_s(theta) over S training scenarios with fixed seeds
+// (common random numbers), evaluated in parallel across threads. Scenario results are summed in
+// scenario order, so the value does not depend on the thread count. A diverging candidate crashes,
+// ends its flight early and returns its finite crash penalty: no NaN reaches an optimizer.
+#include <functional>
+#include <vector>
+
+#include "quadtune/tune/flight_cost.hpp"
+#include "quadtune/tune/tuning_spec.hpp"
+
+namespace quadtune {
+
+struct Evaluation {
+  double cost = 0.0;
+  CostTerms terms;  // averaged over the scenarios
+  int crashed = 0;  // scenarios that crashed
+  std::vector<double> gradient;  // dJ/dtheta when asked for
+};
+
+class TuningCost {
+ public:
+  TuningCost(const Problem& problem, const TuningSpec& spec, int threads);
+
+  int dimension() const { return spec_.space.size(); }
+  int scenario_count() const { return static_cast<int>(scenarios_.size()); }
+  const CostContext& context() const { return context_; }
+  const std::vector<Scenario>& scenarios() const { return scenarios_; }
+  const SearchSpace& space() const { return spec_.space; }
+  const std::vector<double>& start() const { return start_; }
+
+  // J and, with gradient = true, its exact derivative (one Jet flight per scenario).
+  Evaluation evaluate(const std::vector<double>& theta, bool gradient) const;
+  // One scenario's residuals (scaled by 1/sqrt(S) so that 1/2 sum_s ||r_s||^2 = J) and, when
+  // jacobian is not null, their row-major Jacobian with respect to theta.
+  FlightCost<double> scenario_residuals(int s, const double* theta, std::vector<double>* jacobian) const;
+  // All scenarios' residuals (in parallel); jacobians (one per scenario) when not null.
+  std::vector<FlightCost<double>> all_residuals(const double* theta, std::vector<std::vector<double>>* jacobians) const;
+  // Sums scenario results in scenario order into one evaluation.
+  Evaluation combine(const std::vector<FlightCost<double>>& results,
+                     const std::vector<std::vector<double>>* jacobians) const;
+  int residuals_per_scenario() const { return context_.residual_count(); }
+
+  int threads() const { return threads_; }
+
+ private:
+  void parallel_for(int count, const std::function<void(int)>& body) const;
+
+  const Problem& problem_;
+  TuningSpec spec_;
+  int threads_;
+  std::vector<Scenario> scenarios_;
+  CostContext context_;
+  std::vector<double> start_;
+};
+
+}  // namespace quadtune

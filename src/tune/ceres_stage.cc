@@ -1,0 +1,92 @@
+// A Ceres stage: trust region (Levenberg-Marquardt or dogleg) on the flight residuals, within the
+// box [0, 1]^n. The Jacobian comes from ceres::Jet through the templated plant, controller and RK4
+// (one forward-mode pass over the whole flight per scenario), or from Ceres' central differences.
+#include <ceres/ceres.h>
+
+#include "quadtune/tune/tuner.hpp"
+
+namespace quadtune {
+namespace {
+
+// All training scenarios' residuals as one residual block, so that each Evaluate is one
+// evaluation of J (recorded in the history) and scenarios run in parallel on our threads.
+class FlightResiduals final : public ceres::CostFunction {
+ public:
+  explicit FlightResiduals(TuningRun& run) : run_(run) {
+    set_num_residuals(run.cost().scenario_count() * run.cost().residuals_per_scenario());
+    mutable_parameter_block_sizes()->push_back(run.cost().dimension());
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const TuningCost& cost = run_.cost();
+    const int n = cost.dimension();
+    const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
+    std::vector<std::vector<double>> J;
+    const auto results = cost.all_residuals(parameters[0], want_jacobian ? &J : nullptr);
+    const std::size_t m = static_cast<std::size_t>(cost.residuals_per_scenario());
+    for (std::size_t s = 0; s < results.size(); ++s) {
+      std::copy(results[s].residuals.begin(), results[s].residuals.end(), residuals + s * m);
+      if (want_jacobian) std::copy(J[s].begin(), J[s].end(), jacobians[0] + s * m * static_cast<std::size_t>(n));
+    }
+    run_.record(std::vector<double>(parameters[0], parameters[0] + n), cost.combine(results, want_jacobian ? &J : nullptr),
+                want_jacobian);
+    return true;
+  }
+
+ private:
+  TuningRun& run_;
+};
+
+// The same residuals for Ceres' numeric differentiation.
+struct NumericResiduals {
+  TuningRun* run;
+  bool operator()(double const* const* parameters, double* residuals) const {
+    const TuningCost& cost = run->cost();
+    const auto results = cost.all_residuals(parameters[0], nullptr);
+    const std::size_t m = static_cast<std::size_t>(cost.residuals_per_scenario());
+    for (std::size_t s = 0; s < results.size(); ++s)
+      std::copy(results[s].residuals.begin(), results[s].residuals.end(), residuals + s * m);
+    run->record(std::vector<double>(parameters[0], parameters[0] + cost.dimension()), cost.combine(results, nullptr), false);
+    return true;
+  }
+};
+
+}  // namespace
+
+StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
+  const TuningCost& cost = run.cost();
+  const int n = cost.dimension();
+  std::vector<double> x = run.best_theta();
+  ceres::Problem::Options problem_options;
+  ceres::Problem problem(problem_options);
+  if (spec.jacobian == CeresJacobian::jet) {
+    problem.AddResidualBlock(new FlightResiduals(run), nullptr, x.data());
+  } else {
+    auto* f = new ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL>(new NumericResiduals{&run});
+    f->AddParameterBlock(n);
+    f->SetNumResiduals(cost.scenario_count() * cost.residuals_per_scenario());
+    problem.AddResidualBlock(f, nullptr, x.data());
+  }
+  for (int j = 0; j < n; ++j) {
+    problem.SetParameterLowerBound(x.data(), j, 0.0);
+    problem.SetParameterUpperBound(x.data(), j, 1.0);
+  }
+  ceres::Solver::Options options;
+  options.trust_region_strategy_type =
+      spec.method == CeresMethod::levenberg_marquardt ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = spec.max_iterations;
+  options.max_solver_time_in_seconds = spec.max_time_s;
+  options.function_tolerance = spec.function_tolerance;
+  options.num_threads = 1;  // scenarios already run on our own threads
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  StageResult result;
+  result.optimizer = spec.describe();
+  result.stop_reason = ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
+  return result;
+}
+
+}  // namespace quadtune

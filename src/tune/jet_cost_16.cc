@@ -1,0 +1,7 @@
+// ceres::Jet<double, 16> instantiation of the training-flight cost (tune/jet_cost.hpp).
+#include "quadtune/tune/jet_cost_impl.hpp"
+
+namespace quadtune {
+template FlightCost<double> jet_flight_cost<16>(const CostContext&, const Scenario&, const SearchSpace&, const double*,
+                                                std::vector<double>&);
+}  // namespace quadtune

@@ -1,0 +1,66 @@
+// An NLopt stage: any algorithm by name on the box [0, 1]^n, with evaluation and time budgets,
+// tolerances, an explicit seed and multistart. LD_* algorithms get the exact Jet gradient.
+#include <nlopt.hpp>
+
+#include <random>
+
+#include "quadtune/tune/tuner.hpp"
+
+namespace quadtune {
+namespace {
+
+struct Trampoline {
+  TuningRun* run;
+};
+
+double objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
+  TuningRun& run = *static_cast<Trampoline*>(data)->run;
+  const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (note G9)
+  const Evaluation e = run.evaluate(x, gradient);
+  if (gradient) grad = e.gradient;
+  return e.cost;
+}
+
+}  // namespace
+
+StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t seed) {
+  const int n = run.cost().dimension();
+  const nlopt_algorithm algorithm = nlopt_algorithm_from_string(spec.algorithm.c_str());
+  StageResult result;
+  result.optimizer = spec.describe();
+  nlopt::srand(static_cast<unsigned long>(seed));  // process-global (note G9): stages run one at a time
+  std::mt19937_64 rng(seed);
+  Trampoline trampoline{&run};
+  const double deadline = spec.max_time_s;
+  for (int start = 0; start < spec.multistart; ++start) {
+    const long budget = spec.max_evaluations - run.stage_evaluations();
+    const double time_left = deadline - run.stage_elapsed_s();
+    if (budget <= 0 || time_left <= 0.0) break;
+    nlopt::opt opt(static_cast<nlopt::algorithm>(algorithm), static_cast<unsigned>(n));
+    opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(n), 0.0));
+    opt.set_upper_bounds(std::vector<double>(static_cast<std::size_t>(n), 1.0));
+    opt.set_min_objective(objective, &trampoline);
+    opt.set_maxeval(static_cast<int>(budget));
+    opt.set_maxtime(time_left);
+    opt.set_ftol_rel(spec.ftol_rel);
+    opt.set_xtol_rel(spec.xtol_rel);
+    std::vector<double> x = run.best_theta();
+    if (start > 0)  // further starts: uniform in the box, from the stage's seed
+      for (double& v : x) v = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    double value = 0.0;
+    try {
+      const nlopt::result code = opt.optimize(x, value);
+      result.stop_reason = nlopt_result_to_string(static_cast<nlopt_result>(code));
+    } catch (const nlopt::roundoff_limited&) {
+      result.stop_reason = "ROUNDOFF_LIMITED";
+    } catch (const nlopt::forced_stop&) {
+      result.stop_reason = "FORCED_STOP";
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("NLopt " + spec.algorithm + " refused the problem: " + e.what() +
+                                  " (algorithms that need a local optimizer or constraints are not supported)");
+    }
+  }
+  return result;
+}
+
+}  // namespace quadtune

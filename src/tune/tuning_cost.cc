@@ -1,0 +1,106 @@
+#include "quadtune/tune/tuning_cost.hpp"
+
+#include <cmath>
+#include <thread>
+
+#include "quadtune/tune/jet_cost.hpp"
+
+namespace quadtune {
+
+TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threads)
+    : problem_(problem), spec_(spec), threads_(std::max(1, threads)) {
+  for (int i = 0; i < spec.training_count; ++i) scenarios_.push_back(Scenario::realise_sample(spec.training, i));
+  context_.problem = &problem_;
+  context_.base = &problem_.gain_set;
+  context_.weights = spec.weights;
+  start_ = spec.space.theta_of(problem.gain_set);
+  // Normalisers: the starting gains' own means, so every term starts at 1 (flight_cost.hpp).
+  const ControllerGains<double> start_gains = spec_.space.gains<double>(problem_.gain_set.gains, start_.data());
+  std::vector<FlightMeans> means(scenarios_.size());
+  parallel_for(scenario_count(), [&](int s) {
+    means[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], start_gains).means;
+  });
+  context_.normalisers = normalisers_from(means, problem_.gain_set.nominal);
+}
+
+void TuningCost::parallel_for(int count, const std::function<void(int)>& body) const {
+  const int workers = std::min(threads_, count);
+  if (workers <= 1) {
+    for (int i = 0; i < count; ++i) body(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
+  for (int w = 0; w < workers; ++w) {
+    pool.emplace_back([&, w] {
+      try {
+        for (int i = w; i < count; i += workers) body(i);
+      } catch (...) {
+        errors[static_cast<std::size_t>(w)] = std::current_exception();
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+FlightCost<double> TuningCost::scenario_residuals(int s, const double* theta, std::vector<double>* jacobian) const {
+  const Scenario& scenario = scenarios_[static_cast<std::size_t>(s)];
+  FlightCost<double> out;
+  if (jacobian != nullptr) {
+    out = flight_cost_with_jacobian(context_, scenario, spec_.space, theta, *jacobian);
+  } else {
+    out = flight_cost<double>(context_, scenario, spec_.space.gains<double>(problem_.gain_set.gains, theta));
+  }
+  const double scale = 1.0 / std::sqrt(static_cast<double>(scenario_count()));
+  for (double& r : out.residuals) r *= scale;
+  if (jacobian != nullptr)
+    for (double& j : *jacobian) j *= scale;
+  out.terms = out.terms.scaled(1.0 / scenario_count());
+  return out;
+}
+
+std::vector<FlightCost<double>> TuningCost::all_residuals(const double* theta,
+                                                         std::vector<std::vector<double>>* jacobians) const {
+  std::vector<FlightCost<double>> results(scenarios_.size());
+  if (jacobians) jacobians->assign(scenarios_.size(), {});
+  parallel_for(scenario_count(), [&](int s) {
+    results[static_cast<std::size_t>(s)] =
+        scenario_residuals(s, theta, jacobians ? &(*jacobians)[static_cast<std::size_t>(s)] : nullptr);
+  });
+  return results;
+}
+
+Evaluation TuningCost::combine(const std::vector<FlightCost<double>>& results,
+                               const std::vector<std::vector<double>>* jacobians) const {
+  const auto n = static_cast<std::size_t>(dimension());
+  Evaluation e;
+  if (jacobians) e.gradient.assign(n, 0.0);
+  for (std::size_t s = 0; s < results.size(); ++s) {  // in scenario order: the same sum on any thread count
+    const FlightCost<double>& r = results[s];
+    e.terms += r.terms;
+    if (r.crashed) ++e.crashed;
+    if (jacobians) {
+      const std::vector<double>& J = (*jacobians)[s];
+      for (std::size_t i = 0; i < r.residuals.size(); ++i)  // dJ/dtheta = sum_i r_i dr_i/dtheta
+        for (std::size_t j = 0; j < n; ++j) e.gradient[j] += r.residuals[i] * J[i * n + j];
+    }
+  }
+  e.cost = e.terms.total();
+  if (!std::isfinite(e.cost)) {  // never hand an optimizer a NaN
+    e.cost = 1e300;
+    std::fill(e.gradient.begin(), e.gradient.end(), 0.0);
+  }
+  for (double& g : e.gradient)
+    if (!std::isfinite(g)) g = 0.0;
+  return e;
+}
+
+Evaluation TuningCost::evaluate(const std::vector<double>& theta, bool gradient) const {
+  std::vector<std::vector<double>> jacobians;
+  const auto results = all_residuals(theta.data(), gradient ? &jacobians : nullptr);
+  return combine(results, gradient ? &jacobians : nullptr);
+}
+
+}  // namespace quadtune
