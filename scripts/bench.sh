@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# The benchmarks (figures quoted in README.md): builds and runs them.
+# The benchmarks whose figures README.md quotes: the plant and integrators, the tuning cost and its
+# gradient, and the optimizer race on the default problem.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build build -j"$(nproc)" --target bench_plant
-./build/bench_plant "$@"
+cmake --build build -j"$(nproc)" --target bench_plant bench_tune optimizer_race
+./build/bench_plant --benchmark_min_time=0.5
+./build/bench_tune --benchmark_min_time=2
+./build/optimizer_race

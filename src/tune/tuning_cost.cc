@@ -97,6 +97,15 @@ Evaluation TuningCost::combine(const std::vector<FlightCost<double>>& results,
   return e;
 }
 
+Evaluation TuningCost::evaluate_gains(const ControllerGains<double>& gains) const {
+  std::vector<FlightCost<double>> results(scenarios_.size());
+  parallel_for(scenario_count(), [&](int s) {
+    results[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], gains);
+    results[static_cast<std::size_t>(s)].terms = results[static_cast<std::size_t>(s)].terms.scaled(1.0 / scenario_count());
+  });
+  return combine(results, nullptr);
+}
+
 Evaluation TuningCost::evaluate(const std::vector<double>& theta, bool gradient) const {
   std::vector<std::vector<double>> jacobians;
   const auto results = all_residuals(theta.data(), gradient ? &jacobians : nullptr);

@@ -28,8 +28,11 @@ struct SearchParameter {
   template <typename T>
   T gain_value(const T& theta) const {
     using std::exp;
-    if (log_scale) return T(lo) * exp(theta * T(std::log(hi / lo)));
-    return T(lo) + T(hi - lo) * theta;
+    const T value = log_scale ? T(lo) * exp(theta * T(std::log(hi / lo))) : T(lo) + T(hi - lo) * theta;
+    // Rounding may step a hair past a bound at theta = 0 or 1; the gain itself stays inside.
+    if (value > T(hi)) return T(hi);
+    if (value < T(lo)) return T(lo);
+    return value;
   }
   double theta_of(double gain_value) const {
     return log_scale ? std::log(gain_value / lo) / std::log(hi / lo) : (gain_value - lo) / (hi - lo);

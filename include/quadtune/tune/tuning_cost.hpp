@@ -31,6 +31,8 @@ class TuningCost {
 
   // J and, with gradient = true, its exact derivative (one Jet flight per scenario).
   Evaluation evaluate(const std::vector<double>& theta, bool gradient) const;
+  // J of a complete set of gains (a committed or exported gain set), without the theta map.
+  Evaluation evaluate_gains(const ControllerGains<double>& gains) const;
   // One scenario's residuals (scaled by 1/sqrt(S) so that 1/2 sum_s ||r_s||^2 = J) and, when
   // jacobian is not null, their row-major Jacobian with respect to theta.
   FlightCost<double> scenario_residuals(int s, const double* theta, std::vector<double>* jacobian) const;
