@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "quadtune/io/strict_json.hpp"
+#include "quadtune/runtime/channel_law.hpp"
 
 namespace quadtune {
 namespace {
@@ -50,6 +51,8 @@ ControllerStructure read_structure(JsonReader r, ControllerType type) {
     s.rbf_grid_v = static_cast<int>(grid[1]);
   }
   if (uses(type, "constant_neuron")) s.constant_neuron = r.boolean("constant_neuron");
+  if (uses(type, "rbf_grid") && neuron_count(s) == 0)
+    r.fail("constant_neuron", "the network needs at least one neuron: a non-empty rbf_grid or the constant neuron");
   if (uses(type, "power_smoothing")) s.power_smoothing = r.number("power_smoothing", Range::closed(0.0, 1.0));
   s.tilt_cos_floor = r.number("tilt_cos_floor", Range::closed(0.1, 1.0));
   r.finish();
@@ -61,35 +64,60 @@ void read_gains(JsonReader r, std::span<const GainInfo> table, double* out) {
   r.finish();
 }
 
-// Rules between gains, each naming the field it puts the blame on.
-void check_channel(JsonReader& channels, const std::string& name, ControllerType type, const ChannelGains<double>& g,
-                   double dt, double c_nominal) {
-  auto fail = [&](const char* key, const std::string& message) {
-    channels.fail_at(channels.pointer(name) + "/" + key, message);
-  };
-  if (type == ControllerType::nntsmc) {
-    using namespace nntsmc_gain;
-    if (g(Gamma) * dt >= 2.0)
-      fail("Gamma", "value " + number_text(g(Gamma)) + " gives Gamma * dt = " + number_text(g(Gamma) * dt) +
-                        ": must be < 2, or the update of eq. (23) is unstable at this control rate");
-    if (g(c_max) <= g(c_min))
-      fail("c_max", "value " + number_text(g(c_max)) + " must be greater than c_min = " + number_text(g(c_min)));
-    if (c_nominal < g(c_min))
-      fail("c_min", "value " + number_text(g(c_min)) + " must be <= the nominal c* = " + number_text(c_nominal) +
-                        " (mass or inertia): c_hat starts there");
-    if (c_nominal > g(c_max))
-      fail("c_max", "value " + number_text(g(c_max)) + " must be >= the nominal c* = " + number_text(c_nominal) +
-                        " (mass or inertia): c_hat starts there");
-    if (g(L_max) < g(L_min))
-      fail("L_max", "value " + number_text(g(L_max)) + " must be >= L_min = " + number_text(g(L_min)));
-    if (g(L0) < g(L_min) || g(L0) > g(L_max))
-      fail("L0", "value " + number_text(g(L0)) + " must lie in [L_min, L_max] = [" + number_text(g(L_min)) + ", " +
-                     number_text(g(L_max)) + "]");
+}  // namespace
+
+// Rules between gains, each naming the field it puts the blame on (a JSON pointer).
+std::string gain_rule_violation(const GainSet& set) {
+  const double dt = 1.0 / set.control_rate_hz;
+  const auto names = inner_channel_names();
+  const Eigen::Vector4d nominal_c = set.nominal.nominal_c();
+  for (std::size_t i = 0; i < 4; ++i) {
+    const ChannelGains<double>& g = set.gains.channel[i];
+    const double c_nominal = nominal_c(static_cast<int>(i));
+    auto at = [&](const char* key, const std::string& message) {
+      return "/channels/" + names[i] + "/" + key + ": " + message;
+    };
+    if (set.type == ControllerType::nntsmc) {
+      using namespace nntsmc_gain;
+      // The explicit step of eq. (23) contracts with factor 1 - Gamma dt (Phi^T Phi / m_n + sigma).
+      const double step = g(Gamma) * dt * (1.0 + g(sigma));
+      if (step >= 2.0)
+        return at("Gamma", "value " + number_text(g(Gamma)) + " gives Gamma * dt * (1 + sigma) = " + number_text(step) +
+                               ": must be < 2, or the update of eq. (23) is unstable at this control rate");
+      if (g(c_max) <= g(c_min))
+        return at("c_max", "value " + number_text(g(c_max)) + " must be greater than c_min = " + number_text(g(c_min)));
+      if (c_nominal < g(c_min))
+        return at("c_min", "value " + number_text(g(c_min)) + " must be <= the nominal c* = " + number_text(c_nominal) +
+                               " (mass or inertia): c_hat starts there");
+      if (c_nominal > g(c_max))
+        return at("c_max", "value " + number_text(g(c_max)) + " must be >= the nominal c* = " + number_text(c_nominal) +
+                               " (mass or inertia): c_hat starts there");
+      if (g(L_max) < g(L_min))
+        return at("L_max", "value " + number_text(g(L_max)) + " must be >= L_min = " + number_text(g(L_min)));
+      if (g(L0) < g(L_min) || g(L0) > g(L_max))
+        return at("L0", "value " + number_text(g(L0)) + " must lie in [L_min, L_max] = [" + number_text(g(L_min)) + ", " +
+                            number_text(g(L_max)) + "]");
+    }
+    if (set.type == ControllerType::annc) {
+      const double step = g(annc_gain::Gamma) * dt * (1.0 + g(annc_gain::sigma));
+      if (step >= 2.0)
+        return at("Gamma", "value " + number_text(g(annc_gain::Gamma)) + " gives Gamma * dt * (1 + sigma) = " +
+                               number_text(step) + ": must be < 2, or the weight update is unstable at this rate");
+    }
   }
-  if (type == ControllerType::annc && g(annc_gain::Gamma) * dt >= 2.0)
-    fail("Gamma", "value " + number_text(g(annc_gain::Gamma)) + " gives Gamma * dt = " +
-                      number_text(g(annc_gain::Gamma) * dt) + ": must be < 2, or the weight update is unstable at this rate");
+  if (set.mode == FlightMode::position) {
+    using namespace outer_gain;
+    // Semi-implicit Euler of the command filter is stable for h^2 + 4 zeta h < 4, h = omega dt.
+    const double h = set.gains.outer(filter_omega) * dt, zeta = set.gains.outer(filter_zeta);
+    if (h * h + 4.0 * zeta * h >= 4.0 || zeta * h >= 1.0)
+      return "/outer_loop/filter_omega: value " + number_text(set.gains.outer(filter_omega)) +
+             " gives omega * dt = " + number_text(h) +
+             ": the command filter needs (omega dt)^2 + 4 zeta omega dt < 4 and zeta omega dt < 1 at this rate";
+  }
+  return {};
 }
+
+namespace {
 
 NominalVehicle read_nominal(JsonReader r) {
   NominalVehicle v;
@@ -138,12 +166,10 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   const auto table = channel_gain_table(set.type);
   JsonReader channels = r.object("channels");
   const auto names = inner_channel_names();
-  const Eigen::Vector4d c = set.nominal.nominal_c();
   for (std::size_t i = 0; i < 4; ++i) {
     ChannelGains<double>& g = set.gains.channel[i];
     g.setZero();
     read_gains(channels.object(names[i]), table, g.data());
-    check_channel(channels, names[i], set.type, g, 1.0 / set.control_rate_hz, c(static_cast<int>(i)));
   }
   channels.finish();
   set.gains.outer.setZero();
@@ -152,6 +178,7 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   } else if (r.has("outer_loop")) {
     r.fail("outer_loop", "only position-mode gain sets have an outer loop (mode is \"attitude\")");
   }
+  if (const std::string violation = gain_rule_violation(set); !violation.empty()) throw InputError(file + ": " + violation);
 
   JsonReader p = r.object("provenance");
   set.provenance.tool = p.string("tool");

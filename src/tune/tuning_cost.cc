@@ -3,6 +3,7 @@
 #include <cmath>
 #include <thread>
 
+#include "quadtune/io/gain_set_file.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 
 namespace quadtune {
@@ -65,6 +66,21 @@ std::vector<FlightCost<double>> TuningCost::all_residuals(const double* theta,
                                                          std::vector<std::vector<double>>* jacobians) const {
   std::vector<FlightCost<double>> results(scenarios_.size());
   if (jacobians) jacobians->assign(scenarios_.size(), {});
+  // A candidate that breaks a rule between gains (the loader's rules: Gamma dt (1 + sigma) < 2, ...)
+  // is not flown: it costs the largest crash penalty, with a zero gradient.
+  const GainSet candidate = spec_.space.apply(problem_.gain_set, std::vector<double>(theta, theta + dimension()));
+  if (!gain_rule_violation(candidate).empty()) {
+    const double penalty = 2.0 * context_.weights.crash;
+    for (std::size_t s = 0; s < results.size(); ++s) {
+      FlightCost<double>& r = results[s];
+      r.residuals.assign(static_cast<std::size_t>(context_.residual_count()), 0.0);
+      r.residuals.back() = std::sqrt(2.0 * penalty / scenario_count());
+      r.terms.crash = penalty / scenario_count();
+      r.crashed = true;
+      if (jacobians) (*jacobians)[s].assign(r.residuals.size() * static_cast<std::size_t>(dimension()), 0.0);
+    }
+    return results;
+  }
   parallel_for(scenario_count(), [&](int s) {
     results[static_cast<std::size_t>(s)] =
         scenario_residuals(s, theta, jacobians ? &(*jacobians)[static_cast<std::size_t>(s)] : nullptr);

@@ -21,6 +21,9 @@ StageSpec read_stage(JsonReader& r) {
     const nlopt_algorithm a = nlopt_algorithm_from_string(s.algorithm.c_str());
     if (static_cast<int>(a) < 0 || a >= NLOPT_NUM_ALGORITHMS)
       r.fail("algorithm", "\"" + s.algorithm + "\" is not an NLopt algorithm name (for example GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
+    if (s.algorithm.find("AUGLAG") != std::string::npos || s.algorithm.find("MLSL") != std::string::npos)
+      r.fail("algorithm", "\"" + s.algorithm + "\" needs a local optimizer of its own, which quadtune does not configure: "
+                          "use a pipeline stage per optimizer instead");
     s.max_evaluations = r.integer("max_evaluations", 1, 10000000);
     s.multistart = static_cast<int>(r.integer("multistart", 1, 1000));
     s.ftol_rel = r.number("ftol_rel", Range::closed(0.0, 1.0));

@@ -60,7 +60,7 @@ TEST(GainSetFile, NonDefaultStructureRoundTrips) {
   set.structure.adaptation = SwitchingAdaptation::paper;
   set.structure.leakage_target = LeakageTarget::zero;
   set.structure.rbf_grid_x = 5;
-  set.structure.rbf_grid_v = 0;
+  set.structure.rbf_grid_v = 1;
   set.structure.constant_neuron = false;
   set.structure.power_smoothing = 1e-3;
   set.structure.tilt_cos_floor = 0.3;
@@ -73,7 +73,7 @@ TEST(GainSetFile, NonDefaultStructureRoundTrips) {
   EXPECT_EQ(loaded.structure.adaptation, SwitchingAdaptation::paper);
   EXPECT_EQ(loaded.structure.leakage_target, LeakageTarget::zero);
   EXPECT_EQ(loaded.structure.rbf_grid_x, 5);
-  EXPECT_EQ(loaded.structure.rbf_grid_v, 0);
+  EXPECT_EQ(loaded.structure.rbf_grid_v, 1);
   EXPECT_FALSE(loaded.structure.constant_neuron);
   EXPECT_EQ(loaded.structure.power_smoothing, 1e-3);
   EXPECT_EQ(loaded.structure.tilt_cos_floor, 0.3);
@@ -257,24 +257,50 @@ TEST(GainSetFileRejects, ExponentOutsideTheOpenInterval) {
 }
 
 TEST(GainSetFileRejects, GammaTimesDtAtOrAboveTwo) {
-  // 1 kHz: dt = 1 ms.
+  // 1 kHz: dt = 1 ms; the starting sigma is 0.01, and the rule is Gamma dt (1 + sigma) < 2.
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["Gamma"] = 2500.0; }),
-            "edited.json: /channels/z/Gamma: value 2500 gives Gamma * dt = 2.5: must be < 2, or the update of eq. (23) "
-            "is unstable at this control rate");
-  EXPECT_EQ(rejection([](json& j) { j["channels"]["pitch"]["Gamma"] = 2000.0; }),
-            "edited.json: /channels/pitch/Gamma: value 2000 gives Gamma * dt = 2: must be < 2, or the update of eq. (23) "
-            "is unstable at this control rate");
-  EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["Gamma"] = 1999.0; }), "accepted");
+            "edited.json: /channels/z/Gamma: value 2500 gives Gamma * dt * (1 + sigma) = 2.525: must be < 2, or the "
+            "update of eq. (23) is unstable at this control rate");
+  EXPECT_EQ(rejection([](json& j) {
+              j["channels"]["pitch"]["Gamma"] = 2000.0;
+              j["channels"]["pitch"]["sigma"] = 0.0;
+            }),
+            "edited.json: /channels/pitch/Gamma: value 2000 gives Gamma * dt * (1 + sigma) = 2: must be < 2, or the "
+            "update of eq. (23) is unstable at this control rate");
+  EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["Gamma"] = 1980.0; }), "accepted");
+  // Leakage counts too: Gamma = 1000 is fine with sigma = 0.01, not with sigma = 1.5.
+  EXPECT_EQ(rejection([](json& j) {
+              j["channels"]["yaw"]["Gamma"] = 1000.0;
+              j["channels"]["yaw"]["sigma"] = 1.5;
+            }),
+            "edited.json: /channels/yaw/Gamma: value 1000 gives Gamma * dt * (1 + sigma) = 2.5: must be < 2, or the "
+            "update of eq. (23) is unstable at this control rate");
   // The rule depends on the rate: 1000 is fine at 1 kHz, not at 400 Hz.
   EXPECT_EQ(rejection([](json& j) {
               j["control_rate_hz"] = 400.0;
               j["channels"]["z"]["Gamma"] = 1000.0;
             }),
-            "edited.json: /channels/z/Gamma: value 1000 gives Gamma * dt = 2.5: must be < 2, or the update of eq. (23) "
-            "is unstable at this control rate");
+            "edited.json: /channels/z/Gamma: value 1000 gives Gamma * dt * (1 + sigma) = 2.525: must be < 2, or the "
+            "update of eq. (23) is unstable at this control rate");
   EXPECT_EQ(rejection([](json& j) { j["channels"]["roll"]["Gamma"] = 3000.0; }, ControllerType::annc),
-            "edited.json: /channels/roll/Gamma: value 3000 gives Gamma * dt = 3: must be < 2, or the weight update is "
-            "unstable at this rate");
+            "edited.json: /channels/roll/Gamma: value 3000 gives Gamma * dt * (1 + sigma) = 3.03: must be < 2, or the "
+            "weight update is unstable at this rate");
+}
+
+TEST(GainSetFileRejects, UnstableCommandFilter) {
+  EXPECT_EQ(rejection([](json& j) { j["outer_loop"]["filter_omega"] = 900.0; }, ControllerType::nntsmc,
+                      FlightMode::position),
+            "edited.json: /outer_loop/filter_omega: value 900 gives omega * dt = 0.9: the command filter needs "
+            "(omega dt)^2 + 4 zeta omega dt < 4 and zeta omega dt < 1 at this rate");
+}
+
+TEST(GainSetFileRejects, NetworkWithoutNeurons) {
+  EXPECT_EQ(rejection([](json& j) {
+              j["structure"]["rbf_grid"] = {0, 0};
+              j["structure"]["constant_neuron"] = false;
+            }),
+            "edited.json: /structure/constant_neuron: the network needs at least one neuron: a non-empty rbf_grid or "
+            "the constant neuron");
 }
 
 TEST(GainSetFileRejects, CMinMustBePositive) {

@@ -1,6 +1,6 @@
 #pragma once
 // Gain-set files (`quadtune.gainset` version 1): one JSON file fully defines a controller. The
-// format is documented in README.md ("Gain-set files") and schemas/gainset.schema.json.
+// format is documented in docs/formats.md and schemas/gainset.schema.json.
 // Part of the runtime library: nlohmann-json only.
 #include <nlohmann/json.hpp>
 #include <string>
@@ -17,5 +17,9 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file);
 // again gives the same bytes.
 nlohmann::ordered_json gain_set_to_json(const GainSet& set);
 std::string gain_set_to_string(const GainSet& set);
+
+// The first rule between gains that `set` breaks, as "<JSON pointer>: <message>", or empty. The
+// loader rejects such files; the tuner gives such candidates the crash penalty.
+std::string gain_rule_violation(const GainSet& set);
 
 }  // namespace quadtune

@@ -1,7 +1,7 @@
 #pragma once
 // Problem files (problems/*.json, `quadtune.problem` version 1): what to fly and how. Paths inside
 // (airframe, gain set, CSV references) are relative to the problem file's directory.
-// The format is documented in README.md ("Problem files") and schemas/problem.schema.json.
+// The format is documented in docs/formats.md and schemas/problem.schema.json.
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>

@@ -1,6 +1,6 @@
 #pragma once
 // A problem's "tuning" section: what to search, what it costs, on which training scenarios, and
-// the optimizer pipeline (README.md, "Problem files").
+// the optimizer pipeline (docs/formats.md).
 #include <string>
 #include <vector>
 
