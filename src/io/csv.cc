@@ -54,49 +54,58 @@ std::string csv_header(const std::vector<std::string>& columns) {
   return out;
 }
 
-RotorCommandSchedule load_rotor_commands_csv(const std::string& path) {
+TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& columns, double min_value) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the file");
-  RotorCommandSchedule schedule;
+  TimeSeriesCsv table;
   std::string line;
   long line_number = 0;
   bool header_seen = false;
   auto fail = [&](const std::string& message) {
     throw InputError(path + ": line " + std::to_string(line_number) + ": " + message);
   };
+  const std::size_t n = columns.size();
   while (std::getline(in, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
     const auto cells = split(line);
     if (!header_seen) {
-      if (cells != kCommandColumns) {
-        std::string expected = csv_header(kCommandColumns);
+      if (cells != columns) {
+        std::string expected = csv_header(columns);
         expected.pop_back();
         fail("the header must be exactly \"" + expected + "\"");
       }
       header_seen = true;
       continue;
     }
-    if (cells.size() != kCommandColumns.size())
-      fail("expected " + std::to_string(kCommandColumns.size()) + " columns, got " + std::to_string(cells.size()));
-    double values[5];
-    for (std::size_t c = 0; c < 5; ++c) {
+    if (cells.size() != n) fail("expected " + std::to_string(n) + " columns, got " + std::to_string(cells.size()));
+    std::vector<double> values(n);
+    for (std::size_t c = 0; c < n; ++c) {
       char* end = nullptr;
       values[c] = std::strtod(cells[c].c_str(), &end);
       if (cells[c].empty() || end != cells[c].c_str() + cells[c].size() || !std::isfinite(values[c]))
-        fail("column " + kCommandColumns[c] + ": \"" + cells[c] + "\" is not a finite number");
-      if (c > 0 && values[c] < 0.0) fail("column " + kCommandColumns[c] + ": value " + cells[c] + " must be >= 0");
+        fail("column " + columns[c] + ": \"" + cells[c] + "\" is not a finite number");
+      if (c > 0 && values[c] < min_value)
+        fail("column " + columns[c] + ": value " + cells[c] + " must be >= " + format_number(min_value));
     }
-    if (schedule.time_s.empty() && values[0] != 0.0) fail("column time_s: the first row must be at time 0");
-    if (!schedule.time_s.empty() && values[0] <= schedule.time_s.back())
-      fail("column time_s: times must increase strictly (" + cells[0] + " follows " +
-           format_number(schedule.time_s.back()) + ")");
-    schedule.time_s.push_back(values[0]);
-    schedule.speed_radps.emplace_back(values[1], values[2], values[3], values[4]);
+    if (table.time_s.empty() && values[0] != 0.0) fail("column time_s: the first row must be at time 0");
+    if (!table.time_s.empty() && values[0] <= table.time_s.back())
+      fail("column time_s: times must increase strictly (" + cells[0] + " follows " + format_number(table.time_s.back()) +
+           ")");
+    table.time_s.push_back(values[0]);
+    table.rows.emplace_back(values.begin() + 1, values.end());
   }
   if (!header_seen) throw InputError(path + ": no header line: the file is empty");
-  if (schedule.time_s.empty()) throw InputError(path + ": no command rows after the header");
+  return table;
+}
+
+RotorCommandSchedule load_rotor_commands_csv(const std::string& path) {
+  const TimeSeriesCsv table = read_time_series_csv(path, kCommandColumns, 0.0);
+  if (table.time_s.empty()) throw InputError(path + ": no command rows after the header");
+  RotorCommandSchedule schedule;
+  schedule.time_s = table.time_s;
+  for (const auto& r : table.rows) schedule.speed_radps.emplace_back(r[0], r[1], r[2], r[3]);
   return schedule;
 }
 

@@ -30,19 +30,6 @@ Eigen::Vector3d vector3(JsonReader& r, const std::string& key) {
   return {v[0], v[1], v[2]};
 }
 
-std::vector<std::string> split_cells(const std::string& line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  std::istringstream s(line);
-  while (std::getline(s, cell, ',')) {
-    const auto b = cell.find_first_not_of(" \t\r");
-    const auto e = cell.find_last_not_of(" \t\r");
-    cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
-  }
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
-}
-
 }  // namespace
 
 Signal read_signal(JsonReader& r) {
@@ -166,47 +153,12 @@ std::unique_ptr<Reference> read_reference(JsonReader& r, FlightMode mode) {
 }
 
 SplinePath load_path_csv(const std::string& path) {
-  static const std::vector<std::string> kColumns = {"time_s", "x_m", "y_m", "z_m"};
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the file");
-  std::vector<double> time_s;
+  const TimeSeriesCsv table = read_time_series_csv(path, {"time_s", "x_m", "y_m", "z_m"});
+  if (table.time_s.size() < 2)
+    throw InputError(path + ": needs at least 2 rows after the header, got " + std::to_string(table.time_s.size()));
   std::vector<Eigen::Vector3d> p_W_m;
-  std::string line;
-  long line_number = 0;
-  bool header_seen = false;
-  auto fail = [&](const std::string& message) {
-    throw InputError(path + ": line " + std::to_string(line_number) + ": " + message);
-  };
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    const auto cells = split_cells(line);
-    if (!header_seen) {
-      if (cells != kColumns) fail("the header must be exactly \"time_s,x_m,y_m,z_m\"");
-      header_seen = true;
-      continue;
-    }
-    if (cells.size() != kColumns.size())
-      fail("expected " + std::to_string(kColumns.size()) + " columns, got " + std::to_string(cells.size()));
-    double v[4];
-    for (std::size_t c = 0; c < 4; ++c) {
-      char* end = nullptr;
-      v[c] = std::strtod(cells[c].c_str(), &end);
-      if (cells[c].empty() || end != cells[c].c_str() + cells[c].size() || !std::isfinite(v[c]))
-        fail("column " + kColumns[c] + ": \"" + cells[c] + "\" is not a finite number");
-    }
-    if (time_s.empty() && v[0] != 0.0) fail("column time_s: the first row must be at time 0");
-    if (!time_s.empty() && v[0] <= time_s.back())
-      fail("column time_s: times must increase strictly (" + cells[0] + " follows " + format_number(time_s.back()) +
-           ")");
-    time_s.push_back(v[0]);
-    p_W_m.emplace_back(v[1], v[2], v[3]);
-  }
-  if (!header_seen) throw InputError(path + ": no header line: the file is empty");
-  if (time_s.size() < 2)
-    throw InputError(path + ": needs at least 2 rows after the header, got " + std::to_string(time_s.size()));
-  return SplinePath(std::move(time_s), std::move(p_W_m));
+  for (const auto& r : table.rows) p_W_m.emplace_back(r[0], r[1], r[2]);
+  return SplinePath(table.time_s, std::move(p_W_m));
 }
 
 }  // namespace quadtune

@@ -6,7 +6,7 @@ namespace {
 
 // name, unit, min, max, min inclusive, max inclusive, log scale, description
 constexpr GainInfo kNntsmcGains[] = {
-    {"beta", "channel units", 0.0, 1e4, false, true, true, "terminal surface gain beta (eq. 32)"},
+    {"beta", "unit^(1-1/a) s^(-1/a) (ntsm)", 0.0, 1e4, false, true, true, "terminal surface gain beta (eq. 32)"},
     {"exponent", "1", 0.5, 1.0, false, false, false, "exponent a = h/n, h < n < 2h odd (eq. 32)"},
     {"Gamma", "1/s", 0.0, 1e6, false, true, true, "estimator adaptation rate Gamma (eq. 23); Gamma dt < 2"},
     {"sigma", "1", 0.0, 1e3, true, true, true, "estimator leakage sigma (eq. 23)"},
@@ -14,7 +14,7 @@ constexpr GainInfo kNntsmcGains[] = {
     {"lambda", "s", 0.0, 10.0, false, true, true, "low-pass filter time constant lambda (eqs. 15-17)"},
     {"boundary_layer", "channel units", 0.0, 100.0, false, true, true, "boundary layer eps of sat / tanh"},
     {"L0", "u", 0.0, 1e5, true, true, false, "initial switching gain, and the leakage law's rest value"},
-    {"kappa", "1", 0.0, 1e4, true, true, false, "leakage of the switching gain (leakage law)"},
+    {"kappa", "channel unit / u", 0.0, 1e4, true, true, false, "leakage of the switching gain (leakage law)"},
     {"Delta", "1", 0.0, 1e6, false, true, true, "normalisation m_n = Delta + Phi^T Phi (eq. 23)"},
     {"dead_zone", "channel units", 0.0, 100.0, true, true, false, "dead zone of |k| in the leakage law"},
     {"L_min", "u", 0.0, 1e5, true, true, false, "lower projection bound of L_hat"},

@@ -83,9 +83,18 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
     p.log_scale = e.choice("scale", {"linear", "log"}) == 1;
     if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
     const bool gamma = !p.outer_loop && p.gain == "Gamma";
-    if (gamma && p.hi * dt >= 2.0)
-      e.fail("bounds", "Gamma up to " + text(p.hi) + " gives Gamma * dt = " + text(p.hi * dt) +
-                           " at the gain set's rate: must stay < 2");
+    if (gamma) {
+      // The loader's rule Gamma dt (1 + sigma) < 2 with the starting sigma; a candidate whose
+      // searched sigma breaks it anyway is given the crash penalty (tune/tuning_cost.cc).
+      const int sigma_index =
+          start.type == ControllerType::annc ? static_cast<int>(annc_gain::sigma) : static_cast<int>(nntsmc_gain::sigma);
+      double sigma = 0.0;
+      for (int c : p.channel_indices) sigma = std::max(sigma, start.gains.channel[static_cast<std::size_t>(c)](sigma_index));
+      const double step = p.hi * dt * (1.0 + sigma);
+      if (step >= 2.0)
+        e.fail("bounds", "Gamma up to " + text(p.hi) + " gives Gamma * dt * (1 + sigma) = " + text(step) +
+                             " with the starting sigma at the gain set's rate: must stay < 2");
+    }
     e.finish();
     for (int c : p.outer_loop ? std::vector<int>{0} : p.channel_indices) {
       const std::pair<bool, int> slot{p.outer_loop, p.gain_index * 4 + c};

@@ -54,6 +54,9 @@ FlightCost<double> TuningCost::scenario_residuals(int s, const double* theta, st
   } else {
     out = flight_cost<double>(context_, scenario, spec_.space.gains<double>(problem_.gain_set.gains, theta));
   }
+  // A crashed flight's derivatives describe a divergence (they reach 1e140), not a direction to
+  // improve: its residuals keep their value, but give no gradient.
+  if (jacobian != nullptr && out.crashed) std::fill(jacobian->begin(), jacobian->end(), 0.0);
   const double scale = 1.0 / std::sqrt(static_cast<double>(scenario_count()));
   for (double& r : out.residuals) r *= scale;
   if (jacobian != nullptr)

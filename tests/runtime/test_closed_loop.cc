@@ -1,6 +1,7 @@
 // Closed-loop flights of the runtime controllers against the plant.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "test_flights.hpp"
@@ -61,6 +62,45 @@ TEST(ClosedLoop, EstimatorLearnsTheMassUnderPersistentExcitation) {
       [&](const Tick<double>& tick) { c_hat = tick.telemetry.channel[0].c_hat; });
   std::printf("c_hat z after 60 s: %.4f (true mass %.4f, nominal %.4f)\n", c_hat, plant.mass_kg, paper.mass_kg);
   EXPECT_NEAR(c_hat, plant.mass_kg, 0.1 * plant.mass_kg);
+}
+
+}  // namespace
+}  // namespace quadtune
+
+namespace quadtune {
+namespace {
+
+TEST(ClosedLoop, EstimatesStayBoundedUnderThePapersDisturbance) {
+  // Theorem 1 promises a residual set, not convergence: under the paper's disturbance the
+  // estimates must stay finite and inside their projections while tracking holds.
+  const Airframe paper = test::shipped_airframe("paper");
+  const GainSet gains = starting_gain_set(paper, ControllerType::nntsmc, FlightMode::attitude, 1000.0);
+  const ChannelReference reference({test::sines(1.0), test::sines(1.0), test::sines(1.0), test::sines(1.0)});
+  const auto flight = test::fly(paper, gains, reference, test::paper_scenario(3), 60.0);
+  ASSERT_FALSE(flight.metrics.crashed);
+  const auto names = inner_channel_names();
+  for (std::size_t c = 0; c < 4; ++c) {
+    double c_lo = 1e300, c_hi = -1e300, w_hi = 0.0, L_lo = 1e300, L_hi = -1e300;
+    for (const auto& t : flight.record.channel) {
+      ASSERT_TRUE(std::isfinite(t[c].c_hat) && std::isfinite(t[c].w_norm) && std::isfinite(t[c].L_hat));
+      c_lo = std::min(c_lo, t[c].c_hat);
+      c_hi = std::max(c_hi, t[c].c_hat);
+      w_hi = std::max(w_hi, t[c].w_norm);
+      L_lo = std::min(L_lo, t[c].L_hat);
+      L_hi = std::max(L_hi, t[c].L_hat);
+    }
+    const ChannelGains<double>& g = gains.gains.channel[c];
+    std::printf("%s: c_hat in [%.4g, %.4g] (nominal %.4g, projection [%.4g, %.4g]), max ||w_hat|| %.4g (bound %.4g), "
+                "L_hat in [%.4g, %.4g]; RMS error %.4f\n",
+                names[c].c_str(), c_lo, c_hi, gains.nominal.nominal_c()(static_cast<int>(c)), g(nntsmc_gain::c_min),
+                g(nntsmc_gain::c_max), w_hi, g(nntsmc_gain::w_max), L_lo, L_hi, flight.metrics.channel[c].rms_error);
+    EXPECT_GE(c_lo, g(nntsmc_gain::c_min));
+    EXPECT_LE(c_hi, g(nntsmc_gain::c_max));
+    EXPECT_LE(w_hi, g(nntsmc_gain::w_max) * (1.0 + 1e-12));
+    EXPECT_GE(L_lo, g(nntsmc_gain::L_min));
+    EXPECT_LE(L_hi, g(nntsmc_gain::L_max));
+    EXPECT_LT(flight.metrics.channel[c].rms_error, 0.1);
+  }
 }
 
 }  // namespace

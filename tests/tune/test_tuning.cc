@@ -1,16 +1,25 @@
-// The tuner: the cost's residual form, its Jet gradient, optimizers on a known optimum, crashes,
-// reproducibility and the search space's strict loading.
+// The tuner (tune/*.hpp) against mathematics, not against earlier output:
+//   the residual form 1/2 sum_s ||r_s||^2 is the scalar cost, term by term;
+//   the Jet gradient of the whole-flight cost agrees with central differences;
+//   NLopt and Ceres find the optimum of a one-gain problem located by a dense scan;
+//   a diverging candidate costs a finite crash penalty with a finite gradient;
+//   the same seed gives the same result, on any thread count;
+//   the search space is loaded strictly, with messages that name the rule.
+// Problems are problems/paper.json (paper airframe, ideal motors) with short flights, written to
+// testing::TempDir() with absolute airframe and gain-set paths.
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "quadtune/io/gain_set_file.hpp"
 #include "quadtune/io/problem_file.hpp"
-#include "quadtune/sim/rk4.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "test_support.hpp"
 
@@ -19,6 +28,7 @@ namespace {
 
 using nlohmann::json;
 
+// problems/paper.json with its relative paths made absolute, so that a copy loads from anywhere.
 json paper_json() {
   json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
   j["airframe"] = test::source_path("problems/airframes/paper.json");
@@ -26,131 +36,44 @@ json paper_json() {
   return j;
 }
 
+// Each test writes its own file: ctest may run the tests of this binary in parallel.
 std::string write_problem(const json& j, const std::string& name) {
-  const std::string path = testing::TempDir() + "/" + name + ".json";
+  const std::string path = testing::TempDir() + "/quadtune_test_tuning_" + name + ".json";
   std::ofstream(path) << j.dump(2);
   return path;
 }
 
-json sine(double amplitude) {
-  return {{"type", "sines"}, {"offset", 0.0}, {"terms", {{{"amplitude", amplitude}, {"frequency_radps", 1.0}, {"phase_rad", 0.0}}}}};
-}
-json hold() { return {{"type", "hold"}, {"value", 0.0}}; }
-
-json gain(const std::string& name, std::vector<std::string> channels, double lo, double hi, bool log) {
+json gain(const std::string& name, const std::vector<std::string>& channels, double lo, double hi, bool log) {
   return {{"gain", name}, {"channels", channels}, {"bounds", {lo, hi}}, {"scale", log ? "log" : "linear"}};
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+json sine(double amplitude) {
+  return {{"type", "sines"},
+          {"offset", 0.0},
+          {"terms", json::array({{{"amplitude", amplitude}, {"frequency_radps", 1.0}, {"phase_rad", 0.0}}})}};
 }
+json hold() { return {{"type", "hold"}, {"value", 0.0}}; }
 
-TEST(Explore, Timing) {
+// The paper problem with `duration_s` flights, `count` training scenarios and this search space.
+json short_problem(const json& search_space, double duration_s, int count) {
   json j = paper_json();
-  j["flight"]["duration_s"] = 2.0;
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  j["tuning"]["search_space"] = {gain("beta", {"z"}, 0.5, 20, true), gain("beta", {"roll", "pitch"}, 1, 50, true),
-                                 gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true),
-                                 gain("boundary_layer", {"z"}, 0.005, 0.5, true)};
-  Problem problem = load_problem(write_problem(j, "explore"));
-  problem.gain_set.structure.switching = SwitchingFunction::tanh;
-  problem.gain_set.structure.power_smoothing = 1e-3;
-  const TuningSpec spec = read_tuning_spec(problem);
-  const TuningCost cost(problem, spec, 1);
-  auto t0 = std::chrono::steady_clock::now();
-  Evaluation e = cost.evaluate(cost.start(), false);
-  std::printf("double eval %.4f s cost %.6f sat %.4g crash %g\n", seconds_since(t0), e.cost, e.terms.saturation, e.terms.crash);
-  { const auto& n = cost.context().normalisers;
-    std::printf("start terms track %.6f effort %.6f chatter %.6f | n.track %g %g %g %g n.effort %g %g %g %g n.chatter %g\n", e.terms.track, e.terms.effort, e.terms.chatter,
-      n.track(0), n.track(1), n.track(2), n.track(3), n.effort(0), n.effort(1), n.effort(2), n.effort(3), n.chatter); }
-  t0 = std::chrono::steady_clock::now();
-  Evaluation g = cost.evaluate(cost.start(), true);
-  std::printf("jet eval %.4f s cost %.6f grad %g %g %g %g\n", seconds_since(t0), g.cost, g.gradient[0], g.gradient[1], g.gradient[2], g.gradient[3]);
-  for (double th : {0.0, 0.2, 0.4, 0.6, 0.8, 1.0}) {
-    std::vector<double> x = cost.start();
-    for (auto& v : x) v = th;
-    Evaluation ee = cost.evaluate(x, false);
-    std::printf("theta %.2f cost %.6f track %.4g effort %.4g chatter %.4g sat %.4g crash %g\n", th, ee.cost, ee.terms.track, ee.terms.effort, ee.terms.chatter, ee.terms.saturation, ee.terms.crash);
-  }
+  j["flight"]["duration_s"] = duration_s;
+  j["tuning"]["training_scenarios"]["count"] = count;
+  j["tuning"]["search_space"] = search_space;
+  return j;
 }
 
-
-void fd_explore(SwitchingFunction sw, double smoothing, double dead_zone_scale) {
-  json j = paper_json();
-  j["flight"]["duration_s"] = 2.0;
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  j["tuning"]["search_space"] = {gain("beta", {"z"}, 0.5, 20, true), gain("beta", {"roll", "pitch"}, 1, 50, true),
-                                 gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true),
-                                 gain("boundary_layer", {"z"}, 0.005, 0.5, true)};
-  Problem problem = load_problem(write_problem(j, "explore"));
-  problem.gain_set.structure.switching = sw;
-  problem.gain_set.structure.power_smoothing = smoothing;
-  for (auto& k : problem.gain_set.gains.channel) k(nntsmc_gain::dead_zone) *= dead_zone_scale;
-  const TuningSpec spec = read_tuning_spec(problem);
-  const TuningCost cost(problem, spec, 1);
-  const std::vector<std::vector<double>> points = {{0.3, 0.6, 0.5, 0.4}, {0.7, 0.35, 0.25, 0.65}, {0.5, 0.8, 0.7, 0.2}};
-  for (const auto& x : points) {
-    const Evaluation g = cost.evaluate(x, true);
-    double gn = 0; for (double v : g.gradient) gn += v * v; gn = std::sqrt(gn);
-    std::printf("sw %d eps %g dz %g cost %.6f sat %g\n", (int)sw, smoothing, dead_zone_scale, g.cost, g.terms.saturation);
-    for (double h : {1e-4, 1e-5, 1e-6, 1e-7}) {
-      std::printf("  h %g:", h);
-      for (int i = 0; i < 4; ++i) {
-        auto xp = x, xm = x; xp[i] += h; xm[i] -= h;
-        const double fd = (cost.evaluate(xp, false).cost - cost.evaluate(xm, false).cost) / (2 * h);
-        std::printf(" [%.6g vs %.6g rel %.2e]", g.gradient[i], fd, std::abs(fd - g.gradient[i]) / std::max(std::abs(g.gradient[i]), 1e-3 * gn));
-      }
-      std::printf("\n");
-    }
-  }
-}
-
-TEST(Explore, Fd) {
-  fd_explore(SwitchingFunction::tanh, 1e-3, 1.0);
-  fd_explore(SwitchingFunction::tanh, 1e-3, 0.0);
-  fd_explore(SwitchingFunction::sat, 0.0, 1.0);
-}
-
-
-void scan_explore(const json& g, bool disturbed, SwitchingFunction sw, double smoothing, double duration) {
-  json j = paper_json();
-  j["flight"]["duration_s"] = duration;
-  j["reference"]["channels"] = {{"z", sine(1.0)}, {"roll", hold()}, {"pitch", hold()}, {"yaw", hold()}};
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  if (!disturbed) {
-    j["tuning"]["training_scenarios"]["scenario"]["disturbances"] = json::array();
-    j["tuning"]["training_scenarios"]["scenario"]["mass_error"] = 0.0;
-    j["tuning"]["training_scenarios"]["scenario"]["inertia_error"] = 0.0;
-  }
-  j["tuning"]["search_space"] = {g};
-  Problem problem = load_problem(write_problem(j, "explore"));
-  problem.gain_set.structure.switching = sw;
-  problem.gain_set.structure.power_smoothing = smoothing;
-  const TuningSpec spec = read_tuning_spec(problem);
-  const TuningCost cost(problem, spec, 1);
-  const int n = 200;
-  std::vector<double> c(n + 1);
-  for (int i = 0; i <= n; ++i) c[i] = cost.evaluate({double(i) / n}, false).cost;
-  int minima = 0, best = 0;
-  for (int i = 0; i <= n; ++i) {
-    if (c[i] < c[best]) best = i;
-    const bool left = i == 0 || c[i] < c[i - 1], right = i == n || c[i] < c[i + 1];
-    if (left && right) { ++minima; std::printf("   local min at %.3f cost %.8f\n", double(i) / n, c[i]); }
-  }
-  std::printf("%s dist %d sw %d eps %g T %g: start %.3f minima %d best %.3f cost %.6f | c(0) %.4f c(.25) %.4f c(.5) %.4f c(.75) %.4f c(1) %.4f\n", g.dump().c_str(), disturbed, (int)sw, smoothing, duration,
-              cost.start()[0], minima, double(best) / n, c[best], c[0], c[50], c[100], c[150], c[200]);
-}
-
-StageSpec nlopt_stage(const std::string& algorithm, long evaluations, double ftol, double xtol) {
+StageSpec nlopt_stage(const std::string& algorithm, long evaluations) {
   StageSpec s;
   s.kind = OptimizerKind::nlopt;
   s.algorithm = algorithm;
   s.max_evaluations = evaluations;
-  s.ftol_rel = ftol;
-  s.xtol_rel = xtol;
-  s.max_time_s = 60.0;
+  s.ftol_rel = 1e-12;
+  s.xtol_rel = 1e-8;
+  s.max_time_s = 120.0;  // never the binding budget: a time limit would make runs differ
   return s;
 }
+
 StageSpec ceres_stage(CeresJacobian jacobian, int iterations) {
   StageSpec s;
   s.kind = OptimizerKind::ceres;
@@ -158,96 +81,347 @@ StageSpec ceres_stage(CeresJacobian jacobian, int iterations) {
   s.jacobian = jacobian;
   s.max_iterations = iterations;
   s.function_tolerance = 1e-12;
-  s.max_time_s = 60.0;
+  s.max_time_s = 120.0;
   return s;
 }
 
-void optimum_explore(bool d, SwitchingFunction sw, double smoothing) {
-  json j = paper_json();
-  j["flight"]["duration_s"] = 3.0;
-  j["reference"]["channels"] = {{"z", sine(1.0)}, {"roll", hold()}, {"pitch", hold()}, {"yaw", hold()}};
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  if (!d) {
-    j["tuning"]["training_scenarios"]["scenario"]["disturbances"] = json::array();
-    j["tuning"]["training_scenarios"]["scenario"]["mass_error"] = 0.0;
-    j["tuning"]["training_scenarios"]["scenario"]["inertia_error"] = 0.0;
-  }
-  j["tuning"]["search_space"] = {gain("beta", {"z"}, 1, 200, true)};
-  Problem problem = load_problem(write_problem(j, "explore"));
-  problem.gain_set.structure.switching = sw;
-  problem.gain_set.structure.power_smoothing = smoothing;
+double relative(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+
+// ---- 1. the residual form -----------------------------------------------------------------------
+
+TEST(TuningCost, HalfTheSquaredResidualsIsTheCostTermByTerm) {
+  // Two scenarios, four searched gains; points inside the box, on its corners and one that
+  // crashes (beta[roll,pitch] = 1e4), so the saturation and crash residuals are covered too.
+  const json space =
+      json::array({gain("beta", {"z"}, 0.5, 20, true), gain("beta", {"roll", "pitch"}, 1, 1e4, true),
+                   gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true),
+                   gain("boundary_layer", {"z"}, 0.005, 0.5, true)});
+  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 2), "residual_form"));
   const TuningSpec spec = read_tuning_spec(problem);
   const TuningCost cost(problem, spec, 1);
-  auto f = [&](double t) { return cost.evaluate({t}, false).cost; };
-  // fine scan
-  int minima = 0; double prev2 = f(0.54), prev = f(0.54 + 1e-4);
-  double best = 1e300, bt = 0;
-  for (int i = 2; i <= 800; ++i) { double t = 0.54 + i * 1e-4; double c = f(t); if (prev < prev2 && prev < c) { ++minima; } if (c < best) { best = c; bt = t; } prev2 = prev; prev = c; }
-  std::printf("dist %d sw %d fine-scan minima %d best %.5f cost %.10f\n", d, (int)sw, minima, bt, best);
-  // golden section
-  double lo = bt - 2e-4, hi = bt + 2e-4;
-  const double r = (std::sqrt(5.0) - 1) / 2;
+
+  // 12 residuals per window of 50 ticks (4 channels x track, effort, chatter), then saturation
+  // and crash: 2001 ticks make ceil(2001 / 50) = 41 windows.
+  const int windows = 41;
+  ASSERT_EQ(cost.residuals_per_scenario(), 12 * windows + 2);
+
+  std::vector<std::vector<double>> points = {cost.start(), {0.2, 0.3, 0.4, 0.5}, {0.8, 0.1, 0.9, 0.3},
+                                             {0.0, 0.0, 0.0, 0.0}, {1.0, 0.35, 1.0, 1.0}, {0.5, 1.0, 0.5, 0.5}};
+  bool saw_crash = false, saw_saturation = false;
+  double worst = 0.0;
+  for (const std::vector<double>& theta : points) {
+    const Evaluation e = cost.evaluate(theta, false);
+    const std::vector<FlightCost<double>> results = cost.all_residuals(theta.data(), nullptr);
+    ASSERT_EQ(results.size(), 2u);
+    double half_r2 = 0.0, scenario_totals = 0.0;
+    CostTerms by_layout;
+    for (const FlightCost<double>& r : results) {
+      ASSERT_EQ(r.residuals.size(), static_cast<std::size_t>(cost.residuals_per_scenario()));
+      for (double v : r.residuals) half_r2 += 0.5 * v * v;
+      scenario_totals += r.terms.total();
+      for (int w = 0; w < windows; ++w) {
+        for (int c = 0; c < 4; ++c) {
+          const std::size_t i = static_cast<std::size_t>(12 * w + 3 * c);
+          by_layout.track += 0.5 * r.residuals[i] * r.residuals[i];
+          by_layout.effort += 0.5 * r.residuals[i + 1] * r.residuals[i + 1];
+          by_layout.chatter += 0.5 * r.residuals[i + 2] * r.residuals[i + 2];
+        }
+      }
+      const std::size_t sat = static_cast<std::size_t>(12 * windows);
+      by_layout.saturation += 0.5 * r.residuals[sat] * r.residuals[sat];
+      by_layout.crash += 0.5 * r.residuals[sat + 1] * r.residuals[sat + 1];
+      if (r.crashed) saw_crash = true;
+    }
+    std::printf("theta [%.2f %.2f %.2f %.2f]: J = %.12g, 1/2 sum ||r||^2 = %.12g (rel %.1e), saturation %.3g, "
+                "crashed %d\n",
+                theta[0], theta[1], theta[2], theta[3], e.cost, half_r2, relative(half_r2, e.cost), e.terms.saturation,
+                e.crashed);
+    if (e.terms.saturation > 0.0) saw_saturation = true;
+    worst = std::max(worst, relative(half_r2, e.cost));
+    ASSERT_TRUE(std::isfinite(e.cost));
+    EXPECT_NEAR(half_r2, e.cost, 1e-12 * e.cost);
+    EXPECT_NEAR(scenario_totals, e.cost, 1e-12 * e.cost);
+    EXPECT_NEAR(e.terms.total(), e.cost, 1e-12 * e.cost);
+    EXPECT_NEAR(by_layout.track, e.terms.track, 1e-12 * e.cost);
+    EXPECT_NEAR(by_layout.effort, e.terms.effort, 1e-12 * e.cost);
+    EXPECT_NEAR(by_layout.chatter, e.terms.chatter, 1e-12 * e.cost);
+    EXPECT_NEAR(by_layout.saturation, e.terms.saturation, 1e-12 * e.cost);
+    EXPECT_NEAR(by_layout.crash, e.terms.crash, 1e-12 * e.cost);
+  }
+  std::printf("worst relative difference of 1/2 sum ||r||^2 from J: %.2e\n", worst);
+  EXPECT_TRUE(saw_crash) << "the point with beta[roll,pitch] = 1e4 was meant to crash";
+  EXPECT_TRUE(saw_saturation) << "and to saturate its rotors";
+}
+
+TEST(TuningCost, EachTermStartsAtItsWeight) {
+  // flight_cost.hpp: the normalisers are the starting gains' own means, "so each term starts at
+  // 1" times its weight. Track and effort normalisers here are far above their floors (1 mm,
+  // 1 % of m g or of I * 1 rad/s^2), so at the starting gains track = w_track, effort = w_effort.
+  const json space = json::array({gain("beta", {"z"}, 0.5, 20, true)});
+  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 1), "start_terms"));
+  const TuningSpec spec = read_tuning_spec(problem);
+  const TuningCost cost(problem, spec, 1);
+  const CostNormalisers& n = cost.context().normalisers;
+  const NominalVehicle& nominal = problem.gain_set.nominal;
+  for (int c = 0; c < 4; ++c) {
+    ASSERT_GT(n.track(c), 10.0 * 1e-6) << "channel " << c << " is at its tracking floor: pick another problem";
+    const double effort_floor = c == 0 ? std::pow(0.01 * nominal.mass_kg * nominal.gravity_mps2, 2)
+                                       : std::pow(0.01 * nominal.nominal_c()(c), 2);
+    ASSERT_GT(n.effort(c), 10.0 * effort_floor) << "channel " << c << " is at its effort floor";
+  }
+  const Evaluation start = cost.evaluate(cost.start(), false);
+  std::printf("at the start: track %.9f (weight %g), effort %.9f (weight %g)\n", start.terms.track, spec.weights.track,
+              start.terms.effort, spec.weights.effort);
+  EXPECT_NEAR(start.terms.track, spec.weights.track, 1e-9 * spec.weights.track);
+  EXPECT_NEAR(start.terms.effort, spec.weights.effort, 1e-9 * spec.weights.effort);
+}
+
+// ---- 2. the Jet gradient ------------------------------------------------------------------------
+
+// Worst relative error of evaluate(theta, true).gradient against central differences of the
+// scalar cost, per component relative to max(|g_j|, 1e-3 ||g||).
+double worst_gradient_error(SwitchingFunction switching, double power_smoothing, const char* name) {
+  // Five gains: the 8-wide Jet. Gains of the surface, the estimator, the boundary layer and the
+  // filters, in several channels.
+  const json space =
+      json::array({gain("beta", {"z"}, 0.5, 20, true), gain("beta", {"roll", "pitch"}, 1, 50, true),
+                   gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true),
+                   gain("boundary_layer", {"z"}, 0.005, 0.5, true),
+                   gain("lambda", {"z", "roll", "pitch", "yaw"}, 0.002, 0.1, true)});
+  Problem problem = load_problem(write_problem(short_problem(space, 2.0, 1), std::string("gradient_") + name));
+  problem.gain_set.structure.switching = switching;
+  problem.gain_set.structure.power_smoothing = power_smoothing;
+  const TuningSpec spec = read_tuning_spec(problem);
+  const TuningCost cost(problem, spec, 1);
+  const std::vector<std::vector<double>> points = {
+      {0.3, 0.6, 0.5, 0.4, 0.45}, {0.7, 0.35, 0.25, 0.65, 0.6}, {0.5, 0.8, 0.7, 0.2, 0.3}};
+  const double h = 1e-6;  // in theta: truncation ~h^2, rounding ~1e-16 J / h, both far below 1e-5
+  double worst = 0.0;
+  for (const std::vector<double>& theta : points) {
+    const Evaluation g = cost.evaluate(theta, true);
+    const Evaluation f = cost.evaluate(theta, false);
+    EXPECT_EQ(g.crashed, 0);
+    EXPECT_NEAR(g.cost, f.cost, 1e-9 * f.cost) << "the Jet flight's value is the double flight's";
+    double norm = 0.0;
+    for (double v : g.gradient) norm += v * v;
+    norm = std::sqrt(norm);
+    EXPECT_GT(norm, 0.0);
+    std::printf("%s theta [%.2f %.2f %.2f %.2f %.2f] J %.6f (Jet pass %+.1e, saturation %.3g):", name, theta[0],
+                theta[1], theta[2], theta[3], theta[4], f.cost, (g.cost - f.cost) / f.cost, f.terms.saturation);
+    for (std::size_t j = 0; j < theta.size(); ++j) {
+      std::vector<double> plus = theta, minus = theta;
+      plus[j] += h;
+      minus[j] -= h;
+      const double fd = (cost.evaluate(plus, false).cost - cost.evaluate(minus, false).cost) / (2.0 * h);
+      const double error = std::abs(g.gradient[j] - fd) / std::max(std::abs(g.gradient[j]), 1e-3 * norm);
+      std::printf(" [%.6g vs fd %.6g: %.1e]", g.gradient[j], fd, error);
+      worst = std::max(worst, error);
+    }
+    std::printf("\n");
+  }
+  std::printf("%s: worst relative gradient error %.2e\n", name, worst);
+  return worst;
+}
+
+TEST(TuningCost, JetGradientMatchesCentralDifferencesWithSmoothSwitching) {
+  EXPECT_LT(worst_gradient_error(SwitchingFunction::tanh, 1e-3, "tanh"), 1e-5);
+}
+
+TEST(TuningCost, JetGradientMatchesCentralDifferencesWithSatSwitching) {
+  // sat(k / eps) and the exact sig(e_dot)^(2 - 1/a) have kinks: looser.
+  EXPECT_LT(worst_gradient_error(SwitchingFunction::sat, 0.0, "sat"), 1e-3);
+}
+
+// ---- 3. a known optimum -------------------------------------------------------------------------
+
+// Golden-section search for the minimum of f on [lo, hi], to `tolerance`.
+double golden_section(const std::function<double(double)>& f, double lo, double hi, double tolerance) {
+  const double r = (std::sqrt(5.0) - 1.0) / 2.0;
   double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo), f1 = f(x1), f2 = f(x2);
-  while (hi - lo > 1e-9) { if (f1 < f2) { hi = x2; x2 = x1; f2 = f1; x1 = hi - r * (hi - lo); f1 = f(x1); } else { lo = x1; x1 = x2; f1 = f2; x2 = lo + r * (hi - lo); f2 = f(x2); } }
-  const double ts = 0.5 * (lo + hi), cs = f(ts);
-  std::printf("  golden %.8f cost %.12f\n", ts, cs);
-  for (const StageSpec& st : {nlopt_stage("LN_BOBYQA", 200, 1e-12, 1e-8), nlopt_stage("GN_DIRECT_L", 200, 1e-12, 1e-8), nlopt_stage("GN_CRS2_LM", 200, 1e-12, 1e-8),
-                              ceres_stage(CeresJacobian::jet, 50), ceres_stage(CeresJacobian::numeric, 50)}) {
-    auto t0 = std::chrono::steady_clock::now();
-    const TuningResult res = run_pipeline(cost, {st}, 7, nullptr);
-    std::printf("  %-40s theta %.8f (d %.2e) cost %.12f (rel %.2e) evals %zu %s %.2fs\n", st.describe().c_str(), res.best_theta[0], res.best_theta[0] - ts, res.best.cost, (res.best.cost - cs) / cs, res.history.size(), res.stages[0].stop_reason.c_str(), seconds_since(t0));
+  while (hi - lo > tolerance) {
+    if (f1 < f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - r * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + r * (hi - lo);
+      f2 = f(x2);
+    }
   }
+  return 0.5 * (lo + hi);
 }
 
-void crash_explore(const json& g, SwitchingFunction sw, double smoothing) {
-  json j = paper_json();
-  j["flight"]["duration_s"] = 2.0;
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  j["tuning"]["search_space"] = {g};
-  Problem problem = load_problem(write_problem(j, "explore"));
-  problem.gain_set.structure.switching = sw;
-  problem.gain_set.structure.power_smoothing = smoothing;
+// Interior local minima of samples c (strictly below both neighbours; an end counts if below its one).
+int local_minima(const std::vector<double>& c) {
+  int count = 0;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if ((i == 0 || c[i] < c[i - 1]) && (i + 1 == c.size() || c[i] < c[i + 1])) ++count;
+  return count;
+}
+
+TEST(Tuner, OptimizersFindTheScannedOptimumOfOneGain) {
+  // beta of z on a log scale over [1, 200], every other gain fixed; z tracks sin t, the angles
+  // hold 0; one training scenario of the paper (mass, inertia errors, bounded disturbance); 3 s.
+  // Switching tanh with power smoothing 1e-3: the cost is then unimodal in beta even at a 1e-4
+  // resolution (with sat and exact powers it has ~20 shallow kink minima within 0.04 of the
+  // optimum, which no local method can be asked to resolve). Small beta tracks badly, beta near
+  // 200 diverges; the optimum is interior, near beta = 21.
+  json j = short_problem(json::array({gain("beta", {"z"}, 1, 200, true)}), 3.0, 1);
+  j["reference"]["channels"] = {{"z", sine(1.0)}, {"roll", hold()}, {"pitch", hold()}, {"yaw", hold()}};
+  Problem problem = load_problem(write_problem(j, "known_optimum"));
+  problem.gain_set.structure.switching = SwitchingFunction::tanh;
+  problem.gain_set.structure.power_smoothing = 1e-3;
   const TuningSpec spec = read_tuning_spec(problem);
   const TuningCost cost(problem, spec, 1);
-  for (double t : {0.0, 0.5, 0.9, 1.0}) {
-    const Evaluation e = cost.evaluate({t}, false), ej = cost.evaluate({t}, true);
-    const auto r = cost.all_residuals(std::vector<double>{t}.data(), nullptr);
-    std::printf("%s sw %d t %.2f: cost %.6g (jet %.6g) crashed %d/%d at %.4f crash %g grad %g\n", g.dump().c_str(), (int)sw, t, e.cost, ej.cost, e.crashed, ej.crashed, r[0].crash_time_s, e.terms.crash, ej.gradient[0]);
+  auto J = [&](double theta) { return cost.evaluate({theta}, false).cost; };
+
+  const int n = 200;
+  std::vector<double> coarse(n + 1);
+  for (int i = 0; i <= n; ++i) coarse[static_cast<std::size_t>(i)] = J(static_cast<double>(i) / n);
+  const auto best = std::min_element(coarse.begin(), coarse.end()) - coarse.begin();
+  ASSERT_EQ(local_minima(coarse), 1) << "not unimodal on the coarse grid";
+  ASSERT_GT(best, 0);
+  ASSERT_LT(best, n);
+  const double lo = static_cast<double>(best - 1) / n, hi = static_cast<double>(best + 1) / n;
+  std::vector<double> fine(101);
+  for (int i = 0; i <= 100; ++i) fine[static_cast<std::size_t>(i)] = J(lo + (hi - lo) * i / 100.0);
+  ASSERT_EQ(local_minima(fine), 1) << "not unimodal around the optimum at a resolution of " << (hi - lo) / 100.0;
+  const double theta_star = golden_section(J, lo, hi, 1e-9);
+  const double cost_star = J(theta_star);
+  std::printf("scan: optimum theta %.8f (beta[z] = %.5f), J = %.12f; J(0) = %.4f, J(1) = %.4f, start theta %.4f\n",
+              theta_star, spec.space.parameters[0].gain_value(theta_star), cost_star, coarse.front(), coarse.back(),
+              cost.start()[0]);
+
+  const std::vector<StageSpec> stages = {nlopt_stage("LN_BOBYQA", 200), nlopt_stage("GN_DIRECT_L", 200),
+                                         nlopt_stage("GN_CRS2_LM", 200), ceres_stage(CeresJacobian::jet, 50),
+                                         ceres_stage(CeresJacobian::numeric, 50)};
+  for (const StageSpec& stage : stages) {
+    const TuningResult r = run_pipeline(cost, {stage}, 7, nullptr);
+    ASSERT_EQ(r.best_theta.size(), 1u);
+    std::printf("  %-42s theta %.8f (%+.1e) J %.12f (%+.1e) in %zu evaluations: %s\n", stage.describe().c_str(),
+                r.best_theta[0], r.best_theta[0] - theta_star, r.best.cost, (r.best.cost - cost_star) / cost_star,
+                r.history.size(), r.stages[0].stop_reason.c_str());
+    EXPECT_NEAR(r.best_theta[0], theta_star, 1e-4) << stage.describe();
+    EXPECT_NEAR(r.best.cost, cost_star, 1e-6 * cost_star) << stage.describe();
   }
 }
 
-TEST(Explore, GammaCrash) {
-  json j = paper_json();
-  j["flight"]["duration_s"] = 2.0;
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  j["tuning"]["search_space"] = {gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1999, true)};
-  Problem problem = load_problem(write_problem(j, "explore"));
+// ---- 4. a diverging candidate -------------------------------------------------------------------
+
+TEST(TuningCost, DivergingCandidateCostsAFiniteCrashPenalty) {
+  // beta[roll,pitch] up to 1e4: the attitude loops chatter, diverge and tilt past the limit.
+  const json space = json::array({gain("beta", {"roll", "pitch"}, 1, 1e4, true)});
+  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 1), "crash"));
   const TuningSpec spec = read_tuning_spec(problem);
   const TuningCost cost(problem, spec, 1);
-  for (double t : {0.99, 0.999, 1.0}) {
-    { const Evaluation e = cost.evaluate({t}, false); const auto r = cost.all_residuals(&t, nullptr);
-      std::printf("evaluate: cost %.17g crashed %d terms %g %g %g %g %g; residual crashed %d time %g\n", e.cost, e.crashed, e.terms.track, e.terms.effort, e.terms.chatter, e.terms.saturation, e.terms.crash, r[0].crashed, r[0].crash_time_s); }
-    const ControllerGains<double> g = spec.space.gains<double>(problem.gain_set.gains, &t);
-    const Scenario& sc = cost.scenarios()[0];
-    const PlantModel plant = sc.true_plant(PlantModel::from_airframe(problem.airframe));
-    ClosedLoopSetup setup{&plant, &sc, problem.reference.get(), problem.gain_set.mode, problem.timing, problem.limits};
-    QuadrotorController<double> controller(problem.gain_set, g);
-    long last = -1;
-    const FlightOutcome o = fly_closed_loop<double>(setup, controller, initial_state(setup),
-      [&](PlantState<double>& x, const PlantInput<double>& u, double, double h) { rk4_advance(plant, x, u, h, 1); },
-      [&](const Tick<double>& tick) { if (tick.k < 3 || tick.k % 200 == 0) std::printf("   k %ld c_hat z %g roll %g u %g %g cmd %g fault %d\n", tick.k, tick.telemetry.channel[0].c_hat, tick.telemetry.channel[1].c_hat, tick.telemetry.channel[0].u, tick.telemetry.channel[1].u, tick.telemetry.rotor_speed_cmd_radps(0), tick.telemetry.input_fault); last = tick.k; });
-    std::printf("Gamma %g: crashed %d at %g (%s) ticks %ld last %ld; flight_cost crash_time %g\n", g.channel[0](nntsmc_gain::Gamma), o.crashed, o.crash_time_s, o.crash_reason.c_str(), o.ticks, last, cost.all_residuals(&t, nullptr)[0].crash_time_s);
+  const double duration = 2.001;  // 2001 ticks of 1 ms
+  for (double theta : {0.9, 1.0}) {
+    const Evaluation e = cost.evaluate({theta}, false);
+    const Evaluation g = cost.evaluate({theta}, true);
+    const FlightCost<double> flight = cost.all_residuals(&theta, nullptr)[0];
+    std::printf("beta[roll,pitch] = %.1f: J %.6g, crashed %d at %.3f s, crash term %.6f; with the gradient: J %.6g, "
+                "crashed %d, dJ/dtheta %.3g\n",
+                spec.space.parameters[0].gain_value(theta), e.cost, e.crashed, flight.crash_time_s, e.terms.crash,
+                g.cost, g.crashed, g.gradient[0]);
+    ASSERT_TRUE(std::isfinite(e.cost));
+    EXPECT_GT(e.cost, spec.weights.crash);
+    EXPECT_EQ(e.crashed, 1);
+    ASSERT_TRUE(flight.crashed);
+    EXPECT_LT(flight.crash_time_s, duration);
+    // The penalty grows with the flight time lost: w_crash (1 + (T - t_crash) / T).
+    EXPECT_NEAR(e.terms.crash, spec.weights.crash * (1.0 + (duration - flight.crash_time_s) / duration), 1e-9);
+    ASSERT_TRUE(std::isfinite(g.cost));
+    EXPECT_GT(g.cost, spec.weights.crash);
+    EXPECT_EQ(g.crashed, 1);
+    ASSERT_EQ(g.gradient.size(), 1u);
+    EXPECT_TRUE(std::isfinite(g.gradient[0]));
   }
 }
 
-TEST(Explore, Crash) {
-  crash_explore(gain("beta", {"z"}, 1, 1e4, true), SwitchingFunction::sat, 0.0);
-  crash_explore(gain("beta", {"roll", "pitch"}, 1, 1e4, true), SwitchingFunction::sat, 0.0);
-  crash_explore(gain("beta", {"roll", "pitch"}, 1, 1e4, true), SwitchingFunction::tanh, 1e-3);
-  crash_explore(gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1999, true), SwitchingFunction::sat, 0.0);
-  crash_explore(gain("boundary_layer", {"roll", "pitch"}, 1e-6, 0.1, true), SwitchingFunction::sat, 0.0);
-  crash_explore(gain("lambda", {"z", "roll", "pitch", "yaw"}, 1e-5, 0.1, true), SwitchingFunction::sat, 0.0);
-  crash_explore(gain("exponent", {"z", "roll", "pitch", "yaw"}, 0.5000001, 0.9, false), SwitchingFunction::sat, 0.0);
+// ---- 5. reproducibility -------------------------------------------------------------------------
+
+TEST(Tuner, SameSeedSameResultOnAnyThreadCount) {
+  // The paper's own search space (12 gains: the 16-wide Jet), two training scenarios, 2 s flights;
+  // GN_CRS2_LM (random, from the seed) for 40 evaluations, then 2 Ceres iterations.
+  const json space = paper_json()["tuning"]["search_space"];
+  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 2), "reproducible"));
+  const TuningSpec spec = read_tuning_spec(problem);
+  const std::vector<StageSpec> stages = {nlopt_stage("GN_CRS2_LM", 40), ceres_stage(CeresJacobian::jet, 2)};
+  const TuningCost one(problem, spec, 1), two(problem, spec, 2);
+  ASSERT_EQ(two.threads(), 2);
+  const TuningResult a = run_pipeline(one, stages, 11, nullptr);
+  const TuningResult b = run_pipeline(one, stages, 11, nullptr);
+  const TuningResult c = run_pipeline(two, stages, 11, nullptr);
+  std::printf("J %.9f -> %.9f in %zu evaluations (threads 1), %.9f in %zu (again), %.9f in %zu (threads 2)\n",
+              a.start.cost, a.best.cost, a.history.size(), b.best.cost, b.history.size(), c.best.cost,
+              c.history.size());
+  EXPECT_LT(a.best.cost, a.start.cost);
+  EXPECT_EQ(a.best_theta, b.best_theta);
+  EXPECT_EQ(a.best_theta, c.best_theta);
+  EXPECT_EQ(a.best.cost, c.best.cost);
+  ASSERT_EQ(a.history.size(), c.history.size());
+  for (std::size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].theta, c.history[i].theta) << "evaluation " << i + 1;
+    EXPECT_EQ(a.history[i].cost, c.history[i].cost) << "evaluation " << i + 1;
+  }
+  const std::string bytes_one = gain_set_to_string(one.space().apply(problem.gain_set, a.best_theta));
+  const std::string bytes_two = gain_set_to_string(two.space().apply(problem.gain_set, c.best_theta));
+  EXPECT_EQ(bytes_one, bytes_two);
+}
+
+// ---- 6. strict loading of the search space --------------------------------------------------------
+
+// read_tuning_spec must reject the edited paper problem with exactly "<file>: <expected>".
+void expect_rejected(const std::string& name, const std::function<void(json&)>& edit, const std::string& expected) {
+  json j = paper_json();
+  edit(j["tuning"]);
+  const std::string path = write_problem(j, "reject_" + name);
+  const Problem problem = load_problem(path);
+  try {
+    read_tuning_spec(problem);
+    ADD_FAILURE() << name << ": accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": " + expected) << name;
+  }
+}
+
+// The edit that makes the search space `entries` alone.
+std::function<void(json&)> searching(const json& entries) {
+  return [entries](json& tuning) { tuning["search_space"] = entries; };
+}
+
+TEST(TuningSpec, RejectsBadSearchSpacesAndAlgorithmsWithTheRule) {
+  expect_rejected("unknown_gain", searching(json::array({gain("betta", {"z"}, 1, 10, true)})),
+                  "/tuning/search_space/0/gain: \"betta\" is not a gain of nntsmc: one of beta, exponent, Gamma, "
+                  "sigma, rho, lambda, boundary_layer, L0, kappa, Delta, dead_zone, L_min, L_max, c_min, c_max, w_max, "
+                  "error_floor, rbf_width, rbf_scale_x, rbf_scale_v");
+  expect_rejected("bounds_outside_range", searching(json::array({gain("exponent", {"z"}, 0.4, 0.9, false)})),
+                  "/tuning/search_space/0/bounds: [0.4, 0.9] must lie within the range of exponent: must be in "
+                  "(0.5, 1)");
+  expect_rejected("log_from_zero", searching(json::array({gain("sigma", {"z"}, 0.0, 1.0, true)})),
+                  "/tuning/search_space/0/scale: a log scale needs a positive lower bound");
+  expect_rejected("start_outside", searching(json::array({gain("beta", {"z"}, 5, 20, true)})),
+                  "/tuning/search_space/0/bounds: the starting gain set's beta[z] = 3 lies outside [5, 20]");
+  expect_rejected("tied_unequal", searching(json::array({gain("beta", {"z", "roll"}, 1, 50, true)})),
+                  "/tuning/search_space/0/channels: tied channels must start equal: the starting gain set has 3 and 8 "
+                  "for beta");
+  expect_rejected("searched_twice",
+                  searching(json::array(
+                      {gain("beta", {"roll", "pitch"}, 1, 50, true), gain("beta", {"pitch"}, 1, 50, true)})),
+                  "/tuning/search_space/1/channels: beta[pitch] is searched twice");
+  expect_rejected("gamma_unstable", searching(json::array({gain("Gamma", {"z"}, 1, 2500, true)})),
+                  "/tuning/search_space/0/bounds: Gamma up to 2500 gives Gamma * dt * (1 + sigma) = 2.525 with the "
+                  "starting sigma at the gain set's rate: must stay < 2");
+  expect_rejected("outer_loop_in_attitude", searching(json::array({gain("kp", {"outer_loop"}, 0.1, 10, true)})),
+                  "/tuning/search_space/0/channels: the outer loop exists in position mode only");
+  expect_rejected("unknown_algorithm", [](json& t) { t["optimizer"]["stages"][0]["algorithm"] = "GN_CRS3"; },
+                  "/tuning/optimizer/stages/0/algorithm: \"GN_CRS3\" is not an NLopt algorithm name (for example "
+                  "GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
 }
 
 }  // namespace

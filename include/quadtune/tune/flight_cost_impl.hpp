@@ -97,9 +97,9 @@ FlightCost<T> flight_cost(const CostContext& ctx, const Scenario& scenario, cons
       out.terms.track += 0.5 * rt * rt;
       out.terms.effort += 0.5 * re * re;
       out.terms.chatter += 0.5 * rc * rc;
-      out.means.track(c) += 0.5 * rt * rt / c_track(c) / duration;
-      out.means.effort(c) += 0.5 * re * re / c_effort(c) / duration;
-      out.means.chatter += 0.5 * rc * rc / c_chatter / (4.0 * static_cast<double>(total_ticks - 1));
+      out.means.track(c) += rt * rt / c_track(c) / duration;  // r^2 = coefficient * sum
+      out.means.effort(c) += re * re / c_effort(c) / duration;
+      out.means.chatter += rc * rc / c_chatter / (4.0 * static_cast<double>(total_ticks - 1));
     }
   }
   const std::size_t sat_index = static_cast<std::size_t>(12 * ctx.windows());
