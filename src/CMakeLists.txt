@@ -55,6 +55,7 @@ add_library(quadtune_tune
   tune/jet_cost.cc
   tune/jet_cost_4.cc
   tune/jet_cost_8.cc
+  tune/jet_cost_12.cc
   tune/jet_cost_16.cc
   tune/jet_cost_32.cc
   tune/tuning_cost.cc

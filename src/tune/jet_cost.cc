@@ -10,6 +10,7 @@ FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scena
   const int n = space.size();
   if (n <= 4) return jet_flight_cost<4>(ctx, scenario, space, theta, jacobian);
   if (n <= 8) return jet_flight_cost<8>(ctx, scenario, space, theta, jacobian);
+  if (n <= 12) return jet_flight_cost<12>(ctx, scenario, space, theta, jacobian);
   if (n <= 16) return jet_flight_cost<16>(ctx, scenario, space, theta, jacobian);
   if (n <= 32) return jet_flight_cost<32>(ctx, scenario, space, theta, jacobian);
   throw std::invalid_argument("at most " + std::to_string(kMaxSearchParameters) + " gains can be searched, got " +

@@ -11,6 +11,7 @@
 
 #include "quadtune/plant/airframe.hpp"
 #include "quadtune/plant/quadrotor_state.hpp"
+#include "quadtune/runtime/passive_scalar.hpp"
 
 namespace quadtune {
 
@@ -75,22 +76,24 @@ Vec4<T> clipped_rotor_command(const PlantModel& model, const Vec4<T>& cmd) {
 // Total thrust along +z_B and torques about the body axes produced by the rotors at speeds Omega.
 template <typename T>
 void rotor_wrench(const PlantModel& model, const Vec4<T>& Omega, T& thrust_N, Vec3<T>& torque_B_Nm) {
+  using P = Passive<T>;
   thrust_N = T(0.0);
   torque_B_Nm.setZero();
   for (int i = 0; i < 4; ++i) {
     const T omega_sq = Omega(i) * Omega(i);
-    const T thrust_i = model.motor_efficiency(i) * model.thrust_coefficient * omega_sq;
+    const T thrust_i = omega_sq * P(model.motor_efficiency(i) * model.thrust_coefficient);
     thrust_N += thrust_i;
-    torque_B_Nm(0) += model.rotor_positions_B_m(1, i) * thrust_i;
-    torque_B_Nm(1) -= model.rotor_positions_B_m(0, i) * thrust_i;
-    torque_B_Nm(2) += model.rotor_yaw_sign[static_cast<std::size_t>(i)] * model.motor_efficiency(i) *
-                      model.torque_coefficient * omega_sq;
+    torque_B_Nm(0) += thrust_i * P(model.rotor_positions_B_m(1, i));
+    torque_B_Nm(1) -= thrust_i * P(model.rotor_positions_B_m(0, i));
+    torque_B_Nm(2) += omega_sq * P(model.rotor_yaw_sign[static_cast<std::size_t>(i)] * model.motor_efficiency(i) *
+                                   model.torque_coefficient);
   }
 }
 
 // x_dot = f(x, u).
 template <typename T>
 PlantState<T> plant_derivative(const PlantModel& model, const PlantState<T>& x, const PlantInput<T>& u) {
+  using P = Passive<T>;  // model constants multiply as plain numbers (passive_scalar.hpp)
   const Vec4<T> q = quaternion_WB(x);
   const Vec3<T> v_W = velocity_W(x);
   const Vec3<T> w_B = rates_B(x);
@@ -102,31 +105,33 @@ PlantState<T> plant_derivative(const PlantModel& model, const PlantState<T>& x, 
   rotor_wrench<T>(model, Omega, thrust_N, torque_B_Nm);
 
   const Vec3<T> v_rel_B = R_WB.transpose() * (v_W - u.wind_W_mps);
-  Vec3<T> force_B_N = -model.drag_coefficient_B_Nspm.cast<T>().cwiseProduct(v_rel_B);
+  Vec3<T> force_B_N;
+  for (int i = 0; i < 3; ++i) force_B_N(i) = v_rel_B(i) * P(-model.drag_coefficient_B_Nspm(i));
   force_B_N(2) += thrust_N;
 
   PlantState<T> dx;
   dx.template segment<3>(state_index::p) = v_W;
-  Vec3<T> a_W = (R_WB * force_B_N + u.force_ext_W_N) / T(model.mass_kg);
+  Vec3<T> a_W = (R_WB * force_B_N + u.force_ext_W_N) * P(1.0 / model.mass_kg);
   a_W(2) -= T(model.gravity_mps2);
   dx.template segment<3>(state_index::v) = a_W;
 
   // q_dot = 1/2 q (x) (0, w)
   const T qw = q(0);
   const Vec3<T> qv = q.template tail<3>();
-  dx(state_index::q) = T(-0.5) * qv.dot(w_B);
-  dx.template segment<3>(state_index::q + 1) = T(0.5) * (qw * w_B + qv.cross(w_B));
+  dx(state_index::q) = qv.dot(w_B) * P(-0.5);
+  dx.template segment<3>(state_index::q + 1) = (qw * w_B + qv.cross(w_B)) * P(0.5);
 
   // Euler's equations (paper eq. 5): I w_dot = M - w x I w
-  const Vec3<T> I = model.inertia_kgm2.cast<T>();
-  const Vec3<T> Iw = I.cwiseProduct(w_B);
-  dx.template segment<3>(state_index::w) = (torque_B_Nm + u.torque_ext_B_Nm - w_B.cross(Iw)).cwiseQuotient(I);
+  Vec3<T> Iw;
+  for (int i = 0; i < 3; ++i) Iw(i) = w_B(i) * P(model.inertia_kgm2(i));
+  const Vec3<T> M = torque_B_Nm + u.torque_ext_B_Nm - w_B.cross(Iw);
+  for (int i = 0; i < 3; ++i) dx(state_index::w + i) = M(i) * P(1.0 / model.inertia_kgm2(i));
 
   if (model.ideal_motors()) {
     dx.template segment<4>(state_index::rotor).setZero();
   } else {
     const Vec4<T> cmd = clipped_rotor_command<T>(model, u.rotor_speed_cmd_radps);
-    dx.template segment<4>(state_index::rotor) = (cmd - Omega) / T(model.motor_time_constant_s);
+    dx.template segment<4>(state_index::rotor) = (cmd - Omega) * P(1.0 / model.motor_time_constant_s);
   }
   return dx;
 }

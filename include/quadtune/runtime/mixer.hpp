@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "quadtune/runtime/gains.hpp"
+#include "quadtune/runtime/passive_scalar.hpp"
 
 namespace quadtune {
 
@@ -38,7 +39,10 @@ class Mixer {
     if (tilt < T(tilt_cos_floor_)) tilt = T(tilt_cos_floor_);
     Eigen::Matrix<T, 4, 1> U = u;
     U(0) = u(0) / tilt;
-    const Eigen::Matrix<T, 4, 1> omega2 = inverse_.cast<T>() * U;
+    using P = Passive<T>;
+    Eigen::Matrix<T, 4, 1> omega2 = Eigen::Matrix<T, 4, 1>::Zero();
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) omega2(i) += U(j) * P(inverse_(i, j));
     MixerOutput<T> out;
     Eigen::Matrix<T, 4, 1> omega2_applied;
     for (int i = 0; i < 4; ++i) {
@@ -55,7 +59,9 @@ class Mixer {
         out.rotor_speed_cmd_radps(i) = sqrt(omega2(i));
       }
     }
-    out.virtual_input_applied = allocation_.cast<T>() * omega2_applied;
+    out.virtual_input_applied.setZero();
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) out.virtual_input_applied(i) += omega2_applied(j) * P(allocation_(i, j));
     out.virtual_input_applied(0) *= tilt;
     return out;
   }

@@ -8,12 +8,12 @@ namespace quadtune {
 
 template <typename T>
 void rk4_step(const PlantModel& model, PlantState<T>& x, const PlantInput<T>& u, double h) {
-  const T h_T(h);
+  using P = Passive<T>;
   const PlantState<T> k1 = plant_derivative<T>(model, x, u);
-  const PlantState<T> k2 = plant_derivative<T>(model, PlantState<T>(x + T(0.5 * h) * k1), u);
-  const PlantState<T> k3 = plant_derivative<T>(model, PlantState<T>(x + T(0.5 * h) * k2), u);
-  const PlantState<T> k4 = plant_derivative<T>(model, PlantState<T>(x + h_T * k3), u);
-  x += (h_T / T(6.0)) * (k1 + T(2.0) * k2 + T(2.0) * k3 + k4);
+  const PlantState<T> k2 = plant_derivative<T>(model, PlantState<T>(x + k1 * P(0.5 * h)), u);
+  const PlantState<T> k3 = plant_derivative<T>(model, PlantState<T>(x + k2 * P(0.5 * h)), u);
+  const PlantState<T> k4 = plant_derivative<T>(model, PlantState<T>(x + k3 * P(h)), u);
+  x += (k1 + (k2 + k3) * P(2.0) + k4) * P(h / 6.0);
   renormalize_attitude(x);
 }
 

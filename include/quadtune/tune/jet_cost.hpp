@@ -9,7 +9,7 @@
 
 namespace quadtune {
 
-inline constexpr int kJetSizes[] = {4, 8, 16, 32};
+inline constexpr int kJetSizes[] = {4, 8, 12, 16, 32};
 inline constexpr int kMaxSearchParameters = 32;
 
 // residuals: residual_count(); jacobian: residual_count() x space.size(), row-major.
