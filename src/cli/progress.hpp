@@ -17,9 +17,12 @@ class StderrProgress final : public ProgressSink {
   void stage_started(int stage, const StageSpec& spec) override {
     if (quiet_ || stage == 0) return;
     end_line();
-    std::fprintf(stderr, "stage %d: %s (budget %ld evaluations, %.0f s)\n", stage, spec.describe().c_str(),
-                 spec.kind == OptimizerKind::nlopt ? spec.max_evaluations : static_cast<long>(spec.max_iterations),
-                 spec.max_time_s);
+    if (spec.kind == OptimizerKind::nlopt)
+      std::fprintf(stderr, "stage %d: %s (budget %ld evaluations, %.0f s)\n", stage, spec.describe().c_str(),
+                   spec.max_evaluations, spec.max_time_s);
+    else
+      std::fprintf(stderr, "stage %d: %s (budget %d iterations, %.0f s)\n", stage, spec.describe().c_str(),
+                   spec.max_iterations, spec.max_time_s);
     last_print_ = -1e9;
   }
 
