@@ -135,8 +135,11 @@ int run_tune(const TuneOptions& o) {
                            {"effort", {n.effort(0), n.effort(1), n.effort(2), n.effort(3)}},
                            {"chatter", n.chatter}};
 
+  // What we write must load: the runtime reads it with the same strict loader.
+  const std::string tuned_text = gain_set_to_string(tuned);
+  read_gain_set(nlohmann::json::parse(tuned_text), out + "/gains.json");
   ensure_directory(out);
-  write_file_atomically(out + "/gains.json", gain_set_to_string(tuned));
+  write_file_atomically(out + "/gains.json", tuned_text);
   write_file_atomically(out + "/history.csv", history_csv(result, cost.space()));
   write_file_atomically(out + "/report.json", report.dump(2) + "\n");
   if (o.figures) {
