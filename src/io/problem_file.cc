@@ -30,6 +30,30 @@ IntegratorOptions read_integrator(JsonReader r) {
   return o;
 }
 
+ValidationSpec read_validation(JsonReader r, FlightMode mode) {
+  ValidationSpec v;
+  JsonReader samples = r.object("scenarios");
+  {
+    JsonReader spec = samples.object("scenario");
+    v.scenario = read_scenario_spec(spec);
+  }
+  v.count = static_cast<int>(samples.integer("count", 1, 100000));
+  samples.finish();
+  JsonReader req = r.object("requirements");
+  JsonReader rms = req.object("max_rms_error");
+  std::vector<std::string> channels = {"z", "roll", "pitch", "yaw"};
+  if (mode == FlightMode::position) channels.insert(channels.end(), {"x", "y"});
+  for (const std::string& c : channels)
+    if (rms.has(c)) v.max_rms_error.emplace_back(c, rms.number(c, Range::positive(1e3)));
+  rms.finish();  // any other key is not a channel of this mode
+  v.max_position_rms_error_m = req.number("max_position_rms_error_m", Range::positive(1e3));
+  v.max_saturation_time_s = req.number("max_saturation_time_s", Range::non_negative(1e6));
+  v.max_crashed_scenarios = static_cast<int>(req.integer("max_crashed_scenarios", 0, 100000));
+  req.finish();
+  r.finish();
+  return v;
+}
+
 }  // namespace
 
 Problem load_problem(const std::string& path) {
@@ -79,6 +103,7 @@ Problem load_problem(const std::string& path) {
     JsonReader sc = r.object("scenario");
     p.scenario = read_scenario_spec(sc);
   }
+  if (r.has("validation")) p.validation = read_validation(r.object("validation"), p.mode);
   if (r.has("tuning")) {
     p.tuning = r.raw("tuning");
     if (!p.tuning.is_object()) r.fail("tuning", "must be a JSON object");

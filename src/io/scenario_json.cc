@@ -15,9 +15,24 @@ BoundedChannelDisturbanceSpec read_bounded_channel(JsonReader& r) {
   return d;
 }
 
+WindSpec read_wind(JsonReader& r) {
+  WindSpec w;
+  const auto mean = r.numbers("mean_mps", 3, Range::closed(-100.0, 100.0));
+  w.mean_W_mps = Eigen::Vector3d(mean[0], mean[1], mean[2]);
+  w.gust_amplitude_mps = r.number("gust_amplitude_mps", Range::non_negative(100.0));
+  const auto f = r.numbers("frequency_radps", 2, Range::positive(1000.0));
+  if (f[0] > f[1]) r.fail("frequency_radps", "must be [min, max] with min <= max");
+  w.frequency_min_radps = f[0];
+  w.frequency_max_radps = f[1];
+  return w;
+}
+
 DisturbanceSpec read_disturbance(JsonReader& r) {
   DisturbanceSpec d;
-  switch (r.choice("type", {"bounded_channel"})) {
+  switch (r.choice("type", {"bounded_channel", "wind"})) {
+    case 1:
+      d = read_wind(r);
+      break;
     default:
       d = read_bounded_channel(r);
       break;

@@ -62,11 +62,36 @@ nlohmann::json BoundedChannelDisturbance::to_json() const {
           {"frequency_radps", array_of(frequency_radps)}, {"phase_rad", array_of(phase_rad)}};
 }
 
+Wind Wind::realise(const WindSpec& spec, ScenarioRng& rng) {
+  Wind w;
+  w.mean_W_mps = spec.mean_W_mps;
+  w.gust_amplitude_mps = spec.gust_amplitude_mps;
+  for (int j = 0; j < 3; ++j) {
+    w.frequency_radps(j) = rng.uniform(spec.frequency_min_radps, spec.frequency_max_radps);
+    w.phase_rad(j) = rng.uniform(0.0, kTwoPi);
+  }
+  return w;
+}
+
+Eigen::Vector3d Wind::at(double t) const {
+  Eigen::Vector3d v = mean_W_mps;
+  for (int j = 0; j < 3; ++j) v(j) += gust_amplitude_mps * std::sin(frequency_radps(j) * t + phase_rad(j));
+  return v;
+}
+
+void Wind::add_to(double t, const PlantModel&, ExternalLoad& load) const { load.wind_W_mps += at(t); }
+
+nlohmann::json Wind::to_json() const {
+  return {{"type", "wind"}, {"mean_mps", array_of(mean_W_mps)}, {"gust_amplitude_mps", gust_amplitude_mps},
+          {"frequency_radps", array_of(frequency_radps)}, {"phase_rad", array_of(phase_rad)}};
+}
+
 namespace {
 // One overload per disturbance kind.
 Disturbance realise_disturbance(const BoundedChannelDisturbanceSpec& spec, ScenarioRng& rng) {
   return BoundedChannelDisturbance::realise(spec, rng);
 }
+Disturbance realise_disturbance(const WindSpec& spec, ScenarioRng& rng) { return Wind::realise(spec, rng); }
 }  // namespace
 
 Scenario Scenario::realise(const ScenarioSpec& spec) {

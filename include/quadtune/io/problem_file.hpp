@@ -3,6 +3,8 @@
 // (airframe, gain set, CSV references) are relative to the problem file's directory.
 // The format is documented in docs/formats.md and schemas/problem.schema.json.
 #include <memory>
+#include <optional>
+#include <utility>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -16,6 +18,17 @@
 namespace quadtune {
 
 inline constexpr int kProblemFormatVersion = 1;
+
+// The validation set and its requirements (`quadtune validate`, the next issue, consumes them):
+// Monte Carlo samples of a scenario spec, and limits on the flight metrics of every sample.
+struct ValidationSpec {
+  ScenarioSpec scenario;  // sample i: Scenario::realise_sample(scenario, i)
+  int count = 0;
+  std::vector<std::pair<std::string, double>> max_rms_error;  // channel (metrics name) -> limit
+  double max_position_rms_error_m = 0.0;
+  double max_saturation_time_s = 0.0;
+  int max_crashed_scenarios = 0;
+};
 
 struct Problem {
   std::string file;
@@ -34,6 +47,7 @@ struct Problem {
   ScenarioSpec scenario;  // the flight `quadtune simulate` flies
   // The "tuning" section, read strictly by the tune layer (tune/tuning_spec.hpp); null if absent.
   nlohmann::json tuning;
+  std::optional<ValidationSpec> validation;  // the "validation" section, if the problem has one
 };
 
 Problem load_problem(const std::string& path);

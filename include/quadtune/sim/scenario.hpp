@@ -29,7 +29,16 @@ struct BoundedChannelDisturbanceSpec {
   double frequency_max_radps = 3.0;  // >= frequency_min_radps
 };
 
-using DisturbanceSpec = std::variant<BoundedChannelDisturbanceSpec>;
+// Wind (world frame): a mean plus a seeded sinusoidal gust per axis. It acts through the
+// airframe's linear drag, so an airframe without drag feels none.
+struct WindSpec {
+  Eigen::Vector3d mean_W_mps = Eigen::Vector3d::Zero();
+  double gust_amplitude_mps = 0.0;  // >= 0, per axis
+  double frequency_min_radps = 0.2;
+  double frequency_max_radps = 1.0;  // >= frequency_min_radps
+};
+
+using DisturbanceSpec = std::variant<BoundedChannelDisturbanceSpec, WindSpec>;
 
 struct ScenarioSpec {
   std::string name;
@@ -76,7 +85,21 @@ struct BoundedChannelDisturbance {
   nlohmann::json to_json() const;
 };
 
-using Disturbance = std::variant<BoundedChannelDisturbance>;
+// A drawn wind: per world axis j,
+//   v_wind_j(t) = mean_j + a sin(w_j t + p_j),  w_j ~ U(w_min, w_max), p_j ~ U(0, 2 pi)  (in that order)
+struct Wind {
+  Eigen::Vector3d mean_W_mps = Eigen::Vector3d::Zero();
+  double gust_amplitude_mps = 0.0;
+  Eigen::Vector3d frequency_radps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d phase_rad = Eigen::Vector3d::Zero();
+
+  static Wind realise(const WindSpec& spec, ScenarioRng& rng);
+  Eigen::Vector3d at(double t) const;
+  void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
+  nlohmann::json to_json() const;
+};
+
+using Disturbance = std::variant<BoundedChannelDisturbance, Wind>;
 
 class Scenario {
  public:
