@@ -82,3 +82,21 @@ if(NOT QUADTUNE_GIT_COMMIT)
   set(QUADTUNE_GIT_COMMIT unknown)
 endif()
 target_compile_definitions(quadtune PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}" QUADTUNE_GIT_COMMIT="${QUADTUNE_GIT_COMMIT}")
+
+# Deployment: `cmake --install` puts the runtime library, its headers and a package config under
+# the prefix; another project then uses find_package(quadtune CONFIG) and quadtune::runtime.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set_target_properties(quadtune_runtime PROPERTIES EXPORT_NAME runtime)
+install(TARGETS quadtune_runtime EXPORT quadtuneTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${QUADTUNE_SOURCE_DIR}/include/quadtune/runtime DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune)
+install(FILES ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/gain_set_file.hpp ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/strict_json.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune/io)
+install(EXPORT quadtuneTargets NAMESPACE quadtune:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadtune)
+configure_package_config_file(${QUADTUNE_SOURCE_DIR}/cmake/quadtuneConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/quadtuneConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadtune)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/quadtuneConfigVersion.cmake
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quadtuneConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/quadtuneConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadtune)

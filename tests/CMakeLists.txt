@@ -29,3 +29,7 @@ quadtune_test(test_smooth runtime/test_smooth.cc LIBS Ceres::ceres)
 quadtune_test(test_gain_set_file io/test_gain_set_file.cc)
 quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::tune)
+
+# Deployment: the installed runtime package serves a project of its own.
+add_test(NAME deploy_runtime_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/test_install.sh ${CMAKE_BINARY_DIR}
+         ${QUADTUNE_SOURCE_DIR})

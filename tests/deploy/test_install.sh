@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Installs quadtune's runtime into a temporary prefix and builds a consumer project against it
+# with find_package(quadtune CONFIG); the consumer then flies shipped gain sets at hover.
+set -eu
+build=$1
+src=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+[ -f "$work/prefix/lib/cmake/quadtune/quadtuneConfig.cmake" ] || { echo "FAIL: no package config installed"; exit 1; }
+if find "$work/prefix" -name '*ceres*' -o -name '*nlopt*' -o -name '*sundials*' | grep -q .; then
+  echo "FAIL: the runtime install carries an optimizer or integrator"; exit 1
+fi
+cmake -S "$src/tests/deploy" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure.log"
+cmake --build "$work/consumer" > "$work/build.log"
+"$work/consumer/fly_gain_set" "$src/problems/gainsets/paper_nntsmc.json"
+"$work/consumer/fly_gain_set" "$src/results/x500_figure_eight/gains.json"
+echo "deploy: all checks passed"
