@@ -5,6 +5,7 @@
 add_library(quadtune_runtime
   runtime/gains.cc
   runtime/gain_set_file.cc
+  runtime/rotor_json.cc
   io/strict_json.cc
 )
 add_library(quadtune::runtime ALIAS quadtune_runtime)
@@ -91,6 +92,7 @@ set_target_properties(quadtune_runtime PROPERTIES EXPORT_NAME runtime)
 install(TARGETS quadtune_runtime EXPORT quadtuneTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${QUADTUNE_SOURCE_DIR}/include/quadtune/runtime DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune)
 install(FILES ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/gain_set_file.hpp ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/strict_json.hpp
+              ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/rotor_json.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune/io)
 install(EXPORT quadtuneTargets NAMESPACE quadtune:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadtune)
 configure_package_config_file(${QUADTUNE_SOURCE_DIR}/cmake/quadtuneConfig.cmake.in

@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "quadtune/io/rotor_json.hpp"
 #include "quadtune/io/strict_json.hpp"
 
 namespace quadtune {
@@ -38,22 +39,12 @@ Airframe read_airframe(const nlohmann::json& json, const std::string& file, cons
   a.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
 
   JsonReader rotors = r.object("rotors");
-  a.rotors.layout = rotors.choice("layout", {"plus", "x"}) == 0 ? RotorLayout::plus : RotorLayout::x;
-  a.rotors.arm_m = rotors.number("arm_m", Range::positive(10.0));
-  const auto spins = rotors.strings("spin");
-  if (spins.size() != 4) rotors.fail("spin", "must list the spin of the four rotors, got " + std::to_string(spins.size()));
-  for (std::size_t i = 0; i < 4; ++i) {
-    if (spins[i] == "cw") a.rotors.spin[i] = RotorSpin::cw;
-    else if (spins[i] == "ccw") a.rotors.spin[i] = RotorSpin::ccw;
-    else rotors.fail_at(rotors.pointer("spin") + "/" + std::to_string(i), "value \"" + spins[i] + "\" must be \"cw\" or \"ccw\"");
-  }
-  if (const std::string problem = a.rotors.spin_problem(); !problem.empty()) rotors.fail("spin", problem);
-  a.thrust_coefficient = rotors.number("thrust_coefficient_N_per_radps2", Range::positive(10.0));
-  a.torque_coefficient = rotors.number("torque_coefficient_Nm_per_radps2", Range::positive(10.0));
-  a.rotor_speed_min_radps = rotors.number("speed_min_radps", Range::non_negative(1e5));
-  a.rotor_speed_max_radps = rotors.number("speed_max_radps", Range::positive(1e5));
-  if (a.rotor_speed_max_radps <= a.rotor_speed_min_radps)
-    rotors.fail("speed_max_radps", "must be greater than speed_min_radps");
+  const RotorParameters rp = read_rotor_parameters(rotors);
+  a.rotors = rp.geometry;
+  a.thrust_coefficient = rp.thrust_coefficient;
+  a.torque_coefficient = rp.torque_coefficient;
+  a.rotor_speed_min_radps = rp.speed_min_radps;
+  a.rotor_speed_max_radps = rp.speed_max_radps;
   a.motor_time_constant_s = rotors.number("motor_time_constant_s", Range::closed(0.0, 1.0));
   rotors.finish();
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "quadtune/io/rotor_json.hpp"
 #include "quadtune/io/strict_json.hpp"
 #include "quadtune/runtime/channel_law.hpp"
 
@@ -127,24 +128,13 @@ NominalVehicle read_nominal(JsonReader r) {
   v.inertia_kgm2 = Eigen::Vector3d(I[0], I[1], I[2]);
   v.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
   JsonReader rotors = r.object("rotors");
-  v.rotors.layout = rotors.choice("layout", {"plus", "x"}) == 0 ? RotorLayout::plus : RotorLayout::x;
-  v.rotors.arm_m = rotors.number("arm_m", Range::positive(10.0));
-  const auto spins = rotors.strings("spin");
-  if (spins.size() != 4)
-    rotors.fail("spin", "must list the spin of the four rotors, got " + std::to_string(spins.size()) + " entries");
-  for (std::size_t i = 0; i < 4; ++i) {
-    if (spins[i] != "cw" && spins[i] != "ccw")
-      rotors.fail_at(rotors.pointer("spin") + "/" + std::to_string(i), "value \"" + spins[i] + "\" must be \"cw\" or \"ccw\"");
-    v.rotors.spin[i] = spins[i] == "cw" ? RotorSpin::cw : RotorSpin::ccw;
-  }
-  v.thrust_coefficient = rotors.number("thrust_coefficient_N_per_radps2", Range::positive(10.0));
-  v.torque_coefficient = rotors.number("torque_coefficient_Nm_per_radps2", Range::positive(10.0));
-  v.rotor_speed_min_radps = rotors.number("speed_min_radps", Range::non_negative(1e5));
-  v.rotor_speed_max_radps = rotors.number("speed_max_radps", Range::positive(1e5));
-  if (v.rotor_speed_max_radps <= v.rotor_speed_min_radps)
-    rotors.fail("speed_max_radps", "must be greater than speed_min_radps");
+  const RotorParameters rp = read_rotor_parameters(rotors);
+  v.rotors = rp.geometry;
+  v.thrust_coefficient = rp.thrust_coefficient;
+  v.torque_coefficient = rp.torque_coefficient;
+  v.rotor_speed_min_radps = rp.speed_min_radps;
+  v.rotor_speed_max_radps = rp.speed_max_radps;
   rotors.finish();
-  if (const std::string problem = v.rotors.spin_problem(); !problem.empty()) rotors.fail("spin", problem);
   r.finish();
   return v;
 }
