@@ -21,14 +21,7 @@ class SmcLaw final : public ChannelLaw<T> {
     const T sv = e_dot + g(c) * e;
     const T u = T(m_.c_nominal) * (y.ref_accel - g(c) * e_dot - T(m_.f_nominal)) -
                 g(K) * switching(s_.switching, sv, g(boundary_layer));
-    auto& t = this->telemetry_;
-    t.error = e;
-    t.error_rate = e_dot;
-    t.sliding = sv;
-    t.c_hat = T(m_.c_nominal);
-    t.L_hat = g(K);
-    t.u = u;
-    return u;
+    return this->report(e, e_dot, sv, T(m_.c_nominal), T(0.0), g(K), u);
   }
   void observe_applied(const T&) override {}
 
@@ -58,15 +51,7 @@ class AnncLaw final : public ChannelLaw<T> {
     const T u = T(m_.c_nominal) * (y.ref_accel - g(c) * e_dot) - w_hat_.dot(phi_) - g(K) * sv;
     w_hat_ += T(m_.dt) * g(Gamma) * (phi_ * sv - g(sigma) * (w_hat_ - w0_));
     project_norm(w_hat_, g(w_max));
-    auto& t = this->telemetry_;
-    t.error = e;
-    t.error_rate = e_dot;
-    t.sliding = sv;
-    t.c_hat = T(m_.c_nominal);
-    t.w_norm = weight_norm(w_hat_);
-    t.L_hat = g(K);
-    t.u = u;
-    return u;
+    return this->report(e, e_dot, sv, T(m_.c_nominal), weight_norm(w_hat_), g(K), u);
   }
   void observe_applied(const T&) override {}
 
@@ -104,13 +89,7 @@ class PidLaw final : public ChannelLaw<T> {
     const T accel = y.ref_accel - T(m_.f_nominal) + g(kp_rate) * rate_error + g(ki_rate) * integral_ +
                     g(kd_rate) * d_filtered_;
     const T u = T(m_.c_nominal) * accel;
-    auto& t = this->telemetry_;
-    t.error = e;
-    t.error_rate = e_dot;
-    t.sliding = rate_error;
-    t.c_hat = T(m_.c_nominal);
-    t.u = u;
-    return u;
+    return this->report(e, e_dot, rate_error, T(m_.c_nominal), T(0.0), T(0.0), u);
   }
   void observe_applied(const T&) override {}
 

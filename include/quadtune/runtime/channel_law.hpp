@@ -48,6 +48,11 @@ class ChannelLaw {
   const ChannelTelemetry<T>& telemetry() const { return telemetry_; }
 
  protected:
+  // Records this tick's values and returns u.
+  T report(const T& e, const T& e_dot, const T& sliding, const T& c_hat, const T& w_norm, const T& L_hat, const T& u) {
+    telemetry_ = {e, e_dot, sliding, c_hat, w_norm, L_hat, u};
+    return u;
+  }
   ChannelTelemetry<T> telemetry_;
 };
 

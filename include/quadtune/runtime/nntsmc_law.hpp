@@ -81,15 +81,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
     const T u = u_eq - L_hat_ * switching(s_.switching, k, g(boundary_layer));
     update_switching_gain(g, k);
 
-    auto& t = this->telemetry_;
-    t.error = e;
-    t.error_rate = e_dot;
-    t.sliding = k;
-    t.c_hat = c_hat_;
-    t.w_norm = weight_norm(w_hat_);
-    t.L_hat = L_hat_;
-    t.u = u;
-    return u;
+    return this->report(e, e_dot, k, c_hat_, weight_norm(w_hat_), L_hat_, u);
   }
 
   void observe_applied(const T& u_applied) override { u_applied_ = u_applied; }
