@@ -34,7 +34,11 @@ std::string rejection(const std::function<void(json&)>& edit) {
   j["airframe"] = test::source_path("problems/airframes/paper.json");
   j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
   edit(j);
-  const std::string path = testing::TempDir() + "/edited_problem.json";
+  // One file per test and call: ctest runs the tests of this binary in parallel processes.
+  static int calls = 0;
+  const std::string path = testing::TempDir() + "/edited_problem_" +
+                           testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+                           std::to_string(++calls) + ".json";
   std::ofstream(path) << j.dump(2);
   try {
     load_problem(path);
