@@ -66,6 +66,14 @@ add_library(quadtune_tune
 )
 add_library(quadtune::tune ALIAS quadtune_tune)
 target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cxx Ceres::ceres Threads::Threads)
+# The flight's Jet arithmetic is thousands of tiny fixed-size Eigen loops: GCC's default inlining
+# limits leave them as calls. Raising them makes one exact gradient 2.5x faster (bench_tune); the
+# results do not change (ISO C++ mode: no floating-point contraction).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(tune/flight_cost.cc tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc
+                              tune/jet_cost_16.cc tune/jet_cost_32.cc
+    PROPERTIES COMPILE_OPTIONS "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
+endif()
 
 add_executable(quadtune
   cli/main.cc
