@@ -1,17 +1,24 @@
 #include "quadtune/io/scenario_json.hpp"
 
+#include <tuple>
+#include <utility>
+
 namespace quadtune {
 
 namespace {
+
+// "frequency_radps": [min, max] of a drawn frequency, each in (0, 1000] rad/s, min <= max.
+std::pair<double, double> read_frequency_range(JsonReader& r) {
+  const auto w = r.numbers("frequency_radps", 2, Range::positive(1000.0));
+  if (w[0] > w[1]) r.fail("frequency_radps", "must be [min, max] with min <= max");
+  return {w[0], w[1]};
+}
 
 BoundedChannelDisturbanceSpec read_bounded_channel(JsonReader& r) {
   BoundedChannelDisturbanceSpec d;
   const auto bound = r.numbers("bound", 4, Range::non_negative(1000.0));
   d.bound = Eigen::Vector4d(bound[0], bound[1], bound[2], bound[3]);
-  const auto w = r.numbers("frequency_radps", 2, Range::positive(1000.0));
-  if (w[0] > w[1]) r.fail("frequency_radps", "must be [min, max] with min <= max");
-  d.frequency_min_radps = w[0];
-  d.frequency_max_radps = w[1];
+  std::tie(d.frequency_min_radps, d.frequency_max_radps) = read_frequency_range(r);
   return d;
 }
 
@@ -20,10 +27,7 @@ WindSpec read_wind(JsonReader& r) {
   const auto mean = r.numbers("mean_mps", 3, Range::closed(-100.0, 100.0));
   w.mean_W_mps = Eigen::Vector3d(mean[0], mean[1], mean[2]);
   w.gust_amplitude_mps = r.number("gust_amplitude_mps", Range::non_negative(100.0));
-  const auto f = r.numbers("frequency_radps", 2, Range::positive(1000.0));
-  if (f[0] > f[1]) r.fail("frequency_radps", "must be [min, max] with min <= max");
-  w.frequency_min_radps = f[0];
-  w.frequency_max_radps = f[1];
+  std::tie(w.frequency_min_radps, w.frequency_max_radps) = read_frequency_range(r);
   return w;
 }
 
