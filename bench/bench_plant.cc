@@ -7,9 +7,9 @@
 
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/csv.hpp"
-#include "quadtune/sim/cvode_integrator.hpp"
+#include "quadtune/plant/cvode_integrator.hpp"
 #include "quadtune/sim/open_loop.hpp"
-#include "quadtune/sim/rk4.hpp"
+#include "quadtune/plant/rk4.hpp"
 
 namespace quadtune {
 namespace {

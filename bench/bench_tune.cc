@@ -5,14 +5,16 @@
 // the 2n + 1 evaluations of central differences, n = the number of searched gains).
 #include <benchmark/benchmark.h>
 
+#include "quadtune/io/problem_file.hpp"
 #include "quadtune/tune/tuning_cost.hpp"
 
 namespace quadtune {
 namespace {
 
 struct DefaultProblem {
-  Problem problem = load_problem(QUADTUNE_SOURCE_DIR "/problems/paper.json");
-  TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(QUADTUNE_SOURCE_DIR "/problems/paper.json");
+  Problem& problem = tunable.problem;
+  TuningSpec& spec = tunable.tuning;
 };
 const DefaultProblem& default_problem() {
   static const DefaultProblem p;

@@ -6,14 +6,16 @@
 #include <cstdio>
 #include <string>
 
+#include "quadtune/io/problem_file.hpp"
 #include "quadtune/tune/tuner.hpp"
 
 using namespace quadtune;
 
 int main(int argc, char** argv) {
   const std::string path = argc > 1 ? argv[1] : QUADTUNE_SOURCE_DIR "/problems/paper.json";
-  const Problem problem = load_problem(path);
-  const TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(path);
+  const Problem& problem = tunable.problem;
+  const TuningSpec& spec = tunable.tuning;
   const int threads = argc > 2 ? std::stoi(argv[2]) : spec.threads;
   const TuningCost cost(problem, spec, threads);
 

@@ -1,55 +1,44 @@
-# Layers, each a library of its own:
-#   runtime  the deployable controller (Eigen + nlohmann-json only)
-#   sim      plant, integrators, references, scenarios, simulator, file formats (adds SUNDIALS)
-#   the quadtune command line
-add_library(quadtune_runtime
-  runtime/gains.cc
-  runtime/gain_set_file.cc
-  runtime/rotor_json.cc
-  io/strict_json.cc
-)
-add_library(quadtune::runtime ALIAS quadtune_runtime)
-target_include_directories(quadtune_runtime PUBLIC
-  $<BUILD_INTERFACE:${QUADTUNE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(quadtune_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
-target_compile_features(quadtune_runtime PUBLIC cxx_std_20)
-set_target_properties(quadtune_runtime PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# One library per layer; each uses only the layers below it (tests/architecture checks that no
+# header of a lower layer includes one of a higher layer):
+#   core     math and JSON reading shared by plant and runtime (Eigen, nlohmann-json)
+#   plant    the quadrotor's rigid-body dynamics and its integrators (RK4, SUNDIALS CVODE)
+#   runtime  the deployable controller and its gain-set reader (core only: Eigen, nlohmann-json)
+#   sim      closed- and open-loop flights, references, scenarios, metrics (plant + runtime)
+#   tune     the simulation as a cost, searched by NLopt and Ceres (sim)
+#   io       every file format, read and written (tune, sim)
+#   report   figures (io)
+#   the quadtune command line (cli/) parses options and calls the layers.
+function(quadtune_layer name)
+  add_library(quadtune_${name} ${ARGN})
+  add_library(quadtune::${name} ALIAS quadtune_${name})
+  target_include_directories(quadtune_${name} PUBLIC
+    $<BUILD_INTERFACE:${QUADTUNE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  target_compile_features(quadtune_${name} PUBLIC cxx_std_20)
+  set_target_properties(quadtune_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
 
-add_library(quadtune_sim)
-add_library(quadtune::sim ALIAS quadtune_sim)
-target_link_libraries(quadtune_sim PUBLIC quadtune::runtime PRIVATE SUNDIALS::cvode)
-target_compile_definitions(quadtune_sim PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}")
-# plant and integrators
-target_sources(quadtune_sim PRIVATE
-  plant/airframe.cc
-  sim/integrator.cc
-  sim/cvode_integrator.cc
+quadtune_layer(core core/strict_json.cc core/rules.cc)
+target_link_libraries(quadtune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+quadtune_layer(plant plant/airframe.cc plant/integrator.cc plant/cvode_integrator.cc)
+target_link_libraries(quadtune_plant PUBLIC quadtune::core PRIVATE SUNDIALS::cvode)
+
+quadtune_layer(runtime runtime/gains.cc runtime/gain_set_file.cc runtime/rotor_json.cc)
+target_link_libraries(quadtune_runtime PUBLIC quadtune::core)
+
+quadtune_layer(sim
   sim/open_loop.cc
   sim/closed_loop.cc
   sim/flight_record.cc
   sim/starting_gains.cc
   sim/simulation.cc
-)
-# file formats
-target_sources(quadtune_sim PRIVATE
-  io/airframe_file.cc
-  io/csv.cc
-  io/output_files.cc
-  io/sha256.cc
-  io/problem_file.cc
-)
-# references and scenarios
-target_sources(quadtune_sim PRIVATE
   sim/reference.cc
   sim/scenario.cc
-  io/reference_json.cc
-  io/scenario_json.cc
 )
-# reports
-target_sources(quadtune_sim PRIVATE report/figures.cc)
+target_link_libraries(quadtune_sim PUBLIC quadtune::plant quadtune::runtime)
+target_compile_definitions(quadtune_sim PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}")
 
-# tune: the simulation as a cost, searched by NLopt and Ceres
-add_library(quadtune_tune
+quadtune_layer(tune
   tune/search_space.cc
   tune/tuning_spec.cc
   tune/flight_cost.cc
@@ -64,7 +53,6 @@ add_library(quadtune_tune
   tune/nlopt_stage.cc
   tune/ceres_stage.cc
 )
-add_library(quadtune::tune ALIAS quadtune_tune)
 target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cxx Ceres::ceres Threads::Threads)
 # The flight's Jet arithmetic is thousands of tiny fixed-size Eigen loops: GCC's default inlining
 # limits leave them as calls. Raising them makes one exact gradient 2.5x faster (bench_tune); the
@@ -75,13 +63,29 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     PROPERTIES COMPILE_OPTIONS "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
 endif()
 
+quadtune_layer(io
+  io/airframe_file.cc
+  io/csv.cc
+  io/flight_files.cc
+  io/output_files.cc
+  io/problem_file.cc
+  io/reference_json.cc
+  io/scenario_json.cc
+  io/sha256.cc
+  io/tuning_json.cc
+)
+target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx)
+
+quadtune_layer(report report/figures.cc)
+target_link_libraries(quadtune_report PUBLIC quadtune::io)
+
 add_executable(quadtune
   cli/main.cc
   cli/simulate_command.cc
   cli/init_gains_command.cc
   cli/tune_command.cc
 )
-target_link_libraries(quadtune PRIVATE quadtune::tune CLI11::CLI11)
+target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(quadtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # The commit of the checkout at configure time, recorded in tuned gain sets.
@@ -96,12 +100,12 @@ target_compile_definitions(quadtune PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}
 # the prefix; another project then uses find_package(quadtune CONFIG) and quadtune::runtime.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+# The installed package is the runtime layer and the core it stands on, as whole folders.
 set_target_properties(quadtune_runtime PROPERTIES EXPORT_NAME runtime)
-install(TARGETS quadtune_runtime EXPORT quadtuneTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY ${QUADTUNE_SOURCE_DIR}/include/quadtune/runtime DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune)
-install(FILES ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/gain_set_file.hpp ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/strict_json.hpp
-              ${QUADTUNE_SOURCE_DIR}/include/quadtune/io/rotor_json.hpp
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune/io)
+set_target_properties(quadtune_core PROPERTIES EXPORT_NAME core)
+install(TARGETS quadtune_core quadtune_runtime EXPORT quadtuneTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${QUADTUNE_SOURCE_DIR}/include/quadtune/core ${QUADTUNE_SOURCE_DIR}/include/quadtune/runtime
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadtune)
 install(EXPORT quadtuneTargets NAMESPACE quadtune:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadtune)
 configure_package_config_file(${QUADTUNE_SOURCE_DIR}/cmake/quadtuneConfig.cmake.in
                               ${CMAKE_CURRENT_BINARY_DIR}/quadtuneConfig.cmake

@@ -4,7 +4,7 @@ include(GoogleTest)
 function(quadtune_test name)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE quadtune::sim GTest::gtest_main ${ARG_LIBS})
+  target_link_libraries(${name} PRIVATE quadtune::report GTest::gtest_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE QUADTUNE_SOURCE_DIR="${QUADTUNE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
@@ -33,3 +33,10 @@ quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::t
 # Deployment: the installed runtime package serves a project of its own.
 add_test(NAME deploy_runtime_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/test_install.sh ${CMAKE_BINARY_DIR}
          ${QUADTUNE_SOURCE_DIR})
+
+# Architecture: no layer includes a header of a layer above it (and the checker catches a planted one).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py
+         ${QUADTUNE_SOURCE_DIR})
+add_test(NAME architecture_layers_self_test COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py ${QUADTUNE_SOURCE_DIR} --self-test)

@@ -3,7 +3,7 @@
 // RK4 in double (or any scalar), returning the record and its metrics.
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/sim/flight_record.hpp"
-#include "quadtune/sim/rk4.hpp"
+#include "quadtune/plant/rk4.hpp"
 #include "quadtune/sim/starting_gains.hpp"
 #include "test_support.hpp"
 

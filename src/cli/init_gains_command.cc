@@ -2,8 +2,9 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "quadtune/core/rules.hpp"
 #include "quadtune/io/airframe_file.hpp"
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/sim/starting_gains.hpp"
 
@@ -20,10 +21,12 @@ void add_init_gains_command(CLI::App& app, Action& run) {
   cmd->add_option("--controller", o->controller, "nntsmc, smc, annc or pid")
       ->capture_default_str()->check(CLI::IsMember({"nntsmc", "smc", "annc", "pid"}));
   cmd->add_option("--mode", o->mode, "attitude or position")->capture_default_str()->check(CLI::IsMember({"attitude", "position"}));
-  cmd->add_option("--rate", o->rate, "Control rate in Hz")->capture_default_str()->check(CLI::Range(10.0, 1e5));
+  cmd->add_option("--rate", o->rate, "Control rate in Hz, [10, 1e5]")->capture_default_str();
   cmd->add_option("--out", o->out, "Gain-set file to write")->required();
   cmd->callback([&run, o] {
     run = [o] {
+      if (const RuleCheck broken = check_number("control_rate_hz", o->rate, kControlRateRangeHz))
+        throw InputError("--rate: " + broken->message);
       const Airframe airframe = load_airframe(o->airframe);
       const ControllerType type = o->controller == "nntsmc" ? ControllerType::nntsmc
                                   : o->controller == "smc"  ? ControllerType::smc

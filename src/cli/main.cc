@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"quadtune: tune, validate and deploy the gains of an NN-TSMC quadrotor controller"};

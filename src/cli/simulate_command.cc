@@ -8,10 +8,13 @@
 #include "cli/commands.hpp"
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/csv.hpp"
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/io/flight_files.hpp"
+#include "quadtune/io/scenario_json.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/problem_file.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/rules.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/report/figures.hpp"
 #include "quadtune/sim/open_loop.hpp"
 #include "quadtune/sim/simulation.hpp"
@@ -53,6 +56,22 @@ nlohmann::json state_json(const PlantState<double>& x) {
           {"rates_B_radps", vec(rates_B(x))},    {"rotor_speeds_radps", vec(rotor_speeds(x))}};
 }
 
+// The options that override a field of FlightTiming or IntegratorOptions, whose validate() rules
+// the command line shares with the problem file.
+std::string option_for(const std::string& field) {
+  if (field == "control_rate_hz") return "--rate";
+  if (field == "duration_s") return "--duration";
+  if (field == "rk4_substeps") return "--substeps";
+  if (field == "cvode_rtol") return "--rtol";
+  if (field == "cvode_atol") return "--atol";
+  return field;
+}
+
+void enforce_options(const FlightTiming& timing, const IntegratorOptions& integrator) {
+  for (const RuleCheck& broken : {timing.validate(), integrator.validate()})
+    if (broken) throw InputError(option_for(broken->field) + ": " + broken->message);
+}
+
 void apply_integrator_overrides(const SimulateOptions& o, IntegratorOptions& integrator) {
   if (o.has_integrator) integrator.method = o.integrator == "cvode" ? IntegratorMethod::cvode : IntegratorMethod::rk4;
   if (o.has_substeps) integrator.rk4_substeps = o.substeps;
@@ -77,6 +96,7 @@ int run_closed_loop(const SimulateOptions& o) {
   problem.timing.control_rate_hz = gains.control_rate_hz;
   if (o.has_duration) problem.timing.duration_s = o.duration_s;
   apply_integrator_overrides(o, problem.integrator);
+  enforce_options(problem.timing, problem.integrator);
   ScenarioSpec spec = problem.scenario;
   if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
   const Scenario scenario = o.nominal ? Scenario::nominal() : Scenario::realise(spec);
@@ -93,7 +113,7 @@ int run_closed_loop(const SimulateOptions& o) {
   report["controller"] = to_string(gains.type);
   report["mode"] = to_string(gains.mode);
   report["control_rate_hz"] = problem.timing.control_rate_hz;
-  report["scenario"] = nlohmann::ordered_json::parse(scenario.to_json().dump());
+  report["scenario"] = nlohmann::ordered_json::parse(scenario_to_json(scenario).dump());
   report["integrator"] = integrator_json(problem.integrator, result.integrator);
   report["metrics"] = metrics_to_json(result.metrics);
 
@@ -125,14 +145,15 @@ int run_replay(const SimulateOptions& o) {
   FlightTiming timing;
   timing.control_rate_hz = o.control_rate_hz;
   timing.duration_s = o.has_duration ? o.duration_s : commands.end_time_s();
-  if (timing.ticks() < 1)
-    throw InputError("--duration: the flight must last at least one control period (" +
-                     std::to_string(timing.period_s()) + " s)");
   IntegratorOptions integrator_options;
   integrator_options.method = o.integrator == "cvode" ? IntegratorMethod::cvode : IntegratorMethod::rk4;
   integrator_options.rk4_substeps = o.substeps;
   integrator_options.cvode_rtol = o.rtol;
   integrator_options.cvode_atol = o.atol;
+  enforce_options(timing, integrator_options);
+  if (timing.ticks() < 1)
+    throw InputError("--duration: the flight must last at least one control period (" +
+                     std::to_string(timing.period_s()) + " s)");
 
   const PlantModel model = PlantModel::from_airframe(airframe);
   const Eigen::Vector3d p0(o.initial_position_m[0], o.initial_position_m[1], o.initial_position_m[2]);
@@ -178,15 +199,15 @@ void add_simulate_command(CLI::App& app, Action& run) {
   cmd->add_option("--rotor-commands", o->rotor_commands_file,
                   "Open-loop replay: CSV time_s,omega1_radps..omega4_radps, each row held until the next");
   cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/simulate, or results/simulate)");
-  auto* rate = cmd->add_option("--rate", o->control_rate_hz, "Replay: control (zero-order-hold) rate in Hz [1000]")
-                   ->check(CLI::Range(1.0, 1e6));
-  auto* duration = cmd->add_option("--duration", o->duration_s, "Flight duration in s (default: the problem's, or the last command row's time)")
-                       ->check(CLI::PositiveNumber);
+  // The numeric options obey the problem file's rules (FlightTiming and IntegratorOptions::validate).
+  auto* rate = cmd->add_option("--rate", o->control_rate_hz, "Replay: control (zero-order-hold) rate in Hz, [10, 1e5] [1000]");
+  auto* duration = cmd->add_option("--duration", o->duration_s,
+                                   "Flight duration in s, (0, 3600] (default: the problem's, or the last command row's time)");
   auto* integrator = cmd->add_option("--integrator", o->integrator, "rk4 (fixed step) or cvode (adaptive)")
                          ->check(CLI::IsMember({"rk4", "cvode"}));
-  auto* substeps = cmd->add_option("--substeps", o->substeps, "RK4 steps per control period")->check(CLI::Range(1, 100000));
-  auto* rtol = cmd->add_option("--rtol", o->rtol, "CVODE relative tolerance")->check(CLI::Range(1e-14, 1e-1));
-  auto* atol = cmd->add_option("--atol", o->atol, "CVODE absolute tolerance")->check(CLI::Range(1e-16, 1.0));
+  auto* substeps = cmd->add_option("--substeps", o->substeps, "RK4 steps per control period, [1, 1000]");
+  auto* rtol = cmd->add_option("--rtol", o->rtol, "CVODE relative tolerance, [1e-14, 1e-2]");
+  auto* atol = cmd->add_option("--atol", o->atol, "CVODE absolute tolerance, [1e-16, 1]");
   cmd->add_option("--position", o->initial_position_m, "Replay: initial position x y z in m (world, z up)")->expected(3);
   cmd->add_flag("!--no-figures", o->figures, "Do not draw the figures");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");

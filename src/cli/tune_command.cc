@@ -7,9 +7,11 @@
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/io/csv.hpp"
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/io/flight_files.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/core/rules.hpp"
 #include "quadtune/report/figures.hpp"
 #include "quadtune/sim/simulation.hpp"
 #include "quadtune/tune/tuner.hpp"
@@ -27,7 +29,17 @@ struct TuneOptions {
   int threads = 0;
   double max_time_s = -1.0;
   bool figures = true, quiet = false;
+  // Which overrides were given (a value the user gave is never mistaken for "not given").
+  bool has_algorithm = false, has_max_evaluations = false, has_max_time = false;
 };
+
+// The command-line option that overrides a stage field.
+std::string option_for(const std::string& field) {
+  if (field == "algorithm") return "--algorithm";
+  if (field == "max_evaluations") return "--max-evaluations";
+  if (field == "max_time_s") return "--max-time";
+  return "the problem's stage field " + field;
+}
 
 nlohmann::json terms_json(const CostTerms& t) {
   return {{"total", t.total()}, {"track", t.track}, {"effort", t.effort}, {"chatter", t.chatter},
@@ -62,21 +74,19 @@ void write_convergence_figure(const std::string& out, const std::string& title) 
 }
 
 int run_tune(const TuneOptions& o) {
-  const Problem problem = load_problem(o.problem_file);
-  TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(o.problem_file);
+  const Problem& problem = tunable.problem;
+  TuningSpec& spec = tunable.tuning;
   if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
   if (o.threads > 0) spec.threads = o.threads;
   for (StageSpec& s : spec.stages) {
-    if (!o.algorithm.empty() && s.kind == OptimizerKind::nlopt) s.algorithm = o.algorithm;
-    if (o.max_evaluations > 0 && s.kind == OptimizerKind::nlopt) s.max_evaluations = o.max_evaluations;
-    if (o.max_time_s > 0) s.max_time_s = o.max_time_s;
+    if (o.has_algorithm && s.kind == OptimizerKind::nlopt) s.algorithm = o.algorithm;
+    if (o.has_max_evaluations && s.kind == OptimizerKind::nlopt) s.max_evaluations = o.max_evaluations;
+    if (o.has_max_time) s.max_time_s = o.max_time_s;
   }
-  if (!o.algorithm.empty()) {  // checked like the file's own names
-    nlohmann::json stage = {{"optimizer", "nlopt"}, {"algorithm", o.algorithm}, {"max_time_s", 1.0},
-                            {"max_evaluations", 1}, {"multistart", 1}, {"ftol_rel", 0.0}, {"xtol_rel", 0.0}};
-    JsonReader r(stage, "--algorithm");
-    read_stage(r);
-  }
+  // The overridden stages obey the file's own rules (StageSpec::validate).
+  for (const StageSpec& s : spec.stages)
+    if (const RuleCheck broken = s.validate()) throw InputError(option_for(broken->field) + ": " + broken->message);
   const std::string out = o.out_dir.empty() ? "results/" + problem.name : o.out_dir;
 
   TuningCost cost(problem, spec, spec.threads);
@@ -168,13 +178,19 @@ void add_tune_command(CLI::App& app, Action& run) {
   cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>)");
   cmd->add_option("--seed", o->seed, "Seed of the optimizers instead of the problem's")->check(CLI::Range(0L, 1L << 53));
   cmd->add_option("--threads", o->threads, "Threads evaluating training scenarios")->check(CLI::Range(1, 256));
-  cmd->add_option("--algorithm", o->algorithm, "NLopt algorithm for the NLopt stages (e.g. GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
-  cmd->add_option("--max-evaluations", o->max_evaluations, "Evaluation budget of each NLopt stage")
-      ->check(CLI::Range(1L, 10000000L));
-  cmd->add_option("--max-time", o->max_time_s, "Time budget of each stage in s")->check(CLI::PositiveNumber);
+  // Checked by StageSpec::validate, the rules of the problem file's own stages.
+  auto* algorithm = cmd->add_option("--algorithm", o->algorithm,
+                                    "NLopt algorithm for the NLopt stages (e.g. GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
+  auto* evaluations = cmd->add_option("--max-evaluations", o->max_evaluations, "Evaluation budget of each NLopt stage [1, 1e7]");
+  auto* time = cmd->add_option("--max-time", o->max_time_s, "Time budget of each stage in s (0, 86400]");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or fly the before/after flights");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
-  cmd->callback([&run, o] { run = [o] { return run_tune(*o); }; });
+  cmd->callback([&run, o, algorithm, evaluations, time] {
+    o->has_algorithm = algorithm->count() > 0;
+    o->has_max_evaluations = evaluations->count() > 0;
+    o->has_max_time = time->count() > 0;
+    run = [o] { return run_tune(*o); };
+  });
 }
 
 }  // namespace quadtune::cli

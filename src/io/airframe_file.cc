@@ -2,8 +2,8 @@
 
 #include <sstream>
 
-#include "quadtune/io/rotor_json.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/runtime/rotor_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
 

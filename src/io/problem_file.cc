@@ -3,11 +3,12 @@
 #include <filesystem>
 
 #include "quadtune/io/airframe_file.hpp"
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/reference_json.hpp"
 #include "quadtune/io/scenario_json.hpp"
 #include "quadtune/io/sha256.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/io/tuning_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
 
@@ -23,9 +24,10 @@ IntegratorOptions read_integrator(JsonReader r) {
   IntegratorOptions o;
   o.method = r.choice("method", {"rk4", "cvode"}) == 0 ? IntegratorMethod::rk4 : IntegratorMethod::cvode;
   o.rk4_substeps = static_cast<int>(r.integer("rk4_substeps", 1, 1000));
-  o.cvode_rtol = r.number("cvode_rtol", Range::closed(1e-14, 1e-2));
-  o.cvode_atol = r.number("cvode_atol", Range::closed(1e-16, 1.0));
+  o.cvode_rtol = r.number("cvode_rtol", Range::any());
+  o.cvode_atol = r.number("cvode_atol", Range::any());
   o.cvode_multistep = r.choice("cvode_multistep", {"adams", "bdf"}) == 0 ? CvodeMultistep::adams : CvodeMultistep::bdf;
+  enforce(o.validate(), r);
   r.finish();
   return o;
 }
@@ -54,10 +56,14 @@ ValidationSpec read_validation(JsonReader r, FlightMode mode) {
   return v;
 }
 
-}  // namespace
+struct ProblemSections {
+  Problem problem;
+  std::optional<TuningSpec> tuning;
+};
 
-Problem load_problem(const std::string& path) {
-  Problem p;
+ProblemSections read_problem_file(const std::string& path) {
+  ProblemSections sections;
+  Problem& p = sections.problem;
   p.file = path;
   const std::string bytes = read_file_bytes(path);
   p.sha256 = sha256_hex(bytes);
@@ -87,16 +93,18 @@ Problem load_problem(const std::string& path) {
     p.reference = read_reference(ref, p.mode);
   }
   JsonReader flight = r.object("flight");
-  p.timing.duration_s = flight.number("duration_s", Range::positive(3600.0));
-  p.timing.control_rate_hz = flight.number("control_rate_hz", Range::closed(10.0, 1e5));
+  p.timing.duration_s = flight.number("duration_s", Range::any());
+  p.timing.control_rate_hz = flight.number("control_rate_hz", Range::any());
+  enforce(p.timing.validate(), flight);
   if (p.timing.control_rate_hz != p.gain_set.control_rate_hz)
     flight.fail("control_rate_hz", "value " + describe_value(p.timing.control_rate_hz) +
                                        " differs from the gain set's control_rate_hz " +
                                        describe_value(p.gain_set.control_rate_hz));
   p.integrator = read_integrator(flight.object("integrator"));
   JsonReader crash = flight.object("crash_limits");
-  p.limits.max_tilt_rad = crash.number("max_tilt_rad", Range::left_open(0.0, 3.14159));
-  p.limits.max_tracking_error_m = crash.number("max_tracking_error_m", Range::positive(1e4));
+  p.limits.max_tilt_rad = crash.number("max_tilt_rad", Range::any());
+  p.limits.max_tracking_error_m = crash.number("max_tracking_error_m", Range::any());
+  enforce(p.limits.validate(), crash);
   crash.finish();
   flight.finish();
   {
@@ -105,11 +113,21 @@ Problem load_problem(const std::string& path) {
   }
   if (r.has("validation")) p.validation = read_validation(r.object("validation"), p.mode);
   if (r.has("tuning")) {
-    p.tuning = r.raw("tuning");
-    if (!p.tuning.is_object()) r.fail("tuning", "must be a JSON object");
+    JsonReader tuning = r.object("tuning");
+    sections.tuning = read_tuning_spec(tuning, p.gain_set);
   }
   r.finish();
-  return p;
+  return sections;
+}
+
+}  // namespace
+
+Problem load_problem(const std::string& path) { return read_problem_file(path).problem; }
+
+TunableProblem load_tunable_problem(const std::string& path) {
+  ProblemSections sections = read_problem_file(path);
+  if (!sections.tuning) throw InputError(path + ": /tuning: missing: this problem has no tuning section");
+  return {std::move(sections.problem), std::move(*sections.tuning)};
 }
 
 }  // namespace quadtune

@@ -3,6 +3,8 @@
 #include <tuple>
 #include <utility>
 
+#include "quadtune/runtime/flight_mode.hpp"
+
 namespace quadtune {
 
 namespace {
@@ -61,6 +63,45 @@ ScenarioSpec read_scenario_spec(JsonReader& r) {
   for (JsonReader d : r.objects("disturbances")) s.disturbances.push_back(read_disturbance(d));
   r.finish();
   return s;
+}
+
+namespace {
+
+template <typename Vector>
+nlohmann::json array_of(const Vector& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+nlohmann::json disturbance_json(const BoundedChannelDisturbance& d) {
+  nlohmann::json channels = nlohmann::json::array();
+  for (const auto& name : inner_channel_names()) channels.push_back(name);
+  return {{"type", "bounded_channel"}, {"channels", channels},
+          {"bound", array_of(d.bound)},  {"offset", array_of(d.offset)},
+          {"frequency_radps", array_of(d.frequency_radps)}, {"phase_rad", array_of(d.phase_rad)}};
+}
+
+nlohmann::json disturbance_json(const Wind& w) {
+  return {{"type", "wind"}, {"mean_mps", array_of(w.mean_W_mps)}, {"gust_amplitude_mps", w.gust_amplitude_mps},
+          {"frequency_radps", array_of(w.frequency_radps)}, {"phase_rad", array_of(w.phase_rad)}};
+}
+
+}  // namespace
+
+nlohmann::json scenario_to_json(const Scenario& s) {
+  nlohmann::json j = {{"name", s.name()},
+                      {"seed", s.seed()},
+                      {"mass_error", s.mass_error()},
+                      {"inertia_error", s.inertia_error()},
+                      {"mass_scale", s.mass_scale()},
+                      {"inertia_scale", array_of(s.inertia_scale())}};
+  if (s.is_sample()) j["monte_carlo"] = {{"base_seed", s.sample_base_seed()}, {"index", s.sample_index()}};
+  nlohmann::json disturbances = nlohmann::json::array();
+  for (const Disturbance& d : s.disturbances())
+    disturbances.push_back(std::visit([](const auto& x) { return disturbance_json(x); }, d));
+  j["disturbances"] = disturbances;
+  return j;
 }
 
 }  // namespace quadtune

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
 namespace {

@@ -18,7 +18,7 @@
 
 #include "quadtune/io/csv.hpp"
 #include "quadtune/io/output_files.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
 namespace {

@@ -1,10 +1,10 @@
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 
 #include <cmath>
 #include <sstream>
 
-#include "quadtune/io/rotor_json.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/runtime/rotor_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/runtime/channel_law.hpp"
 
 namespace quadtune {
@@ -149,7 +149,7 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   r.integer("version", kGainSetFormatVersion, kGainSetFormatVersion);
   set.type = static_cast<ControllerType>(r.choice("controller", kTypes));
   set.mode = static_cast<FlightMode>(r.choice("mode", kModes));
-  set.control_rate_hz = r.number("control_rate_hz", Range::closed(10.0, 1e5));
+  set.control_rate_hz = r.number("control_rate_hz", kControlRateRangeHz);
   set.structure = read_structure(r.object("structure"), set.type);
   set.nominal = read_nominal(r.object("nominal_vehicle"));
 

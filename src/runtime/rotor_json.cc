@@ -1,4 +1,4 @@
-#include "quadtune/io/rotor_json.hpp"
+#include "quadtune/runtime/rotor_json.hpp"
 
 namespace quadtune {
 

@@ -2,6 +2,11 @@
 
 namespace quadtune {
 
+RuleCheck CrashLimits::validate() const {
+  if (auto v = check_number("max_tilt_rad", max_tilt_rad, Range::left_open(0.0, 3.14159))) return v;
+  return check_number("max_tracking_error_m", max_tracking_error_m, Range::left_open(0.0, 1e4));
+}
+
 PlantState<double> initial_state(const ClosedLoopSetup& setup) {
   const ReferenceSample<double> r = setup.reference->at(0.0);
   Eigen::Vector3d p0;

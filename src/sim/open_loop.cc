@@ -16,6 +16,11 @@ const Eigen::Vector4d& RotorCommandSchedule::at(double t) const {
 
 long FlightTiming::ticks() const { return std::lround(duration_s * control_rate_hz); }
 
+RuleCheck FlightTiming::validate() const {
+  if (auto v = check_number("control_rate_hz", control_rate_hz, kControlRateRangeHz)) return v;
+  return check_number("duration_s", duration_s, Range::left_open(0.0, 3600.0));
+}
+
 OpenLoopTrace fly_open_loop(const PlantState<double>& initial_state,
                             const RotorCommandSchedule& commands, const FlightTiming& timing,
                             PlantIntegrator& integrator) {

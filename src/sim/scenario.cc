@@ -3,19 +3,11 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "quadtune/runtime/flight_mode.hpp"
 
 namespace quadtune {
 
 namespace {
 constexpr double kTwoPi = 6.283185307179586476925286766559;
-
-template <typename Vector>
-nlohmann::json array_of(const Vector& v) {
-  nlohmann::json a = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
-  return a;
-}
 
 // The scale 1 + U(-error, error) of a nominal parameter.
 double draw_scale(double error, ScenarioRng& rng) { return 1.0 + rng.uniform(-error, error); }
@@ -54,14 +46,6 @@ void BoundedChannelDisturbance::add_to(double t, const PlantModel& true_plant, E
   load.torque_B_Nm += true_plant.inertia_kgm2.cwiseProduct(d.tail<3>());  // I w_dot = ... + I d
 }
 
-nlohmann::json BoundedChannelDisturbance::to_json() const {
-  nlohmann::json channels = nlohmann::json::array();
-  for (const auto& name : inner_channel_names()) channels.push_back(name);
-  return {{"type", "bounded_channel"}, {"channels", channels},
-          {"bound", array_of(bound)},  {"offset", array_of(offset)},
-          {"frequency_radps", array_of(frequency_radps)}, {"phase_rad", array_of(phase_rad)}};
-}
-
 Wind Wind::realise(const WindSpec& spec, ScenarioRng& rng) {
   Wind w;
   w.mean_W_mps = spec.mean_W_mps;
@@ -80,11 +64,6 @@ Eigen::Vector3d Wind::at(double t) const {
 }
 
 void Wind::add_to(double t, const PlantModel&, ExternalLoad& load) const { load.wind_W_mps += at(t); }
-
-nlohmann::json Wind::to_json() const {
-  return {{"type", "wind"}, {"mean_mps", array_of(mean_W_mps)}, {"gust_amplitude_mps", gust_amplitude_mps},
-          {"frequency_radps", array_of(frequency_radps)}, {"phase_rad", array_of(phase_rad)}};
-}
 
 namespace {
 // One overload per disturbance kind.
@@ -132,20 +111,6 @@ ExternalLoad Scenario::external_load(double t, const PlantModel& true_plant) con
   ExternalLoad load;
   for (const Disturbance& d : disturbances_) std::visit([&](const auto& x) { x.add_to(t, true_plant, load); }, d);
   return load;
-}
-
-nlohmann::json Scenario::to_json() const {
-  nlohmann::json j = {{"name", name_},
-                      {"seed", seed_},
-                      {"mass_error", mass_error_},
-                      {"inertia_error", inertia_error_},
-                      {"mass_scale", mass_scale_},
-                      {"inertia_scale", array_of(inertia_scale_)}};
-  if (origin_.index >= 0) j["monte_carlo"] = {{"base_seed", origin_.base_seed}, {"index", origin_.index}};
-  nlohmann::json disturbances = nlohmann::json::array();
-  for (const Disturbance& d : disturbances_) disturbances.push_back(std::visit([](const auto& x) { return x.to_json(); }, d));
-  j["disturbances"] = disturbances;
-  return j;
 }
 
 std::vector<Scenario> realise_many(const ScenarioSpec& spec, int count) {

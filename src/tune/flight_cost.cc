@@ -15,6 +15,15 @@ CostTerms& CostTerms::operator+=(const CostTerms& o) {
 
 CostTerms CostTerms::scaled(double s) const { return {track * s, effort * s, chatter * s, saturation * s, crash * s}; }
 
+RuleCheck CostWeights::validate() const {
+  if (auto v = check_number("track", track, Range::non_negative(1e6))) return v;
+  if (auto v = check_number("effort", effort, Range::non_negative(1e6))) return v;
+  if (auto v = check_number("chatter", chatter, Range::non_negative(1e6))) return v;
+  if (auto v = check_number("saturation", saturation, Range::non_negative(1e6))) return v;
+  if (auto v = check_number("crash", crash, Range::positive(1e9))) return v;
+  return check_integer("window_ticks", window_ticks, 1, 100000);
+}
+
 CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const NominalVehicle& nominal) {
   FlightMeans mean;
   for (const FlightMeans& m : start) {

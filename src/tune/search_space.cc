@@ -1,7 +1,6 @@
 #include "quadtune/tune/search_space.hpp"
 
 #include <algorithm>
-#include <sstream>
 
 namespace quadtune {
 
@@ -25,98 +24,6 @@ GainSet SearchSpace::apply(const GainSet& base, const std::vector<double>& theta
   GainSet set = base;
   set.gains = gains<double>(base.gains, theta.data());
   return set;
-}
-
-namespace {
-std::string text(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
-}
-}  // namespace
-
-SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start) {
-  SearchSpace space;
-  const auto table = channel_gain_table(start.type);
-  const auto outer_table = outer_loop_gain_table();
-  const auto names = inner_channel_names();
-  const double dt = 1.0 / start.control_rate_hz;
-  std::vector<std::pair<bool, int>> claimed;  // (outer, gain * 4 + channel) already searched
-  const auto entries = problem.objects(key);
-  if (entries.empty()) problem.fail(key, "must list at least one gain to search");
-  for (JsonReader e : entries) {
-    SearchParameter p;
-    p.gain = e.string("gain");
-    p.channels = e.strings("channels");
-    if (p.channels.empty()) e.fail("channels", "must name at least one channel (z, roll, pitch, yaw or outer_loop)");
-    p.outer_loop = p.channels.size() == 1 && p.channels[0] == "outer_loop";
-    const auto& info_table = p.outer_loop ? outer_table : table;
-    const auto it = std::find_if(info_table.begin(), info_table.end(), [&](const GainInfo& g) { return p.gain == g.name; });
-    if (it == info_table.end()) {
-      std::string list;
-      for (const GainInfo& g : info_table) list += (list.empty() ? "" : ", ") + std::string(g.name);
-      e.fail("gain", "\"" + p.gain + "\" is not a gain of " + (p.outer_loop ? "the outer loop" : to_string(start.type)) +
-                         ": one of " + list);
-    }
-    const GainInfo& info = *it;
-    p.gain_index = static_cast<int>(it - info_table.begin());
-    if (p.outer_loop && start.mode != FlightMode::position)
-      e.fail("channels", "the outer loop exists in position mode only");
-    if (!p.outer_loop) {
-      for (std::size_t i = 0; i < p.channels.size(); ++i) {
-        const auto c = std::find(names.begin(), names.end(), p.channels[i]);
-        if (c == names.end())
-          e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
-                    "\"" + p.channels[i] + "\" is not a channel: one of z, roll, pitch, yaw (or outer_loop alone)");
-        p.channel_indices.push_back(static_cast<int>(c - names.begin()));
-      }
-    }
-    const auto bounds = e.numbers("bounds", 2, Range::any());
-    p.lo = bounds[0];
-    p.hi = bounds[1];
-    const Range allowed{info.min, info.max, info.min_inclusive, info.max_inclusive};
-    if (!allowed.contains(p.lo) || !allowed.contains(p.hi))
-      e.fail("bounds", "[" + text(p.lo) + ", " + text(p.hi) + "] must lie within the range of " + p.gain + ": " +
-                           allowed.describe());
-    if (!(p.hi > p.lo)) e.fail("bounds", "the upper bound must be greater than the lower bound");
-    p.log_scale = e.choice("scale", {"linear", "log"}) == 1;
-    if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
-    const bool gamma = !p.outer_loop && p.gain == "Gamma";
-    if (gamma) {
-      // The loader's rule Gamma dt (1 + sigma) < 2 with the starting sigma; a candidate whose
-      // searched sigma breaks it anyway is given the crash penalty (tune/tuning_cost.cc).
-      const int sigma_index =
-          start.type == ControllerType::annc ? static_cast<int>(annc_gain::sigma) : static_cast<int>(nntsmc_gain::sigma);
-      double sigma = 0.0;
-      for (int c : p.channel_indices) sigma = std::max(sigma, start.gains.channel[static_cast<std::size_t>(c)](sigma_index));
-      const double step = p.hi * dt * (1.0 + sigma);
-      if (step >= 2.0)
-        e.fail("bounds", "Gamma up to " + text(p.hi) + " gives Gamma * dt * (1 + sigma) = " + text(step) +
-                             " with the starting sigma at the gain set's rate: must stay < 2");
-    }
-    e.finish();
-    for (int c : p.outer_loop ? std::vector<int>{0} : p.channel_indices) {
-      const std::pair<bool, int> slot{p.outer_loop, p.gain_index * 4 + c};
-      if (std::find(claimed.begin(), claimed.end(), slot) != claimed.end())
-        e.fail("channels", p.label() + " is searched twice");
-      claimed.push_back(slot);
-    }
-    // The starting gains must be inside the box, tied channels equal.
-    std::vector<double> values;
-    if (p.outer_loop) values.push_back(start.gains.outer(p.gain_index));
-    for (int c : p.channel_indices) values.push_back(start.gains.channel[static_cast<std::size_t>(c)](p.gain_index));
-    for (double v : values) {
-      if (v < p.lo || v > p.hi)
-        e.fail("bounds", "the starting gain set's " + p.label() + " = " + text(v) + " lies outside [" + text(p.lo) +
-                             ", " + text(p.hi) + "]");
-      if (v != values[0])
-        e.fail("channels", "tied channels must start equal: the starting gain set has " + text(values[0]) + " and " +
-                               text(v) + " for " + p.gain);
-    }
-    space.parameters.push_back(p);
-  }
-  return space;
 }
 
 }  // namespace quadtune

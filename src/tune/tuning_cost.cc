@@ -3,7 +3,7 @@
 #include <cmath>
 #include <thread>
 
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 
 namespace quadtune {

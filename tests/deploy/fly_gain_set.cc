@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/runtime/controller.hpp"
 
 template <typename T>

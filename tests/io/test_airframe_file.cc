@@ -6,7 +6,7 @@
 #include <functional>
 
 #include "quadtune/io/airframe_file.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {

@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "quadtune/io/csv.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "quadtune/io/gain_set_file.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "test_flights.hpp"
 
 namespace quadtune {

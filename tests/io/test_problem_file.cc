@@ -6,7 +6,8 @@
 #include <functional>
 
 #include "quadtune/io/problem_file.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/io/scenario_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {
@@ -23,7 +24,7 @@ TEST(ProblemFile, ShippedProblemsLoadWithValidationAndTuning) {
     EXPECT_EQ(p.validation->count, 20);
     EXPECT_EQ(p.validation->max_crashed_scenarios, 0);
     EXPECT_FALSE(p.validation->max_rms_error.empty());
-    EXPECT_TRUE(p.tuning.is_object());
+    EXPECT_GE(load_tunable_problem(p.file).tuning.space.size(), 1) << name;
     EXPECT_EQ(p.gain_set.mode, p.mode);
   }
 }
@@ -86,7 +87,7 @@ TEST(Wind, IsTheMeanPlusBoundedSeededGustsAndActsThroughDrag) {
   w.gust_amplitude_mps = 1.5;
   spec.disturbances.push_back(w);
   const Scenario a = Scenario::realise(spec), b = Scenario::realise(spec);
-  EXPECT_EQ(a.to_json().dump(), b.to_json().dump());
+  EXPECT_EQ(scenario_to_json(a).dump(), scenario_to_json(b).dump());
   const PlantModel plant;
   double max_dev = 0.0;
   for (int k = 0; k <= 60000; ++k) {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "quadtune/sim/rk4.hpp"
+#include "quadtune/plant/rk4.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {

@@ -3,7 +3,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "quadtune/sim/rk4.hpp"
+#include "quadtune/plant/rk4.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/report/figures.hpp"
 
 namespace quadtune {

@@ -9,7 +9,7 @@
 #include <numbers>
 #include <vector>
 
-#include "quadtune/runtime/smooth.hpp"
+#include "quadtune/core/smooth.hpp"
 
 namespace quadtune {
 namespace {

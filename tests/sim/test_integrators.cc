@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "quadtune/sim/cvode_integrator.hpp"
+#include "quadtune/plant/cvode_integrator.hpp"
 #include "quadtune/sim/open_loop.hpp"
 #include "test_support.hpp"
 

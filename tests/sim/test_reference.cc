@@ -7,7 +7,7 @@
 #include <numbers>
 
 #include "quadtune/io/reference_json.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
 namespace {

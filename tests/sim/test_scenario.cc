@@ -8,7 +8,7 @@
 #include <random>
 
 #include "quadtune/io/scenario_json.hpp"
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {
@@ -36,10 +36,10 @@ const BoundedChannelDisturbance& bounded(const Scenario& s) {
 }
 
 TEST(Scenario, SameSeedSameRealisationDifferentSeedsDiffer) {
-  EXPECT_EQ(Scenario::realise(spec(7)).to_json().dump(), Scenario::realise(spec(7)).to_json().dump());
-  EXPECT_NE(Scenario::realise(spec(7)).to_json().dump(), Scenario::realise(spec(8)).to_json().dump());
+  EXPECT_EQ(scenario_to_json(Scenario::realise(spec(7))).dump(), scenario_to_json(Scenario::realise(spec(7))).dump());
+  EXPECT_NE(scenario_to_json(Scenario::realise(spec(7))).dump(), scenario_to_json(Scenario::realise(spec(8))).dump());
   EXPECT_NE(Scenario::realise(spec(7)).mass_scale(), Scenario::realise(spec(8)).mass_scale());
-  EXPECT_EQ(Scenario::realise(spec(7)).to_json()["seed"], 7);
+  EXPECT_EQ(scenario_to_json(Scenario::realise(spec(7)))["seed"], 7);
 }
 
 TEST(Scenario, DrawsAreTheSameOnEveryPlatform) {
@@ -69,12 +69,12 @@ TEST(Scenario, MonteCarloSamplesUseSplitmixSeedsAndReplay) {
     const Scenario& sample = samples[static_cast<std::size_t>(i)];
     EXPECT_EQ(sample.seed(), splitmix64(42 + static_cast<std::uint64_t>(i)));
     EXPECT_EQ(sample.name(), "gusty#" + std::to_string(i));
-    EXPECT_EQ(sample.to_json()["monte_carlo"], json({{"base_seed", 42}, {"index", i}}));
+    EXPECT_EQ(scenario_to_json(sample)["monte_carlo"], json({{"base_seed", 42}, {"index", i}}));
     // Replaying the recorded seed gives the same draws.
     ScenarioSpec replay = s;
     replay.seed = sample.seed();
     EXPECT_EQ(Scenario::realise(replay).mass_scale(), sample.mass_scale());
-    EXPECT_EQ(Scenario::realise(replay).to_json()["disturbances"], sample.to_json()["disturbances"]);
+    EXPECT_EQ(scenario_to_json(Scenario::realise(replay))["disturbances"], scenario_to_json(sample)["disturbances"]);
     if (i > 0) {
       EXPECT_NE(sample.mass_scale(), samples[static_cast<std::size_t>(i - 1)].mass_scale());
     }
@@ -115,7 +115,7 @@ TEST(Scenario, TruePlantCarriesTheDrawnScales) {
     EXPECT_EQ(truth.mass_kg, nominal.mass_kg * s.mass_scale());
     EXPECT_EQ(truth.inertia_kgm2, nominal.inertia_kgm2.cwiseProduct(s.inertia_scale()));
     EXPECT_EQ(truth.thrust_coefficient, nominal.thrust_coefficient);
-    EXPECT_EQ(s.to_json()["mass_scale"], s.mass_scale());
+    EXPECT_EQ(scenario_to_json(s)["mass_scale"], s.mass_scale());
   }
   const Scenario s = Scenario::realise(spec(3));
   EXPECT_NE(s.inertia_scale()(0), s.inertia_scale()(1));  // independent draws
@@ -155,7 +155,7 @@ TEST(Scenario, NominalChangesNothing) {
   EXPECT_EQ(u.force_ext_W_N, Eigen::Vector3d(1.0, 2.0, 3.0));
   EXPECT_EQ(u.torque_ext_B_Nm, Eigen::Vector3d::Zero());
   EXPECT_EQ(s.name(), "nominal");
-  EXPECT_TRUE(s.to_json()["disturbances"].empty());
+  EXPECT_TRUE(scenario_to_json(s)["disturbances"].empty());
 }
 
 TEST(Scenario, ZeroErrorsGiveTheNominalPlant) {

@@ -5,7 +5,8 @@
 
 #include <cstdio>
 
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/io/problem_file.hpp"
 #include "quadtune/tune/tuning_cost.hpp"
 #include "test_support.hpp"
 
@@ -16,8 +17,9 @@ class ShippedResult : public testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedResult, LoadsAndBeatsTheStartingCost) {
   const std::string name = GetParam();
-  const Problem problem = load_problem(test::source_path("problems/" + name + ".json"));
-  const TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(test::source_path("problems/" + name + ".json"));
+  const Problem& problem = tunable.problem;
+  const TuningSpec& spec = tunable.tuning;
   const GainSet tuned = load_gain_set(test::source_path("results/" + name + "/gains.json"));
   EXPECT_EQ(tuned.provenance.problem, problem.name);
   EXPECT_EQ(tuned.provenance.problem_sha256, problem.sha256) << "the problem changed since it was tuned: run "

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "quadtune/io/gain_set_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "test_support.hpp"
@@ -96,8 +96,9 @@ TEST(TuningCost, HalfTheSquaredResidualsIsTheCostTermByTerm) {
       json::array({gain("beta", {"z"}, 0.5, 20, true), gain("beta", {"roll", "pitch"}, 1, 1e4, true),
                    gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true),
                    gain("boundary_layer", {"z"}, 0.005, 0.5, true)});
-  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 2), "residual_form"));
-  const TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 2), "residual_form"));
+  const Problem& problem = tunable.problem;
+  const TuningSpec& spec = tunable.tuning;
   const TuningCost cost(problem, spec, 1);
 
   // 12 residuals per window of 50 ticks (4 channels x track, effort, chatter), then saturation
@@ -158,8 +159,9 @@ TEST(TuningCost, EachTermStartsAtItsWeight) {
   // 1" times its weight. Track and effort normalisers here are far above their floors (1 mm,
   // 1 % of m g or of I * 1 rad/s^2), so at the starting gains track = w_track, effort = w_effort.
   const json space = json::array({gain("beta", {"z"}, 0.5, 20, true)});
-  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 1), "start_terms"));
-  const TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 1), "start_terms"));
+  const Problem& problem = tunable.problem;
+  const TuningSpec& spec = tunable.tuning;
   const TuningCost cost(problem, spec, 1);
   const CostNormalisers& n = cost.context().normalisers;
   const NominalVehicle& nominal = problem.gain_set.nominal;
@@ -188,10 +190,11 @@ double worst_gradient_error(SwitchingFunction switching, double power_smoothing,
                    gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true),
                    gain("boundary_layer", {"z"}, 0.005, 0.5, true),
                    gain("lambda", {"z", "roll", "pitch", "yaw"}, 0.002, 0.1, true)});
-  Problem problem = load_problem(write_problem(short_problem(space, 2.0, 1), std::string("gradient_") + name));
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 1), std::string("gradient_") + name));
+  Problem& problem = tunable.problem;
   problem.gain_set.structure.switching = switching;
   problem.gain_set.structure.power_smoothing = power_smoothing;
-  const TuningSpec spec = read_tuning_spec(problem);
+  const TuningSpec& spec = tunable.tuning;
   const TuningCost cost(problem, spec, 1);
   const std::vector<std::vector<double>> points = {
       {0.3, 0.6, 0.5, 0.4, 0.45}, {0.7, 0.35, 0.25, 0.65, 0.6}, {0.5, 0.8, 0.7, 0.2, 0.3}};
@@ -273,10 +276,11 @@ TEST(Tuner, OptimizersFindTheScannedOptimumOfOneGain) {
   // 200 diverges; the optimum is interior, near beta = 21.
   json j = short_problem(json::array({gain("beta", {"z"}, 1, 200, true)}), 3.0, 1);
   j["reference"]["channels"] = {{"z", sine(1.0)}, {"roll", hold()}, {"pitch", hold()}, {"yaw", hold()}};
-  Problem problem = load_problem(write_problem(j, "known_optimum"));
+  TunableProblem tunable = load_tunable_problem(write_problem(j, "known_optimum"));
+  Problem& problem = tunable.problem;
   problem.gain_set.structure.switching = SwitchingFunction::tanh;
   problem.gain_set.structure.power_smoothing = 1e-3;
-  const TuningSpec spec = read_tuning_spec(problem);
+  const TuningSpec& spec = tunable.tuning;
   const TuningCost cost(problem, spec, 1);
   auto J = [&](double theta) { return cost.evaluate({theta}, false).cost; };
 
@@ -316,8 +320,9 @@ TEST(Tuner, OptimizersFindTheScannedOptimumOfOneGain) {
 TEST(TuningCost, DivergingCandidateCostsAFiniteCrashPenalty) {
   // beta[roll,pitch] up to 1e4: the attitude loops chatter, diverge and tilt past the limit.
   const json space = json::array({gain("beta", {"roll", "pitch"}, 1, 1e4, true)});
-  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 1), "crash"));
-  const TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 1), "crash"));
+  const Problem& problem = tunable.problem;
+  const TuningSpec& spec = tunable.tuning;
   const TuningCost cost(problem, spec, 1);
   const double duration = 2.001;  // 2001 ticks of 1 ms
   for (double theta : {0.9, 1.0}) {
@@ -349,8 +354,9 @@ TEST(Tuner, SameSeedSameResultOnAnyThreadCount) {
   // The paper's own search space (12 gains: the 16-wide Jet), two training scenarios, 2 s flights;
   // GN_CRS2_LM (random, from the seed) for 40 evaluations, then 2 Ceres iterations.
   const json space = paper_json()["tuning"]["search_space"];
-  const Problem problem = load_problem(write_problem(short_problem(space, 2.0, 2), "reproducible"));
-  const TuningSpec spec = read_tuning_spec(problem);
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 2), "reproducible"));
+  const Problem& problem = tunable.problem;
+  const TuningSpec& spec = tunable.tuning;
   const std::vector<StageSpec> stages = {nlopt_stage("GN_CRS2_LM", 40), ceres_stage(CeresJacobian::jet, 2)};
   const TuningCost one(problem, spec, 1), two(problem, spec, 2);
   ASSERT_EQ(two.threads(), 2);
@@ -376,14 +382,13 @@ TEST(Tuner, SameSeedSameResultOnAnyThreadCount) {
 
 // ---- 6. strict loading of the search space --------------------------------------------------------
 
-// read_tuning_spec must reject the edited paper problem with exactly "<file>: <expected>".
+// load_problem must reject the edited paper problem with exactly "<file>: <expected>".
 void expect_rejected(const std::string& name, const std::function<void(json&)>& edit, const std::string& expected) {
   json j = paper_json();
   edit(j["tuning"]);
   const std::string path = write_problem(j, "reject_" + name);
-  const Problem problem = load_problem(path);
   try {
-    read_tuning_spec(problem);
+    load_problem(path);
     ADD_FAILURE() << name << ": accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), path + ": " + expected) << name;

@@ -14,7 +14,7 @@
 #include <memory>
 #include <string>
 
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/runtime/flight_mode.hpp"
 #include "quadtune/sim/reference.hpp"
 

@@ -6,7 +6,7 @@
 // seed: a JSON integer in [0, 2^53]; mass_error, inertia_error in [0, 0.9]; bound (z in m/s^2,
 // the angles in rad/s^2) each in [0, 1000]; frequencies in (0, 1000] with w_min <= w_max.
 // "disturbances" may be empty. The meaning of each value is in sim/scenario.hpp.
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/sim/scenario.hpp"
 
 namespace quadtune {
@@ -15,5 +15,9 @@ inline constexpr long kMaxScenarioSeed = 1L << 53;  // every JSON reader keeps i
 
 // `reader` is the scenario object itself; calls finish() on it.
 ScenarioSpec read_scenario_spec(JsonReader& reader);
+
+// The drawn values of a realised scenario (scales, each disturbance's c, w, p, bound), for reports
+// and replay; a Monte Carlo sample also records its base seed and index.
+nlohmann::json scenario_to_json(const Scenario& scenario);
 
 }  // namespace quadtune

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "quadtune/runtime/rotor_layout.hpp"
+#include "quadtune/core/rotor_layout.hpp"
 
 namespace quadtune {
 

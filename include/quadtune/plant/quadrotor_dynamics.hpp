@@ -11,7 +11,7 @@
 
 #include "quadtune/plant/airframe.hpp"
 #include "quadtune/plant/quadrotor_state.hpp"
-#include "quadtune/runtime/passive_scalar.hpp"
+#include "quadtune/core/passive_scalar.hpp"
 
 namespace quadtune {
 

@@ -11,8 +11,9 @@
 #include <string>
 
 #include "quadtune/runtime/flight_mode.hpp"
-#include "quadtune/runtime/rotor_layout.hpp"
-#include "quadtune/runtime/smooth.hpp"
+#include "quadtune/core/rotor_layout.hpp"
+#include "quadtune/core/smooth.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
 
@@ -117,6 +118,9 @@ struct ControllerGains {
     return g;
   }
 };
+
+// The control rates a gain set can be made for, and a flight flown at [Hz].
+inline const Range kControlRateRangeHz = Range::closed(10.0, 1e5);
 
 struct GainSet {
   ControllerType type = ControllerType::nntsmc;

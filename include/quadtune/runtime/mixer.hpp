@@ -9,7 +9,7 @@
 #include <cmath>
 
 #include "quadtune/runtime/gains.hpp"
-#include "quadtune/runtime/passive_scalar.hpp"
+#include "quadtune/core/passive_scalar.hpp"
 
 namespace quadtune {
 

@@ -40,6 +40,9 @@ Measurement<T> measure(const PlantState<T>& x) {
 struct CrashLimits {
   double max_tilt_rad = 1.4;          // body z more than 80 deg from vertical
   double max_tracking_error_m = 20.0;  // position (position mode) or altitude (attitude mode) error
+
+  // max_tilt_rad in (0, 3.14159], max_tracking_error_m in (0, 1e4].
+  RuleCheck validate() const;
 };
 
 struct FlightOutcome {

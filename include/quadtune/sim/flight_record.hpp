@@ -1,8 +1,7 @@
 #pragma once
-// What a closed-loop flight leaves behind: the per-tick record (for the trace CSV and figures),
+// What a closed-loop flight leaves behind: the per-tick record (io/flight_files.hpp writes it),
 // and the metrics computed from it (each defined in README.md, "Metrics").
 #include <array>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,9 +53,5 @@ struct FlightMetrics {
 
 // hover_thrust_N: the nominal m g, the reference of the z channel's control effort.
 FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
-nlohmann::ordered_json metrics_to_json(const FlightMetrics& metrics);
-
-// The trace CSV (README.md, "Closed-loop trace CSV").
-std::string flight_trace_csv(const FlightRecord& record, ControllerType type);
 
 }  // namespace quadtune

@@ -4,7 +4,8 @@
 // integrated across every control period with the command at the period's start.
 #include <vector>
 
-#include "quadtune/sim/integrator.hpp"
+#include "quadtune/plant/integrator.hpp"
+#include "quadtune/runtime/gains.hpp"
 
 namespace quadtune {
 
@@ -22,6 +23,9 @@ struct FlightTiming {
   double duration_s = 10.0;
   long ticks() const;  // round(duration * rate)
   double period_s() const { return 1.0 / control_rate_hz; }
+
+  // control_rate_hz in [10, 1e5], duration_s in (0, 3600].
+  RuleCheck validate() const;
 };
 
 // The recorded flight: sample k is the state at t_k = k / rate and the command held over [t_k, t_k+1).

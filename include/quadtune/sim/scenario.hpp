@@ -15,7 +15,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 
@@ -82,7 +81,6 @@ struct BoundedChannelDisturbance {
   static BoundedChannelDisturbance realise(const BoundedChannelDisturbanceSpec& spec, ScenarioRng& rng);
   Eigen::Vector4d at(double t) const;  // d(t) on [z, roll, pitch, yaw]
   void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
-  nlohmann::json to_json() const;
 };
 
 // A drawn wind: per world axis j,
@@ -96,7 +94,6 @@ struct Wind {
   static Wind realise(const WindSpec& spec, ScenarioRng& rng);
   Eigen::Vector3d at(double t) const;
   void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
-  nlohmann::json to_json() const;
 };
 
 using Disturbance = std::variant<BoundedChannelDisturbance, Wind>;
@@ -105,7 +102,7 @@ class Scenario {
  public:
   static Scenario realise(const ScenarioSpec& spec);
   // Monte Carlo sample i of a spec: realised with seed splitmix64(spec.seed + i) (mod 2^64) and
-  // named "<name>#<i>"; to_json() records the base seed and i so that it can be replayed.
+  // named "<name>#<i>"; it keeps the base seed and i so that it can be replayed.
   static Scenario realise_sample(const ScenarioSpec& spec, int index);
   static Scenario nominal();  // no parameter error, no disturbance
 
@@ -122,11 +119,15 @@ class Scenario {
     u.wind_W_mps += load.wind_W_mps.template cast<T>();
   }
 
-  // The drawn values (scales, each disturbance's c, w, p, bound) for reports and replay.
-  nlohmann::json to_json() const;
-
+  // The drawn values (scales, each disturbance's c, w, p, bound): io/scenario_json.hpp writes
+  // them for reports and replay.
   const std::string& name() const { return name_; }
   std::uint64_t seed() const { return seed_; }
+  double mass_error() const { return mass_error_; }
+  double inertia_error() const { return inertia_error_; }
+  bool is_sample() const { return origin_.index >= 0; }
+  std::uint64_t sample_base_seed() const { return origin_.base_seed; }
+  int sample_index() const { return origin_.index; }
   double mass_scale() const { return mass_scale_; }
   const Eigen::Vector3d& inertia_scale() const { return inertia_scale_; }
   const std::vector<Disturbance>& disturbances() const { return disturbances_; }

@@ -1,7 +1,7 @@
 #pragma once
 // One closed-loop flight of a problem in double precision, with the problem's integrator (RK4 or
 // CVODE): what `quadtune simulate` and `quadtune validate` run.
-#include "quadtune/io/problem_file.hpp"
+#include "quadtune/sim/problem.hpp"
 #include "quadtune/sim/flight_record.hpp"
 
 namespace quadtune {

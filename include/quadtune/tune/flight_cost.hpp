@@ -15,9 +15,9 @@
 #include <array>
 #include <vector>
 
-#include "quadtune/io/problem_file.hpp"
+#include "quadtune/sim/problem.hpp"
 #include "quadtune/sim/closed_loop.hpp"
-#include "quadtune/sim/rk4.hpp"
+#include "quadtune/plant/rk4.hpp"
 #include "quadtune/tune/search_space.hpp"
 
 namespace quadtune {
@@ -32,6 +32,9 @@ struct CostWeights {
   double saturation = 1.0;
   double crash = 100.0;
   int window_ticks = 50;
+
+  // track, effort, chatter, saturation in [0, 1e6]; crash in (0, 1e9]; window_ticks in [1, 1e5].
+  RuleCheck validate() const;
 };
 
 struct CostNormalisers {

@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "quadtune/io/strict_json.hpp"
 #include "quadtune/runtime/gains.hpp"
 
 namespace quadtune {
@@ -61,10 +60,5 @@ struct SearchSpace {
   // The gain set with theta's values, in double.
   GainSet apply(const GainSet& base, const std::vector<double>& theta) const;
 };
-
-// Reads the problem's "search_space" array for the given starting gain set; every entry names a
-// gain of the gain set's controller type, its channels, bounds within the gain's own range, and
-// its scale. The starting gain set must lie inside the bounds.
-SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start);
 
 }  // namespace quadtune

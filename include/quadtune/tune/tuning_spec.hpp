@@ -1,10 +1,10 @@
 #pragma once
 // A problem's "tuning" section: what to search, what it costs, on which training scenarios, and
-// the optimizer pipeline (docs/formats.md).
+// the optimizer pipeline (io/tuning_json.hpp reads it; docs/formats.md).
 #include <string>
 #include <vector>
 
-#include "quadtune/io/problem_file.hpp"
+#include "quadtune/sim/scenario.hpp"
 #include "quadtune/tune/flight_cost.hpp"
 #include "quadtune/tune/search_space.hpp"
 
@@ -31,6 +31,11 @@ struct StageSpec {
   double max_time_s = 60.0;
 
   std::string describe() const;  // "nlopt GN_CRS2_LM" or "ceres levenberg_marquardt (jet)"
+
+  // max_time_s in (0, 86400]; NLopt: an algorithm name NLopt knows that needs no local optimizer of
+  // its own, max_evaluations in [1, 1e7], multistart in [1, 1000], ftol_rel and xtol_rel in [0, 1];
+  // Ceres: max_iterations in [1, 1e5], function_tolerance in [0, 1].
+  RuleCheck validate() const;
 };
 
 struct TuningSpec {
@@ -42,10 +47,5 @@ struct TuningSpec {
   int threads = 1;
   std::vector<StageSpec> stages;
 };
-
-// Reads problem.tuning strictly (errors name the problem file and the JSON path).
-TuningSpec read_tuning_spec(const Problem& problem);
-
-StageSpec read_stage(JsonReader& r);
 
 }  // namespace quadtune

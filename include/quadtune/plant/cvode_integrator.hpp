@@ -4,7 +4,7 @@
 // Every return code is checked and turned into an exception naming the call.
 #include <memory>
 
-#include "quadtune/sim/integrator.hpp"
+#include "quadtune/plant/integrator.hpp"
 
 namespace quadtune {
 

@@ -1,8 +1,8 @@
 #pragma once
 // The rotor block shared by airframe files and gain sets' nominal vehicle: layout, arm, spins,
 // coefficients and speed limits, with the same rules in both (part of the runtime library).
-#include "quadtune/io/strict_json.hpp"
-#include "quadtune/runtime/rotor_layout.hpp"
+#include "quadtune/core/strict_json.hpp"
+#include "quadtune/core/rotor_layout.hpp"
 
 namespace quadtune {
 

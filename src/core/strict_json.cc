@@ -1,4 +1,4 @@
-#include "quadtune/io/strict_json.hpp"
+#include "quadtune/core/strict_json.hpp"
 
 #include <cmath>
 #include <fstream>

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "quadtune/core/rules.hpp"
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 
 namespace quadtune {
@@ -20,6 +21,9 @@ struct IntegratorOptions {
   double cvode_atol = 1e-10;
   CvodeMultistep cvode_multistep = CvodeMultistep::adams;  // Adams + fixed point: the plant is not stiff
   long cvode_max_steps_per_tick = 100000;
+
+  // rk4_substeps in [1, 1000], cvode_rtol in [1e-14, 1e-2], cvode_atol in [1e-16, 1].
+  RuleCheck validate() const;
 };
 
 // Counters a benchmark or a report can show.

@@ -1,9 +1,9 @@
-#include "quadtune/sim/integrator.hpp"
+#include "quadtune/plant/integrator.hpp"
 
 #include <stdexcept>
 
-#include "quadtune/sim/cvode_integrator.hpp"
-#include "quadtune/sim/rk4.hpp"
+#include "quadtune/plant/cvode_integrator.hpp"
+#include "quadtune/plant/rk4.hpp"
 
 namespace quadtune {
 
@@ -20,6 +20,12 @@ void Rk4Integrator::advance(PlantState<double>& x, const PlantInput<double>& u, 
 std::unique_ptr<PlantIntegrator> make_integrator(const PlantModel& model, const IntegratorOptions& options) {
   if (options.method == IntegratorMethod::rk4) return std::make_unique<Rk4Integrator>(model, options.rk4_substeps);
   return std::make_unique<CvodeIntegrator>(model, options);
+}
+
+RuleCheck IntegratorOptions::validate() const {
+  if (auto v = check_integer("rk4_substeps", rk4_substeps, 1, 1000)) return v;
+  if (auto v = check_number("cvode_rtol", cvode_rtol, Range::closed(1e-14, 1e-2))) return v;
+  return check_number("cvode_atol", cvode_atol, Range::closed(1e-16, 1.0));
 }
 
 const char* to_string(IntegratorMethod method) { return method == IntegratorMethod::rk4 ? "rk4" : "cvode"; }

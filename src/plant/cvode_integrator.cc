@@ -1,4 +1,4 @@
-#include "quadtune/sim/cvode_integrator.hpp"
+#include "quadtune/plant/cvode_integrator.hpp"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>

@@ -1,0 +1,49 @@
+#pragma once
+// A problem: what to fly and how (one airframe, a starting gain set, a reference, the flight's
+// timing, integrator and crash limits, the scenario `quadtune simulate` flies, and the validation
+// set). io/problem_file.hpp reads it from a `quadtune.problem` file (docs/formats.md).
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "quadtune/plant/airframe.hpp"
+#include "quadtune/plant/integrator.hpp"
+#include "quadtune/runtime/gains.hpp"
+#include "quadtune/sim/closed_loop.hpp"
+#include "quadtune/sim/reference.hpp"
+#include "quadtune/sim/scenario.hpp"
+
+namespace quadtune {
+
+// The validation set and its requirements (`quadtune validate` consumes them): Monte Carlo
+// samples of a scenario spec, and limits on the flight metrics of every sample.
+struct ValidationSpec {
+  ScenarioSpec scenario;  // sample i: Scenario::realise_sample(scenario, i)
+  int count = 0;
+  std::vector<std::pair<std::string, double>> max_rms_error;  // channel (metrics name) -> limit
+  double max_position_rms_error_m = 0.0;
+  double max_saturation_time_s = 0.0;
+  int max_crashed_scenarios = 0;
+};
+
+struct Problem {
+  std::string file;
+  std::string sha256;  // of the file's bytes: provenance of everything produced from it
+  std::string name;
+  std::string description;
+  std::string airframe_file;
+  Airframe airframe;
+  std::string gain_set_file;
+  GainSet gain_set;  // the starting gain set
+  FlightMode mode = FlightMode::attitude;
+  std::shared_ptr<const Reference> reference;
+  FlightTiming timing;
+  IntegratorOptions integrator;
+  CrashLimits limits;
+  ScenarioSpec scenario;  // the flight `quadtune simulate` flies
+  std::optional<ValidationSpec> validation;  // the "validation" section, if the problem has one
+};
+
+}  // namespace quadtune

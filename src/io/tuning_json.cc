@@ -1,0 +1,166 @@
+#include "quadtune/io/tuning_json.hpp"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <limits>
+#include <sstream>
+
+#include "quadtune/core/rules.hpp"
+#include "quadtune/io/scenario_json.hpp"
+
+namespace quadtune {
+
+namespace {
+std::string text(double x) {
+  std::ostringstream s;
+  s.precision(10);
+  s << x;
+  return s.str();
+}
+}  // namespace
+
+SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start) {
+  SearchSpace space;
+  const auto table = channel_gain_table(start.type);
+  const auto outer_table = outer_loop_gain_table();
+  const auto names = inner_channel_names();
+  const double dt = 1.0 / start.control_rate_hz;
+  std::vector<std::pair<bool, int>> claimed;  // (outer, gain * 4 + channel) already searched
+  const auto entries = problem.objects(key);
+  if (entries.empty()) problem.fail(key, "must list at least one gain to search");
+  for (JsonReader e : entries) {
+    SearchParameter p;
+    p.gain = e.string("gain");
+    p.channels = e.strings("channels");
+    if (p.channels.empty()) e.fail("channels", "must name at least one channel (z, roll, pitch, yaw or outer_loop)");
+    p.outer_loop = p.channels.size() == 1 && p.channels[0] == "outer_loop";
+    const auto& info_table = p.outer_loop ? outer_table : table;
+    const auto it = std::find_if(info_table.begin(), info_table.end(), [&](const GainInfo& g) { return p.gain == g.name; });
+    if (it == info_table.end()) {
+      std::string list;
+      for (const GainInfo& g : info_table) list += (list.empty() ? "" : ", ") + std::string(g.name);
+      e.fail("gain", "\"" + p.gain + "\" is not a gain of " + (p.outer_loop ? "the outer loop" : to_string(start.type)) +
+                         ": one of " + list);
+    }
+    const GainInfo& info = *it;
+    p.gain_index = static_cast<int>(it - info_table.begin());
+    if (p.outer_loop && start.mode != FlightMode::position)
+      e.fail("channels", "the outer loop exists in position mode only");
+    if (!p.outer_loop) {
+      for (std::size_t i = 0; i < p.channels.size(); ++i) {
+        const auto c = std::find(names.begin(), names.end(), p.channels[i]);
+        if (c == names.end())
+          e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
+                    "\"" + p.channels[i] + "\" is not a channel: one of z, roll, pitch, yaw (or outer_loop alone)");
+        p.channel_indices.push_back(static_cast<int>(c - names.begin()));
+      }
+    }
+    const auto bounds = e.numbers("bounds", 2, Range::any());
+    p.lo = bounds[0];
+    p.hi = bounds[1];
+    const Range allowed{info.min, info.max, info.min_inclusive, info.max_inclusive};
+    if (!allowed.contains(p.lo) || !allowed.contains(p.hi))
+      e.fail("bounds", "[" + text(p.lo) + ", " + text(p.hi) + "] must lie within the range of " + p.gain + ": " +
+                           allowed.describe());
+    if (!(p.hi > p.lo)) e.fail("bounds", "the upper bound must be greater than the lower bound");
+    p.log_scale = e.choice("scale", {"linear", "log"}) == 1;
+    if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
+    const bool gamma = !p.outer_loop && p.gain == "Gamma";
+    if (gamma) {
+      // The loader's rule Gamma dt (1 + sigma) < 2 with the starting sigma; a candidate whose
+      // searched sigma breaks it anyway is given the crash penalty (tune/tuning_cost.cc).
+      const int sigma_index =
+          start.type == ControllerType::annc ? static_cast<int>(annc_gain::sigma) : static_cast<int>(nntsmc_gain::sigma);
+      double sigma = 0.0;
+      for (int c : p.channel_indices) sigma = std::max(sigma, start.gains.channel[static_cast<std::size_t>(c)](sigma_index));
+      const double step = p.hi * dt * (1.0 + sigma);
+      if (step >= 2.0)
+        e.fail("bounds", "Gamma up to " + text(p.hi) + " gives Gamma * dt * (1 + sigma) = " + text(step) +
+                             " with the starting sigma at the gain set's rate: must stay < 2");
+    }
+    e.finish();
+    for (int c : p.outer_loop ? std::vector<int>{0} : p.channel_indices) {
+      const std::pair<bool, int> slot{p.outer_loop, p.gain_index * 4 + c};
+      if (std::find(claimed.begin(), claimed.end(), slot) != claimed.end())
+        e.fail("channels", p.label() + " is searched twice");
+      claimed.push_back(slot);
+    }
+    // The starting gains must be inside the box, tied channels equal.
+    std::vector<double> values;
+    if (p.outer_loop) values.push_back(start.gains.outer(p.gain_index));
+    for (int c : p.channel_indices) values.push_back(start.gains.channel[static_cast<std::size_t>(c)](p.gain_index));
+    for (double v : values) {
+      if (v < p.lo || v > p.hi)
+        e.fail("bounds", "the starting gain set's " + p.label() + " = " + text(v) + " lies outside [" + text(p.lo) +
+                             ", " + text(p.hi) + "]");
+      if (v != values[0])
+        e.fail("channels", "tied channels must start equal: the starting gain set has " + text(values[0]) + " and " +
+                               text(v) + " for " + p.gain);
+    }
+    space.parameters.push_back(p);
+  }
+  return space;
+}
+
+StageSpec read_stage(JsonReader& r) {
+  constexpr long kInt = std::numeric_limits<int>::max();
+  StageSpec s;
+  s.kind = r.choice("optimizer", {"nlopt", "ceres"}) == 0 ? OptimizerKind::nlopt : OptimizerKind::ceres;
+  s.max_time_s = r.number("max_time_s", Range::any());
+  if (s.kind == OptimizerKind::nlopt) {
+    s.algorithm = r.string("algorithm");
+    s.max_evaluations = r.integer("max_evaluations", -kInt, kInt);
+    s.multistart = static_cast<int>(r.integer("multistart", -kInt, kInt));
+    s.ftol_rel = r.number("ftol_rel", Range::any());
+    s.xtol_rel = r.number("xtol_rel", Range::any());
+  } else {
+    s.method = r.choice("method", {"levenberg_marquardt", "dogleg"}) == 0 ? CeresMethod::levenberg_marquardt
+                                                                           : CeresMethod::dogleg;
+    s.jacobian = r.choice("jacobian", {"jet", "numeric"}) == 0 ? CeresJacobian::jet : CeresJacobian::numeric;
+    s.max_iterations = static_cast<int>(r.integer("max_iterations", -kInt, kInt));
+    s.function_tolerance = r.number("function_tolerance", Range::any());
+  }
+  enforce(s.validate(), r);
+  r.finish();
+  return s;
+}
+
+TuningSpec read_tuning_spec(JsonReader& r, const GainSet& start) {
+  TuningSpec t;
+  t.space = read_search_space(r, "search_space", start);
+  if (t.space.size() > 32) r.fail("search_space", "at most 32 gains can be searched at once");
+
+  JsonReader cost = r.object("cost");
+  t.weights.tracking = cost.choice("tracking", {"ise", "itae"}) == 0 ? TrackingIntegral::ise : TrackingIntegral::itae;
+  JsonReader weights = cost.object("weights");
+  t.weights.track = weights.number("track", Range::any());
+  t.weights.effort = weights.number("effort", Range::any());
+  t.weights.chatter = weights.number("chatter", Range::any());
+  t.weights.saturation = weights.number("saturation", Range::any());
+  t.weights.crash = weights.number("crash", Range::any());
+  t.weights.window_ticks = static_cast<int>(cost.integer("window_ticks", -100000000L, 100000000L));
+  if (const RuleCheck broken = t.weights.validate())
+    (broken->field == "window_ticks" ? cost : weights).fail(broken->field, broken->message);
+  weights.finish();
+  cost.finish();
+
+  JsonReader training = r.object("training_scenarios");
+  {
+    JsonReader spec = training.object("scenario");
+    t.training = read_scenario_spec(spec);
+  }
+  t.training_count = static_cast<int>(training.integer("count", 1, 1000));
+  training.finish();
+
+  JsonReader optimizer = r.object("optimizer");
+  t.seed = static_cast<std::uint64_t>(optimizer.integer("seed", 0, 1L << 53));
+  t.threads = static_cast<int>(optimizer.integer("threads", 1, 256));
+  for (JsonReader stage : optimizer.objects("stages")) t.stages.push_back(read_stage(stage));
+  if (t.stages.empty()) optimizer.fail("stages", "must list at least one optimizer stage");
+  optimizer.finish();
+  r.finish();
+  return t;
+}
+
+}  // namespace quadtune
