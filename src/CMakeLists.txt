@@ -20,7 +20,7 @@ endfunction()
 quadtune_layer(core core/strict_json.cc core/rules.cc)
 target_link_libraries(quadtune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-quadtune_layer(plant plant/airframe.cc plant/integrator.cc plant/cvode_integrator.cc)
+quadtune_layer(plant plant/integrator.cc plant/cvode_integrator.cc)
 target_link_libraries(quadtune_plant PUBLIC quadtune::core PRIVATE SUNDIALS::cvode)
 
 quadtune_layer(runtime runtime/gains.cc runtime/gain_set_file.cc runtime/rotor_json.cc)
@@ -31,6 +31,7 @@ quadtune_layer(sim
   sim/closed_loop.cc
   sim/flight_record.cc
   sim/starting_gains.cc
+  sim/problem.cc
   sim/simulation.cc
   sim/reference.cc
   sim/scenario.cc

@@ -51,7 +51,7 @@ inline TestFlight fly(const Airframe& airframe, const GainSet& gains, const Refe
       setup, controller, initial_state(setup),
       [&](PlantState<double>& x, const PlantInput<double>& u, double, double dt) { rk4_advance(plant, x, u, dt, substeps); },
       [&](const Tick<double>& tick) { f.record.record(tick); });
-  f.metrics = compute_metrics(f.record, airframe.mass_kg * airframe.gravity_mps2);
+  f.metrics = compute_metrics(f.record, airframe.weight_N());
   return f;
 }
 

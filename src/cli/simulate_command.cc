@@ -87,6 +87,11 @@ nlohmann::ordered_json integrator_json(const IntegratorOptions& o, const Integra
 int run_closed_loop(const SimulateOptions& o) {
   Problem problem = load_problem(o.problem_file);
   const GainSet gains = o.gains_file.empty() ? problem.gain_set : load_gain_set(o.gains_file);
+  if (!o.gains_file.empty()) {
+    problem.warnings.clear();  // the problem's own gain set is not flown
+    if (auto warning = vehicle_mismatch(problem, gains, o.gains_file)) problem.warnings.push_back(*warning);
+  }
+  for (const std::string& w : problem.warnings) std::cerr << "quadtune: warning: " << w << "\n";
   if (gains.mode != problem.mode)
     throw InputError(o.gains_file + ": /mode: the gain set is for " + to_string(gains.mode) + " mode, the problem " +
                      problem.file + " flies " + to_string(problem.mode) + " mode");

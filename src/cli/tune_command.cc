@@ -77,6 +77,7 @@ int run_tune(const TuneOptions& o) {
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
   TuningSpec& spec = tunable.tuning;
+  for (const std::string& w : problem.warnings) std::cerr << "quadtune: warning: " << w << "\n";
   if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
   if (o.threads > 0) spec.threads = o.threads;
   for (StageSpec& s : spec.stages) {

@@ -39,12 +39,7 @@ Airframe read_airframe(const nlohmann::json& json, const std::string& file, cons
   a.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
 
   JsonReader rotors = r.object("rotors");
-  const RotorParameters rp = read_rotor_parameters(rotors);
-  a.rotors = rp.geometry;
-  a.thrust_coefficient = rp.thrust_coefficient;
-  a.torque_coefficient = rp.torque_coefficient;
-  a.rotor_speed_min_radps = rp.speed_min_radps;
-  a.rotor_speed_max_radps = rp.speed_max_radps;
+  read_rotor_parameters(rotors, a);
   a.motor_time_constant_s = rotors.number("motor_time_constant_s", Range::closed(0.0, 1.0));
   rotors.finish();
 

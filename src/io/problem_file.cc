@@ -88,6 +88,7 @@ ProblemSections read_problem_file(const std::string& path) {
   if (p.gain_set.mode != p.mode)
     r.fail("gain_set", "the gain set " + p.gain_set_file + " is for " + to_string(p.gain_set.mode) +
                            " mode, the problem flies " + to_string(p.mode) + " mode");
+  if (auto warning = vehicle_mismatch(p, p.gain_set, p.gain_set_file)) p.warnings.push_back(*warning);
   {
     JsonReader ref = r.object("reference");
     p.reference = read_reference(ref, p.mode);

@@ -120,20 +120,15 @@ std::string gain_rule_violation(const GainSet& set) {
 
 namespace {
 
-NominalVehicle read_nominal(JsonReader r) {
-  NominalVehicle v;
-  v.airframe = r.string("airframe");
+VehicleParameters read_nominal(JsonReader r) {
+  VehicleParameters v;
+  v.name = r.string("airframe");
   v.mass_kg = r.number("mass_kg", Range::positive(1000.0));
   const auto I = r.numbers("inertia_kgm2", 3, Range::positive(100.0));
   v.inertia_kgm2 = Eigen::Vector3d(I[0], I[1], I[2]);
   v.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
   JsonReader rotors = r.object("rotors");
-  const RotorParameters rp = read_rotor_parameters(rotors);
-  v.rotors = rp.geometry;
-  v.thrust_coefficient = rp.thrust_coefficient;
-  v.torque_coefficient = rp.torque_coefficient;
-  v.rotor_speed_min_radps = rp.speed_min_radps;
-  v.rotor_speed_max_radps = rp.speed_max_radps;
+  read_rotor_parameters(rotors, v);
   rotors.finish();
   r.finish();
   return v;
@@ -221,7 +216,7 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
     for (std::size_t k = 0; k < outer.size(); ++k) o[outer[k].name] = set.gains.outer(static_cast<int>(k));
     j["outer_loop"] = o;
   }
-  const NominalVehicle& v = set.nominal;
+  const VehicleParameters& v = set.nominal;
   ordered_json rotors;
   rotors["layout"] = to_string(v.rotors.layout);
   rotors["arm_m"] = v.rotors.arm_m;
@@ -231,7 +226,7 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
   rotors["torque_coefficient_Nm_per_radps2"] = v.torque_coefficient;
   rotors["speed_min_radps"] = v.rotor_speed_min_radps;
   rotors["speed_max_radps"] = v.rotor_speed_max_radps;
-  j["nominal_vehicle"] = {{"airframe", v.airframe},
+  j["nominal_vehicle"] = {{"airframe", v.name},
                           {"mass_kg", v.mass_kg},
                           {"inertia_kgm2", {v.inertia_kgm2(0), v.inertia_kgm2(1), v.inertia_kgm2(2)}},
                           {"gravity_mps2", v.gravity_mps2},

@@ -19,7 +19,7 @@ PlantState<double> initial_state(const ClosedLoopSetup& setup) {
     yaw0 = r.value(3);
   }
   const PlantModel& m = *setup.true_plant;
-  const double hover = std::sqrt(m.mass_kg * m.gravity_mps2 / (m.thrust_coefficient * m.motor_efficiency.sum()));
+  const double hover = std::sqrt(m.weight_N() / (m.thrust_coefficient * m.motor_efficiency.sum()));
   PlantState<double> x = state_at_rest<double>(p0, Eigen::Vector4d::Constant(hover));
   quaternion_WB(x) = quaternion_from_euler_zyx(0.0, 0.0, yaw0);
   return x;

@@ -13,7 +13,7 @@ SimulationResult simulate_flight(const Problem& problem, const GainSet& gains, c
       setup, controller, initial_state(setup),
       [&](PlantState<double>& x, const PlantInput<double>& u, double t, double dt) { integrator->advance(x, u, t, dt); },
       [&](const Tick<double>& tick) { result.record.record(tick); });
-  result.metrics = compute_metrics(result.record, gains.nominal.mass_kg * gains.nominal.gravity_mps2);
+  result.metrics = compute_metrics(result.record, gains.nominal.weight_N());
   result.integrator = integrator->stats();
   return result;
 }

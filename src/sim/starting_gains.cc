@@ -2,19 +2,7 @@
 
 namespace quadtune {
 
-NominalVehicle nominal_vehicle(const Airframe& a) {
-  NominalVehicle v;
-  v.airframe = a.name;
-  v.mass_kg = a.mass_kg;
-  v.inertia_kgm2 = a.inertia_kgm2;
-  v.gravity_mps2 = a.gravity_mps2;
-  v.rotors = a.rotors;
-  v.thrust_coefficient = a.thrust_coefficient;
-  v.torque_coefficient = a.torque_coefficient;
-  v.rotor_speed_min_radps = a.rotor_speed_min_radps;
-  v.rotor_speed_max_radps = a.rotor_speed_max_radps;
-  return v;
-}
+VehicleParameters nominal_vehicle(const Airframe& a) { return a; }
 
 namespace {
 

@@ -24,7 +24,7 @@ RuleCheck CostWeights::validate() const {
   return check_integer("window_ticks", window_ticks, 1, 100000);
 }
 
-CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const NominalVehicle& nominal) {
+CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const VehicleParameters& nominal) {
   FlightMeans mean;
   for (const FlightMeans& m : start) {
     mean.track += m.track / static_cast<double>(start.size());
@@ -36,7 +36,7 @@ CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const No
   for (int i = 0; i < 4; ++i) {
     // ISE floors: (1 mm)^2 or (1 mrad)^2 (x, y, z in metres; roll, pitch, yaw in radians).
     const double floor_track = 1e-6;
-    const double floor_effort = i == 0 ? std::pow(0.01 * nominal.mass_kg * nominal.gravity_mps2, 2) : std::pow(0.01 * c(i), 2);
+    const double floor_effort = i == 0 ? std::pow(0.01 * nominal.weight_N(), 2) : std::pow(0.01 * c(i), 2);
     n.track(i) = std::max(mean.track(i), floor_track);
     n.effort(i) = std::max(mean.effort(i), floor_effort);
   }

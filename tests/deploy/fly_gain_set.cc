@@ -14,7 +14,7 @@ bool hovers(const quadtune::GainSet& set) {
   y.position_W_m(2) = T(1.0);
   if (set.mode == quadtune::FlightMode::attitude) r.value(0) = T(1.0);
   else r.value(2) = T(1.0);
-  const double hover = std::sqrt(set.nominal.mass_kg * set.nominal.gravity_mps2 / (4.0 * set.nominal.thrust_coefficient));
+  const double hover = set.nominal.hover_rotor_speed_radps();
   for (int k = 0; k < 100; ++k) {
     const auto& cmd = controller.step(y, r);
     for (int i = 0; i < 4; ++i)

@@ -524,7 +524,7 @@ TEST(ControllerRuntime, FaultBeforeTheFirstTickHoldsHover) {
 TEST(Mixer, PureThrustGivesEqualRotorsAndInvertsTheAllocation) {
   for (const char* airframe : {"x500", "paper", "crazyflie2", "hummingbird"}) {
     const Airframe a = shipped_airframe(airframe);
-    const NominalVehicle v = nominal_vehicle(a);
+    const VehicleParameters v = nominal_vehicle(a);
     const Mixer mixer(v, 0.5);
     const Eigen::Matrix4d A = v.rotors.allocation(v.thrust_coefficient, v.torque_coefficient);
     EXPECT_EQ(mixer.allocation(), A);
@@ -559,7 +559,7 @@ TEST(Mixer, PureThrustGivesEqualRotorsAndInvertsTheAllocation) {
 TEST(Mixer, HugeRequestSaturatesAllRotorsAndReportsTheClippedInput) {
   for (const char* airframe : {"x500", "paper"}) {
     const Airframe a = shipped_airframe(airframe);
-    const NominalVehicle v = nominal_vehicle(a);
+    const VehicleParameters v = nominal_vehicle(a);
     const Mixer mixer(v, 0.5);
     const Eigen::Matrix4d A = mixer.allocation();
     const double w_max = v.rotor_speed_max_radps;

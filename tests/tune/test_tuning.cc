@@ -164,7 +164,7 @@ TEST(TuningCost, EachTermStartsAtItsWeight) {
   const TuningSpec& spec = tunable.tuning;
   const TuningCost cost(problem, spec, 1);
   const CostNormalisers& n = cost.context().normalisers;
-  const NominalVehicle& nominal = problem.gain_set.nominal;
+  const VehicleParameters& nominal = problem.gain_set.nominal;
   for (int c = 0; c < 4; ++c) {
     ASSERT_GT(n.track(c), 10.0 * 1e-6) << "channel " << c << " is at its tracking floor: pick another problem";
     const double effort_floor = c == 0 ? std::pow(0.01 * nominal.mass_kg * nominal.gravity_mps2, 2)

@@ -16,31 +16,19 @@
 namespace quadtune {
 
 // The true plant the simulator integrates: an airframe, possibly perturbed by a scenario.
-struct PlantModel {
-  double mass_kg = 1.0;
-  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Ones();
-  double gravity_mps2 = 9.81;
-  double thrust_coefficient = 0.0;
-  double torque_coefficient = 0.0;
+struct PlantModel : VehicleParameters {
+  // From the rotor geometry, cached for the dynamics' inner loop.
   Eigen::Matrix<double, 2, 4> rotor_positions_B_m = Eigen::Matrix<double, 2, 4>::Zero();
   std::array<double, 4> rotor_yaw_sign{1.0, -1.0, 1.0, -1.0};
   Eigen::Vector4d motor_efficiency = Eigen::Vector4d::Ones();  // eta_i in (0, 1]
-  double rotor_speed_min_radps = 0.0;
-  double rotor_speed_max_radps = 0.0;
   double motor_time_constant_s = 0.0;
   Eigen::Vector3d drag_coefficient_B_Nspm = Eigen::Vector3d::Zero();
 
   static PlantModel from_airframe(const Airframe& airframe) {
     PlantModel m;
-    m.mass_kg = airframe.mass_kg;
-    m.inertia_kgm2 = airframe.inertia_kgm2;
-    m.gravity_mps2 = airframe.gravity_mps2;
-    m.thrust_coefficient = airframe.thrust_coefficient;
-    m.torque_coefficient = airframe.torque_coefficient;
+    static_cast<VehicleParameters&>(m) = airframe;
     m.rotor_positions_B_m = airframe.rotors.positions_B_m();
     for (int i = 0; i < 4; ++i) m.rotor_yaw_sign[static_cast<std::size_t>(i)] = airframe.rotors.yaw_sign(i);
-    m.rotor_speed_min_radps = airframe.rotor_speed_min_radps;
-    m.rotor_speed_max_radps = airframe.rotor_speed_max_radps;
     m.motor_time_constant_s = airframe.motor_time_constant_s;
     m.drag_coefficient_B_Nspm = airframe.drag_coefficient_B_Nspm;
     return m;

@@ -63,7 +63,7 @@ class QuadrotorController {
     outer_.reset();
     telemetry_ = ControllerTelemetry<T>();
     // Before the first tick: the rotors at hover.
-    const double hover = std::sqrt(set_.nominal.mass_kg * set_.nominal.gravity_mps2 / (4.0 * set_.nominal.thrust_coefficient));
+    const double hover = set_.nominal.hover_rotor_speed_radps();
     last_command_.setConstant(T(hover));
   }
 

@@ -14,6 +14,7 @@
 #include "quadtune/core/rotor_layout.hpp"
 #include "quadtune/core/smooth.hpp"
 #include "quadtune/core/strict_json.hpp"
+#include "quadtune/core/vehicle.hpp"
 
 namespace quadtune {
 
@@ -80,22 +81,6 @@ struct ControllerStructure {
 inline constexpr int kMaxNeurons = 26;  // at most 5 x 5 Gaussians plus the constant neuron
 
 // What the controller knows of the vehicle: the nominal values it was tuned for.
-struct NominalVehicle {
-  std::string airframe;  // name of the airframe the values come from
-  double mass_kg = 0.0;
-  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Zero();
-  double gravity_mps2 = 0.0;
-  RotorGeometry rotors;
-  double thrust_coefficient = 0.0;
-  double torque_coefficient = 0.0;
-  double rotor_speed_min_radps = 0.0;
-  double rotor_speed_max_radps = 0.0;
-
-  // c* = 1/g of each inner channel: [m, Ix, Iy, Iz] (spec section 2).
-  Eigen::Vector4d nominal_c() const {
-    return Eigen::Vector4d(mass_kg, inertia_kgm2(0), inertia_kgm2(1), inertia_kgm2(2));
-  }
-};
 
 struct Provenance {
   std::string tool;           // "quadtune 0.1.0"
@@ -128,7 +113,7 @@ struct GainSet {
   double control_rate_hz = 1000.0;
   ControllerStructure structure;
   ControllerGains<double> gains;
-  NominalVehicle nominal;
+  VehicleParameters nominal;  // the vehicle the gains were made for (`nominal_vehicle` in the file)
   Provenance provenance;
 };
 

@@ -22,7 +22,7 @@ struct MixerOutput {
 
 class Mixer {
  public:
-  Mixer(const NominalVehicle& v, double tilt_cos_floor)
+  Mixer(const VehicleParameters& v, double tilt_cos_floor)
       : allocation_(v.rotors.allocation(v.thrust_coefficient, v.torque_coefficient)),
         inverse_(allocation_.inverse()),
         omega2_min_(v.rotor_speed_min_radps * v.rotor_speed_min_radps),

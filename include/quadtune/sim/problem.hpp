@@ -44,6 +44,11 @@ struct Problem {
   CrashLimits limits;
   ScenarioSpec scenario;  // the flight `quadtune simulate` flies
   std::optional<ValidationSpec> validation;  // the "validation" section, if the problem has one
+  std::vector<std::string> warnings;          // legitimate but suspicious choices, for the user
 };
+
+// A warning when `gains` were made for another vehicle than the problem's airframe. A mass or
+// inertia mismatch is a legitimate robustness case; a different airframe is likely a mistake.
+std::optional<std::string> vehicle_mismatch(const Problem& problem, const GainSet& gains, const std::string& gains_file);
 
 }  // namespace quadtune

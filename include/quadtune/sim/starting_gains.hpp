@@ -7,7 +7,7 @@
 
 namespace quadtune {
 
-NominalVehicle nominal_vehicle(const Airframe& airframe);
+VehicleParameters nominal_vehicle(const Airframe& airframe);
 
 GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightMode mode, double control_rate_hz);
 

@@ -85,6 +85,6 @@ extern template FlightCost<double> flight_cost(const CostContext&, const Scenari
 
 // Normalisers from the starting flights' means (averaged), each floored so a channel that starts
 // near perfect does not dominate: 1 mm or 1 mrad of error, 1 % of m g or of I * 1 rad/s^2 of effort.
-CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const NominalVehicle& nominal);
+CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const VehicleParameters& nominal);
 
 }  // namespace quadtune

@@ -20,7 +20,7 @@ FlightCost<T> flight_cost(const CostContext& ctx, const Scenario& scenario, cons
   const double dt = problem.timing.period_s();
   const long total_ticks = ctx.ticks() + 1;
   const double duration = static_cast<double>(total_ticks) * dt;
-  const Eigen::Vector4d hover(ctx.base->nominal.mass_kg * ctx.base->nominal.gravity_mps2, 0.0, 0.0, 0.0);
+  const Eigen::Vector4d hover(ctx.base->nominal.weight_N(), 0.0, 0.0, 0.0);
   const double itae_eps = 1e-6;  // |e| ~ sqrt(e^2 + eps^2): smooth at e = 0 for the derivatives
 
   // Coefficients that turn a window's sum into a residual: J_term = 1/2 r^2.
