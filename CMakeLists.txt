@@ -15,7 +15,7 @@ option(QUADTUNE_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(QUADTUNE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 add_compile_options(-Wall -Wextra)
-if(QUADTUNE_SANITIZE)  # before any target (toolchain note G11)
+if(QUADTUNE_SANITIZE)  # before any target: add_compile_options reaches only targets created after it
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()

@@ -49,7 +49,7 @@ struct CvodeIntegrator::Impl {
     if (linear_solver != nullptr) SUNLinSolFree(linear_solver);
     if (jacobian != nullptr) SUNMatDestroy(jacobian);
     if (y != nullptr) N_VDestroy(y);
-    if (context != nullptr) SUNContext_Free(&context);  // last (toolchain note G4)
+    if (context != nullptr) SUNContext_Free(&context);  // last: after every object created in it (docs/plant.md §4)
   }
 };
 
@@ -66,7 +66,7 @@ CvodeIntegrator::CvodeIntegrator(const PlantModel& model, const IntegratorOption
   check(CVodeInit(s.cvode, &Impl::rhs, 0.0, s.y), "CVodeInit");
   check(CVodeSetUserData(s.cvode, &s), "CVodeSetUserData");
   check(CVodeSStolerances(s.cvode, options.cvode_rtol, options.cvode_atol), "CVodeSStolerances");
-  check(CVodeSetMaxNumSteps(s.cvode, options.cvode_max_steps_per_tick), "CVodeSetMaxNumSteps");  // note G2
+  check(CVodeSetMaxNumSteps(s.cvode, options.cvode_max_steps_per_tick), "CVodeSetMaxNumSteps");  // default cap: 500 (docs/plant.md §4)
   if (adams) {
     s.nonlinear_solver = check_ptr(SUNNonlinSol_FixedPoint(s.y, 0, s.context), "SUNNonlinSol_FixedPoint");
     check(CVodeSetNonlinearSolver(s.cvode, s.nonlinear_solver), "CVodeSetNonlinearSolver");
@@ -87,7 +87,7 @@ void CvodeIntegrator::advance(PlantState<double>& x, const PlantInput<double>& u
   const double t1 = t0 + dt;
   check(CVodeReInit(s.cvode, t0, s.y), "CVodeReInit");
   check(CVodeSetStopTime(s.cvode, t1), "CVodeSetStopTime");
-  check(CVodeSetInitStep(s.cvode, dt), "CVodeSetInitStep");  // note G14: skip the start-up steps
+  check(CVodeSetInitStep(s.cvode, dt), "CVodeSetInitStep");  // skips the start-up steps (docs/plant.md §4)
   sunrealtype t_reached = t0;
   check(CVode(s.cvode, t1, s.y, &t_reached, CV_NORMAL), "CVode");
   long steps = 0, rhs = 0;

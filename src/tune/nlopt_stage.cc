@@ -15,7 +15,7 @@ struct Trampoline {
 
 double objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   TuningRun& run = *static_cast<Trampoline*>(data)->run;
-  const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (note G9)
+  const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (NLopt's C++ API)
   const Evaluation e = run.evaluate(x, gradient);
   if (gradient) grad = e.gradient;
   return e.cost;
@@ -28,7 +28,7 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
   const nlopt_algorithm algorithm = nlopt_algorithm_from_string(spec.algorithm.c_str());
   StageResult result;
   result.optimizer = spec.describe();
-  nlopt::srand(static_cast<unsigned long>(seed));  // process-global (note G9): stages run one at a time
+  nlopt::srand(static_cast<unsigned long>(seed));  // process-global in NLopt: stages run one at a time
   std::mt19937_64 rng(seed);
   Trampoline trampoline{&run};
   const double deadline = spec.max_time_s;

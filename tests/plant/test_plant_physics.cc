@@ -1,4 +1,4 @@
-// The plant against analytic solutions and conservation laws (controller spec section 1).
+// The plant against analytic solutions and conservation laws (docs/plant.md §2).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -160,7 +160,7 @@ TEST(Clamp, ClipsToTheInterval) {
   EXPECT_EQ(clamp_value(0.5, -1.0, 2.0), 0.5);
 }
 
-// ---- the two equivalent-control terms of spec section 4 near the origin --------------------------
+// ---- the two equivalent-control terms of docs/controller.md §4 near the origin --------------------------
 
 std::vector<double> tiny_values() {
   std::vector<double> v;

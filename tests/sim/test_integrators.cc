@@ -1,5 +1,5 @@
 // Integrator agreement and order: RK4 against CVODE on an aggressive open-loop manoeuvre, and
-// RK4's fourth-order convergence (toolchain note G1 is why we keep this test).
+// RK4's fourth-order convergence (docs/plant.md §4 says why we keep this test).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -2,7 +2,7 @@
 // The non-smooth pieces of sliding mode control in one place, each with its treatment at 0
 // (style note 2). All work for double, float and ceres::Jet; the Jet behaviour at 0 is tested.
 //
-//   sig(x)^p = sign(x) |x|^p           (controller spec notation)
+//   sig(x)^p = sign(x) |x|^p           (docs/controller.md notation)
 //     exact (smoothing eps = 0): 0 at x = 0 with zero derivative. For p < 1 the true derivative
 //     there is infinite; we return 0 rather than inf/NaN (ceres' pow(0, p < 1) gives NaN slots).
 //     smoothed (eps > 0): x (x^2 + eps^2)^((p - 1)/2), smooth everywhere, equal to sig(x)^p for |x| >> eps.
@@ -52,7 +52,7 @@ T signed_power(const T& x, const T& p, double smoothing) {
   return T(0.0) * x;
 }
 
-// |x|^p with |x| floored at `floor` > 0 (the `tsm` surface's singular term |e|^(a-1), spec section 4).
+// |x|^p with |x| floored at `floor` > 0 (the `tsm` surface's singular term |e|^(a-1), docs/controller.md §4, paper eq. 34).
 template <typename T>
 T floored_power(const T& x, const T& p, const T& floor) {
   using std::exp;

@@ -1,5 +1,5 @@
 #pragma once
-// Physical parameters of one quadrotor (controller spec section 1). Loaded from
+// Physical parameters of one quadrotor (docs/plant.md). Loaded from
 // problems/airframes/*.json by io/airframe_file.hpp; SI units throughout.
 #include <Eigen/Core>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// Full rigid-body quadrotor (controller spec section 1; paper eqs. 5-7 without the small-angle eq. 8):
+// Full rigid-body quadrotor (docs/plant.md §2; paper eqs. 5-7 without the small-angle eq. 8):
 //   p_dot = v
 //   m v_dot = -m g e3 + R e3 sum(T_i) + F_ext_W - R K_drag R^T (v - v_wind)
 //   q_dot = 1/2 q (x) (0, w)

@@ -1,7 +1,7 @@
 #pragma once
 // Classic fourth-order Runge-Kutta across one control period with the input held (zero-order hold).
 // Templated so ceres::Jet derivatives pass through it. (Our own step rather than ARKODE's ERK tables:
-// toolchain note G1, SUNDIALS 6.4.1 treats the classic table as FSAL and loses an order.)
+// docs/plant.md §4: SUNDIALS 6.4.1 treats the classic table as FSAL and loses an order.)
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 
 namespace quadtune {

@@ -1,5 +1,5 @@
 #pragma once
-// The paper's comparison controllers (section 5.3, spec section 7), behind the same channel interface.
+// The paper's comparison controllers (paper section 5.3, docs/controller.md §8), behind the same channel interface.
 //   smc:  s = e_dot + c e,  u = c_nom (x_d_ddot - c e_dot - f_nom) - K S(s)
 //   annc: s = e_dot + c e,  u = c_nom (x_d_ddot - c e_dot) - w_hat^T phi - K s,
 //         w_hat_dot = Gamma (phi s - sigma (w_hat - w_0)), ||w_hat|| <= w_max (w_0: -m g on the constant neuron in z)

@@ -1,6 +1,6 @@
 #pragma once
 // One inner channel (z, roll, pitch or yaw) of the controller: the design model
-//   x_ddot = f(x) + g(x) u + d,  g > 0,  c* = 1/g   (paper eq. 11, spec section 2)
+//   x_ddot = f(x) + g(x) u + d,  g > 0,  c* = 1/g   (paper eq. 11, docs/controller.md §1)
 // A channel law turns the channel's measurement and reference into its virtual input u, and
 // afterwards learns what the mixer actually applied (saturation may have clipped it).
 #include <Eigen/Core>
@@ -92,7 +92,7 @@ void project_norm(NeuronVector<T>& w, const T& w_max) {
 template <typename T>
 T weight_norm(const NeuronVector<T>& w) {
   using std::sqrt;
-  return sqrt(w.squaredNorm() + T(1e-300));  // guarded: the Jet of sqrt(0) is NaN (toolchain note G8)
+  return sqrt(w.squaredNorm() + T(1e-300));  // guarded: the Jet of sqrt(0) is NaN (docs/controller.md §2)
 }
 
 template <typename T>

@@ -1,5 +1,5 @@
 #pragma once
-// The two ways the controller is flown (controller spec section 5):
+// The two ways the controller is flown (docs/controller.md §7):
 //   attitude  the paper's case: references z_d, phi_d, theta_d, psi_d given directly;
 //   position  what users fly: references x_d, y_d, z_d, psi_d; an outer loop on x, y produces
 //             phi_d, theta_d through a command filter.

@@ -1,5 +1,5 @@
 #pragma once
-// A gain set fully defines one controller (spec section 6): its type, its structure, the gains
+// A gain set fully defines one controller (docs/controller.md; docs/formats.md §1): its type, its structure, the gains
 // of each of the four inner channels, the outer loop of position mode, the nominal vehicle it
 // was tuned for, and the control rate. Gains are declared once, in a table per controller type,
 // with unit, range and search scale (the PX4 params.yaml idea); the file format, the validation
@@ -18,8 +18,8 @@
 namespace quadtune {
 
 enum class ControllerType { nntsmc, smc, annc, pid };
-enum class SurfaceForm { ntsm, tsm };           // spec section 4
-enum class SwitchingAdaptation { leakage, paper };  // spec section 4, eq. 43
+enum class SurfaceForm { ntsm, tsm };           // docs/controller.md §4, paper eq. 32
+enum class SwitchingAdaptation { leakage, paper };  // docs/controller.md §5, paper eq. 43
 enum class LeakageTarget { nominal, zero };     // where sigma pulls W_hat (zero: the paper's eq. 23)
 
 const char* to_string(ControllerType t);
@@ -72,7 +72,7 @@ struct ControllerStructure {
   LeakageTarget leakage_target = LeakageTarget::nominal;
   int rbf_grid_x = 3;        // Gaussian centres on a grid_x by grid_v grid over [-1, 1]^2 of the scaled inputs
   int rbf_grid_v = 3;
-  bool constant_neuron = true;  // phi_0 = 1 (spec section 3)
+  bool constant_neuron = true;  // phi_0 = 1 (docs/controller.md §2)
   double power_smoothing = 0.0;  // eps of the smoothed sig(x)^p; 0 = exact (smooth.hpp)
   double tilt_cos_floor = 0.5;   // floor of cos(phi) cos(theta) in U1 = u_z / (cos phi cos theta)
 };
@@ -91,7 +91,7 @@ struct NominalVehicle {
   double rotor_speed_min_radps = 0.0;
   double rotor_speed_max_radps = 0.0;
 
-  // c* = 1/g of each inner channel: [m, Ix, Iy, Iz] (spec section 2).
+  // c* = 1/g of each inner channel: [m, Ix, Iy, Iz] (docs/controller.md §1, paper eq. 12).
   Eigen::Vector4d nominal_c() const {
     return Eigen::Vector4d(mass_kg, inertia_kgm2(0), inertia_kgm2(1), inertia_kgm2(2));
   }

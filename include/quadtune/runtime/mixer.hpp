@@ -1,10 +1,10 @@
 #pragma once
-// Virtual inputs to rotor speed commands (spec section 5):
+// Virtual inputs to rotor speed commands (docs/controller.md §6; paper eq. 10):
 //   U1 = u_z / max(cos(phi) cos(theta), floor)  (tilt compensation keeps g_z close to 1/m)
 //   U2..U4 = u_roll, u_pitch, u_yaw
 //   Omega^2 = A^-1 U (rotor_layout.hpp), clipped to [Omega_min^2, Omega_max^2], Omega = sqrt
 // It reports how many rotors saturated and the virtual inputs actually applied, A Omega_clipped^2
-// mapped back through the tilt compensation, which the estimator filters (spec section 3).
+// mapped back through the tilt compensation, which the estimator filters (docs/controller.md §3.1).
 #include <Eigen/LU>
 #include <cmath>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The NN-TSMC channel law (spec sections 3-4; paper eqs. 12-23, 31-50).
+// The NN-TSMC channel law (docs/controller.md §3-5; paper eqs. 12-23, 31-50).
 //
 // Non-singular neural estimator: c* and c* f are estimated directly, never 1/g_hat.
 //   filters G = 1/(lambda s + 1), exact discretisation alpha = exp(-dt/lambda):

@@ -1,5 +1,5 @@
 #pragma once
-// Position mode's outer loop (spec section 5): desired accelerations
+// Position mode's outer loop (docs/controller.md §7): desired accelerations
 //   a_x = x_d_ddot - kp e_x - kd e_x_dot,  a_y likewise,  a_z = z_d_ddot + g
 // give the thrust direction; with yaw psi_d (Z-Y-X Euler angles, R e3 = a / |a|):
 //   theta_d = atan2(a_x cos psi + a_y sin psi, a_z),  phi_d = asin((a_x sin psi - a_y cos psi) / |a|)

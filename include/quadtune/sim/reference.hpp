@@ -1,6 +1,6 @@
 #pragma once
-// Reference trajectories with analytic first and second derivatives (controller spec,
-// "Reference trajectories"). A Reference gives the four channels of flight_mode.hpp:
+// Reference trajectories with analytic first and second derivatives (docs/formats.md §2.2).
+// A Reference gives the four channels of flight_mode.hpp:
 // [z, roll, pitch, yaw] in attitude mode, [x, y, z, yaw] in position mode.
 //
 // Two forms, both loaded by io/reference_json.hpp:

@@ -1,7 +1,7 @@
 #pragma once
 // Exact derivatives of a training flight's residuals with respect to the search coordinates theta:
 // the whole flight (plant, controller, RK4) runs once in ceres::Jet<double, N>, forward mode, with
-// N the smallest supported size >= the number of searched gains (toolchain note G13: one pass).
+// N the smallest supported size >= the number of searched gains (one pass over the flight: docs/cost.md §5).
 // Ceres stays out of this header; each N is instantiated in its own translation unit.
 #include <vector>
 
