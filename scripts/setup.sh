@@ -14,6 +14,7 @@ packages=(
   libgtest-dev           # GoogleTest: the test suite
   libbenchmark-dev       # Google Benchmark: the benchmarks
   gnuplot-nox            # figures (PNG via the pngcairo terminal)
+  python3-jsonschema     # the schema test (tests/schemas/check_schemas.py)
 )
 
 if dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | grep -vq '^install ok installed$' \

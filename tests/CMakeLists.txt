@@ -40,3 +40,8 @@ add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_S
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME architecture_layers_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py ${QUADTUNE_SOURCE_DIR} --self-test)
+
+# Schemas: every shipped file validates against its schema (python3-jsonschema, draft 2020-12), and
+# out-of-range values are refused by both the schema and the loader (quadtune simulate exits 2).
+add_test(NAME schemas_shipped_files COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_schemas.py
+         ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune>)
