@@ -1,8 +1,8 @@
 #pragma once
 // The physical parameters of one quadrotor, as one type for the three places that need them: an
 // airframe file (plant/airframe.hpp), the nominal vehicle a gain set was made for (runtime/gains.hpp)
-// and the simulated plant (plant/quadrotor_dynamics.hpp). SI units; docs/plant.md, section
-// "Parameters". Derived values (weight, hover rotor speed, c*) are computed here and nowhere else.
+// and the simulated plant (plant/quadrotor_dynamics.hpp). SI units (docs/plant.md). Derived
+// values (weight, hover rotor speed, c*) are computed here and nowhere else.
 #include <Eigen/Core>
 #include <cmath>
 #include <string>
@@ -31,7 +31,7 @@ struct VehicleParameters {
   double thrust_to_weight() const {
     return 4.0 * thrust_coefficient * rotor_speed_max_radps * rotor_speed_max_radps / weight_N();
   }
-  // c* = 1/g of each inner channel (paper eq. 11, docs/controller.md): [m, Ix, Iy, Iz].
+  // c* = 1/g of each inner channel (docs/controller.md §1, paper eq. 12): [m, Ix, Iy, Iz].
   Eigen::Vector4d nominal_c() const { return Eigen::Vector4d(mass_kg, inertia_kgm2(0), inertia_kgm2(1), inertia_kgm2(2)); }
 };
 

@@ -1,5 +1,5 @@
 #pragma once
-// A gain set fully defines one controller (spec section 6): its type, its structure, the gains
+// A gain set fully defines one controller (docs/controller.md; docs/formats.md §1): its type, its structure, the gains
 // of each of the four inner channels, the outer loop of position mode, the nominal vehicle it
 // was tuned for, and the control rate. Gains are declared once, in a table per controller type,
 // with unit, range and search scale (the PX4 params.yaml idea); the file format, the validation
@@ -19,8 +19,8 @@
 namespace quadtune {
 
 enum class ControllerType { nntsmc, smc, annc, pid };
-enum class SurfaceForm { ntsm, tsm };           // spec section 4
-enum class SwitchingAdaptation { leakage, paper };  // spec section 4, eq. 43
+enum class SurfaceForm { ntsm, tsm };           // docs/controller.md §4, paper eq. 32
+enum class SwitchingAdaptation { leakage, paper };  // docs/controller.md §5, paper eq. 43
 enum class LeakageTarget { nominal, zero };     // where sigma pulls W_hat (zero: the paper's eq. 23)
 
 const char* to_string(ControllerType t);
@@ -73,14 +73,12 @@ struct ControllerStructure {
   LeakageTarget leakage_target = LeakageTarget::nominal;
   int rbf_grid_x = 3;        // Gaussian centres on a grid_x by grid_v grid over [-1, 1]^2 of the scaled inputs
   int rbf_grid_v = 3;
-  bool constant_neuron = true;  // phi_0 = 1 (spec section 3)
+  bool constant_neuron = true;  // phi_0 = 1 (docs/controller.md §2)
   double power_smoothing = 0.0;  // eps of the smoothed sig(x)^p; 0 = exact (smooth.hpp)
   double tilt_cos_floor = 0.5;   // floor of cos(phi) cos(theta) in U1 = u_z / (cos phi cos theta)
 };
 
 inline constexpr int kMaxNeurons = 26;  // at most 5 x 5 Gaussians plus the constant neuron
-
-// What the controller knows of the vehicle: the nominal values it was tuned for.
 
 struct Provenance {
   std::string tool;           // "quadtune 0.1.0"
