@@ -1,13 +1,54 @@
 #pragma once
 // Helpers shared by the tests: shipped file paths and small synthetic airframes whose physics is
 // easy to reason about.
+#include <gtest/gtest.h>
+
+#include <fstream>
 #include <string>
 
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 
 namespace quadtune::test {
 
 inline std::string source_path(const std::string& relative) { return std::string(QUADTUNE_SOURCE_DIR) + "/" + relative; }
+
+// A path in the test temporary directory unique to the running test (ctest runs the tests of one
+// binary in parallel processes): <TempDir>/<test name>_<name>.
+inline std::string temp_path(const std::string& name) {
+  return testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
+}
+
+// Writes `text` (bytes, as given) to temp_path(name) and returns the path.
+inline std::string write_temp_file(const std::string& name, const std::string& text) {
+  const std::string path = temp_path(name);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  EXPECT_TRUE(out) << "cannot write " << path;
+  return path;
+}
+
+// The message of the InputError that `f` throws, or "" (with a test failure) if it throws none.
+template <class F>
+std::string input_error_message(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected an InputError, none was thrown";
+  return "";
+}
+
+// Expects `f` to throw an InputError whose message contains every one of `parts`.
+#define QUADTUNE_EXPECT_INPUT_ERROR(f, ...)                                               \
+  do {                                                                                   \
+    const std::string quadtune_message_ = ::quadtune::test::input_error_message(f);      \
+    for (const std::string& quadtune_part_ : std::initializer_list<std::string>{__VA_ARGS__}) \
+      EXPECT_NE(quadtune_message_.find(quadtune_part_), std::string::npos)              \
+          << "message: " << quadtune_message_ << "\nmissing: " << quadtune_part_;        \
+  } while (false)
 
 // A 1.2 kg quadrotor with distinct principal moments, so gyroscopic terms are not trivially zero.
 inline Airframe synthetic_airframe(RotorLayout layout = RotorLayout::x, double motor_time_constant_s = 0.02) {

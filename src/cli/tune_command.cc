@@ -6,6 +6,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
+#include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/csv.hpp"
 #include "quadtune/io/flight_files.hpp"
 #include "quadtune/runtime/gain_set_file.hpp"
@@ -147,7 +148,7 @@ int run_tune(const TuneOptions& o) {
 
   // What we write must load: the runtime reads it with the same strict loader.
   const std::string tuned_text = gain_set_to_string(tuned);
-  read_gain_set(nlohmann::json::parse(tuned_text), out + "/gains.json");
+  read_gain_set(parse_json_text(tuned_text, out + "/gains.json"), out + "/gains.json");
   ensure_directory(out);
   write_file_atomically(out + "/gains.json", tuned_text);
   write_file_atomically(out + "/history.csv", history_csv(result, cost.space()));

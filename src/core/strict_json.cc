@@ -1,7 +1,16 @@
 #include "quadtune/core/strict_json.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstdint>
+#include <cstring>
+#include <iterator>
+#include <map>
 #include <sstream>
 
 namespace quadtune {
@@ -41,11 +50,328 @@ std::string Range::describe() const {
          (hi_closed ? "]" : ")");
 }
 
-std::string describe_value(const nlohmann::json& value) {
-  if (value.is_number()) return format_number(value.get<double>());
-  std::string text = value.dump();
-  if (text.size() > 60) text = text.substr(0, 57) + "...";
+namespace {
+constexpr std::size_t kDescribeLimit = 60;  // characters of a value quoted in a message
+
+// Appends a short rendering of `value` to `out`, stopping once `out` passes `limit` characters:
+// no recursion deeper than a few levels and no full dump of a large value.
+void describe_into(const nlohmann::json& value, std::string& out, std::size_t limit, int depth) {
+  if (out.size() > limit) return;
+  if (value.is_number_integer()) {
+    out += value.dump();
+  } else if (value.is_number()) {
+    out += format_number(value.get<double>());
+  } else if (value.is_string()) {
+    const std::string& s = value.get_ref<const std::string&>();
+    // Invalid UTF-8 from a cut is replaced, never thrown (dump's error handler).
+    out += nlohmann::json(s.substr(0, limit + 1)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  } else if (value.is_array() || value.is_object()) {
+    const bool object = value.is_object();
+    out += object ? '{' : '[';
+    if (depth >= 4 && !value.empty()) {
+      out += "...";
+    } else {
+      bool first = true;
+      for (auto it = value.begin(); it != value.end() && out.size() <= limit; ++it) {
+        if (!first) out += ',';
+        first = false;
+        if (object) {
+          out += nlohmann::json(it.key().substr(0, limit + 1))
+                     .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+          out += ':';
+        }
+        describe_into(*it, out, limit, depth + 1);
+      }
+    }
+    out += object ? '}' : ']';
+  } else {
+    out += value.dump();  // null, true, false
+  }
+}
+
+std::string cut(std::string text, std::size_t limit) {
+  if (text.size() > limit) text = text.substr(0, limit - 3) + "...";
   return text;
+}
+}  // namespace
+
+std::string describe_value(const nlohmann::json& value) {
+  std::string text;
+  describe_into(value, text, kDescribeLimit, 0);
+  return cut(std::move(text), kDescribeLimit);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading an input file: regular files only, bounded in size.
+
+namespace {
+std::string mebibytes(std::size_t bytes) {
+  std::ostringstream s;
+  s.precision(3);
+  s << static_cast<double>(bytes) / double(1 << 20) << " MiB";
+  return s.str();
+}
+const char* file_kind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+[[noreturn]] void fail_kind(const std::string& path, mode_t mode) {
+  throw InputError(path + ": is " + std::string(file_kind(mode)) + ", not a regular file: give the path of a file");
+}
+struct stat stat_or_fail(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    const int e = errno;
+    throw InputError(path + ": cannot open the file: " + std::strerror(e));
+  }
+  return st;
+}
+}  // namespace
+
+void require_regular_file(const std::string& path) {
+  const struct stat st = stat_or_fail(path);
+  if (!S_ISREG(st.st_mode)) fail_kind(path, st.st_mode);
+}
+
+std::string read_input_file(const std::string& path, std::size_t max_bytes) {
+  const auto too_large = [&](const std::string& size) {
+    return InputError(path + ": the file is " + size + ", more than the limit of " + mebibytes(max_bytes) +
+                      " for an input file");
+  };
+  // stat before open: opening a FIFO would block until a writer comes.
+  const struct stat st = stat_or_fail(path);
+  if (!S_ISREG(st.st_mode)) fail_kind(path, st.st_mode);
+  if (static_cast<std::uintmax_t>(st.st_size) > max_bytes) throw too_large(mebibytes(static_cast<std::size_t>(st.st_size)));
+  // O_NONBLOCK: should the path be replaced by a FIFO between stat and open, open does not block.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    throw InputError(path + ": cannot open the file: " + std::strerror(e));
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat opened {};
+  if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) fail_kind(path, opened.st_mode);
+  std::string bytes;
+  bytes.reserve(static_cast<std::size_t>(opened.st_size));
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      throw InputError(path + ": cannot read the file: " + std::strerror(e));
+    }
+    if (n == 0) break;
+    if (bytes.size() + static_cast<std::size_t>(n) > max_bytes) throw too_large("growing and already above it");
+    bytes.append(buffer, static_cast<std::size_t>(n));
+  }
+  return bytes;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Strict JSON parsing: nlohmann's SAX parser (iterative, so no recursion to overflow) drives a
+// builder that checks duplicate keys, depth and numbers with the JSON pointer and position at hand.
+
+namespace {
+
+// A char iterator that records how many bytes the parser has consumed: the position of a key.
+class CountingIterator {
+ public:
+  using iterator_category = std::forward_iterator_tag;
+  using value_type = char;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const char*;
+  using reference = const char&;
+
+  CountingIterator(const char* p, const char* base, std::size_t* consumed) : p_(p), base_(base), consumed_(consumed) {}
+  reference operator*() const { return *p_; }
+  CountingIterator& operator++() {
+    ++p_;
+    if (consumed_ != nullptr) *consumed_ = static_cast<std::size_t>(p_ - base_);
+    return *this;
+  }
+  CountingIterator operator++(int) {
+    CountingIterator old = *this;
+    ++*this;
+    return old;
+  }
+  bool operator==(const CountingIterator& other) const { return p_ == other.p_; }
+  bool operator!=(const CountingIterator& other) const { return p_ != other.p_; }
+
+ private:
+  const char* p_;
+  const char* base_;
+  std::size_t* consumed_;
+};
+
+class StrictBuilder {
+ public:
+  using json = nlohmann::json;
+
+  StrictBuilder(const std::string& text, const std::string& file) : text_(text), file_(file) {}
+
+  json take() { return std::move(root_); }
+  std::size_t* consumed() { return &consumed_; }
+
+  bool null() { return add(json(nullptr)); }
+  bool boolean(bool v) { return add(json(v)); }
+  bool number_integer(json::number_integer_t v) { return add(json(v)); }
+  bool number_unsigned(json::number_unsigned_t v) { return add(json(v)); }
+  bool number_float(json::number_float_t v, const std::string& literal) {
+    // nlohmann reads an integer literal beyond 64 bits as a double, silently rounding it.
+    if (literal.find_first_of(".eE") == std::string::npos) {
+      const std::size_t at = text_.rfind(literal, consumed_);
+      fail(current_pointer(), "integer " + cut(literal, 40) + " (" + position(at == std::string::npos ? consumed_ : at) +
+                                  ") does not fit in a 64-bit integer");
+    }
+    return add(json(v));
+  }
+  bool string(std::string& v) { return add(json(std::move(v))); }
+  bool binary(json::binary_t&) { return add(json(nullptr)); }  // never produced by the JSON parser
+
+  bool start_object(std::size_t) { return open(json::object(), true); }
+  bool start_array(std::size_t) { return open(json::array(), false); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+
+  bool key(std::string& k) {
+    Frame& f = frames_.back();
+    // The parser has just read the key's closing quote: find its opening quote.
+    const std::size_t start = key_start(consumed_);
+    const auto [it, inserted] = f.seen.emplace(k, start);
+    if (!inserted)
+      fail(pointer_of(frames_.size() - 1).append("/").append(token(k)),
+           "duplicate key \"" + cut(k, 40) + "\" at " + position(start) + " (first at " + position(it->second) +
+               "): a key may appear only once in an object");
+    f.key = std::move(k);
+    return true;
+  }
+
+  bool parse_error(std::size_t at, const std::string& last_token, const nlohmann::detail::exception& ex) {
+    if (ex.id == 406)  // out_of_range.406: number overflow
+      fail(current_pointer(), "number " + cut(last_token, 40) + " (" + position(at - std::min(at, last_token.size())) +
+                                  ") is too large: it overflows a double (about 1.8e308)");
+    // "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..." -> "syntax error ..."
+    std::string what = ex.what();
+    if (const std::size_t c = what.find("column "); c != std::string::npos)
+      if (const std::size_t colon = what.find(": ", c); colon != std::string::npos) what = what.substr(colon + 2);
+    if (what.rfind("[json.exception.", 0) == 0)
+      if (const std::size_t close = what.find("] "); close != std::string::npos) what = what.substr(close + 2);
+    throw InputError(file_ + ": not valid JSON at " + position(at == 0 ? 0 : at - 1) + " (in " + current_pointer() +
+                     "): " + cut(what, 200));
+  }
+
+ private:
+  struct Frame {
+    json* value;
+    bool object;
+    std::string key;                            // the key whose value comes next (objects)
+    std::map<std::string, std::size_t> seen;    // key -> byte offset of its opening quote
+  };
+
+  // Inserts v where the parser is and returns where it went.
+  json* place(json v) {
+    if (frames_.empty()) {
+      root_ = std::move(v);
+      return &root_;
+    }
+    Frame& f = frames_.back();
+    if (f.object) {
+      json& slot = (*f.value)[f.key];
+      slot = std::move(v);
+      return &slot;
+    }
+    f.value->push_back(std::move(v));
+    return &f.value->back();
+  }
+  bool add(json v) {
+    place(std::move(v));
+    return true;
+  }
+  bool open(json container, bool object) {
+    if (frames_.size() >= kMaxJsonDepth)
+      fail(current_pointer(), "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels of arrays and objects (at " +
+                                  position(consumed_ == 0 ? 0 : consumed_ - 1) + ")");
+    json* where = place(std::move(container));
+    frames_.push_back(Frame{where, object, {}, {}});
+    return true;
+  }
+  bool close() {
+    frames_.pop_back();
+    return true;
+  }
+
+  static std::string token(const std::string& key) { return cut(escape_pointer_token(key), 40); }
+  // The pointer of frame i's container (frames 0..i-1 give the tokens).
+  std::string pointer_of(std::size_t i) const {
+    std::string p;
+    for (std::size_t j = 0; j < i; ++j) {
+      p += '/';  // (p += "/" + token trips GCC 12's -Wrestrict false positive)
+      p += child_token(frames_[j]);
+    }
+    return p;
+  }
+  static std::string child_token(const Frame& f) {
+    return f.object ? token(f.key) : std::to_string(f.value->size() - (f.value->empty() ? 0 : 1));
+  }
+  // The pointer of the value the parser is about to read.
+  std::string current_pointer() const {
+    if (frames_.empty()) return "/";
+    std::string p = pointer_of(frames_.size() - 1);
+    const Frame& f = frames_.back();
+    p += '/';
+    p += f.object ? token(f.key) : std::to_string(f.value->size());
+    return p;
+  }
+  std::size_t key_start(std::size_t end) const {
+    // end is one past the closing quote; walk back to an opening quote not escaped by a backslash.
+    std::size_t i = end >= 2 ? end - 2 : 0;
+    while (i > 0) {
+      if (text_[i] == '"') {
+        std::size_t slashes = 0;
+        while (i > slashes && text_[i - 1 - slashes] == '\\') ++slashes;
+        if (slashes % 2 == 0) break;
+      }
+      --i;
+    }
+    return i;
+  }
+  std::string position(std::size_t offset) const {
+    offset = std::min(offset, text_.size());
+    std::size_t line = 1, line_start = 0;
+    for (std::size_t i = 0; i < offset; ++i)
+      if (text_[i] == '\n') {
+        ++line;
+        line_start = i + 1;
+      }
+    return "line " + std::to_string(line) + ", column " + std::to_string(offset - line_start + 1);
+  }
+  [[noreturn]] void fail(const std::string& pointer, const std::string& message) const {
+    throw InputError(file_ + ": " + cut(pointer, 300) + ": " + message);
+  }
+
+  const std::string& text_;
+  const std::string& file_;
+  json root_;
+  std::vector<Frame> frames_;
+  std::size_t consumed_ = 0;
+};
+
+}  // namespace
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& file) {
+  StrictBuilder builder(text, file);
+  const char* base = text.data();
+  CountingIterator first(base, base, builder.consumed()), last(base + text.size(), base, nullptr);
+  nlohmann::json::sax_parse(first, last, &builder);  // errors throw InputError from the builder
+  return builder.take();
 }
 
 JsonReader::JsonReader(const nlohmann::json& object, std::string file, std::string pointer)
@@ -55,15 +381,7 @@ JsonReader::JsonReader(const nlohmann::json& object, std::string file, std::stri
                      type_name(object));
 }
 
-nlohmann::json JsonReader::parse_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the file");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path + ": not valid JSON: " + e.what());
-  }
-}
+nlohmann::json JsonReader::parse_file(const std::string& path) { return parse_json_text(read_input_file(path), path); }
 
 std::string JsonReader::pointer(const std::string& key) const { return pointer_ + "/" + escape_pointer_token(key); }
 
@@ -96,6 +414,10 @@ long JsonReader::integer(const std::string& key, long lo, long hi) {
   const nlohmann::json& v = require(key);
   if (!v.is_number_integer())
     fail(key, std::string("must be an integer, got ") + type_name(v) + " " + describe_value(v));
+  // An unsigned literal above the largest long would wrap to a negative number.
+  if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<long>::max()))
+    fail(key, "value " + v.dump() + " is out of range: must be an integer in [" + std::to_string(lo) + ", " +
+                  std::to_string(hi) + "]");
   const long x = v.get<long>();
   if (x < lo || x > hi)
     fail(key, "value " + std::to_string(x) + " is out of range: must be an integer in [" + std::to_string(lo) + ", " +

@@ -55,6 +55,7 @@ std::string csv_header(const std::vector<std::string>& columns) {
 }
 
 TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& columns, double min_value) {
+  require_regular_file(path);  // a directory or FIFO: a message, never a block
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the file");
   TimeSeriesCsv table;

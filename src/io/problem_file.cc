@@ -65,14 +65,9 @@ ProblemSections read_problem_file(const std::string& path) {
   ProblemSections sections;
   Problem& p = sections.problem;
   p.file = path;
-  const std::string bytes = read_file_bytes(path);
+  const std::string bytes = read_input_file(path);
   p.sha256 = sha256_hex(bytes);
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(bytes);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path + ": not valid JSON: " + e.what());
-  }
+  const nlohmann::json json = parse_json_text(bytes, path);
   JsonReader r(json, path);
   if (r.string("format") != "quadtune.problem") r.fail("format", "must be \"quadtune.problem\"");
   r.integer("version", kProblemFormatVersion, kProblemFormatVersion);

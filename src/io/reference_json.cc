@@ -111,7 +111,11 @@ Path read_path(JsonReader& r) {
       // Relative names resolve against the directory of the JSON file that names them.
       std::filesystem::path resolved(file);
       if (resolved.is_relative()) resolved = std::filesystem::path(r.file()).parent_path() / resolved;
-      if (!std::ifstream(resolved)) r.fail("file", "cannot open \"" + resolved.string() + "\"");
+      // A regular file only (checked without opening it: a FIFO would block).
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(resolved, ec))
+        r.fail("file", "cannot open \"" + resolved.string() + "\": " +
+                           (std::filesystem::exists(resolved, ec) ? "not a regular file" : "no such file"));
       path = load_path_csv(resolved.string());
       break;
     }

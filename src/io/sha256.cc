@@ -2,8 +2,6 @@
 
 #include <array>
 #include <cstdint>
-#include <fstream>
-#include <sstream>
 
 #include "quadtune/core/strict_json.hpp"
 
@@ -61,12 +59,6 @@ std::string sha256_hex(const std::string& bytes) {
   return out;
 }
 
-std::string read_file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_file_bytes(const std::string& path) { return read_input_file(path); }
 
 }  // namespace quadtune

@@ -18,11 +18,31 @@
 // ---- allocation counting ---------------------------------------------------------------------------
 // Every operator new of this binary is replaced (and malloc too, for Eigen's heap path, which calls
 // std::malloc directly); while g_counting is set each call is counted.
+//
+// AddressSanitizer replaces malloc and operator new itself: a second replacement forwarding to glibc
+// mixes two heaps and crashes (already when gtest lists the tests). Under ASan the replacement is
+// left out and the tests that count skip only the count (the flights still run, instrumented).
+#if defined(__SANITIZE_ADDRESS__)
+#define QUADTUNE_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define QUADTUNE_ASAN 1
+#endif
+#endif
+#ifdef QUADTUNE_ASAN
+constexpr bool kCountingAllocations = false;
+constexpr const char* kNoCountReason =
+    "allocation counting replaces malloc and operator new, which AddressSanitizer owns; the flights ran, the count "
+    "is checked in the non-sanitized build";
+#else
+constexpr bool kCountingAllocations = true;
+#endif
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_new_calls{0};
 std::atomic<long> g_malloc_calls{0};
 
+#ifndef QUADTUNE_ASAN
 void* counted_new(std::size_t size) {
   if (g_counting.load(std::memory_order_relaxed)) g_new_calls.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
@@ -83,6 +103,7 @@ void* realloc(void* p, std::size_t size) noexcept {
 }
 void free(void* p) noexcept { __libc_free(p); }
 }
+#endif  // QUADTUNE_ASAN
 
 namespace quadtune {
 namespace {
@@ -129,13 +150,18 @@ void expect_no_allocation(const GainSet& set) {
     checksum += controller.step(y, r).sum() + controller.telemetry().channel[0].u;
   }
   g_counting = false;
-  EXPECT_EQ(g_new_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
-  EXPECT_EQ(g_malloc_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
+  if (kCountingAllocations) {
+    EXPECT_EQ(g_new_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
+    EXPECT_EQ(g_malloc_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
+  }
   EXPECT_TRUE(std::isfinite(static_cast<double>(checksum)));
 }
 
 TEST(ControllerRuntime, CountingAllocatorSeesAllocations) {
   // The counters work: a vector's growth is seen, by operator new and by malloc.
+#ifdef QUADTUNE_ASAN
+  GTEST_SKIP() << kNoCountReason;
+#endif
   g_new_calls = 0;
   g_malloc_calls = 0;
   g_counting = true;
@@ -162,6 +188,9 @@ TEST(ControllerRuntime, StepAllocatesNothingAfterConstruction) {
         expect_no_allocation<float>(set);
       }
   }
+#ifdef QUADTUNE_ASAN
+  GTEST_SKIP() << kNoCountReason;
+#endif
 }
 
 // ---- 2. every controller type flies the nominal plant -------------------------------------------

@@ -2,6 +2,7 @@
 // Strict reading of every quadtune file format: a required key that is missing, a key nobody
 // reads, a wrong type or a value outside its rule is an InputError whose message names the file,
 // the JSON path (RFC 6901 pointer), the value and the rule. Loading never fills in a silent default.
+#include <cstddef>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -17,6 +18,26 @@ class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Bounds on every input file (docs/formats.md, section 0): a file larger than this, or JSON nested
+// deeper, is refused with a message before any work is done.
+inline constexpr std::size_t kMaxInputFileBytes = std::size_t{16} << 20;  // 16 MiB
+inline constexpr std::size_t kMaxJsonDepth = 64;                          // nested arrays and objects
+
+// The whole contents of a regular file of at most `max_bytes`. A missing or unreadable file, a
+// directory, a FIFO, a device or a socket, or a larger file is an InputError naming the file. The
+// kind of file is checked before it is opened, so a FIFO never blocks and /dev/zero is not read.
+std::string read_input_file(const std::string& path, std::size_t max_bytes = kMaxInputFileBytes);
+
+// An InputError naming `path` unless it is a regular file (checked without opening it).
+void require_regular_file(const std::string& path);
+
+// Parses JSON text read from `file`, strictly: a key twice in one object (naming the key, its
+// JSON pointer and both line:column positions), nesting deeper than kMaxJsonDepth, a number that
+// overflows a double or an integer literal that does not fit in 64 bits, and any syntax error are
+// InputErrors naming the file, the JSON pointer and the position. Never echoes more than a short
+// cut of the input. Every file quadtune reads goes through this (JsonReader::parse_file).
+nlohmann::json parse_json_text(const std::string& text, const std::string& file);
 
 // An interval of allowed real values, each end open or closed.
 struct Range {
@@ -40,7 +61,7 @@ class JsonReader {
  public:
   JsonReader(const nlohmann::json& object, std::string file, std::string pointer = "");
 
-  // Reads and parses a JSON file; a missing file or a syntax error is an InputError.
+  // read_input_file + parse_json_text: every rule of both is an InputError naming the file.
   static nlohmann::json parse_file(const std::string& path);
 
   bool has(const std::string& key) const;
@@ -74,7 +95,8 @@ class JsonReader {
   std::set<std::string> read_;
 };
 
-// "-1.5" for numbers, the JSON text for anything else; used in error messages.
+// "-1.5" for numbers (integers exactly), the JSON text for anything else, cut to about 60
+// characters without ever serialising a large or deeply nested value whole; used in error messages.
 std::string describe_value(const nlohmann::json& value);
 
 }  // namespace quadtune
