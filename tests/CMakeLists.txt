@@ -32,8 +32,12 @@ quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::tune)
 
 # Deployment: the installed runtime package serves a project of its own.
+set(QUADTUNE_CONSUMER_FLAGS "")
+if(QUADTUNE_SANITIZE)  # the installed runtime is instrumented: so must the consumer be
+  set(QUADTUNE_CONSUMER_FLAGS "-fsanitize=address,undefined -fno-omit-frame-pointer")
+endif()
 add_test(NAME deploy_runtime_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/test_install.sh ${CMAKE_BINARY_DIR}
-         ${QUADTUNE_SOURCE_DIR})
+         ${QUADTUNE_SOURCE_DIR} "${QUADTUNE_CONSUMER_FLAGS}")
 
 # Architecture: no layer includes a header of a layer above it (and the checker catches a planted one).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

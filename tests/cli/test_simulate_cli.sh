@@ -41,4 +41,46 @@ expect_rejected "--rate" --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --rate -5
 expect_rejected "--integrator" --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --integrator euler
+
+# Every numeric option is finite and in range or refused with exit status 2 (issue 12: NaN passed
+# CLI11's range checks). Each command's own writer must leave nothing behind.
+replay=(--airframe "$src/problems/airframes/x500.json" --rotor-commands "$src/problems/replays/x500_manoeuvre.csv")
+for bad in nan inf -inf; do
+  expect_rejected "--duration" "${replay[@]}" --duration "$bad"
+  expect_rejected "--rate" "${replay[@]}" --rate "$bad"
+  expect_rejected "--rtol" "${replay[@]}" --integrator cvode --rtol "$bad"
+  expect_rejected "--atol" "${replay[@]}" --integrator cvode --atol "$bad"
+done
+expect_rejected "--duration" --problem "$src/problems/paper.json" --duration nan
+expect_rejected "--seed" --problem "$src/problems/paper.json" --seed nan
+expect_rejected_command() {  # expect_rejected_command <message fragment> <path that must not appear> <args...>
+  local fragment=$1 out=$2; shift 2
+  rm -rf "$out"
+  timeout 60 "$quadtune" "$@" > "$work/stdout" 2> "$work/stderr"
+  local status=$?
+  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $*"
+  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
+  [ ! -e "$out" ] || fail "a rejected run wrote $out"
+}
+for bad in nan inf; do
+  expect_rejected_command "--rate" "$work/gains.json" init-gains --airframe "$src/problems/airframes/x500.json" \
+    --rate "$bad" --out "$work/gains.json"
+  expect_rejected_command "--max-time" "$work/tuned" tune --problem "$src/problems/paper.json" --max-time "$bad" \
+    --out "$work/tuned" --quiet
+done
+expect_rejected_command "--threads" "$work/tuned" tune --problem "$src/problems/paper.json" --threads nan --out "$work/tuned"
+expect_rejected_command "--max-evaluations" "$work/tuned" tune --problem "$src/problems/paper.json" \
+  --max-evaluations nan --out "$work/tuned"
+
+# Input files: a directory, a FIFO (never blocks: timeout fails the test) and a value that overflows
+# a double each exit 2 naming the file.
+mkdir "$work/a_directory.json"
+expect_rejected "$work/a_directory.json: is a directory" --problem "$work/a_directory.json"
+mkfifo "$work/fifo.json"
+expect_rejected_command "$work/fifo.json: is a FIFO" "$work/rejected" simulate --airframe "$work/fifo.json" \
+  --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --out "$work/rejected"
+sed 's/"mass_kg": [0-9.e+-]*/"mass_kg": 1e400/' "$src/problems/airframes/x500.json" > "$work/overflow.json"
+grep -q '1e400' "$work/overflow.json" || fail "could not plant 1e400 in the airframe"
+expect_rejected "$work/overflow.json: /mass_kg: number 1e400" --airframe "$work/overflow.json" \
+  --rotor-commands "$src/problems/replays/x500_manoeuvre.csv"
 echo "cli_simulate: all checks passed"

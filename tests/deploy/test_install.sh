@@ -4,6 +4,9 @@
 set -eu
 build=$1
 src=$2
+# Optional: compile and link flags for the consumer. A sanitized build installs an instrumented static
+# runtime, which links only into a consumer built with the same -fsanitize flags.
+consumer_flags=${3:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
@@ -11,7 +14,8 @@ cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 if find "$work/prefix" -name '*ceres*' -o -name '*nlopt*' -o -name '*sundials*' | grep -q .; then
   echo "FAIL: the runtime install carries an optimizer or integrator"; exit 1
 fi
-cmake -S "$src/tests/deploy" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure.log"
+cmake -S "$src/tests/deploy" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DCMAKE_CXX_FLAGS="$consumer_flags" -DCMAKE_EXE_LINKER_FLAGS="$consumer_flags" > "$work/configure.log"
 cmake --build "$work/consumer" > "$work/build.log"
 "$work/consumer/fly_gain_set" "$src/problems/gainsets/paper_nntsmc.json"
 "$work/consumer/fly_gain_set" "$src/results/x500_figure_eight/gains.json"

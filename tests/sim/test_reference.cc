@@ -251,7 +251,10 @@ TEST(ReferenceJson, RejectsBadPaths) {
   EXPECT_EQ(rejection(j, FlightMode::position),
             "problem.json: /reference/channels: give either \"channels\" or \"path\" and \"yaw\", not both");
   EXPECT_EQ(rejection(with_path({{"type", "csv"}, {"file", "/nonexistent/t.csv"}}), FlightMode::position),
-            "problem.json: /reference/path/file: cannot open \"/nonexistent/t.csv\"");
+            "problem.json: /reference/path/file: cannot open \"/nonexistent/t.csv\": no such file");
+  // A directory is named as such (and a FIFO would be too, without blocking on it).
+  EXPECT_EQ(rejection(with_path({{"type", "csv"}, {"file", "/tmp"}}), FlightMode::position),
+            "problem.json: /reference/path/file: cannot open \"/tmp\": not a regular file");
 }
 
 std::string csv_rejection(const std::string& content) {
