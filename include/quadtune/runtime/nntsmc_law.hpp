@@ -6,7 +6,9 @@
 //     x_dot_f <- alpha x_dot_f + (1 - alpha) x_dot        (eq. 15)
 //     u_f     <- alpha u_f + (1 - alpha) u_applied        (eq. 16, the control applied last tick)
 //     phi_f   <- alpha phi_f + (1 - alpha) phi            (eq. 17, phi_f(0) = 0)
-//     x_ddot_f = (x_dot - x_dot_f) / lambda               (from eq. 15: no differentiation)
+//     x_ddot_f,k = (x_dot_f,k - x_dot_f,k-1) / dt          (the discrete derivative of the filtered rate,
+//                = (1 - alpha) / (alpha dt) (x_dot_k - x_dot_f,k); the continuous form (x_dot - x_dot_f) / lambda
+//                of eq. 15 is biased once discretised: c_hat would converge to c* (1 - alpha) lambda / (alpha dt))
 //   regressor Phi = [x_ddot_f; phi_f], W_hat = [c_hat, -w_hat^T], u_hat = W_hat Phi (eqs. 19-20)
 //   e_u = u_f - u_hat (eq. 21)
 //   W_hat_dot = Gamma (Phi e_u / m_n - sigma (W_hat - W_target)), m_n = Delta + Phi^T Phi (eq. 23)
@@ -93,10 +95,11 @@ class NntsmcLaw final : public ChannelLaw<T> {
     using std::isfinite;
     const T alpha = exp(-T(m_.dt) / g(lambda));
     const T beta_f = T(1.0) - alpha;
+    const T x_dot_f_last = x_dot_f_;
     x_dot_f_ = alpha * x_dot_f_ + beta_f * y.rate;
     u_f_ = alpha * u_f_ + beta_f * u_applied_;
     phi_f_ = alpha * phi_f_ + beta_f * phi_;
-    const T x_ddot_f = (y.rate - x_dot_f_) / g(lambda);
+    const T x_ddot_f = (x_dot_f_ - x_dot_f_last) / T(m_.dt);
 
     const T u_hat = c_hat_ * x_ddot_f - w_hat_.dot(phi_f_);
     const T e_u = u_f_ - u_hat;
