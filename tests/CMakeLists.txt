@@ -1,10 +1,14 @@
 include(GoogleTest)
 
-# quadtune_test(<name> <source>... [LIBS <lib>...]): one GoogleTest binary, each TEST a ctest test.
+# quadtune_test(<name> <source>... [LAYER <layer>] [LIBS <lib>...]): one GoogleTest binary, each TEST a
+# ctest test, linked with quadtune::<layer> (default: report, the top library layer).
 function(quadtune_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LAYER" "LIBS" ${ARGN})
+  if(NOT ARG_LAYER)
+    set(ARG_LAYER report)
+  endif()
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE quadtune::report GTest::gtest_main ${ARG_LIBS})
+  target_link_libraries(${name} PRIVATE quadtune::${ARG_LAYER} GTest::gtest_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE QUADTUNE_SOURCE_DIR="${QUADTUNE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
@@ -25,6 +29,9 @@ add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate
          ${QUADTUNE_SOURCE_DIR})
 quadtune_test(test_closed_loop runtime/test_closed_loop.cc)
 quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ceres::ceres)
+# One step of every law by hand; linked with the runtime layer only, so it rebuilds in seconds
+# (scripts/mutate_laws.py rebuilds it once per planted mutant).
+quadtune_test(test_law_equations runtime/test_law_equations.cc LAYER runtime)
 quadtune_test(test_smooth runtime/test_smooth.cc LIBS Ceres::ceres)
 quadtune_test(test_gain_set_file io/test_gain_set_file.cc)
 quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
