@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/sim/simulation.hpp"
 #include "test_flights.hpp"
 
 namespace quadtune {
@@ -28,7 +31,9 @@ TEST(ClosedLoop, NntsmcTracksThePapersSineUnderThePapersDisturbance) {
   const auto flight = fly(paper, gains, reference, test::paper_scenario(1), 20.0);
   print("nntsmc paper", flight.metrics);
   EXPECT_FALSE(flight.metrics.crashed);
-  for (int c = 0; c < 4; ++c) EXPECT_LT(flight.metrics.channel[static_cast<std::size_t>(c)].rms_error, 0.1);
+  // Measured RMS errors z 0.0292, roll 0.0151, pitch 0.0219, yaw 0.0147 (seed 1, 20 s): limits ~1.75x.
+  const double limit[4] = {0.051, 0.027, 0.039, 0.026};
+  for (int c = 0; c < 4; ++c) EXPECT_LT(flight.metrics.channel[static_cast<std::size_t>(c)].rms_error, limit[c]);
 }
 
 }  // namespace
@@ -37,14 +42,24 @@ TEST(ClosedLoop, NntsmcTracksThePapersSineUnderThePapersDisturbance) {
 namespace quadtune {
 namespace {
 
-TEST(ClosedLoop, EstimatorLearnsTheMassUnderPersistentExcitation) {
-  // No disturbance, a sum of three sines in z, no leakage and only the constant neuron: the
-  // regressor [x_ddot_f, 1] is persistently exciting, so c_hat must approach the true mass.
+// c_hat of z at the end of a 60 s flight of the mass-learning setup: no disturbance, a sum of three
+// sines in z, sigma = 0 and only the constant neuron, so the regressor [x_ddot_f, 1] is persistently
+// exciting and c_hat must approach the true mass; the vehicle is 20 % heavier than the controller believes.
+struct MassLearning {
+  double c_hat_final = 0.0;
+  double c_hat_min_last_10s = 1e300, c_hat_max_last_10s = -1e300;
+  double true_mass = 0.0;
+};
+
+MassLearning learn_mass(double lambda_s) {
   const Airframe paper = test::shipped_airframe("paper");
   GainSet gains = starting_gain_set(paper, ControllerType::nntsmc, FlightMode::attitude, 1000.0);
   gains.structure.rbf_grid_x = 0;
   gains.structure.rbf_grid_v = 0;
-  for (auto& k : gains.gains.channel) k(nntsmc_gain::sigma) = 0.0;
+  for (auto& k : gains.gains.channel) {
+    k(nntsmc_gain::sigma) = 0.0;
+    k(nntsmc_gain::lambda) = lambda_s;
+  }
   const SinesSignal excitation{0.0, {{0.5, 0.7, 0.0}, {0.3, 1.9, 1.0}, {0.2, 3.1, 2.0}}};
   const ChannelReference reference({excitation, test::sines(0.0), test::sines(0.0), test::sines(0.0)});
   ScenarioSpec spec;
@@ -52,16 +67,43 @@ TEST(ClosedLoop, EstimatorLearnsTheMassUnderPersistentExcitation) {
   Scenario scenario = Scenario::realise(spec);
   const PlantModel nominal = PlantModel::from_airframe(paper);
   PlantModel plant = nominal;
-  plant.mass_kg = 1.2 * paper.mass_kg;  // 20 % heavier than the controller believes
+  plant.mass_kg = 1.2 * paper.mass_kg;
   ClosedLoopSetup setup{&plant, &scenario, &reference, FlightMode::attitude, FlightTiming{1000.0, 60.0}, {}};
   QuadrotorController<double> controller(gains);
-  double c_hat = 0.0;
-  fly_closed_loop<double>(
+  MassLearning r;
+  r.true_mass = plant.mass_kg;
+  const FlightOutcome outcome = fly_closed_loop<double>(
       setup, controller, initial_state(setup),
       [&](PlantState<double>& x, const PlantInput<double>& u, double, double dt) { rk4_advance(plant, x, u, dt, 1); },
-      [&](const Tick<double>& tick) { c_hat = tick.telemetry.channel[0].c_hat; });
-  std::printf("c_hat z after 60 s: %.4f (true mass %.4f, nominal %.4f)\n", c_hat, plant.mass_kg, paper.mass_kg);
-  EXPECT_NEAR(c_hat, plant.mass_kg, 0.1 * plant.mass_kg);
+      [&](const Tick<double>& tick) {
+        r.c_hat_final = tick.telemetry.channel[0].c_hat;
+        if (tick.t >= 50.0) {
+          r.c_hat_min_last_10s = std::min(r.c_hat_min_last_10s, r.c_hat_final);
+          r.c_hat_max_last_10s = std::max(r.c_hat_max_last_10s, r.c_hat_final);
+        }
+      });
+  EXPECT_FALSE(outcome.crashed) << outcome.crash_reason;
+  return r;
+}
+
+TEST(ClosedLoop, EstimatorLearnsTheMassUnderPersistentExcitationForEveryFilterConstant) {
+  // x_ddot_f is the discrete derivative of the filtered rate (docs/formats.md, eqs. 15-17): unbiased
+  // for every lambda. The continuous form (x_dot - x_dot_f) / lambda gave c_hat = 1.557, 1.328, 1.262,
+  // 1.212 at lambda = 2, 5, 10, 50 dt for the true 1.2.
+  const double dt = 1e-3;
+  for (const double n : {2.0, 5.0, 10.0, 20.0, 50.0}) {
+    const MassLearning r = learn_mass(n * dt);
+    const double window = std::max(r.c_hat_max_last_10s - r.true_mass, r.true_mass - r.c_hat_min_last_10s) / r.true_mass;
+    std::printf("lambda = %2.0f dt: c_hat z after 60 s %.8f (true mass %.4f, rel error %+.3e), over the last 10 s "
+                "in [%.8f, %.8f] (max rel error %.3e)\n",
+                n, r.c_hat_final, r.true_mass, r.c_hat_final / r.true_mass - 1.0, r.c_hat_min_last_10s,
+                r.c_hat_max_last_10s, window);
+    // Well within the 1 % asked for. Measured |c_hat / m - 1| at 60 s: 2.7e-8 (lambda = 2, 5, 10 dt), 2.9e-8
+    // (20 dt), 4.0e-8 (50 dt): limit 1e-7; over the last 10 s (still converging from below at 50 s):
+    // 3.7e-7, 3.7e-7, 3.8e-7, 4.1e-7, 6.3e-7: limit 1.2e-6.
+    EXPECT_NEAR(r.c_hat_final, r.true_mass, 1e-7 * r.true_mass) << "lambda = " << n << " dt";
+    EXPECT_LT(window, 1.2e-6) << "lambda = " << n << " dt";
+  }
 }
 
 }  // namespace
@@ -69,6 +111,13 @@ TEST(ClosedLoop, EstimatorLearnsTheMassUnderPersistentExcitation) {
 
 namespace quadtune {
 namespace {
+
+struct Limits {
+  double w_excursion, L_excursion, rms;
+};
+// z, roll, pitch, yaw. Measured (seed 3, 60 s): max | ||w_hat|| - ||w_hat(0)|| | 4.92, 0.00571, 0.0101, 0.0208;
+// max L_hat - L0 0.126, 0.00139, 0.00404, 0.00347; RMS error 0.0279, 0.0064, 0.0121, 0.0085. Limits ~1.75x.
+constexpr Limits kBoundedLimits[4] = {{8.6, 0.22, 0.049}, {0.010, 0.0025, 0.0112}, {0.018, 0.0071, 0.0212}, {0.037, 0.0061, 0.0149}};
 
 TEST(ClosedLoop, EstimatesStayBoundedUnderThePapersDisturbance) {
   // Theorem 1 promises a residual set, not convergence: under the paper's disturbance the
@@ -94,13 +143,71 @@ TEST(ClosedLoop, EstimatesStayBoundedUnderThePapersDisturbance) {
                 "L_hat in [%.4g, %.4g]; RMS error %.4f\n",
                 names[c].c_str(), c_lo, c_hi, gains.nominal.nominal_c()(static_cast<int>(c)), g(nntsmc_gain::c_min),
                 g(nntsmc_gain::c_max), w_hi, g(nntsmc_gain::w_max), L_lo, L_hi, flight.metrics.channel[c].rms_error);
-    EXPECT_GE(c_lo, g(nntsmc_gain::c_min));
-    EXPECT_LE(c_hi, g(nntsmc_gain::c_max));
-    EXPECT_LE(w_hi, g(nntsmc_gain::w_max) * (1.0 + 1e-12));
-    EXPECT_GE(L_lo, g(nntsmc_gain::L_min));
-    EXPECT_LE(L_hi, g(nntsmc_gain::L_max));
-    EXPECT_LT(flight.metrics.channel[c].rms_error, 0.1);
+    // The projections guarantee c_min <= c_hat <= c_max, ||w_hat|| <= w_max and L_min <= L_hat <= L_max
+    // whatever the law does, so checking those proves nothing. Theorem 1's residual set is much smaller
+    // for w_hat and L_hat: their excursions from the initial values are checked against ~1.75x the
+    // measured ones. c_hat is not: it reaches its projection in z (both bounds: the tilt floor of the
+    // mixer is active every cycle at 1 rad), roll and yaw (c_min) under this disturbance.
+    const double w0 = c == 0 ? gains.nominal.mass_kg * gains.nominal.gravity_mps2 : 0.0;
+    const Limits& lim = kBoundedLimits[c];
+    EXPECT_LT(std::abs(w_hi - w0), lim.w_excursion) << names[c];
+    EXPECT_LT(L_hi - g(nntsmc_gain::L0), lim.L_excursion) << names[c];
+    EXPECT_LT(flight.metrics.channel[c].rms_error, lim.rms) << names[c];
   }
+}
+
+}  // namespace
+}  // namespace quadtune
+
+namespace quadtune {
+namespace {
+
+// The other surface, switching functions and switching-gain law fly the paper's sine under the paper's
+// disturbance as well as tracking, not only "finite". Measured RMS errors (seed 1, 20 s), z roll pitch yaw:
+// tsm sat leakage 0.0120 0.0041 0.0054 0.0054; ntsm tanh leakage 0.0302 0.0151 0.0220 0.0147; ntsm sat paper
+// 0.0298 0.0166 0.0267 0.0155. Limits ~1.75x.
+TEST(ClosedLoop, EveryStructuralVariantTracksThePapersSine) {
+  const Airframe paper = test::shipped_airframe("paper");
+  const ChannelReference reference({test::sines(1.0), test::sines(1.0), test::sines(1.0), test::sines(1.0)});
+  struct Variant {
+    const char* name;
+    SurfaceForm surface;
+    SwitchingFunction switching;
+    SwitchingAdaptation adaptation;
+    double rms_limit[4];
+  };
+  const Variant variants[] = {
+      {"tsm sat leakage", SurfaceForm::tsm, SwitchingFunction::sat, SwitchingAdaptation::leakage, {0.021, 0.0072, 0.0095, 0.0095}},
+      {"ntsm tanh leakage", SurfaceForm::ntsm, SwitchingFunction::tanh, SwitchingAdaptation::leakage, {0.053, 0.027, 0.039, 0.026}},
+      {"ntsm sat paper", SurfaceForm::ntsm, SwitchingFunction::sat, SwitchingAdaptation::paper, {0.052, 0.029, 0.047, 0.027}},
+  };
+  for (const Variant& v : variants) {
+    GainSet gains = starting_gain_set(paper, ControllerType::nntsmc, FlightMode::attitude, 1000.0);
+    gains.structure.surface = v.surface;
+    gains.structure.switching = v.switching;
+    gains.structure.adaptation = v.adaptation;
+    const auto flight = test::fly(paper, gains, reference, test::paper_scenario(1), 20.0);
+    print(v.name, flight.metrics);
+    EXPECT_FALSE(flight.metrics.crashed) << v.name;
+    for (std::size_t c = 0; c < 4; ++c) EXPECT_LT(flight.metrics.channel[c].rms_error, v.rms_limit[c]) << v.name << " channel " << c;
+  }
+}
+
+// problems/gainsets/paper_nntsmc_literal.json flies the paper's literal law (tsm, sign, the paper's
+// L law, leakage to zero) on problems/paper.json.
+TEST(ClosedLoop, LiteralPaperLawFliesThePaperProblem) {
+  const Problem problem = load_problem(test::source_path("problems/paper.json"));
+  const GainSet gains = load_gain_set(test::source_path("problems/gainsets/paper_nntsmc_literal.json"));
+  ASSERT_EQ(gains.structure.surface, SurfaceForm::tsm);
+  ASSERT_EQ(gains.structure.switching, SwitchingFunction::sign);
+  ASSERT_EQ(gains.structure.adaptation, SwitchingAdaptation::paper);
+  ASSERT_EQ(gains.structure.leakage_target, LeakageTarget::zero);
+  const SimulationResult r = simulate_flight(problem, gains, Scenario::realise(problem.scenario));
+  print("literal paper law", r.metrics);
+  ASSERT_FALSE(r.metrics.crashed) << r.metrics.crash_reason;
+  // Measured RMS errors z 0.0285, roll 0.0071, pitch 0.0099, yaw 0.0087 (the problem's 10 s, seed 1): ~1.75x.
+  const double limit[4] = {0.050, 0.0125, 0.0174, 0.0153};
+  for (std::size_t c = 0; c < 4; ++c) EXPECT_LT(r.metrics.channel[c].rms_error, limit[c]) << "channel " << c;
 }
 
 }  // namespace

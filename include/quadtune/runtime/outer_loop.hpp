@@ -15,7 +15,9 @@ namespace quadtune {
 
 template <typename T>
 struct AttitudeCommand {
-  Eigen::Matrix<T, 2, 1> angle, rate, accel;  // roll, pitch
+  Eigen::Matrix<T, 2, 1> angle = Eigen::Matrix<T, 2, 1>::Zero();  // roll, pitch
+  Eigen::Matrix<T, 2, 1> rate = Eigen::Matrix<T, 2, 1>::Zero();
+  Eigen::Matrix<T, 2, 1> accel = Eigen::Matrix<T, 2, 1>::Zero();
 };
 
 template <typename T>
