@@ -51,6 +51,7 @@ quadtune_layer(tune
   tune/jet_cost_32.cc
   tune/tuning_cost.cc
   tune/tuner.cc
+  tune/tuning_record.cc
   tune/nlopt_stage.cc
   tune/ceres_stage.cc
 )

@@ -16,6 +16,7 @@
 #include "quadtune/report/figures.hpp"
 #include "quadtune/sim/simulation.hpp"
 #include "quadtune/tune/tuner.hpp"
+#include "quadtune/tune/tuning_record.hpp"
 
 #ifndef QUADTUNE_GIT_COMMIT
 #define QUADTUNE_GIT_COMMIT "unknown"
@@ -42,38 +43,6 @@ std::string option_for(const std::string& field) {
   return "the problem's stage field " + field;
 }
 
-nlohmann::json terms_json(const CostTerms& t) {
-  return {{"total", t.total()}, {"track", t.track}, {"effort", t.effort}, {"chatter", t.chatter},
-          {"saturation", t.saturation}, {"crash", t.crash}};
-}
-
-std::string history_csv(const TuningResult& result, const SearchSpace& space) {
-  std::vector<std::string> columns = {"evaluation", "stage", "gradient", "wall_s", "cost", "track", "effort",
-                                      "chatter", "saturation", "crash", "crashed_scenarios"};
-  for (const SearchParameter& p : space.parameters) columns.push_back(p.label());
-  std::string out = csv_header(columns);
-  for (const HistoryRow& r : result.history) {
-    std::vector<double> row = {static_cast<double>(r.evaluation), static_cast<double>(r.stage), r.gradient ? 1.0 : 0.0,
-                               r.wall_s, r.cost, r.terms.track, r.terms.effort, r.terms.chatter, r.terms.saturation,
-                               r.terms.crash, static_cast<double>(r.crashed)};
-    for (std::size_t j = 0; j < space.parameters.size(); ++j)
-      row.push_back(space.parameters[j].gain_value(r.theta[j]));
-    out += csv_line(row);
-  }
-  return out;
-}
-
-void write_convergence_figure(const std::string& out, const std::string& title) {
-  // Best cost so far against evaluations, from history.csv (columns 1 and 5), log scale.
-  const std::string body =
-      "set datafile separator ','\nset title " + gnuplot_quote(title) +
-      "\nset xlabel 'evaluation'\nset ylabel 'cost J (best so far)'\nset logscale y\nset grid\nset key top right\n"
-      "best = 1e300\nplot " + gnuplot_quote(out + "/history.csv") +
-      " using 1:(best = ($5 < best ? $5 : best), best) every ::1 with lines lw 2 title 'best so far', \\\n  " +
-      gnuplot_quote(out + "/history.csv") + " using 1:5 every ::1 with points pt 7 ps 0.3 lc rgb '#999999' title 'evaluations'\n";
-  render_png(out + "/convergence.png", body, 1000, 600);
-}
-
 int run_tune(const TuneOptions& o) {
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
@@ -98,64 +67,19 @@ int run_tune(const TuneOptions& o) {
               << " training scenarios, " << spec.threads << " thread(s), seed " << spec.seed << "\n";
   const TuningResult result = run_pipeline(cost, spec.stages, spec.seed, &progress);
 
-  // The tuned gain set with its provenance (no wall times: the same seed gives the same bytes).
-  GainSet tuned = cost.space().apply(problem.gain_set, result.best_theta);
-  nlohmann::json record;
-  record["commit"] = QUADTUNE_GIT_COMMIT;
-  record["seed"] = spec.seed;
-  record["pipeline"] = nlohmann::json::array();
-  for (std::size_t i = 0; i < spec.stages.size(); ++i)
-    record["pipeline"].push_back({{"stage", spec.stages[i].describe()}, {"evaluations", result.stages[i].evaluations}});
-  record["evaluations"] = result.history.size();
-  record["training_scenarios"] = {{"name", spec.training.name}, {"seed", spec.training.seed}, {"count", spec.training_count}};
-  record["cost_before"] = terms_json(result.start.terms);
-  record["cost_after"] = terms_json(result.best.terms);
-  record["searched"] = nlohmann::json::array();
-  for (const SearchParameter& p : cost.space().parameters) record["searched"].push_back(p.label());
-  tuned.provenance.tool = "quadtune " QUADTUNE_VERSION;
-  tuned.provenance.problem = problem.name;
-  tuned.provenance.problem_sha256 = problem.sha256;
-  tuned.provenance.note = "tuned by quadtune tune from " + problem.gain_set_file;
-  tuned.provenance.tuning_json = record.dump();
-
-  nlohmann::ordered_json report;
-  report["problem"] = problem.name;
-  report["problem_file"] = problem.file;
-  report["problem_sha256"] = problem.sha256;
-  report["seed"] = spec.seed;
-  report["threads"] = spec.threads;
-  report["wall_s"] = result.wall_s;
-  report["evaluations"] = result.history.size();
-  report["evaluations_per_s"] = static_cast<double>(result.history.size()) / result.wall_s;
-  report["stages"] = nlohmann::ordered_json::array();
-  for (const StageResult& s : result.stages)
-    report["stages"].push_back({{"optimizer", s.optimizer}, {"evaluations", s.evaluations}, {"best_cost", s.best_cost},
-                                {"stop_reason", s.stop_reason}, {"wall_s", s.wall_s}});
-  report["cost_before"] = terms_json(result.start.terms);
-  report["cost_after"] = terms_json(result.best.terms);
-  report["crashed_scenarios_after"] = result.best.crashed;
-  nlohmann::ordered_json gains = nlohmann::ordered_json::array();
-  for (std::size_t j = 0; j < cost.space().parameters.size(); ++j) {
-    const SearchParameter& p = cost.space().parameters[j];
-    gains.push_back({{"gain", p.label()}, {"before", p.gain_value(result.start_theta[j])},
-                     {"after", p.gain_value(result.best_theta[j])}, {"bounds", {p.lo, p.hi}},
-                     {"scale", p.log_scale ? "log" : "linear"}});
-  }
-  report["gains"] = gains;
-  const CostNormalisers& n = cost.context().normalisers;
-  report["normalisers"] = {{"track", {n.track(0), n.track(1), n.track(2), n.track(3)}},
-                           {"effort", {n.effort(0), n.effort(1), n.effort(2), n.effort(3)}},
-                           {"chatter", n.chatter}};
+  const GainSet tuned = tuned_gain_set(problem, spec, cost, result, {"quadtune " QUADTUNE_VERSION, QUADTUNE_GIT_COMMIT});
+  const nlohmann::ordered_json report = tuning_report(problem, spec, cost, result);
 
   // What we write must load: the runtime reads it with the same strict loader.
   const std::string tuned_text = gain_set_to_string(tuned);
   read_gain_set(parse_json_text(tuned_text, out + "/gains.json"), out + "/gains.json");
   ensure_directory(out);
   write_file_atomically(out + "/gains.json", tuned_text);
-  write_file_atomically(out + "/history.csv", history_csv(result, cost.space()));
+  write_file_atomically(out + "/history.csv",
+                        csv_text(history_columns(cost.space()), history_rows(result, cost.space())));
   write_file_atomically(out + "/report.json", report.dump(2) + "\n");
   if (o.figures) {
-    write_convergence_figure(out, problem.name + ": tuning convergence");
+    write_convergence_figure(out + "/history.csv", out + "/convergence.png", problem.name + ": tuning convergence");
     const Scenario scenario = Scenario::realise(problem.scenario);
     for (const auto& [dir, set] : {std::pair{std::string("before"), problem.gain_set}, std::pair{std::string("after"), tuned}}) {
       const SimulationResult flight = simulate_flight(problem, set, scenario);
@@ -165,6 +89,9 @@ int run_tune(const TuneOptions& o) {
       write_flight_figures(out + "/" + dir + "/trace.csv", out + "/" + dir, problem.name + ", " + dir + " tuning");
     }
   }
+  for (const GainAtBound& b : gains_at_bounds(cost.space(), result.best_theta))
+    std::cerr << "quadtune tune: warning: " << b.label << " ended on its " << (b.upper ? "upper" : "lower")
+              << " bound " << b.bound << ": widen the search space in " << problem.file << "\n";
   if (!o.quiet)
     std::cerr << "quadtune tune: cost " << result.start.cost << " -> " << result.best.cost << " in "
               << result.history.size() << " evaluations, " << result.wall_s << " s; wrote " << out << "/gains.json\n";

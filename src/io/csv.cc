@@ -139,4 +139,10 @@ std::string open_loop_trace_csv(const OpenLoopTrace& trace) {
   return out;
 }
 
+std::string csv_text(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows) {
+  std::string out = csv_header(columns);
+  for (const std::vector<double>& row : rows) out += csv_line(row);
+  return out;
+}
+
 }  // namespace quadtune

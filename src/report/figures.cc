@@ -760,4 +760,15 @@ FigureSet write_flight_figures(const std::string& trace_csv, const std::string& 
   return set;
 }
 
+void write_convergence_figure(const std::string& history_csv, const std::string& png_path, const std::string& title) {
+  // Columns 1 (evaluation) and 5 (cost) of the history (tune/tuning_record.hpp, history_columns).
+  const std::string body =
+      "set datafile separator ','\nset title " + gnuplot_quote(title) +
+      "\nset xlabel 'evaluation'\nset ylabel 'cost J (best so far)'\nset logscale y\nset grid\nset key top right\n"
+      "best = 1e300\nplot " + gnuplot_quote(history_csv) +
+      " using 1:(best = ($5 < best ? $5 : best), best) every ::1 with lines lw 2 title 'best so far', \\\n  " +
+      gnuplot_quote(history_csv) + " using 1:5 every ::1 with points pt 7 ps 0.3 lc rgb '#999999' title 'evaluations'\n";
+  render_png(png_path, body, 1000, 600);
+}
+
 }  // namespace quadtune

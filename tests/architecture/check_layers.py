@@ -25,7 +25,7 @@ BELOW = {
 # Third-party headers a layer may include (the standard library is allowed everywhere). The runtime
 # is what a vehicle links: Eigen and nlohmann-json only.
 THIRD_PARTY = {
-    "core": ["Eigen", "nlohmann"],
+    "core": ["Eigen", "nlohmann", "sys", "unistd.h", "fcntl.h"],  # POSIX: stat before reading a file
     "plant": ["Eigen", "nlohmann", "cvode", "nvector", "sundials", "sunlinsol", "sunmatrix", "sunnonlinsol"],
     "runtime": ["Eigen", "nlohmann"],
     "sim": ["Eigen", "nlohmann"],

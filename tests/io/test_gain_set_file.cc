@@ -448,7 +448,7 @@ TEST(GainSetFile, ReportsMissingFilesAndBadJson) {
     load_gain_set("/nonexistent/gains.json");
     FAIL() << "accepted a missing file";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/gains.json: cannot open the file");
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/gains.json: cannot open the file: No such file or directory");
   }
   const std::string path = testing::TempDir() + "/broken_gainset.json";
   std::ofstream(path) << "{ \"format\": \"quadtune.gainset\", ";
@@ -456,7 +456,7 @@ TEST(GainSetFile, ReportsMissingFilesAndBadJson) {
     load_gain_set(path);
     FAIL() << "accepted broken JSON";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(path + ": not valid JSON: ", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": not valid JSON at line 1, column 33", 0), 0u) << e.what();
   }
 }
 

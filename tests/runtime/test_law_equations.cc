@@ -478,9 +478,9 @@ TEST(LawEquations, OuterLoopThrustDirectionAndCommandFilter) {
 
 // ---- mixer ------------------------------------------------------------------------------------------
 
-NominalVehicle vehicle(RotorLayout layout, std::array<RotorSpin, 4> spin, double d, double b, double kq,
-                       double w_min, double w_max) {
-  NominalVehicle v;
+VehicleParameters vehicle(RotorLayout layout, std::array<RotorSpin, 4> spin, double d, double b, double kq,
+                          double w_min, double w_max) {
+  VehicleParameters v;
   v.rotors.layout = layout;
   v.rotors.arm_m = d;
   v.rotors.spin = spin;
@@ -494,7 +494,7 @@ NominalVehicle vehicle(RotorLayout layout, std::array<RotorSpin, 4> spin, double
 TEST(LawEquations, MixerPlusFrameInvertsThePapersEq10) {
   // U1 = b sum s_i, U2 = d b (s4 - s2), U3 = d b (s3 - s1), U4 = k (s1 - s2 + s3 - s4), s_i = Omega_i^2.
   const double d = 0.23, b = 0.1, kq = 0.02, floor = 0.5;
-  const NominalVehicle v =
+  const VehicleParameters v =
       vehicle(RotorLayout::plus, {RotorSpin::cw, RotorSpin::ccw, RotorSpin::cw, RotorSpin::ccw}, d, b, kq, 1.0, 20.0);
   const Mixer mixer(v, floor);
   const double uz = 9.0, u2 = 0.12, u3 = -0.2, u4 = 0.05, roll = 0.3, pitch = -0.2;
@@ -534,7 +534,7 @@ TEST(LawEquations, MixerXFrame) {
   // 4 (-a, -a); spins ccw, ccw, cw, cw give yaw signs -1, -1, +1, +1. With P = U1/b, Q = U2/(b a),
   // R = U3/(b a), S = U4/k the allocation rows are orthogonal and s = (P h0 + Q h1 + R h2 + S h3) / 4.
   const double d = 0.25, b = 8.5e-6, kq = 1.4e-7;
-  const NominalVehicle v =
+  const VehicleParameters v =
       vehicle(RotorLayout::x, {RotorSpin::ccw, RotorSpin::ccw, RotorSpin::cw, RotorSpin::cw}, d, b, kq, 100.0, 1100.0);
   const Mixer mixer(v, 0.5);
   const double a = d / std::sqrt(2.0);

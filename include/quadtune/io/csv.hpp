@@ -34,5 +34,7 @@ void append_state_columns(const PlantState<double>& x, std::vector<double>& row)
 std::string format_number(double x);
 std::string csv_line(const std::vector<double>& row);
 std::string csv_header(const std::vector<std::string>& columns);
+// A header and its rows, each row as wide as the header.
+std::string csv_text(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows);
 
 }  // namespace quadtune

@@ -38,6 +38,10 @@ struct FigureSet {
 // std::runtime_error that includes gnuplot's messages.
 FigureSet write_flight_figures(const std::string& trace_csv, const std::string& out_dir, const std::string& title);
 
+// The convergence of a tuning run: best cost so far and every evaluation's cost against the
+// evaluation number, log scale, from the history CSV (columns evaluation and cost).
+void write_convergence_figure(const std::string& history_csv, const std::string& png_path, const std::string& title);
+
 // Runs gnuplot (without init files) on `script`, which is first written to script_path_for_errors
 // so that gnuplot's messages ("file" line N: ...) point into a file one can open. The file is
 // removed after a successful run and kept after a failure; the std::runtime_error then names it

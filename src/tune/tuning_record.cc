@@ -1,0 +1,106 @@
+#include "quadtune/tune/tuning_record.hpp"
+
+namespace quadtune {
+
+namespace {
+
+nlohmann::json terms_json(const CostTerms& t) {
+  return {{"total", t.total()}, {"track", t.track}, {"effort", t.effort}, {"chatter", t.chatter},
+          {"saturation", t.saturation}, {"crash", t.crash}};
+}
+
+}  // namespace
+
+std::vector<GainAtBound> gains_at_bounds(const SearchSpace& space, const std::vector<double>& theta) {
+  constexpr double kTolerance = 1e-6;
+  std::vector<GainAtBound> at;
+  for (std::size_t j = 0; j < space.parameters.size(); ++j) {
+    const SearchParameter& p = space.parameters[j];
+    if (theta[j] <= kTolerance) at.push_back({p.label(), false, p.lo});
+    if (theta[j] >= 1.0 - kTolerance) at.push_back({p.label(), true, p.hi});
+  }
+  return at;
+}
+
+GainSet tuned_gain_set(const Problem& problem, const TuningSpec& spec, const TuningCost& cost,
+                       const TuningResult& result, const ToolIdentity& identity) {
+  GainSet tuned = cost.space().apply(problem.gain_set, result.best_theta);
+  nlohmann::json record;
+  record["commit"] = identity.commit;
+  record["seed"] = spec.seed;
+  record["pipeline"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < spec.stages.size(); ++i)
+    record["pipeline"].push_back({{"stage", spec.stages[i].describe()}, {"evaluations", result.stages[i].evaluations}});
+  record["evaluations"] = result.history.size();
+  record["training_scenarios"] = {{"name", spec.training.name}, {"seed", spec.training.seed}, {"count", spec.training_count}};
+  record["cost_before"] = terms_json(result.start.terms);
+  record["cost_after"] = terms_json(result.best.terms);
+  record["searched"] = nlohmann::json::array();
+  for (const SearchParameter& p : cost.space().parameters) record["searched"].push_back(p.label());
+  tuned.provenance.tool = identity.tool;
+  tuned.provenance.problem = problem.name;
+  tuned.provenance.problem_sha256 = problem.sha256;
+  tuned.provenance.note = "tuned by quadtune tune from " + problem.gain_set_file;
+  tuned.provenance.tuning_json = record.dump();
+  return tuned;
+}
+
+nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& spec, const TuningCost& cost,
+                                     const TuningResult& result) {
+  nlohmann::ordered_json report;
+  report["problem"] = problem.name;
+  report["problem_file"] = problem.file;
+  report["problem_sha256"] = problem.sha256;
+  report["seed"] = spec.seed;
+  report["threads"] = spec.threads;
+  report["wall_s"] = result.wall_s;
+  report["evaluations"] = result.history.size();
+  report["evaluations_per_s"] = static_cast<double>(result.history.size()) / result.wall_s;
+  report["stages"] = nlohmann::ordered_json::array();
+  for (const StageResult& s : result.stages)
+    report["stages"].push_back({{"optimizer", s.optimizer}, {"evaluations", s.evaluations}, {"best_cost", s.best_cost},
+                                {"stop_reason", s.stop_reason}, {"wall_s", s.wall_s}});
+  report["cost_before"] = terms_json(result.start.terms);
+  report["cost_after"] = terms_json(result.best.terms);
+  report["crashed_scenarios_after"] = result.best.crashed;
+  const std::vector<GainAtBound> at = gains_at_bounds(cost.space(), result.best_theta);
+  nlohmann::ordered_json gains = nlohmann::ordered_json::array();
+  for (std::size_t j = 0; j < cost.space().parameters.size(); ++j) {
+    const SearchParameter& p = cost.space().parameters[j];
+    std::string bound = "none";
+    for (const GainAtBound& b : at)
+      if (b.label == p.label()) bound = b.upper ? "upper" : "lower";
+    gains.push_back({{"gain", p.label()}, {"before", p.gain_value(result.start_theta[j])},
+                     {"after", p.gain_value(result.best_theta[j])}, {"bounds", {p.lo, p.hi}},
+                     {"scale", p.log_scale ? "log" : "linear"}, {"at_bound", bound}});
+  }
+  report["gains"] = gains;
+  report["gains_at_bounds"] = at.size();
+  const CostNormalisers& n = cost.context().normalisers;
+  report["normalisers"] = {{"track", {n.track(0), n.track(1), n.track(2), n.track(3)}},
+                           {"effort", {n.effort(0), n.effort(1), n.effort(2), n.effort(3)}},
+                           {"chatter", n.chatter}};
+  return report;
+}
+
+std::vector<std::string> history_columns(const SearchSpace& space) {
+  std::vector<std::string> columns = {"evaluation", "stage", "gradient", "wall_s", "cost", "track", "effort",
+                                      "chatter", "saturation", "crash", "crashed_scenarios"};
+  for (const SearchParameter& p : space.parameters) columns.push_back(p.label());
+  return columns;
+}
+
+std::vector<std::vector<double>> history_rows(const TuningResult& result, const SearchSpace& space) {
+  std::vector<std::vector<double>> rows;
+  rows.reserve(result.history.size());
+  for (const HistoryRow& r : result.history) {
+    std::vector<double> row = {static_cast<double>(r.evaluation), static_cast<double>(r.stage), r.gradient ? 1.0 : 0.0,
+                               r.wall_s, r.cost, r.terms.track, r.terms.effort, r.terms.chatter, r.terms.saturation,
+                               r.terms.crash, static_cast<double>(r.crashed)};
+    for (std::size_t j = 0; j < space.parameters.size(); ++j) row.push_back(space.parameters[j].gain_value(r.theta[j]));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+}  // namespace quadtune
