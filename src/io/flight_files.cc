@@ -33,6 +33,7 @@ nlohmann::ordered_json metrics_to_json(const FlightMetrics& m) {
   j["chattering"] = {{"total_variation_radps_per_s", m.chattering_total_variation},
                      {"mean_squared_increment_radps2", m.chattering_mean_squared_increment}};
   j["saturation_time_s"] = m.saturation_time_s;
+  j["tilt_floor_time_s"] = m.tilt_floor_time_s;
   return j;
 }
 

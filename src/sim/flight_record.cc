@@ -14,6 +14,7 @@ void FlightRecord::record(const Tick<double>& tick) {
   virtual_input.push_back(tick.telemetry.virtual_input_applied);
   rotor_command.push_back(tick.telemetry.rotor_speed_cmd_radps);
   saturated_rotors.push_back(tick.telemetry.saturated_rotors);
+  tilt_floor_active.push_back(tick.telemetry.tilt_floor_active ? 1 : 0);
   channel.push_back(tick.telemetry.channel);
 }
 
@@ -112,6 +113,7 @@ FlightMetrics compute_metrics(const FlightRecord& r, double hover_thrust_N) {
   for (std::size_t k = 0; k < n; ++k) {
     effort2 += (r.virtual_input[k] - hover).cwiseAbs2();
     if (r.saturated_rotors[k] > 0) m.saturation_time_s += dt;
+    if (r.tilt_floor_active[k]) m.tilt_floor_time_s += dt;
     if (k + 1 < n) {
       const Eigen::Vector4d d = r.rotor_command[k + 1] - r.rotor_command[k];
       tv += d.cwiseAbs().sum();

@@ -36,6 +36,27 @@ TEST(ClosedLoop, NntsmcTracksThePapersSineUnderThePapersDisturbance) {
   for (int c = 0; c < 4; ++c) EXPECT_LT(flight.metrics.channel[static_cast<std::size_t>(c)].rms_error, limit[c]);
 }
 
+// With roll = pitch = sin t at amplitude 1 rad, cos(phi) cos(theta) = cos^2(sin t) falls below the
+// tilt floor (0.5) whenever |sin t| > acos(sqrt(0.5)): the metrics report that time. Expected from
+// the reference alone (the attitude tracks it to ~0.02 rad, which moves each crossing slightly).
+TEST(ClosedLoop, TiltFloorTimeIsReportedForThePapersAttitudeAmplitude) {
+  const Airframe paper = shipped_airframe("paper");
+  const GainSet gains = starting_gain_set(paper, ControllerType::nntsmc, FlightMode::attitude, 1000.0);
+  ASSERT_EQ(gains.structure.tilt_cos_floor, 0.5);
+  const ChannelReference reference({sines(1.0), sines(1.0), sines(1.0), sines(1.0)});
+  const double duration = 20.0, dt = 1e-3;
+  const auto flight = fly(paper, gains, reference, Scenario::nominal(), duration);
+  double expected = 0.0;
+  for (long k = 0; k <= static_cast<long>(duration / dt); ++k) {
+    const double c = std::cos(std::sin(k * dt));
+    if (c * c < 0.5) expected += dt;
+  }
+  std::printf("tilt floor active %.4f s of %.0f s, expected from the reference %.4f s\n",
+              flight.metrics.tilt_floor_time_s, duration, expected);
+  EXPECT_NEAR(flight.metrics.tilt_floor_time_s, expected, 0.05);
+  EXPECT_GT(expected, 8.0);  // 43 % of the flight: the paper's amplitude lives on the floor
+}
+
 }  // namespace
 }  // namespace quadtune
 

@@ -33,6 +33,7 @@ struct ControllerTelemetry {
   Eigen::Matrix<T, 4, 1> virtual_input_applied = Eigen::Matrix<T, 4, 1>::Zero();
   Eigen::Matrix<T, 4, 1> rotor_speed_cmd_radps = Eigen::Matrix<T, 4, 1>::Zero();
   int saturated_rotors = 0;
+  bool tilt_floor_active = false;  // the mixer's tilt compensation hit tilt_cos_floor this tick
   bool input_fault = false;
 };
 
@@ -111,6 +112,7 @@ class QuadrotorController {
     telemetry_.virtual_input_applied = mixed.virtual_input_applied;
     telemetry_.rotor_speed_cmd_radps = mixed.rotor_speed_cmd_radps;
     telemetry_.saturated_rotors = mixed.saturated_rotors;
+    telemetry_.tilt_floor_active = mixed.tilt_floor_active;
     last_command_ = mixed.rotor_speed_cmd_radps;
     return last_command_;
   }

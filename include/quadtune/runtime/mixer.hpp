@@ -18,6 +18,7 @@ struct MixerOutput {
   Eigen::Matrix<T, 4, 1> rotor_speed_cmd_radps;
   Eigen::Matrix<T, 4, 1> virtual_input_applied;  // [u_z (N), u_roll, u_pitch, u_yaw (N m)]
   int saturated_rotors = 0;
+  bool tilt_floor_active = false;  // cos(phi) cos(theta) fell below the floor: U1 is under-compensated
 };
 
 class Mixer {
@@ -36,14 +37,17 @@ class Mixer {
     using std::cos;
     using std::sqrt;
     T tilt = cos(roll) * cos(pitch);
-    if (tilt < T(tilt_cos_floor_)) tilt = T(tilt_cos_floor_);
+    MixerOutput<T> out;
+    if (tilt < T(tilt_cos_floor_)) {
+      tilt = T(tilt_cos_floor_);
+      out.tilt_floor_active = true;
+    }
     Eigen::Matrix<T, 4, 1> U = u;
     U(0) = u(0) / tilt;
     using P = Passive<T>;
     Eigen::Matrix<T, 4, 1> omega2 = Eigen::Matrix<T, 4, 1>::Zero();
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j) omega2(i) += U(j) * P(inverse_(i, j));
-    MixerOutput<T> out;
     Eigen::Matrix<T, 4, 1> omega2_applied;
     for (int i = 0; i < 4; ++i) {
       if (omega2(i) <= T(omega2_min_)) {  // constants: no derivative flows through a clipped rotor

@@ -20,6 +20,7 @@ struct FlightRecord {
   std::vector<Eigen::Vector4d> virtual_input;    // applied, after the mixer
   std::vector<Eigen::Vector4d> rotor_command;
   std::vector<int> saturated_rotors;
+  std::vector<char> tilt_floor_active;
   std::vector<std::array<ChannelTelemetry<double>, 4>> channel;
   FlightOutcome outcome;
 
@@ -45,6 +46,7 @@ struct FlightMetrics {
   double chattering_total_variation = 0.0;       // sum_i sum_k |cmd_i(k+1) - cmd_i(k)| / duration [rad/s per s]
   double chattering_mean_squared_increment = 0.0;  // mean over k, i of (cmd_i(k+1) - cmd_i(k))^2 [(rad/s)^2]
   double saturation_time_s = 0.0;
+  double tilt_floor_time_s = 0.0;  // time the mixer's tilt compensation sat on tilt_cos_floor
   double duration_s = 0.0;
   bool crashed = false;
   double crash_time_s = 0.0;
