@@ -45,6 +45,18 @@ Airframe read_airframe(const nlohmann::json& json, const std::string& file, cons
 
   const auto drag = r.numbers("drag_coefficient_B_Nspm", 3, Range::closed(0.0, 100.0));
   a.drag_coefficient_B_Nspm = Eigen::Vector3d(drag[0], drag[1], drag[2]);
+
+  // Rotor and frame aerodynamics (docs/plant.md §2.1): every key required, zero means off.
+  JsonReader aero = r.object("aerodynamics");
+  RotorAerodynamics& ad = a.aerodynamics;
+  ad.rotor_drag_kg_per_rad = aero.number("rotor_drag_kg_per_rad", Range::closed(0.0, 1.0));
+  ad.induced_inflow_kg_per_rad = aero.number("induced_inflow_kg_per_rad", Range::closed(0.0, 1.0));
+  ad.translational_lift_kg_per_m = aero.number("translational_lift_kg_per_m", Range::closed(0.0, 1.0));
+  ad.flapping_kgm_per_rad = aero.number("flapping_kgm_per_rad", Range::closed(0.0, 1.0));
+  const auto parasitic = aero.numbers("parasitic_drag_kg_per_m", 3, Range::closed(0.0, 100.0));
+  ad.parasitic_drag_kg_per_m = Eigen::Vector3d(parasitic[0], parasitic[1], parasitic[2]);
+  ad.rotor_hub_height_m = aero.number("rotor_hub_height_m", Range::closed(-10.0, 10.0));
+  aero.finish();
   r.finish();
 
   if (a.thrust_to_weight() <= 1.0) {

@@ -51,6 +51,9 @@ TEST(AirframeFile, RejectsUnknownKeys) {
 TEST(AirframeFile, RejectsMissingKeys) {
   EXPECT_EQ(rejection([](json& j) { j.erase("gravity_mps2"); }), "edited.json: /gravity_mps2: missing required key");
   EXPECT_EQ(rejection([](json& j) { j["rotors"].erase("arm_m"); }), "edited.json: /rotors/arm_m: missing required key");
+  EXPECT_EQ(rejection([](json& j) { j["aerodynamics"].erase("rotor_hub_height_m"); }),
+            "edited.json: /aerodynamics/rotor_hub_height_m: missing required key");
+  EXPECT_EQ(rejection([](json& j) { j.erase("aerodynamics"); }), "edited.json: /aerodynamics: missing required key");
 }
 
 TEST(AirframeFile, RejectsWrongTypes) {
@@ -68,6 +71,10 @@ TEST(AirframeFile, RejectsValuesOutOfRange) {
             "edited.json: /inertia_kgm2/2: value 0 is out of range: must be in (0, 100]");
   EXPECT_EQ(rejection([](json& j) { j["rotors"]["motor_time_constant_s"] = -0.01; }),
             "edited.json: /rotors/motor_time_constant_s: value -0.01 is out of range: must be in [0, 1]");
+  EXPECT_EQ(rejection([](json& j) { j["aerodynamics"]["rotor_drag_kg_per_rad"] = -1e-5; }),
+            "edited.json: /aerodynamics/rotor_drag_kg_per_rad: value -1e-05 is out of range: must be in [0, 1]");
+  EXPECT_EQ(rejection([](json& j) { j["aerodynamics"]["parasitic_drag_kg_per_m"][2] = 101.0; }),
+            "edited.json: /aerodynamics/parasitic_drag_kg_per_m/2: value 101 is out of range: must be in [0, 100]");
   EXPECT_EQ(rejection([](json& j) { j["version"] = 2; }),
             "edited.json: /version: value 2 is out of range: must be an integer in [1, 1]");
   EXPECT_EQ(rejection([](json& j) { j["rotors"]["layout"] = "hexa"; }),

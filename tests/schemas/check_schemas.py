@@ -60,6 +60,8 @@ def main():
         ("airframe mass_kg = 0", "airframe", "airframes/paper.json", ["mass_kg"], 0.0, True),
         ("airframe motor_time_constant_s = 2", "airframe", "airframes/paper.json",
          ["rotors", "motor_time_constant_s"], 2.0, True),
+        ("airframe aerodynamics rotor_drag_kg_per_rad = -1e-5", "airframe", "airframes/paper.json",
+         ["aerodynamics", "rotor_drag_kg_per_rad"], -1e-5, True),
         ("problem duration_s = 0", "problem", "paper.json", ["flight", "duration_s"], 0.0, True),
         ("problem cvode_rtol = 0.1", "problem", "paper.json", ["flight", "integrator", "cvode_rtol"], 0.1, True),
         ("problem rk4_substeps = 0", "problem", "paper.json", ["flight", "integrator", "rk4_substeps"], 0, True),

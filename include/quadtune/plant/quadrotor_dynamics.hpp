@@ -5,7 +5,9 @@
 //   q_dot = 1/2 q (x) (0, w)
 //   I w_dot = -w x I w + M_rotors + M_ext_B
 //   Omega_dot_i = (clip(Omega_cmd_i) - Omega_i) / tau_m
-// with T_i = eta_i b Omega_i^2 and reaction torque +-eta_i k Omega_i^2 (rotor_layout.hpp).
+// with T_i = eta_i b Omega_i^2 and reaction torque +-eta_i k Omega_i^2 (rotor_layout.hpp), plus, when the
+// airframe's aerodynamics are on, rotor drag, induced inflow, translational lift, flapping and
+// parasitic frame drag (docs/plant.md §2.1; add_rotor_aerodynamics below).
 // Written once for any scalar T: double, float and ceres::Jet (the tuner differentiates through it).
 #include <array>
 
@@ -23,6 +25,7 @@ struct PlantModel : VehicleParameters {
   Eigen::Vector4d motor_efficiency = Eigen::Vector4d::Ones();  // eta_i in (0, 1]
   double motor_time_constant_s = 0.0;
   Eigen::Vector3d drag_coefficient_B_Nspm = Eigen::Vector3d::Zero();
+  RotorAerodynamics aerodynamics;
 
   static PlantModel from_airframe(const Airframe& airframe) {
     PlantModel m;
@@ -31,6 +34,7 @@ struct PlantModel : VehicleParameters {
     for (int i = 0; i < 4; ++i) m.rotor_yaw_sign[static_cast<std::size_t>(i)] = airframe.rotors.yaw_sign(i);
     m.motor_time_constant_s = airframe.motor_time_constant_s;
     m.drag_coefficient_B_Nspm = airframe.drag_coefficient_B_Nspm;
+    m.aerodynamics = airframe.aerodynamics;
     return m;
   }
 
@@ -78,6 +82,48 @@ void rotor_wrench(const PlantModel& model, const Vec4<T>& Omega, T& thrust_N, Ve
   }
 }
 
+// Adds the aerodynamic force and moment (body frame) to force_B_N and torque_B_Nm (docs/plant.md §2.1).
+// Rotor i sits at r_i = (x_i, y_i, h) and sees the airspeed v_i = v_rel_B + w_B x r_i:
+//   T_i += k_h (v_i,x^2 + v_i,y^2)                 translational lift, along +z_B
+//   H_i  = -Omega_i diag(k_d, k_d, k_z) v_i         rotor drag and induced inflow
+//   M_i  = -k_flap Omega_i (v_i x e_z)              blade flapping
+//   D    = -|v_b| diag(c_D) v_b, v_b = v_rel_B      parasitic frame drag at the centre of mass
+// F += sum(k_h-lift e_z + H_i) + D, M += sum r_i x (k_h-lift e_z + H_i) + sum M_i.
+template <typename T>
+void add_rotor_aerodynamics(const PlantModel& model, const Vec3<T>& v_rel_B, const Vec3<T>& w_B, const Vec4<T>& Omega,
+                            Vec3<T>& force_B_N, Vec3<T>& torque_B_Nm) {
+  using P = Passive<T>;
+  using std::sqrt;
+  const RotorAerodynamics& a = model.aerodynamics;
+  for (int i = 0; i < 4; ++i) {
+    const P x = P(model.rotor_positions_B_m(0, i)), y = P(model.rotor_positions_B_m(1, i)), h = P(a.rotor_hub_height_m);
+    Vec3<T> v_i;  // v_rel_B + w_B x r_i, r_i a passive constant
+    v_i(0) = v_rel_B(0) + w_B(1) * h - w_B(2) * y;
+    v_i(1) = v_rel_B(1) + w_B(2) * x - w_B(0) * h;
+    v_i(2) = v_rel_B(2) + w_B(0) * y - w_B(1) * x;
+    Vec3<T> f;
+    f(0) = Omega(i) * v_i(0) * P(-a.rotor_drag_kg_per_rad);
+    f(1) = Omega(i) * v_i(1) * P(-a.rotor_drag_kg_per_rad);
+    f(2) = Omega(i) * v_i(2) * P(-a.induced_inflow_kg_per_rad) +
+           (v_i(0) * v_i(0) + v_i(1) * v_i(1)) * P(a.translational_lift_kg_per_m);
+    force_B_N += f;
+    torque_B_Nm(0) += f(2) * y - f(1) * h;  // r_i x f
+    torque_B_Nm(1) += f(0) * h - f(2) * x;
+    torque_B_Nm(2) += f(1) * x - f(0) * y;
+    // v_i x e_z = (v_i,y, -v_i,x, 0)
+    const T flap = Omega(i) * P(-a.flapping_kgm_per_rad);
+    torque_B_Nm(0) += flap * v_i(1);
+    torque_B_Nm(1) -= flap * v_i(0);
+  }
+  // |v_b| is not differentiable at 0, but D and its derivative (both O(|v_b|)) are 0 there: the
+  // branch keeps Jet derivatives finite (sqrt(0) would give inf * 0 = NaN).
+  const T speed_sq = v_rel_B.squaredNorm();
+  if (speed_sq > T(0.0)) {
+    const T speed = sqrt(speed_sq);
+    for (int j = 0; j < 3; ++j) force_B_N(j) -= speed * v_rel_B(j) * P(a.parasitic_drag_kg_per_m(j));
+  }
+}
+
 // x_dot = f(x, u).
 template <typename T>
 PlantState<T> plant_derivative(const PlantModel& model, const PlantState<T>& x, const PlantInput<T>& u) {
@@ -96,6 +142,7 @@ PlantState<T> plant_derivative(const PlantModel& model, const PlantState<T>& x, 
   Vec3<T> force_B_N;
   for (int i = 0; i < 3; ++i) force_B_N(i) = v_rel_B(i) * P(-model.drag_coefficient_B_Nspm(i));
   force_B_N(2) += thrust_N;
+  if (model.aerodynamics.active()) add_rotor_aerodynamics<T>(model, v_rel_B, w_B, Omega, force_B_N, torque_B_Nm);
 
   PlantState<T> dx;
   dx.template segment<3>(state_index::p) = v_W;
