@@ -12,6 +12,7 @@ endfunction()
 
 quadtune_test(test_plant_physics plant/test_plant_physics.cc)
 quadtune_test(test_plant_scalars plant/test_plant_scalars.cc LIBS Ceres::ceres)
+quadtune_test(test_rotor_aerodynamics plant/test_rotor_aerodynamics.cc LIBS Ceres::ceres)
 quadtune_test(test_integrators sim/test_integrators.cc)
 quadtune_test(test_airframe_file io/test_airframe_file.cc)
 quadtune_test(test_csv io/test_csv.cc)
