@@ -1,5 +1,7 @@
 // Plant and integrator speed on the shipped x500 airframe:
 //   Rk4Step          one RK4 step of the 17-state plant (4 right-hand sides)
+//   Rk4StepAero/0,1  the same step in forward flight with wind, rotor and frame aerodynamics off (0)
+//                    or on (1: every term of docs/plant.md §2.1 nonzero)
 //   CvodeTick        one 1 ms control tick with CVODE at its default tolerances (re-init included)
 //   Flight10s/rk4    a 10 s open-loop flight at 1 kHz, RK4 with 1 substep (goal: under 5 ms)
 //   Flight10s/cvode  the same flight with CVODE
@@ -35,6 +37,34 @@ void Rk4Step(benchmark::State& state) {
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(Rk4Step);
+
+void Rk4StepAero(benchmark::State& state) {
+  Airframe a = x500();
+  if (state.range(0) == 1) {
+    a.aerodynamics.rotor_drag_kg_per_rad = 8.06428e-5;
+    a.aerodynamics.induced_inflow_kg_per_rad = 2.32e-4;
+    a.aerodynamics.translational_lift_kg_per_m = 3.39e-3;
+    a.aerodynamics.flapping_kgm_per_rad = 1e-6;
+    a.aerodynamics.parasitic_drag_kg_per_m = Eigen::Vector3d(0.005, 0.005, 0.01);
+    a.aerodynamics.rotor_hub_height_m = 0.02;
+  }
+  const PlantModel model = PlantModel::from_airframe(a);
+  PlantState<double> x = hovering(a);
+  velocity_W(x) = Eigen::Vector3d(2.0, -1.0, 0.3);
+  rates_B(x) = Eigen::Vector3d(0.2, -0.1, 0.05);
+  PlantInput<double> u;
+  u.rotor_speed_cmd_radps = Eigen::Vector4d(760.0, 755.0, 758.0, 757.0);
+  u.wind_W_mps = Eigen::Vector3d(1.0, 0.5, 0.0);
+  const PlantState<double> x0 = x;
+  long k = 0;
+  for (auto _ : state) {
+    if ((++k & 1023) == 0) x = x0;  // stay near the flight condition
+    rk4_step(model, x, u, 1e-3);
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.SetLabel(state.range(0) == 1 ? "aerodynamics on" : "aerodynamics off");
+}
+BENCHMARK(Rk4StepAero)->Arg(0)->Arg(1);
 
 void CvodeTick(benchmark::State& state) {
   const PlantModel model = PlantModel::from_airframe(x500());
