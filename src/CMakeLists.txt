@@ -35,6 +35,7 @@ quadtune_layer(sim
   sim/simulation.cc
   sim/reference.cc
   sim/scenario.cc
+  sim/distribution.cc
 )
 target_link_libraries(quadtune_sim PUBLIC quadtune::plant quadtune::runtime)
 target_compile_definitions(quadtune_sim PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}")
@@ -67,6 +68,7 @@ endif()
 quadtune_layer(io
   io/airframe_file.cc
   io/csv.cc
+  io/disturbance_set.cc
   io/flight_files.cc
   io/output_files.cc
   io/problem_file.cc

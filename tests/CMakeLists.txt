@@ -18,6 +18,7 @@ quadtune_test(test_csv io/test_csv.cc)
 quadtune_test(test_problem_file io/test_problem_file.cc)
 quadtune_test(test_reference sim/test_reference.cc)
 quadtune_test(test_scenario sim/test_scenario.cc)
+quadtune_test(test_disturbances sim/test_disturbances.cc)
 quadtune_test(test_figures report/test_figures.cc)
 
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.

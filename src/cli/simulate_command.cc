@@ -1,5 +1,5 @@
 // quadtune simulate: one flight, written as a trace (CSV), metrics or a summary (JSON) and figures.
-//   closed loop:  --problem FILE [--gains FILE] [--seed N | --nominal]
+//   closed loop:  --problem FILE [--gains FILE] [--seed N | --nominal | --set FILE --scenario K]
 //   open loop:    --airframe FILE --rotor-commands FILE  (replay of commanded rotor speeds)
 #include <chrono>
 #include <iostream>
@@ -7,6 +7,7 @@
 
 #include "cli/commands.hpp"
 #include "quadtune/io/airframe_file.hpp"
+#include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/csv.hpp"
 #include "quadtune/io/flight_files.hpp"
 #include "quadtune/io/scenario_json.hpp"
@@ -27,6 +28,8 @@ struct SimulateOptions {
   std::string gains_file;
   long seed = -1;
   bool nominal = false;
+  std::string set_file;
+  long set_scenario = -1;
   std::string airframe_file;
   std::string rotor_commands_file;
   std::string out_dir;
@@ -102,9 +105,23 @@ int run_closed_loop(const SimulateOptions& o) {
   if (o.has_duration) problem.timing.duration_s = o.duration_s;
   apply_integrator_overrides(o, problem.integrator);
   enforce_options(problem.timing, problem.integrator);
+  if (!o.set_file.empty() && (o.seed >= 0 || o.nominal))
+    throw InputError("--set: flies scenario --scenario K of a disturbance set; do not give --seed or --nominal with it");
+  if (o.set_file.empty() != (o.set_scenario < 0))
+    throw InputError("--set FILE and --scenario K go together: give both or neither");
   ScenarioSpec spec = problem.scenario;
   if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
-  const Scenario scenario = o.nominal ? Scenario::nominal() : Scenario::realise(spec);
+  Scenario scenario = o.nominal ? Scenario::nominal() : Scenario::realise(spec);
+  nlohmann::json set_record;
+  if (!o.set_file.empty()) {
+    const DisturbanceSet set = load_disturbance_set(o.set_file);
+    if (o.set_scenario >= set.size())
+      throw InputError("--scenario: value " + std::to_string(o.set_scenario) + " is out of range: " + o.set_file +
+                       " holds scenarios 0.." + std::to_string(set.size() - 1));
+    DrawnScenario drawn = set.draw(static_cast<int>(o.set_scenario));
+    scenario = std::move(drawn.scenario);
+    set_record = std::move(drawn.record);
+  }
 
   const auto start = std::chrono::steady_clock::now();
   const SimulationResult result = simulate_flight(problem, gains, scenario);
@@ -118,6 +135,7 @@ int run_closed_loop(const SimulateOptions& o) {
   report["controller"] = to_string(gains.type);
   report["mode"] = to_string(gains.mode);
   report["control_rate_hz"] = problem.timing.control_rate_hz;
+  if (!set_record.is_null()) report["disturbance_set"] = nlohmann::ordered_json::parse(set_record.dump());
   report["scenario"] = nlohmann::ordered_json::parse(scenario_to_json(scenario).dump());
   report["integrator"] = integrator_json(problem.integrator, result.integrator);
   report["metrics"] = metrics_to_json(result.metrics);
@@ -200,6 +218,9 @@ void add_simulate_command(CLI::App& app, Action& run) {
   cmd->add_option("--gains", o->gains_file, "Gain set to fly instead of the problem's starting gain set");
   cmd->add_option("--seed", o->seed, "Scenario seed instead of the problem's")->check(CLI::Range(0L, 1L << 53));
   cmd->add_flag("--nominal", o->nominal, "Fly the nominal plant: no parameter errors, no disturbances");
+  cmd->add_option("--set", o->set_file, "Disturbance set (problems/disturbances/*.json) to draw the scenario from");
+  cmd->add_option("--scenario", o->set_scenario, "Index k of the set's scenario to fly, from 0")
+      ->check(CLI::Range(0L, 1000000L));
   cmd->add_option("--airframe", o->airframe_file, "Open-loop replay: airframe file (problems/airframes/*.json)");
   cmd->add_option("--rotor-commands", o->rotor_commands_file,
                   "Open-loop replay: CSV time_s,omega1_radps..omega4_radps, each row held until the next");

@@ -41,4 +41,23 @@ expect_rejected "--rate" --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --rate -5
 expect_rejected "--integrator" --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --integrator euler
+
+# Scenario k of a disturbance set: the metrics record the set's SHA-256, k and the drawn values, and
+# flying k alone twice gives the same bytes.
+set_file="$src/problems/disturbances/moderate.json"
+for run in d e; do
+  "$quadtune" simulate --problem "$src/problems/paper.json" --set "$set_file" --scenario 3 --duration 0.5 \
+    --no-figures --quiet --out "$work/$run" || fail "simulate --set failed"
+done
+cmp -s "$work/d/trace.csv" "$work/e/trace.csv" || fail "scenario 3 of a set flew differently twice"
+sha=$(sha256sum "$set_file" | cut -d' ' -f1)
+grep -q "\"sha256\": \"$sha\"" "$work/d/metrics.json" || fail "metrics.json lacks the set's SHA-256"
+grep -q '"index": 3' "$work/d/metrics.json" || fail "metrics.json lacks the scenario index"
+grep -q '"/disturbances/0/bound/0"' "$work/d/metrics.json" || fail "metrics.json lacks the drawn values"
+printf '{"format": "quadtune.disturbance_set", "version": 1, "name": "x", "description": "", "entries": [{"type": "monte_carlo", "seed": 1, "count": 2, "template": {"name": "t", "mass_error": 0.1, "inertia_error": 0.1, "disturbances": []}, "parameters": [{"path": "/mass_error", "distribution": {"type": "uniform", "low": 1.0, "high": 1.5}}]}]}' > "$work/bad_set.json"
+expect_rejected "bad_set.json: /entries/0/template/mass_error: value" \
+  --problem "$src/problems/paper.json" --set "$work/bad_set.json" --scenario 0
+expect_rejected "--scenario: value 99 is out of range" \
+  --problem "$src/problems/paper.json" --set "$set_file" --scenario 99
+expect_rejected "--set FILE and --scenario K go together" --problem "$src/problems/paper.json" --set "$set_file"
 echo "cli_simulate: all checks passed"
