@@ -33,11 +33,91 @@ WindSpec read_wind(JsonReader& r) {
   return w;
 }
 
+Eigen::Vector3d vector3(JsonReader& r, const std::string& key, const Range& range) {
+  const auto v = r.numbers(key, 3, range);
+  return {v[0], v[1], v[2]};
+}
+
+ExternalLoadSpec read_external_load(JsonReader& r) {
+  ExternalLoadSpec e;
+  e.quantity = r.choice("quantity", {"force", "torque"}) == 0 ? LoadQuantity::force : LoadQuantity::torque;
+  e.frame = r.choice("frame", {"world", "body"}) == 0 ? LoadFrame::world : LoadFrame::body;
+  e.amplitude = vector3(r, "amplitude", Range::closed(-1e4, 1e4));
+  switch (r.choice("profile", {"constant", "sine", "step"})) {
+    case 0:
+      e.profile = LoadProfile::constant;
+      break;
+    case 1:
+      e.profile = LoadProfile::sine;
+      e.frequency_radps = r.number("frequency_radps", Range::positive(1000.0));
+      e.phase_rad = r.number("phase_rad", Range::closed(-100.0, 100.0));
+      break;
+    default:
+      e.profile = LoadProfile::step;
+      e.start_s = r.number("start_s", Range::closed(0.0, 3600.0));
+      break;
+  }
+  return e;
+}
+
+GustSpec read_gust(JsonReader& r) {
+  GustSpec g;
+  g.amplitude_mps = vector3(r, "amplitude_mps", Range::closed(-100.0, 100.0));
+  g.length_m = r.number("length_m", Range::positive(1e4));
+  g.airspeed_mps = r.number("airspeed_mps", Range::positive(100.0));
+  g.start_s = r.number("start_s", Range::closed(0.0, 3600.0));
+  return g;
+}
+
+DrydenSpec read_dryden(JsonReader& r) {
+  DrydenSpec d;
+  const std::size_t severity = r.choice("severity", {"light", "moderate", "severe"});
+  d.severity = severity == 0 ? DrydenSeverity::light : severity == 1 ? DrydenSeverity::moderate : DrydenSeverity::severe;
+  d.altitude_m = r.number("altitude_m", Range::closed(3.048, 304.8));  // 10 to 1000 ft: the low-altitude forms
+  d.airspeed_mps = r.number("airspeed_mps", Range::positive(100.0));
+  d.heading_rad = r.number("heading_rad", Range::closed(-10.0, 10.0));
+  d.duration_s = r.number("duration_s", Range::positive(3600.0));
+  d.sample_rate_hz = r.number("sample_rate_hz", Range::closed(1.0, 1e4));
+  if (d.duration_s * d.sample_rate_hz > 1e6)
+    r.fail("sample_rate_hz", "duration_s * sample_rate_hz must be at most 1e6 samples");
+  return d;
+}
+
+MotorFaultSpec read_motor_fault(JsonReader& r) {
+  MotorFaultSpec m;
+  m.motor = static_cast<int>(r.integer("motor", 1, 4)) - 1;
+  m.start_s = r.number("start_s", Range::closed(0.0, 3600.0));
+  m.efficiency = r.number("efficiency", Range::closed(0.0, 1.0));
+  m.ramp_s = r.number("ramp_s", Range::closed(0.0, 3600.0));
+  return m;
+}
+
+ThrustDecaySpec read_thrust_decay(JsonReader& r) {
+  ThrustDecaySpec t;
+  t.loss_per_s = r.number("loss_per_s", Range::closed(0.0, 1.0));
+  return t;
+}
+
 DisturbanceSpec read_disturbance(JsonReader& r) {
   DisturbanceSpec d;
-  switch (r.choice("type", {"bounded_channel", "wind"})) {
+  switch (r.choice("type", {"bounded_channel", "wind", "external_load", "gust", "dryden", "motor_fault", "thrust_decay"})) {
     case 1:
       d = read_wind(r);
+      break;
+    case 2:
+      d = read_external_load(r);
+      break;
+    case 3:
+      d = read_gust(r);
+      break;
+    case 4:
+      d = read_dryden(r);
+      break;
+    case 5:
+      d = read_motor_fault(r);
+      break;
+    case 6:
+      d = read_thrust_decay(r);
       break;
     default:
       d = read_bounded_channel(r);
@@ -86,6 +166,53 @@ nlohmann::json disturbance_json(const Wind& w) {
   return {{"type", "wind"}, {"mean_mps", array_of(w.mean_W_mps)}, {"gust_amplitude_mps", w.gust_amplitude_mps},
           {"frequency_radps", array_of(w.frequency_radps)}, {"phase_rad", array_of(w.phase_rad)}};
 }
+
+nlohmann::json disturbance_json(const ExternalLoadDisturbance& d) {
+  const ExternalLoadSpec& e = d.spec;
+  nlohmann::json j = {{"type", "external_load"},
+                      {"quantity", e.quantity == LoadQuantity::force ? "force" : "torque"},
+                      {"frame", e.frame == LoadFrame::world ? "world" : "body"},
+                      {"amplitude", array_of(e.amplitude)}};
+  if (e.profile == LoadProfile::constant) j["profile"] = "constant";
+  if (e.profile == LoadProfile::sine) {
+    j["profile"] = "sine";
+    j["frequency_radps"] = e.frequency_radps;
+    j["phase_rad"] = e.phase_rad;
+  }
+  if (e.profile == LoadProfile::step) {
+    j["profile"] = "step";
+    j["start_s"] = e.start_s;
+  }
+  return j;
+}
+
+nlohmann::json disturbance_json(const Gust& g) {
+  return {{"type", "gust"}, {"amplitude_mps", array_of(g.spec.amplitude_mps)}, {"length_m", g.spec.length_m},
+          {"airspeed_mps", g.spec.airspeed_mps}, {"start_s", g.spec.start_s}};
+}
+
+nlohmann::json disturbance_json(const DrydenTurbulence& d) {
+  const char* severity = d.spec.severity == DrydenSeverity::light      ? "light"
+                         : d.spec.severity == DrydenSeverity::moderate ? "moderate"
+                                                                       : "severe";
+  return {{"type", "dryden"},
+          {"severity", severity},
+          {"altitude_m", d.spec.altitude_m},
+          {"airspeed_mps", d.spec.airspeed_mps},
+          {"heading_rad", d.spec.heading_rad},
+          {"duration_s", d.spec.duration_s},
+          {"sample_rate_hz", d.spec.sample_rate_hz},
+          {"noise_seed", d.noise_seed},
+          {"sigma_uvw_mps", array_of(d.sigma_mps)},
+          {"length_uvw_m", array_of(d.length_m)}};
+}
+
+nlohmann::json disturbance_json(const MotorFault& m) {
+  return {{"type", "motor_fault"}, {"motor", m.spec.motor + 1}, {"start_s", m.spec.start_s},
+          {"efficiency", m.spec.efficiency}, {"ramp_s", m.spec.ramp_s}};
+}
+
+nlohmann::json disturbance_json(const ThrustDecay& t) { return {{"type", "thrust_decay"}, {"loss_per_s", t.spec.loss_per_s}}; }
 
 }  // namespace
 

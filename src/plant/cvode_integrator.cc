@@ -101,4 +101,6 @@ void CvodeIntegrator::advance(PlantState<double>& x, const PlantInput<double>& u
 
 IntegratorStats CvodeIntegrator::stats() const { return impl_->totals; }
 
+void CvodeIntegrator::set_motor_efficiency(const Eigen::Vector4d& eta) { impl_->model.motor_efficiency = eta; }
+
 }  // namespace quadtune

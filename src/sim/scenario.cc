@@ -1,7 +1,12 @@
 #include "quadtune/sim/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include <Eigen/Cholesky>
+
+#include "quadtune/sim/distribution.hpp"
 
 
 namespace quadtune {
@@ -65,13 +70,176 @@ Eigen::Vector3d Wind::at(double t) const {
 
 void Wind::add_to(double t, const PlantModel&, ExternalLoad& load) const { load.wind_W_mps += at(t); }
 
+Eigen::Vector3d ExternalLoadDisturbance::at(double t) const {
+  switch (spec.profile) {
+    case LoadProfile::constant:
+      return spec.amplitude;
+    case LoadProfile::sine:
+      return spec.amplitude * std::sin(spec.frequency_radps * t + spec.phase_rad);
+    case LoadProfile::step:
+      return t >= spec.start_s ? spec.amplitude : Eigen::Vector3d::Zero();
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+void ExternalLoadDisturbance::add_to(double t, const PlantModel&, ExternalLoad& load) const {
+  const Eigen::Vector3d a = at(t);
+  const bool world = spec.frame == LoadFrame::world;
+  if (spec.quantity == LoadQuantity::force) {
+    (world ? load.force_W_N : load.force_B_N) += a;
+    load.rotated = load.rotated || !world;
+  } else {
+    (world ? load.torque_W_Nm : load.torque_B_Nm) += a;
+    load.rotated = load.rotated || world;
+  }
+}
+
+Eigen::Vector3d Gust::at(double t) const {
+  // v = A/2 (1 - cos(2 pi s / L)), s = V (t - t0), for 0 <= s <= L (docs/plant.md §5.2)
+  const double s = spec.airspeed_mps * (t - spec.start_s);
+  if (s < 0.0 || s > spec.length_m) return Eigen::Vector3d::Zero();
+  return 0.5 * spec.amplitude_mps * (1.0 - std::cos(kTwoPi * s / spec.length_m));
+}
+
+void Gust::add_to(double t, const PlantModel&, ExternalLoad& load) const { load.wind_W_mps += at(t); }
+
+double DrydenFilter::autocorrelation(int lag) const {
+  Eigen::Matrix2d Phik = Eigen::Matrix2d::Identity();
+  for (int i = 0; i < lag; ++i) Phik = Phik * Phi;
+  return (C * Phik * P * C.transpose())(0, 0);
+}
+
+DrydenFilter DrydenTurbulence::make_filter(bool first_order, double sigma, double T, double dt) {
+  DrydenFilter f;
+  if (first_order) {
+    // H_u = sigma sqrt(2T/pi) / (1 + T s): x_{k+1} = a x_k + sqrt(1 - a^2) n_k, var x = 1, y = sigma x.
+    const double a = std::exp(-dt / T);
+    f.Phi(0, 0) = a;
+    f.Q_chol(0, 0) = std::sqrt(1.0 - a * a);
+    f.P(0, 0) = 1.0;
+    f.P_chol(0, 0) = 1.0;
+    f.C(0) = sigma;
+    return f;
+  }
+  // H_v ~ (1 + sqrt(3) T s)/(1 + T s)^2 = (1/T^2 + sqrt(3)/T s)/(s^2 + 2/T s + 1/T^2), controllable
+  // canonical form; double eigenvalue l = -1/T, so e^{A t} = e^{l t} (I + t (A - l I)).
+  Eigen::Matrix2d A;
+  A << 0.0, 1.0, -1.0 / (T * T), -2.0 / T;
+  const double l = -1.0 / T;
+  const Eigen::Matrix2d N = A - l * Eigen::Matrix2d::Identity();
+  f.Phi = std::exp(l * dt) * (Eigen::Matrix2d::Identity() + dt * N);
+  // Q = int_0^dt g g^T, g(s) = e^{A s} B = e^{l s} (B + s N B), by Simpson's rule (smooth integrand).
+  const Eigen::Vector2d B(0.0, 1.0);
+  const int n = 256;
+  Eigen::Matrix2d Q = Eigen::Matrix2d::Zero();
+  for (int i = 0; i <= n; ++i) {
+    const double s = dt * i / n;
+    const Eigen::Vector2d g = std::exp(l * s) * (B + s * (N * B));
+    const double w = (i == 0 || i == n) ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
+    Q += w * g * g.transpose();
+  }
+  Q *= dt / (3.0 * n);
+  // Stationary covariance of the continuous (and so of the exactly discretised) process:
+  // A P + P A^T + B B^T = 0 gives P = diag(T^3/4, T/4); then var(C0 x) = 1/T for C0 = (1/T^2, sqrt(3)/T).
+  f.P << T * T * T / 4.0, 0.0, 0.0, T / 4.0;
+  f.P_chol = f.P.llt().matrixL();
+  f.Q_chol = Q.llt().matrixL();
+  f.C << 1.0 / (T * T), std::sqrt(3.0) / T;
+  f.C *= sigma * std::sqrt(T);  // var = sigma^2
+  return f;
+}
+
+DrydenTurbulence DrydenTurbulence::realise(const DrydenSpec& spec, ScenarioRng& rng) {
+  DrydenTurbulence d;
+  d.spec = spec;
+  d.noise_seed = rng.next_u64();  // the only draw from the scenario's generator
+  constexpr double kFt = 0.3048, kKnot = 1852.0 / 3600.0;
+  const double w20_kt = spec.severity == DrydenSeverity::light ? 15.0 : spec.severity == DrydenSeverity::moderate ? 30.0 : 45.0;
+  const double h_ft = spec.altitude_m / kFt;
+  const double sigma_w = 0.1 * w20_kt * kKnot;
+  const double k = 0.177 + 0.000823 * h_ft;
+  const double sigma_uv = sigma_w / std::pow(k, 0.4);
+  const double L_uv = h_ft / std::pow(k, 1.2) * kFt;
+  d.sigma_mps = Eigen::Vector3d(sigma_uv, sigma_uv, sigma_w);
+  d.length_m = Eigen::Vector3d(L_uv, L_uv, h_ft * kFt);
+  const double dt = 1.0 / spec.sample_rate_hz;
+  for (int j = 0; j < 3; ++j)
+    d.filters[static_cast<std::size_t>(j)] = make_filter(j == 0, d.sigma_mps(j), d.length_m(j) / spec.airspeed_mps, dt);
+  const auto n = static_cast<std::size_t>(std::ceil(spec.duration_s * spec.sample_rate_hz)) + 1;
+  d.series_uvw.resize(n);
+  ScenarioRng noise(d.noise_seed);
+  std::array<Eigen::Vector2d, 3> x;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const double n1 = standard_normal(noise), n2 = standard_normal(noise);
+    x[j] = d.filters[j].P_chol * Eigen::Vector2d(n1, n2);  // stationary from the start
+  }
+  for (std::size_t k2 = 0; k2 < n; ++k2) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      d.series_uvw[k2](static_cast<Eigen::Index>(j)) = (d.filters[j].C * x[j])(0, 0);
+      const double n1 = standard_normal(noise), n2 = standard_normal(noise);
+      x[j] = d.filters[j].Phi * x[j] + d.filters[j].Q_chol * Eigen::Vector2d(n1, n2);
+    }
+  }
+  return d;
+}
+
+Eigen::Vector3d DrydenTurbulence::uvw_at(double t) const {
+  const double i = std::floor(std::max(t, 0.0) * spec.sample_rate_hz);
+  const auto last = static_cast<double>(series_uvw.size() - 1);
+  return series_uvw[static_cast<std::size_t>(std::min(i, last))];
+}
+
+Eigen::Vector3d DrydenTurbulence::at(double t) const {
+  // u along the heading in the horizontal plane, v to its left, w up (world z up).
+  const Eigen::Vector3d g = uvw_at(t);
+  const double c = std::cos(spec.heading_rad), s = std::sin(spec.heading_rad);
+  return Eigen::Vector3d(c * g(0) - s * g(1), s * g(0) + c * g(1), g(2));
+}
+
+void DrydenTurbulence::add_to(double t, const PlantModel&, ExternalLoad& load) const { load.wind_W_mps += at(t); }
+
+double MotorFault::factor(double t) const {
+  if (t < spec.start_s) return 1.0;
+  const double r = spec.ramp_s > 0.0 ? std::min(1.0, (t - spec.start_s) / spec.ramp_s) : 1.0;
+  return 1.0 - (1.0 - spec.efficiency) * r;
+}
+
+double ThrustDecay::factor(double t) const { return std::max(0.0, 1.0 - spec.loss_per_s * t); }
+
 namespace {
 // One overload per disturbance kind.
 Disturbance realise_disturbance(const BoundedChannelDisturbanceSpec& spec, ScenarioRng& rng) {
   return BoundedChannelDisturbance::realise(spec, rng);
 }
 Disturbance realise_disturbance(const WindSpec& spec, ScenarioRng& rng) { return Wind::realise(spec, rng); }
+Disturbance realise_disturbance(const ExternalLoadSpec& spec, ScenarioRng& rng) {
+  return ExternalLoadDisturbance::realise(spec, rng);
+}
+Disturbance realise_disturbance(const GustSpec& spec, ScenarioRng& rng) { return Gust::realise(spec, rng); }
+Disturbance realise_disturbance(const DrydenSpec& spec, ScenarioRng& rng) { return DrydenTurbulence::realise(spec, rng); }
+Disturbance realise_disturbance(const MotorFaultSpec& spec, ScenarioRng& rng) { return MotorFault::realise(spec, rng); }
+Disturbance realise_disturbance(const ThrustDecaySpec& spec, ScenarioRng& rng) { return ThrustDecay::realise(spec, rng); }
+
+template <typename D>
+concept ScalesEfficiency = requires(const D& d, Eigen::Vector4d& eta) { d.scale_efficiency(0.0, eta); };
 }  // namespace
+
+bool Scenario::has_actuator_faults() const {
+  for (const Disturbance& d : disturbances_)
+    if (std::visit([](const auto& x) { return ScalesEfficiency<std::decay_t<decltype(x)>>; }, d)) return true;
+  return false;
+}
+
+Eigen::Vector4d Scenario::motor_efficiency(double t, const Eigen::Vector4d& healthy) const {
+  Eigen::Vector4d eta = healthy;
+  for (const Disturbance& d : disturbances_)
+    std::visit(
+        [&](const auto& x) {
+          if constexpr (ScalesEfficiency<std::decay_t<decltype(x)>>) x.scale_efficiency(t, eta);
+        },
+        d);
+  return eta;
+}
 
 Scenario Scenario::realise(const ScenarioSpec& spec) {
   Scenario s;

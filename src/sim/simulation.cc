@@ -11,7 +11,10 @@ SimulationResult simulate_flight(const Problem& problem, const GainSet& gains, c
   result.record.mode = gains.mode;
   result.record.outcome = fly_closed_loop<double>(
       setup, controller, initial_state(setup),
-      [&](PlantState<double>& x, const PlantInput<double>& u, double t, double dt) { integrator->advance(x, u, t, dt); },
+      [&](PlantState<double>& x, const PlantInput<double>& u, double t, double dt, const PlantModel& tick_plant) {
+        integrator->set_motor_efficiency(tick_plant.motor_efficiency);
+        integrator->advance(x, u, t, dt);
+      },
       [&](const Tick<double>& tick) { result.record.record(tick); });
   result.metrics = compute_metrics(result.record, gains.nominal.weight_N());
   result.integrator = integrator->stats();

@@ -12,7 +12,11 @@
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/scenario_json.hpp"
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/plant/rk4.hpp"
+#include "quadtune/sim/closed_loop.hpp"
 #include "quadtune/sim/distribution.hpp"
+#include "quadtune/sim/simulation.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {
@@ -176,6 +180,218 @@ TEST(DisturbanceSet, ShippedSetsLoad) {
   const DrawnScenario first = paper.draw(0);
   const auto& bc = std::get<BoundedChannelDisturbance>(first.scenario.disturbances().at(0));
   EXPECT_EQ(bc.bound, Eigen::Vector4d::Constant(0.5));
+}
+
+// A scenario with the given disturbances (JSON, read as a problem's scenario is).
+Scenario scenario_of(const json& disturbances, std::uint64_t seed = 1) {
+  json j = {{"name", "s"}, {"seed", seed}, {"mass_error", 0.0}, {"inertia_error", 0.0}, {"disturbances", disturbances}};
+  JsonReader r(j, "scenario.json");
+  return Scenario::realise(read_scenario_spec(r));
+}
+
+TEST(Disturbances, ConstantWorldForceAtHoverAcceleratesByFOverM) {
+  const PlantModel plant = PlantModel::from_airframe(test::synthetic_airframe(RotorLayout::x, 0.0));
+  const double hover = std::sqrt(plant.weight_N() / (4.0 * plant.thrust_coefficient));
+  const Eigen::Vector3d F(0.6, -0.3, 0.24);
+  const Scenario s = scenario_of(json::array(
+      {{{"type", "external_load"}, {"quantity", "force"}, {"frame", "world"}, {"profile", "constant"}, {"amplitude", {0.6, -0.3, 0.24}}}}));
+  PlantState<double> x = state_at_rest<double>(Eigen::Vector3d(1, 2, 3), Eigen::Vector4d::Constant(hover));
+  PlantInput<double> u;
+  u.rotor_speed_cmd_radps.setConstant(hover);
+  s.apply(0.0, plant, x, u);
+  const PlantState<double> dx = plant_derivative<double>(plant, x, u);
+  const Eigen::Vector3d a = dx.segment<3>(3);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(a(i), F(i) / plant.mass_kg, 1e-12) << i;
+  // Over 1 s of flight the vehicle moves F/(2m) t^2 along F (the rotors hold hover, attitude stays level).
+  for (int k = 0; k < 1000; ++k) {
+    PlantInput<double> uk;
+    uk.rotor_speed_cmd_radps.setConstant(hover);
+    s.apply(k * 1e-3, plant, x, uk);
+    rk4_advance(plant, x, uk, 1e-3, 1);
+  }
+  const Eigen::Vector3d moved = position_W(x) - Eigen::Vector3d(1, 2, 3);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(moved(i), 0.5 * F(i) / plant.mass_kg, 1e-9) << i;
+  // A body-axis force on a vehicle yawed by 90 degrees: body x is world y.
+  const Scenario b = scenario_of(json::array(
+      {{{"type", "external_load"}, {"quantity", "force"}, {"frame", "body"}, {"profile", "step"}, {"amplitude", {0.5, 0.0, 0.0}}, {"start_s", 1.0}}}));
+  PlantState<double> y = state_at_rest<double>(Eigen::Vector3d::Zero(), Eigen::Vector4d::Constant(hover));
+  quaternion_WB(y) = quaternion_from_euler_zyx(0.0, 0.0, std::numbers::pi / 2);
+  PlantInput<double> before, after;
+  before.rotor_speed_cmd_radps.setConstant(hover);
+  after.rotor_speed_cmd_radps.setConstant(hover);
+  b.apply(0.999, plant, y, before);
+  b.apply(1.0, plant, y, after);
+  EXPECT_EQ(before.force_ext_W_N, Eigen::Vector3d::Zero());
+  EXPECT_NEAR(after.force_ext_W_N(0), 0.0, 1e-15);
+  EXPECT_NEAR(after.force_ext_W_N(1), 0.5, 1e-15);
+  // A world-axis torque about world x on the same vehicle is a torque about body -y.
+  const Scenario tq = scenario_of(json::array({{{"type", "external_load"}, {"quantity", "torque"}, {"frame", "world"},
+                                                {"profile", "sine"}, {"amplitude", {0.1, 0.0, 0.0}},
+                                                {"frequency_radps", 2.0}, {"phase_rad", 0.5}}}));
+  PlantInput<double> ut;
+  tq.apply(0.3, plant, y, ut);
+  EXPECT_NEAR(ut.torque_ext_B_Nm(1), -0.1 * std::sin(2.0 * 0.3 + 0.5), 1e-15);
+  EXPECT_NEAR(ut.torque_ext_B_Nm(0), 0.0, 1e-15);
+}
+
+TEST(Disturbances, OneMinusCosineGustMatchesItsFormula) {
+  const Scenario s = scenario_of(json::array(
+      {{{"type", "gust"}, {"amplitude_mps", {3.0, 0.0, -1.0}}, {"length_m", 20.0}, {"airspeed_mps", 5.0}, {"start_s", 2.0}}}));
+  const PlantModel plant = PlantModel::from_airframe(test::synthetic_airframe());
+  // s = V (t - 2), v = A/2 (1 - cos(2 pi s / 20)) for 0 <= s <= 20, i.e. t in [2, 6].
+  for (double t : {0.0, 1.99, 2.0, 2.5, 3.0, 4.0, 5.2, 6.0, 6.01, 9.0}) {
+    const double sx = 5.0 * (t - 2.0);
+    const double shape = (sx >= 0.0 && sx <= 20.0) ? 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * sx / 20.0)) : 0.0;
+    const Eigen::Vector3d w = s.external_load(t, plant).wind_W_mps;
+    EXPECT_NEAR(w(0), 3.0 * shape, 1e-12) << t;
+    EXPECT_NEAR(w(2), -1.0 * shape, 1e-12) << t;
+    EXPECT_EQ(w(1), 0.0);
+  }
+  EXPECT_NEAR(s.external_load(4.0, plant).wind_W_mps(0), 3.0, 1e-12);  // the peak, at half the length
+}
+
+TEST(Disturbances, MotorFailureCutsThatRotorsThrustFromItsTimeOnAndNotBefore) {
+  const Problem problem = load_problem(test::source_path("problems/paper.json"));
+  const Scenario healthy = scenario_of(json::array());
+  const Scenario failed = scenario_of(json::array(
+      {{{"type", "motor_fault"}, {"motor", 3}, {"start_s", 0.5}, {"efficiency", 0.0}, {"ramp_s", 0.0}}}));
+  EXPECT_TRUE(failed.has_actuator_faults());
+  EXPECT_FALSE(healthy.has_actuator_faults());
+  // Ticks at 1 kHz: t = 0.499 is healthy, t = 0.5 on has eta_3 = 0.
+  EXPECT_EQ(failed.motor_efficiency(0.499, Eigen::Vector4d::Ones()), Eigen::Vector4d::Ones());
+  EXPECT_EQ(failed.motor_efficiency(0.5, Eigen::Vector4d::Ones()), Eigen::Vector4d(1, 1, 0, 1));
+  // Through the closed loop: the plant each tick integrates has eta_3 = 0 exactly from t = 0.5.
+  const PlantModel plant = failed.true_plant(PlantModel::from_airframe(problem.airframe));
+  FlightTiming timing{problem.gain_set.control_rate_hz, 0.6};
+  ClosedLoopSetup setup{&plant, &failed, problem.reference.get(), problem.mode, timing, problem.limits};
+  QuadrotorController<double> controller(problem.gain_set);
+  std::vector<double> eta3;
+  std::vector<double> thrust3;
+  fly_closed_loop<double>(
+      setup, controller, initial_state(setup),
+      [&](PlantState<double>& x, const PlantInput<double>& u, double, double dt, const PlantModel& tick) {
+        eta3.push_back(tick.motor_efficiency(2));
+        // Thrust of rotor 3: the z force of the plant with rotor 3 alone spinning, at level attitude.
+        PlantState<double> probe = state_at_rest<double>(Eigen::Vector3d::Zero(), Eigen::Vector4d(0, 0, rotor_speeds(x)(2), 0));
+        PlantInput<double> none;
+        none.rotor_speed_cmd_radps = rotor_speeds(probe);
+        const double az = plant_derivative<double>(tick, probe, none)(5);
+        thrust3.push_back(tick.mass_kg * (az + tick.gravity_mps2));
+        rk4_advance(tick, x, u, dt, 1);
+      },
+      [](const Tick<double>&) {});
+  ASSERT_GT(eta3.size(), 510u);  // the flight may end in a crash after the failure
+  for (std::size_t k = 0; k < eta3.size(); ++k) {
+    EXPECT_EQ(eta3[k], k < 500 ? 1.0 : 0.0) << k;
+    if (k < 500) {
+      EXPECT_GT(thrust3[k], 0.01 * plant.weight_N()) << k;
+    } else {
+      EXPECT_NEAR(thrust3[k], 0.0, 1e-12) << k;
+    }
+  }
+  // The simulator (through the integrator): identical to the healthy flight up to t = 0.5, then not.
+  const SimulationResult a = simulate_flight(problem, problem.gain_set, healthy);
+  const SimulationResult b = simulate_flight(problem, problem.gain_set, failed);
+  ASSERT_GT(b.record.state.size(), 502u);
+  for (std::size_t k = 0; k <= 500; ++k) ASSERT_EQ(a.record.state[k], b.record.state[k]) << k;
+  EXPECT_NE(a.record.state[501], b.record.state[501]);
+  // A ramp reaches its efficiency after ramp_s, linearly; thrust decay scales every rotor.
+  const Scenario ramp = scenario_of(json::array(
+      {{{"type", "motor_fault"}, {"motor", 1}, {"start_s", 1.0}, {"efficiency", 0.6}, {"ramp_s", 2.0}},
+       {{"type", "thrust_decay"}, {"loss_per_s", 0.01}}}));
+  EXPECT_NEAR(ramp.motor_efficiency(2.0, Eigen::Vector4d::Ones())(0), 0.8 * 0.98, 1e-15);
+  EXPECT_NEAR(ramp.motor_efficiency(5.0, Eigen::Vector4d::Ones())(0), 0.6 * 0.95, 1e-15);
+  EXPECT_NEAR(ramp.motor_efficiency(5.0, Eigen::Vector4d::Ones())(1), 0.95, 1e-15);
+}
+
+TEST(Disturbances, DrydenHasTheSpecifiedVarianceAndAutocorrelation) {
+  // At 1000 ft the low-altitude forms give sigma_u = sigma_v = sigma_w and L_u = L_v = L_w = 1000 ft
+  // (MIL-F-8785C); moderate: sigma_w = 0.1 W20 = 3 kt.
+  DrydenSpec top;
+  top.severity = DrydenSeverity::moderate;
+  top.altitude_m = 304.8;
+  top.duration_s = 1.0;
+  ScenarioRng rng0(1);
+  const DrydenTurbulence t = DrydenTurbulence::realise(top, rng0);
+  EXPECT_NEAR(t.sigma_mps(2), 3.0 * 1852.0 / 3600.0, 1e-12);
+  EXPECT_NEAR(t.sigma_mps(0), t.sigma_mps(2), 1e-12);
+  EXPECT_NEAR(t.length_m(0), 304.8, 1e-9);
+  EXPECT_NEAR(t.length_m(2), 304.8, 1e-9);
+
+  DrydenSpec spec;
+  spec.severity = DrydenSeverity::severe;
+  spec.altitude_m = 10.0;
+  spec.airspeed_mps = 50.0;
+  spec.duration_s = 20000.0;
+  spec.sample_rate_hz = 50.0;
+  ScenarioRng rng(2024);
+  const DrydenTurbulence d = DrydenTurbulence::realise(spec, rng);
+  const std::size_t n = d.series_uvw.size();
+  for (int j = 0; j < 3; ++j) {
+    const double sigma = d.sigma_mps(j);
+    const double T = d.length_m(j) / spec.airspeed_mps;
+    double mean = 0;
+    for (const auto& v : d.series_uvw) mean += v(j);
+    mean /= static_cast<double>(n);
+    auto cov = [&](std::size_t lag) {
+      double c = 0;
+      for (std::size_t k = 0; k + lag < n; ++k) c += (d.series_uvw[k](j) - mean) * (d.series_uvw[k + lag](j) - mean);
+      return c / static_cast<double>(n - lag);
+    };
+    // Sampling error of the variance ~ sigma^2 sqrt(2 T / duration) (< 2 % here); 5 %.
+    EXPECT_NEAR(cov(0), sigma * sigma, 0.05 * sigma * sigma) << j;
+    for (double tau_over_T : {0.5, 1.0, 2.0}) {
+      const auto lag = static_cast<std::size_t>(std::lround(tau_over_T * T * spec.sample_rate_hz));
+      const double tau = static_cast<double>(lag) / spec.sample_rate_hz;
+      const double dryden = j == 0 ? sigma * sigma * std::exp(-tau / T)
+                                   : sigma * sigma * (1.0 - tau / (2.0 * T)) * std::exp(-tau / T);
+      // The discretised filter's autocorrelation is the Dryden form exactly...
+      EXPECT_NEAR(d.filters[static_cast<std::size_t>(j)].autocorrelation(static_cast<int>(lag)), dryden, 1e-9 * sigma * sigma)
+          << j << " " << tau_over_T;
+      // ...and the generated series follows it within sampling error.
+      EXPECT_NEAR(cov(lag), dryden, 0.05 * sigma * sigma) << j << " " << tau_over_T;
+    }
+  }
+  // Seeded: the same draw gives the same series; it enters through the wind, in world axes.
+  ScenarioRng rng2(2024);
+  EXPECT_EQ(DrydenTurbulence::realise(spec, rng2).series_uvw[777], d.series_uvw[777]);
+  EXPECT_EQ(d.at(15.55), d.series_uvw[777]);  // heading 0: u along world x
+}
+
+TEST(Disturbances, NewKindsDrawAfterTheExistingOnes) {
+  // Appending a kind leaves the draws of the existing ones alone; Dryden draws one number.
+  const json bc = {{"type", "bounded_channel"}, {"bound", {0.5, 0.5, 0.5, 0.5}}, {"frequency_radps", {0.5, 3.0}}};
+  const json dryden = {{"type", "dryden"}, {"severity", "light"}, {"altitude_m", 20.0}, {"airspeed_mps", 5.0},
+                       {"heading_rad", 0.0}, {"duration_s", 10.0}, {"sample_rate_hz", 100.0}};
+  const Scenario a = scenario_of(json::array({bc}), 9);
+  const Scenario b = scenario_of(json::array({bc, dryden}), 9);
+  EXPECT_EQ(scenario_to_json(a)["disturbances"][0], scenario_to_json(b)["disturbances"][0]);
+  EXPECT_EQ(a.mass_scale(), b.mass_scale());
+}
+
+TEST(Disturbances, StrictReadingOfTheNewKindsNamesThePath) {
+  auto rejects = [](const json& d, const std::string& pointer) {
+    json j = {{"name", "s"}, {"seed", 1}, {"mass_error", 0.0}, {"inertia_error", 0.0}, {"disturbances", {d}}};
+    JsonReader r(j, "x.json");
+    try {
+      read_scenario_spec(r);
+      ADD_FAILURE() << d.dump();
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("x.json: " + pointer), std::string::npos) << e.what();
+    }
+  };
+  rejects({{"type", "motor_fault"}, {"motor", 5}, {"start_s", 0.5}, {"efficiency", 0.0}, {"ramp_s", 0.0}}, "/disturbances/0/motor");
+  rejects({{"type", "dryden"}, {"severity", "light"}, {"altitude_m", 500.0}, {"airspeed_mps", 5.0}, {"heading_rad", 0.0},
+           {"duration_s", 10.0}, {"sample_rate_hz", 100.0}},
+          "/disturbances/0/altitude_m");
+  rejects({{"type", "dryden"}, {"severity", "gale"}, {"altitude_m", 50.0}, {"airspeed_mps", 5.0}, {"heading_rad", 0.0},
+           {"duration_s", 10.0}, {"sample_rate_hz", 100.0}},
+          "/disturbances/0/severity");
+  rejects({{"type", "external_load"}, {"quantity", "force"}, {"frame", "world"}, {"profile", "constant"},
+           {"amplitude", {1, 0, 0}}, {"start_s", 1.0}},
+          "/disturbances/0/start_s");  // start_s belongs to step only
+  rejects({{"type", "gust"}, {"amplitude_mps", {1, 0, 0}}, {"length_m", 0.0}, {"airspeed_mps", 5.0}, {"start_s", 1.0}},
+          "/disturbances/0/length_m");
 }
 
 }  // namespace

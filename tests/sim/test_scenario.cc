@@ -194,9 +194,9 @@ TEST(ScenarioJson, RejectsBadSpecs) {
   EXPECT_EQ(rejection([](json& j) { j["mass_error"] = 0.95; }),
             "scenario.json: /scenario/mass_error: value 0.95 is out of range: must be in [0, 0.9]");
   EXPECT_EQ(rejection([](json& j) { j["name"] = ""; }), "scenario.json: /scenario/name: must not be empty");
-  EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["type"] = "gust"; }),
-            "scenario.json: /scenario/disturbances/0/type: value \"gust\" is not allowed: must be one of "
-            "\"bounded_channel\", \"wind\"");
+  EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["type"] = "hurricane"; }),
+            "scenario.json: /scenario/disturbances/0/type: value \"hurricane\" is not allowed: must be one of "
+            "\"bounded_channel\", \"wind\", \"external_load\", \"gust\", \"dryden\", \"motor_fault\", \"thrust_decay\"");
   EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["bound"] = {0.5, 0.5, 0.5}; }),
             "scenario.json: /scenario/disturbances/0/bound: must have exactly 4 elements, got 3");
   EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["bound"][3] = -0.1; }),

@@ -17,6 +17,7 @@ class CvodeIntegrator final : public PlantIntegrator {
 
   void advance(PlantState<double>& x, const PlantInput<double>& u, double t0, double dt) override;
   IntegratorStats stats() const override;
+  void set_motor_efficiency(const Eigen::Vector4d& eta) override;
 
  private:
   struct Impl;

@@ -38,6 +38,9 @@ class PlantIntegrator {
   // Advances x from t0 across one control period dt with the input u held.
   virtual void advance(PlantState<double>& x, const PlantInput<double>& u, double t0, double dt) = 0;
   virtual IntegratorStats stats() const = 0;
+  // The motor efficiencies eta_i of the model integrated from now on (a scenario's actuator faults,
+  // set per control tick: sim/closed_loop.hpp).
+  virtual void set_motor_efficiency(const Eigen::Vector4d& eta) = 0;
 };
 
 class Rk4Integrator final : public PlantIntegrator {
@@ -45,6 +48,7 @@ class Rk4Integrator final : public PlantIntegrator {
   Rk4Integrator(const PlantModel& model, int substeps);
   void advance(PlantState<double>& x, const PlantInput<double>& u, double t0, double dt) override;
   IntegratorStats stats() const override { return stats_; }
+  void set_motor_efficiency(const Eigen::Vector4d& eta) override { model_.motor_efficiency = eta; }
 
  private:
   PlantModel model_;

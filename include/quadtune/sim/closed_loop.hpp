@@ -4,10 +4,14 @@
 // the tuner in ceres::Jet (RK4). Per tick k at t = k dt:
 //   measure the state -> controller.step(measurement, reference(t)) -> rotor commands
 //   observer(tick) records or accumulates
-//   the scenario's disturbances at t and the commands are held while the plant is advanced by dt
+//   the scenario's disturbances at t and the commands are held while the plant is advanced by dt;
+//   a scenario with actuator faults gives the plant of that tick its motor efficiencies at t
+//   (docs/plant.md §5.4), passed to advance(x, input, t, dt, tick_plant)
 // A crash (non-finite state, tilt or tracking error beyond the limits) ends the flight early.
 #include <cmath>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 #include "quadtune/runtime/controller.hpp"
@@ -94,7 +98,9 @@ std::string crash_reason(const ClosedLoopSetup& setup, const PlantState<T>& x, c
   return {};
 }
 
-// advance(x, input, t, dt) integrates the plant; observe(const Tick<T>&) sees every tick.
+// advance(x, input, t, dt, const PlantModel& tick_plant) integrates the plant (tick_plant is the
+// true plant with this tick's motor efficiencies); advance(x, input, t, dt) may be given instead for
+// scenarios without actuator faults. observe(const Tick<T>&) sees every tick.
 template <typename T, typename Advance, typename Observer>
 FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<T>& controller, PlantState<T> x,
                               Advance&& advance, Observer&& observe) {
@@ -103,6 +109,12 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
   const long n = setup.timing.ticks();
   const double dt = setup.timing.period_s();
   PlantInput<T> input;
+  constexpr bool takes_plant =
+      std::is_invocable_v<Advance&, PlantState<T>&, const PlantInput<T>&, double, double, const PlantModel&>;
+  const bool faults = setup.scenario->has_actuator_faults();
+  if (!takes_plant && faults)
+    throw std::logic_error("fly_closed_loop: this scenario has actuator faults; advance must take the tick's plant");
+  PlantModel tick_plant = *setup.true_plant;
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * dt;
     const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
@@ -120,8 +132,13 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
     input.force_ext_W_N.setZero();
     input.torque_ext_B_Nm.setZero();
     input.wind_W_mps.setZero();
-    setup.scenario->apply(t, *setup.true_plant, input);
-    advance(x, input, t, dt);
+    setup.scenario->apply(t, *setup.true_plant, x, input);
+    if constexpr (takes_plant) {
+      if (faults) tick_plant.motor_efficiency = setup.scenario->motor_efficiency(t, setup.true_plant->motor_efficiency);
+      advance(x, input, t, dt, static_cast<const PlantModel&>(tick_plant));
+    } else {
+      advance(x, input, t, dt);
+    }
   }
   return outcome;
 }

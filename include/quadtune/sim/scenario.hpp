@@ -8,8 +8,13 @@
 // std::uniform_real_distribution (which differs between standard libraries). The draw order is
 // fixed and independent of the drawn values: the mass scale, the three inertia scales, then each
 // disturbance in order (its own realise()). A new disturbance kind draws after the existing ones.
+// Of the kinds below only the bounded channel disturbance, the sinusoidal wind and Dryden turbulence
+// draw anything; the others are deterministic (a disturbance set draws their values: io/disturbance_set.hpp).
+// Definitions: docs/plant.md §5.
 #include <cstdint>
+#include <array>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <variant>
 #include <vector>
@@ -37,7 +42,60 @@ struct WindSpec {
   double frequency_max_radps = 1.0;  // >= frequency_min_radps
 };
 
-using DisturbanceSpec = std::variant<BoundedChannelDisturbanceSpec, WindSpec>;
+enum class LoadQuantity { force, torque };
+enum class LoadFrame { world, body };
+enum class LoadProfile { constant, sine, step };
+
+// A force [N] or torque [N m] in world or body axes with a time profile (docs/plant.md §5.1):
+//   constant a;  sine a sin(w t + p);  step a for t >= start_s, 0 before.
+struct ExternalLoadSpec {
+  LoadQuantity quantity = LoadQuantity::force;
+  LoadFrame frame = LoadFrame::world;
+  LoadProfile profile = LoadProfile::constant;
+  Eigen::Vector3d amplitude = Eigen::Vector3d::Zero();
+  double frequency_radps = 0.0;  // sine
+  double phase_rad = 0.0;        // sine
+  double start_s = 0.0;          // step
+};
+
+// A discrete 1 - cos gust of the wind (world axes), docs/plant.md §5.2: with s = V (t - start_s),
+//   v(t) = amplitude/2 (1 - cos(2 pi s / length))  for 0 <= s <= length, 0 otherwise.
+struct GustSpec {
+  Eigen::Vector3d amplitude_mps = Eigen::Vector3d::Zero();
+  double length_m = 10.0;      // > 0
+  double airspeed_mps = 5.0;   // > 0: the speed at which the gust passes over the vehicle
+  double start_s = 0.0;        // >= 0
+};
+
+enum class DrydenSeverity { light, moderate, severe };
+
+// Dryden turbulence, MIL-F-8785C low-altitude forms (docs/plant.md §5.3), added to the wind.
+struct DrydenSpec {
+  DrydenSeverity severity = DrydenSeverity::light;
+  double altitude_m = 10.0;        // [3.048, 304.8] (10 to 1000 ft)
+  double airspeed_mps = 5.0;       // (0, 100]
+  double heading_rad = 0.0;        // direction of u (the along-wind axis) in the world x-y plane
+  double duration_s = 60.0;        // (0, 3600]: the series is generated once, then held
+  double sample_rate_hz = 100.0;   // [1, 1e4]
+};
+
+// Motor i (0-based here, 1-based in files) loses efficiency from start_s: eta_i multiplied by
+// 1 - (1 - efficiency) min(1, (t - start_s)/ramp_s) for t >= start_s (ramp_s = 0: a step).
+// efficiency 0 with ramp 0 is a motor that stops. docs/plant.md §5.4.
+struct MotorFaultSpec {
+  int motor = 0;
+  double start_s = 0.0;
+  double efficiency = 1.0;  // [0, 1]
+  double ramp_s = 0.0;      // >= 0
+};
+
+// Thrust-coefficient decay (battery sag): every eta_i multiplied by max(0, 1 - loss_per_s t).
+struct ThrustDecaySpec {
+  double loss_per_s = 0.0;  // [0, 1]
+};
+
+using DisturbanceSpec = std::variant<BoundedChannelDisturbanceSpec, WindSpec, ExternalLoadSpec, GustSpec, DrydenSpec,
+                                     MotorFaultSpec, ThrustDecaySpec>;
 
 struct ScenarioSpec {
   std::string name;
@@ -53,16 +111,21 @@ class ScenarioRng {
   explicit ScenarioRng(std::uint64_t seed) : engine_(seed) {}
   double uniform01() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform01(); }
+  std::uint64_t next_u64() { return engine_(); }
 
  private:
   std::mt19937_64 engine_;
 };
 
-// External force, torque and wind acting on the plant at one instant.
+// External force, torque and wind acting on the plant at one instant. The body-axis force and the
+// world-axis torque are rotated with the attitude at the tick's start (Scenario::apply).
 struct ExternalLoad {
   Eigen::Vector3d force_W_N = Eigen::Vector3d::Zero();
   Eigen::Vector3d torque_B_Nm = Eigen::Vector3d::Zero();
   Eigen::Vector3d wind_W_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d force_B_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d torque_W_Nm = Eigen::Vector3d::Zero();
+  bool rotated = false;  // force_B_N or torque_W_Nm may be non-zero
 };
 
 // A drawn bounded-channel disturbance, per channel i:
@@ -96,7 +159,75 @@ struct Wind {
   void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
 };
 
-using Disturbance = std::variant<BoundedChannelDisturbance, Wind>;
+struct ExternalLoadDisturbance {
+  ExternalLoadSpec spec;
+  static ExternalLoadDisturbance realise(const ExternalLoadSpec& spec, ScenarioRng&) { return {spec}; }
+  Eigen::Vector3d at(double t) const;
+  void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
+};
+
+struct Gust {
+  GustSpec spec;
+  static Gust realise(const GustSpec& spec, ScenarioRng&) { return {spec}; }
+  Eigen::Vector3d at(double t) const;
+  void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
+};
+
+// MIL-F-8785C low altitude (h in ft, h < 1000 ft): W20 = 15, 30, 45 kt (light, moderate, severe),
+//   sigma_w = 0.1 W20,  sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4,
+//   L_w = h,  L_u = L_v = h / (0.177 + 0.000823 h)^1.2,
+// and the shaping filters, T = L / V:
+//   H_u(s) = sigma_u sqrt(2 T / pi) / (1 + T s)
+//   H_v(s) = sigma_v sqrt(T / pi) (1 + sqrt(3) T s) / (1 + T s)^2   (likewise w)
+// whose outputs have the autocorrelations
+//   R_u(tau) = sigma_u^2 exp(-|tau|/T),  R_v(tau) = sigma_v^2 (1 - |tau|/(2T)) exp(-|tau|/T).
+// Each filter is discretised exactly at the sample period (zero-order hold of nothing: the exact
+// discrete Gauss-Markov process with the filter's covariance), started from its stationary
+// distribution and driven by N(0, 1) draws from mt19937_64 seeded by one draw of the scenario's
+// generator; the series is generated once at realise(), then held between samples and after its end.
+struct DrydenFilter {
+  Eigen::Matrix2d Phi = Eigen::Matrix2d::Zero();        // state transition over one sample
+  Eigen::Matrix2d Q_chol = Eigen::Matrix2d::Zero();     // Cholesky factor of the process noise
+  Eigen::Matrix2d P_chol = Eigen::Matrix2d::Zero();     // Cholesky factor of the stationary covariance
+  Eigen::RowVector2d C = Eigen::RowVector2d::Zero();    // output, scaled so that var = sigma^2
+  // R(k samples) = C Phi^k P C^T
+  double autocorrelation(int lag) const;
+  Eigen::Matrix2d P = Eigen::Matrix2d::Zero();
+};
+
+struct DrydenTurbulence {
+  DrydenSpec spec;
+  Eigen::Vector3d sigma_mps = Eigen::Vector3d::Zero();   // u, v, w
+  Eigen::Vector3d length_m = Eigen::Vector3d::Zero();    // L_u, L_v, L_w
+  std::uint64_t noise_seed = 0;
+  std::array<DrydenFilter, 3> filters;
+  std::vector<Eigen::Vector3d> series_uvw;               // one sample per 1/sample_rate_hz
+
+  static DrydenTurbulence realise(const DrydenSpec& spec, ScenarioRng& rng);
+  static DrydenFilter make_filter(bool first_order, double sigma, double T, double dt);
+  Eigen::Vector3d uvw_at(double t) const;
+  Eigen::Vector3d at(double t) const;  // world axes
+  void add_to(double t, const PlantModel& true_plant, ExternalLoad& load) const;
+};
+
+struct MotorFault {
+  MotorFaultSpec spec;
+  static MotorFault realise(const MotorFaultSpec& spec, ScenarioRng&) { return {spec}; }
+  double factor(double t) const;
+  void add_to(double, const PlantModel&, ExternalLoad&) const {}
+  void scale_efficiency(double t, Eigen::Vector4d& eta) const { eta(spec.motor) *= factor(t); }
+};
+
+struct ThrustDecay {
+  ThrustDecaySpec spec;
+  static ThrustDecay realise(const ThrustDecaySpec& spec, ScenarioRng&) { return {spec}; }
+  double factor(double t) const;
+  void add_to(double, const PlantModel&, ExternalLoad&) const {}
+  void scale_efficiency(double t, Eigen::Vector4d& eta) const { eta *= factor(t); }
+};
+
+using Disturbance = std::variant<BoundedChannelDisturbance, Wind, ExternalLoadDisturbance, Gust, DrydenTurbulence,
+                                 MotorFault, ThrustDecay>;
 
 class Scenario {
  public:
@@ -114,10 +245,28 @@ class Scenario {
   template <typename T>
   void apply(double t, const PlantModel& true_plant, PlantInput<T>& u) const {
     const ExternalLoad load = external_load(t, true_plant);
+    if (load.rotated) throw std::logic_error("Scenario::apply: body-axis forces or world-axis torques need the state");
     u.force_ext_W_N += load.force_W_N.template cast<T>();
     u.torque_ext_B_Nm += load.torque_B_Nm.template cast<T>();
     u.wind_W_mps += load.wind_W_mps.template cast<T>();
   }
+  // As above, with body-axis forces (F_W = R F_B) and world-axis torques (M_B = R^T M_W) rotated by
+  // the attitude of x (held over the tick, like every input).
+  template <typename T>
+  void apply(double t, const PlantModel& true_plant, const PlantState<T>& x, PlantInput<T>& u) const {
+    const ExternalLoad load = external_load(t, true_plant);
+    u.force_ext_W_N += load.force_W_N.template cast<T>();
+    u.torque_ext_B_Nm += load.torque_B_Nm.template cast<T>();
+    u.wind_W_mps += load.wind_W_mps.template cast<T>();
+    if (load.rotated) {
+      const Mat3<T> R = rotation_WB<T>(quaternion_WB(x));
+      u.force_ext_W_N += R * load.force_B_N.template cast<T>();
+      u.torque_ext_B_Nm += R.transpose() * load.torque_W_Nm.template cast<T>();
+    }
+  }
+  // Actuator faults (MotorFault, ThrustDecay): the true plant's motor efficiencies at time t.
+  bool has_actuator_faults() const;
+  Eigen::Vector4d motor_efficiency(double t, const Eigen::Vector4d& healthy) const;
 
   // The drawn values (scales, each disturbance's c, w, p, bound): io/scenario_json.hpp writes
   // them for reports and replay.

@@ -55,7 +55,9 @@ FlightCost<T> flight_cost(const CostContext& ctx, const Scenario& scenario, cons
 
   const FlightOutcome outcome = fly_closed_loop<T>(
       setup, controller, initial_state(setup).template cast<T>(),
-      [&](PlantState<T>& x, const PlantInput<T>& u, double, double h) { rk4_advance(plant, x, u, h, substeps); },
+      [&](PlantState<T>& x, const PlantInput<T>& u, double, double h, const PlantModel& tick_plant) {
+        rk4_advance(tick_plant, x, u, h, substeps);
+      },
       [&](const Tick<T>& tick) {
         const ControllerTelemetry<T>& tm = tick.telemetry;
         Eigen::Matrix<T, 4, 1> e;
