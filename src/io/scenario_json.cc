@@ -92,6 +92,20 @@ MotorFaultSpec read_motor_fault(JsonReader& r) {
   return m;
 }
 
+SensorSpec read_sensor(JsonReader& r) {
+  SensorSpec s;
+  const std::size_t q = r.choice("quantity", {"position", "velocity", "attitude", "attitude_rate"});
+  s.quantity = q == 0 ? SensedQuantity::position
+               : q == 1 ? SensedQuantity::velocity
+               : q == 2 ? SensedQuantity::attitude
+                        : SensedQuantity::attitude_rate;
+  s.noise_std = vector3(r, "noise_std", Range::non_negative(100.0));
+  s.bias = vector3(r, "bias", Range::closed(-100.0, 100.0));
+  s.sample_rate_hz = r.number("sample_rate_hz", Range::positive(1e5));
+  s.delay_ticks = static_cast<int>(r.integer("delay_ticks", 0, 1000));
+  return s;
+}
+
 ThrustDecaySpec read_thrust_decay(JsonReader& r) {
   ThrustDecaySpec t;
   t.loss_per_s = r.number("loss_per_s", Range::closed(0.0, 1.0));
@@ -100,7 +114,7 @@ ThrustDecaySpec read_thrust_decay(JsonReader& r) {
 
 DisturbanceSpec read_disturbance(JsonReader& r) {
   DisturbanceSpec d;
-  switch (r.choice("type", {"bounded_channel", "wind", "external_load", "gust", "dryden", "motor_fault", "thrust_decay"})) {
+  switch (r.choice("type", {"bounded_channel", "wind", "external_load", "gust", "dryden", "motor_fault", "thrust_decay", "sensor"})) {
     case 1:
       d = read_wind(r);
       break;
@@ -118,6 +132,9 @@ DisturbanceSpec read_disturbance(JsonReader& r) {
       break;
     case 6:
       d = read_thrust_decay(r);
+      break;
+    case 7:
+      d = read_sensor(r);
       break;
     default:
       d = read_bounded_channel(r);
@@ -210,6 +227,13 @@ nlohmann::json disturbance_json(const DrydenTurbulence& d) {
 nlohmann::json disturbance_json(const MotorFault& m) {
   return {{"type", "motor_fault"}, {"motor", m.spec.motor + 1}, {"start_s", m.spec.start_s},
           {"efficiency", m.spec.efficiency}, {"ramp_s", m.spec.ramp_s}};
+}
+
+nlohmann::json disturbance_json(const Sensor& s) {
+  const char* names[] = {"position", "velocity", "attitude", "attitude_rate"};
+  return {{"type", "sensor"}, {"quantity", names[static_cast<int>(s.spec.quantity)]}, {"noise_std", array_of(s.spec.noise_std)},
+          {"bias", array_of(s.spec.bias)}, {"sample_rate_hz", s.spec.sample_rate_hz}, {"delay_ticks", s.spec.delay_ticks},
+          {"noise_seed", s.noise_seed}};
 }
 
 nlohmann::json disturbance_json(const ThrustDecay& t) { return {{"type", "thrust_decay"}, {"loss_per_s", t.spec.loss_per_s}}; }

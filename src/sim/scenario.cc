@@ -204,6 +204,24 @@ double MotorFault::factor(double t) const {
   return 1.0 - (1.0 - spec.efficiency) * r;
 }
 
+long Sensor::sample_index(long k, double dt) const {
+  return static_cast<long>(std::floor(static_cast<double>(k) * dt * spec.sample_rate_hz + 1e-9));
+}
+
+double Sensor::noise(long sample, int component) const {
+  const std::uint64_t c = 3ULL * static_cast<std::uint64_t>(sample) + static_cast<std::uint64_t>(component);
+  const double u1 = static_cast<double>(splitmix64(noise_seed + 2 * c) >> 11) * 0x1.0p-53;
+  const double u2 = static_cast<double>(splitmix64(noise_seed + 2 * c + 1) >> 11) * 0x1.0p-53;
+  return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(kTwoPi * u2);
+}
+
+std::vector<const Sensor*> Scenario::sensors() const {
+  std::vector<const Sensor*> out;
+  for (const Disturbance& d : disturbances_)
+    if (const auto* s = std::get_if<Sensor>(&d)) out.push_back(s);
+  return out;
+}
+
 double ThrustDecay::factor(double t) const { return std::max(0.0, 1.0 - spec.loss_per_s * t); }
 
 namespace {
@@ -219,6 +237,7 @@ Disturbance realise_disturbance(const GustSpec& spec, ScenarioRng& rng) { return
 Disturbance realise_disturbance(const DrydenSpec& spec, ScenarioRng& rng) { return DrydenTurbulence::realise(spec, rng); }
 Disturbance realise_disturbance(const MotorFaultSpec& spec, ScenarioRng& rng) { return MotorFault::realise(spec, rng); }
 Disturbance realise_disturbance(const ThrustDecaySpec& spec, ScenarioRng& rng) { return ThrustDecay::realise(spec, rng); }
+Disturbance realise_disturbance(const SensorSpec& spec, ScenarioRng& rng) { return Sensor::realise(spec, rng); }
 
 template <typename D>
 concept ScalesEfficiency = requires(const D& d, Eigen::Vector4d& eta) { d.scale_efficiency(0.0, eta); };

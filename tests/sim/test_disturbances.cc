@@ -16,6 +16,7 @@
 #include "quadtune/plant/rk4.hpp"
 #include "quadtune/sim/closed_loop.hpp"
 #include "quadtune/sim/distribution.hpp"
+#include "quadtune/sim/sensors.hpp"
 #include "quadtune/sim/simulation.hpp"
 #include "test_support.hpp"
 
@@ -392,6 +393,55 @@ TEST(Disturbances, StrictReadingOfTheNewKindsNamesThePath) {
           "/disturbances/0/start_s");  // start_s belongs to step only
   rejects({{"type", "gust"}, {"amplitude_mps", {1, 0, 0}}, {"length_m", 0.0}, {"airspeed_mps", 5.0}, {"start_s", 1.0}},
           "/disturbances/0/length_m");
+}
+
+json sensor_json(const std::string& quantity, json noise, json bias, double rate, int delay) {
+  return {{"type", "sensor"}, {"quantity", quantity}, {"noise_std", noise}, {"bias", bias},
+          {"sample_rate_hz", rate}, {"delay_ticks", delay}};
+}
+
+TEST(Sensors, NoiseHasTheConfiguredStandardDeviationAndBias) {
+  const Scenario s = scenario_of(json::array({sensor_json("velocity", {0.1, 0.2, 0.3}, {1.0, 0.0, -0.5}, 1000.0, 0)}));
+  SensedMeasurement<double> sensed(s, 1e-3);
+  const int N = 100000;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  for (long k = 0; k < N; ++k) {
+    const Measurement<double> y = sensed.observe(k, Measurement<double>{});
+    sum += y.velocity_W_mps;
+    sum2 += y.velocity_W_mps.cwiseProduct(y.velocity_W_mps);
+    EXPECT_EQ(y.position_W_m, Eigen::Vector3d::Zero());  // other quantities untouched
+  }
+  const Eigen::Vector3d mean = sum / N, std = (sum2 / N - mean.cwiseProduct(mean)).cwiseSqrt();
+  const Eigen::Vector3d want_std(0.1, 0.2, 0.3), want_bias(1.0, 0.0, -0.5);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(mean(i), want_bias(i), 5 * want_std(i) / std::sqrt(N)) << i;
+    EXPECT_NEAR(std(i), want_std(i), 5 * want_std(i) / std::sqrt(2.0 * N)) << i;
+  }
+}
+
+TEST(Sensors, DelayShiftsByExactlyKTicksAndTheRateHoldsSamples) {
+  const Scenario s = scenario_of(json::array({sensor_json("position", {0, 0, 0}, {0, 0, 0}, 1000.0, 3),
+                                              sensor_json("attitude", {0, 0, 0}, {0, 0, 0}, 100.0, 0)}));
+  SensedMeasurement<double> sensed(s, 1e-3);
+  for (long k = 0; k < 200; ++k) {
+    Measurement<double> truth;
+    truth.position_W_m.setConstant(static_cast<double>(k));
+    truth.euler_rad.setConstant(0.01 * static_cast<double>(k));
+    const Measurement<double> y = sensed.observe(k, truth);
+    EXPECT_EQ(y.position_W_m(0), static_cast<double>(std::max(0L, k - 3))) << k;  // the oldest before 3 ticks
+    EXPECT_DOUBLE_EQ(y.euler_rad(1), 0.01 * static_cast<double>(10 * (k / 10))) << k;  // 100 Hz: held 10 ticks
+  }
+  // A perfect sensor at the control rate leaves the flight as it was, bit for bit.
+  const Problem problem = load_problem(test::source_path("problems/paper.json"));
+  Problem shorter = problem;
+  shorter.timing.duration_s = 1.0;
+  const SimulationResult a = simulate_flight(shorter, problem.gain_set, scenario_of(json::array()));
+  const SimulationResult b = simulate_flight(
+      shorter, problem.gain_set, scenario_of(json::array({sensor_json("attitude", {0, 0, 0}, {0, 0, 0}, 1000.0, 0)})));
+  EXPECT_EQ(a.record.state.back(), b.record.state.back());
+  const SimulationResult c = simulate_flight(
+      shorter, problem.gain_set, scenario_of(json::array({sensor_json("attitude", {0, 0, 0}, {0, 0, 0}, 1000.0, 5)})));
+  EXPECT_NE(a.record.state.back(), c.record.state.back());
 }
 
 }  // namespace

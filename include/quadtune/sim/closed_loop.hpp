@@ -2,7 +2,8 @@
 // The closed-loop flight: plant + the runtime controller + reference + scenario, under a
 // zero-order hold. Written once for any scalar: the simulator flies it in double (RK4 or CVODE),
 // the tuner in ceres::Jet (RK4). Per tick k at t = k dt:
-//   measure the state -> controller.step(measurement, reference(t)) -> rotor commands
+//   measure the state (through the scenario's sensors, if any) -> controller.step(measurement,
+//   reference(t)) -> rotor commands
 //   observer(tick) records or accumulates
 //   the scenario's disturbances at t and the commands are held while the plant is advanced by dt;
 //   a scenario with actuator faults gives the plant of that tick its motor efficiencies at t
@@ -18,6 +19,7 @@
 #include "quadtune/sim/open_loop.hpp"
 #include "quadtune/sim/reference.hpp"
 #include "quadtune/sim/scenario.hpp"
+#include "quadtune/sim/sensors.hpp"
 
 namespace quadtune {
 
@@ -115,6 +117,7 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
   if (!takes_plant && faults)
     throw std::logic_error("fly_closed_loop: this scenario has actuator faults; advance must take the tick's plant");
   PlantModel tick_plant = *setup.true_plant;
+  SensedMeasurement<T> sensed(*setup.scenario, dt);
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * dt;
     const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
@@ -125,7 +128,8 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
       outcome.crash_reason = crash;
       break;
     }
-    input.rotor_speed_cmd_radps = controller.step(measure<T>(x), r);
+    input.rotor_speed_cmd_radps =
+        controller.step(sensed.active() ? sensed.observe(k, measure<T>(x)) : measure<T>(x), r);
     observe(Tick<T>{k, t, x, r, controller.telemetry()});
     outcome.ticks = k;
     if (k == n) break;

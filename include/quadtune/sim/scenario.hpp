@@ -8,8 +8,8 @@
 // std::uniform_real_distribution (which differs between standard libraries). The draw order is
 // fixed and independent of the drawn values: the mass scale, the three inertia scales, then each
 // disturbance in order (its own realise()). A new disturbance kind draws after the existing ones.
-// Of the kinds below only the bounded channel disturbance, the sinusoidal wind and Dryden turbulence
-// draw anything; the others are deterministic (a disturbance set draws their values: io/disturbance_set.hpp).
+// Of the kinds below only the bounded channel disturbance, the sinusoidal wind, Dryden turbulence and
+// sensors draw anything; the others are deterministic (a disturbance set draws their values: io/disturbance_set.hpp).
 // Definitions: docs/plant.md §5.
 #include <cstdint>
 #include <array>
@@ -94,8 +94,21 @@ struct ThrustDecaySpec {
   double loss_per_s = 0.0;  // [0, 1]
 };
 
+enum class SensedQuantity { position, velocity, attitude, attitude_rate };
+
+// What the controller receives of one quantity of its Measurement (docs/plant.md §5.5): the true
+// value delay_ticks ticks ago, sampled at sample_rate_hz (held between samples), plus bias plus
+// white noise N(0, noise_std^2) per component, drawn afresh at every sample.
+struct SensorSpec {
+  SensedQuantity quantity = SensedQuantity::position;
+  Eigen::Vector3d noise_std = Eigen::Vector3d::Zero();  // >= 0, in the quantity's unit
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+  double sample_rate_hz = 1000.0;  // > 0; at most the control rate is meaningful
+  int delay_ticks = 0;             // [0, 1000]
+};
+
 using DisturbanceSpec = std::variant<BoundedChannelDisturbanceSpec, WindSpec, ExternalLoadSpec, GustSpec, DrydenSpec,
-                                     MotorFaultSpec, ThrustDecaySpec>;
+                                     MotorFaultSpec, ThrustDecaySpec, SensorSpec>;
 
 struct ScenarioSpec {
   std::string name;
@@ -226,8 +239,21 @@ struct ThrustDecay {
   void scale_efficiency(double t, Eigen::Vector4d& eta) const { eta *= factor(t); }
 };
 
+// A drawn sensor: its noise at sample n, component i, is the standard normal of the counter-based
+// uniforms u(2c), u(2c+1) with c = 3n + i, u(m) = top 53 bits of splitmix64(noise_seed + m) (Box-Muller),
+// so it needs no state and is the same on any thread.
+struct Sensor {
+  SensorSpec spec;
+  std::uint64_t noise_seed = 0;
+  static Sensor realise(const SensorSpec& spec, ScenarioRng& rng) { return {spec, rng.next_u64()}; }
+  void add_to(double, const PlantModel&, ExternalLoad&) const {}
+  // The index of the sample in force at tick k (control period dt): floor(k dt rate).
+  long sample_index(long k, double dt) const;
+  double noise(long sample, int component) const;
+};
+
 using Disturbance = std::variant<BoundedChannelDisturbance, Wind, ExternalLoadDisturbance, Gust, DrydenTurbulence,
-                                 MotorFault, ThrustDecay>;
+                                 MotorFault, ThrustDecay, Sensor>;
 
 class Scenario {
  public:
@@ -264,6 +290,7 @@ class Scenario {
       u.torque_ext_B_Nm += R.transpose() * load.torque_W_Nm.template cast<T>();
     }
   }
+  std::vector<const Sensor*> sensors() const;
   // Actuator faults (MotorFault, ThrustDecay): the true plant's motor efficiencies at time t.
   bool has_actuator_faults() const;
   Eigen::Vector4d motor_efficiency(double t, const Eigen::Vector4d& healthy) const;

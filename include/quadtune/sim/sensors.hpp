@@ -1,0 +1,68 @@
+#pragma once
+// What the controller receives (docs/plant.md §5.5): per quantity of the Measurement, the true value
+// delay_ticks ago, sampled at the sensor's rate and held between samples, plus bias and white noise
+// (sim/scenario.hpp, Sensor). Before delay_ticks ticks have passed the oldest true value stands in.
+#include <algorithm>
+#include <deque>
+#include <vector>
+
+#include "quadtune/runtime/measurement.hpp"
+#include "quadtune/sim/scenario.hpp"
+
+namespace quadtune {
+
+template <typename T>
+class SensedMeasurement {
+ public:
+  SensedMeasurement(const Scenario& scenario, double dt) : sensors_(scenario.sensors()), dt_(dt) {
+    for (const Sensor* s : sensors_) max_delay_ = std::max(max_delay_, static_cast<std::size_t>(s->spec.delay_ticks));
+    held_.resize(sensors_.size());
+    last_sample_.assign(sensors_.size(), -1);
+  }
+  bool active() const { return !sensors_.empty(); }
+
+  // Tick k's measurement from the true one; call once per tick, in order.
+  Measurement<T> observe(long k, const Measurement<T>& truth) {
+    history_.push_back(truth);
+    if (history_.size() > max_delay_ + 1) history_.pop_front();
+    Measurement<T> y = truth;
+    for (std::size_t i = 0; i < sensors_.size(); ++i) {
+      const Sensor& s = *sensors_[i];
+      const long n = s.sample_index(k, dt_);
+      if (n != last_sample_[i]) {
+        last_sample_[i] = n;
+        const std::size_t back = std::min(static_cast<std::size_t>(s.spec.delay_ticks), history_.size() - 1);
+        Eigen::Matrix<T, 3, 1> v = field(history_[history_.size() - 1 - back], s.spec.quantity);
+        for (int c = 0; c < 3; ++c) v(c) += T(s.spec.bias(c) + s.spec.noise_std(c) * s.noise(n, c));
+        held_[i] = v;
+      }
+      field(y, s.spec.quantity) = held_[i];
+    }
+    return y;
+  }
+
+ private:
+  template <typename M>
+  static auto& field(M& m, SensedQuantity q) {
+    switch (q) {
+      case SensedQuantity::position:
+        return m.position_W_m;
+      case SensedQuantity::velocity:
+        return m.velocity_W_mps;
+      case SensedQuantity::attitude:
+        return m.euler_rad;
+      case SensedQuantity::attitude_rate:
+        break;
+    }
+    return m.euler_rate_radps;
+  }
+
+  std::vector<const Sensor*> sensors_;
+  double dt_;
+  std::size_t max_delay_ = 0;
+  std::deque<Measurement<T>> history_;
+  std::vector<Eigen::Matrix<T, 3, 1>> held_;
+  std::vector<long> last_sample_;
+};
+
+}  // namespace quadtune
