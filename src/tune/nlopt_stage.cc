@@ -58,6 +58,12 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("NLopt " + spec.algorithm + " refused the problem: " + e.what() +
                                   " (algorithms that need a local optimizer or constraints are not supported)");
+    } catch (const std::runtime_error&) {
+      // NLOPT_FAILURE: the algorithm gave up (LD_LBFGS when its line search finds no descent at the
+      // roundoff level of a flight's cost). The best point so far is recorded; the pipeline goes on.
+      // Anything else (an exception of our own from the objective) is not the optimizer's verdict.
+      if (opt.last_optimize_result() != nlopt::FAILURE) throw;
+      result.stop_reason = "FAILURE (the algorithm gave up; best point kept)";
     }
   }
   return result;
