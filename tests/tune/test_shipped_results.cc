@@ -1,6 +1,7 @@
 // The tuned gain sets committed under results/ still load, were produced from the problem file as
 // it is now (its SHA-256), differ from the starting gain set only in the searched gains, and still
-// beat their problem's starting cost.
+// beat their problem's starting cost; the costs the tuner recorded in report.json are what the
+// committed gains cost now (the simulator and cost have not drifted since they were tuned).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -47,6 +48,15 @@ TEST_P(ShippedResult, LoadsAndBeatsTheStartingCost) {
   std::printf("%s: starting cost %.6g, committed tuned cost %.6g\n", name.c_str(), start.cost, after.cost);
   EXPECT_EQ(after.crashed, 0);
   EXPECT_LT(after.cost, start.cost);
+  const nlohmann::json report = JsonReader::parse_file(test::source_path("results/" + name + "/report.json"));
+  const double recorded_before = report["cost_before"]["total"].get<double>();
+  const double recorded_after = report["cost_after"]["total"].get<double>();
+  // Measured: the starting costs agree to 1e-12 relative, the tuned costs of three problems too;
+  // hummingbird_waypoints' tuned cost differs by 6.5e-7 relative (its best point is recorded
+  // from the optimizer's own evaluation; not yet explained). A changed law or plant moves these far
+  // more.
+  EXPECT_NEAR(start.cost, recorded_before, 1e-12 * recorded_before) << "re-tune: the starting cost changed";
+  EXPECT_NEAR(after.cost, recorded_after, 1e-6 * recorded_after) << "re-tune: the tuned cost changed";
 }
 
 INSTANTIATE_TEST_SUITE_P(Problems, ShippedResult,
