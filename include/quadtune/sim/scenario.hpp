@@ -34,7 +34,8 @@ struct BoundedChannelDisturbanceSpec {
 };
 
 // Wind (world frame): a mean plus a seeded sinusoidal gust per axis. It acts through the
-// airframe's linear drag, so an airframe without drag feels none.
+// airframe's linear drag and the airspeed of its rotor aerodynamics (docs/plant.md §2.1), so an
+// airframe with neither feels none.
 struct WindSpec {
   Eigen::Vector3d mean_W_mps = Eigen::Vector3d::Zero();
   double gust_amplitude_mps = 0.0;  // >= 0, per axis
