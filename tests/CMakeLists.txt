@@ -49,6 +49,11 @@ add_test(NAME deploy_runtime_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/
          ${QUADTUNE_SOURCE_DIR} "${QUADTUNE_CONSUMER_FLAGS}")
 
 # Architecture: no layer includes a header of a layer above it (and the checker catches a planted one).
+# Debian's interpreter first: python3-jsonschema (scripts/setup.sh) is installed for it, whatever
+# other python3 comes first on PATH.
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py
          ${QUADTUNE_SOURCE_DIR})
