@@ -1,6 +1,7 @@
 #include "quadtune/io/problem_file.hpp"
 
 #include <filesystem>
+#include <tuple>
 
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/runtime/gain_set_file.hpp"
@@ -34,13 +35,7 @@ IntegratorOptions read_integrator(JsonReader r) {
 
 ValidationSpec read_validation(JsonReader r, FlightMode mode) {
   ValidationSpec v;
-  JsonReader samples = r.object("scenarios");
-  {
-    JsonReader spec = samples.object("scenario");
-    v.scenario = read_scenario_spec(spec);
-  }
-  v.count = static_cast<int>(samples.integer("count", 1, 100000));
-  samples.finish();
+  std::tie(v.scenario, v.count) = read_scenario_samples(r, "scenarios", 100000);
   JsonReader req = r.object("requirements");
   JsonReader rms = req.object("max_rms_error");
   std::vector<std::string> channels = {"z", "roll", "pitch", "yaw"};

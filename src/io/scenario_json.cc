@@ -240,6 +240,15 @@ nlohmann::json disturbance_json(const ThrustDecay& t) { return {{"type", "thrust
 
 }  // namespace
 
+std::pair<ScenarioSpec, int> read_scenario_samples(JsonReader& reader, const std::string& key, int max_count) {
+  JsonReader samples = reader.object(key);
+  JsonReader spec = samples.object("scenario");
+  ScenarioSpec scenario = read_scenario_spec(spec);
+  const int count = static_cast<int>(samples.integer("count", 1, max_count));
+  samples.finish();
+  return {std::move(scenario), count};
+}
+
 nlohmann::json scenario_to_json(const Scenario& s) {
   nlohmann::json j = {{"name", s.name()},
                       {"seed", s.seed()},

@@ -4,21 +4,12 @@
 
 #include <algorithm>
 #include <limits>
-#include <sstream>
+#include <tuple>
 
 #include "quadtune/core/rules.hpp"
 #include "quadtune/io/scenario_json.hpp"
 
 namespace quadtune {
-
-namespace {
-std::string text(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
-}
-}  // namespace
 
 SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start) {
   SearchSpace space;
@@ -61,8 +52,8 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
     p.hi = bounds[1];
     const Range allowed{info.min, info.max, info.min_inclusive, info.max_inclusive};
     if (!allowed.contains(p.lo) || !allowed.contains(p.hi))
-      e.fail("bounds", "[" + text(p.lo) + ", " + text(p.hi) + "] must lie within the range of " + p.gain + ": " +
-                           allowed.describe());
+      e.fail("bounds", "[" + describe_value(p.lo) + ", " + describe_value(p.hi) + "] must lie within the range of " +
+                           p.gain + ": " + allowed.describe());
     if (!(p.hi > p.lo)) e.fail("bounds", "the upper bound must be greater than the lower bound");
     p.log_scale = e.choice("scale", {"linear", "log"}) == 1;
     if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
@@ -76,7 +67,8 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
       for (int c : p.channel_indices) sigma = std::max(sigma, start.gains.channel[static_cast<std::size_t>(c)](sigma_index));
       const double step = p.hi * dt * (1.0 + sigma);
       if (step >= 2.0)
-        e.fail("bounds", "Gamma up to " + text(p.hi) + " gives Gamma * dt * (1 + sigma) = " + text(step) +
+        e.fail("bounds", "Gamma up to " + describe_value(p.hi) + " gives Gamma * dt * (1 + sigma) = " +
+                             describe_value(step) +
                              " with the starting sigma at the gain set's rate: must stay < 2");
     }
     e.finish();
@@ -92,11 +84,11 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
     for (int c : p.channel_indices) values.push_back(start.gains.channel[static_cast<std::size_t>(c)](p.gain_index));
     for (double v : values) {
       if (v < p.lo || v > p.hi)
-        e.fail("bounds", "the starting gain set's " + p.label() + " = " + text(v) + " lies outside [" + text(p.lo) +
-                             ", " + text(p.hi) + "]");
+        e.fail("bounds", "the starting gain set's " + p.label() + " = " + describe_value(v) + " lies outside [" +
+                             describe_value(p.lo) + ", " + describe_value(p.hi) + "]");
       if (v != values[0])
-        e.fail("channels", "tied channels must start equal: the starting gain set has " + text(values[0]) + " and " +
-                               text(v) + " for " + p.gain);
+        e.fail("channels", "tied channels must start equal: the starting gain set has " + describe_value(values[0]) +
+                               " and " + describe_value(v) + " for " + p.gain);
     }
     space.parameters.push_back(p);
   }
@@ -145,13 +137,7 @@ TuningSpec read_tuning_spec(JsonReader& r, const GainSet& start) {
   weights.finish();
   cost.finish();
 
-  JsonReader training = r.object("training_scenarios");
-  {
-    JsonReader spec = training.object("scenario");
-    t.training = read_scenario_spec(spec);
-  }
-  t.training_count = static_cast<int>(training.integer("count", 1, 1000));
-  training.finish();
+  std::tie(t.training, t.training_count) = read_scenario_samples(r, "training_scenarios", 1000);
 
   JsonReader optimizer = r.object("optimizer");
   t.seed = static_cast<std::uint64_t>(optimizer.integer("seed", 0, 1L << 53));

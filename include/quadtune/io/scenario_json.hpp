@@ -16,6 +16,10 @@ inline constexpr long kMaxScenarioSeed = 1L << 53;  // every JSON reader keeps i
 // `reader` is the scenario object itself; calls finish() on it.
 ScenarioSpec read_scenario_spec(JsonReader& reader);
 
+// Monte Carlo samples of one spec, {"scenario": SPEC, "count": n} under `key` of `reader`, with n in
+// [1, max_count]: the validation set's and the training scenarios' form.
+std::pair<ScenarioSpec, int> read_scenario_samples(JsonReader& reader, const std::string& key, int max_count);
+
 // The drawn values of a realised scenario (scales, each disturbance's c, w, p, bound), for reports
 // and replay; a Monte Carlo sample also records its base seed and index.
 nlohmann::json scenario_to_json(const Scenario& scenario);
