@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer, in its own build
 # directory (build-sanitize, RelWithDebInfo, -DQUADTUNE_SANITIZE=ON). Any sanitizer report fails the
-# test that triggered it. Separate from scripts/test.sh because together they take longer than the
-# 15 minutes a CI run is given on a 2-core machine (times measured in the README, "Tests").
+# test that triggered it. Not yet part of scripts/test.sh (and so of CI): a full sanitized build
+# on this 2-core machine has not yet been run to completion and measured.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
