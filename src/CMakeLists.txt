@@ -59,8 +59,9 @@ quadtune_layer(tune
 target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cxx Ceres::ceres Threads::Threads)
 # The flight's Jet arithmetic is thousands of tiny fixed-size Eigen loops: GCC's default inlining
 # limits leave them as calls. Raising them makes one exact gradient 2.5x faster (bench_tune); the
-# results do not change (ISO C++ mode: no floating-point contraction).
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+# results do not change (ISO C++ mode: no floating-point contraction). Not in the sanitizer build,
+# where these limits keep each Jet translation unit compiling for over 7 minutes.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
   set_source_files_properties(tune/flight_cost.cc tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc
                               tune/jet_cost_16.cc tune/jet_cost_32.cc
     PROPERTIES COMPILE_OPTIONS "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
