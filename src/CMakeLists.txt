@@ -36,6 +36,8 @@ quadtune_layer(sim
   sim/reference.cc
   sim/scenario.cc
   sim/distribution.cc
+  sim/monte_carlo.cc
+  sim/requirements.cc
 )
 target_link_libraries(quadtune_sim PUBLIC quadtune::plant quadtune::runtime)
 target_compile_definitions(quadtune_sim PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}")
@@ -54,6 +56,7 @@ quadtune_layer(tune
   tune/tuner.cc
   tune/tuning_record.cc
   tune/nlopt_stage.cc
+  tune/worst_case.cc
   tune/ceres_stage.cc
 )
 target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cxx Ceres::ceres Threads::Threads)
@@ -71,6 +74,7 @@ quadtune_layer(io
   io/airframe_file.cc
   io/csv.cc
   io/disturbance_set.cc
+  io/requirements_file.cc
   io/flight_files.cc
   io/output_files.cc
   io/problem_file.cc
@@ -78,10 +82,11 @@ quadtune_layer(io
   io/scenario_json.cc
   io/sha256.cc
   io/tuning_json.cc
+  io/validation_files.cc
 )
 target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx)
 
-quadtune_layer(report report/figures.cc)
+quadtune_layer(report report/figures.cc report/validation_report.cc)
 target_link_libraries(quadtune_report PUBLIC quadtune::io)
 
 add_executable(quadtune
@@ -89,6 +94,7 @@ add_executable(quadtune
   cli/simulate_command.cc
   cli/init_gains_command.cc
   cli/tune_command.cc
+  cli/validate_command.cc
 )
 target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -25,10 +25,16 @@ quadtune_test(test_strict_json io/test_strict_json.cc)
 quadtune_test(test_reference sim/test_reference.cc)
 quadtune_test(test_scenario sim/test_scenario.cc)
 quadtune_test(test_disturbances sim/test_disturbances.cc)
+quadtune_test(test_requirements sim/test_requirements.cc LAYER sim)
+quadtune_test(test_validation_files io/test_validation_files.cc LAYER io)
 quadtune_test(test_figures report/test_figures.cc)
 
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.
 add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
+# validate and merge: the same bytes on any thread count and from merged shards; exit 1 on a failed
+# requirement, 2 on bad input.
+add_test(NAME cli_validate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_validate_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 quadtune_test(test_closed_loop runtime/test_closed_loop.cc)
 quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ceres::ceres)

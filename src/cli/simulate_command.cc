@@ -1,11 +1,13 @@
 // quadtune simulate: one flight, written as a trace (CSV), metrics or a summary (JSON) and figures.
-//   closed loop:  --problem FILE [--gains FILE] [--seed N | --nominal | --set FILE --scenario K]
+//   closed loop:  --problem FILE [--gains FILE] [--seed N | --nominal | --set FILE --scenario K |
+//                 --validation-sample K]
 //   open loop:    --airframe FILE --rotor-commands FILE  (replay of commanded rotor speeds)
 #include <chrono>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/flight_inputs.hpp"
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/csv.hpp"
@@ -30,6 +32,7 @@ struct SimulateOptions {
   bool nominal = false;
   std::string set_file;
   long set_scenario = -1;
+  long validation_sample = -1;
   std::string airframe_file;
   std::string rotor_commands_file;
   std::string out_dir;
@@ -89,15 +92,7 @@ nlohmann::ordered_json integrator_json(const IntegratorOptions& o, const Integra
 
 int run_closed_loop(const SimulateOptions& o) {
   Problem problem = load_problem(o.problem_file);
-  const GainSet gains = o.gains_file.empty() ? problem.gain_set : load_gain_set(o.gains_file);
-  if (!o.gains_file.empty()) {
-    problem.warnings.clear();  // the problem's own gain set is not flown
-    if (auto warning = vehicle_mismatch(problem, gains, o.gains_file)) problem.warnings.push_back(*warning);
-  }
-  for (const std::string& w : problem.warnings) std::cerr << "quadtune: warning: " << w << "\n";
-  if (gains.mode != problem.mode)
-    throw InputError(o.gains_file + ": /mode: the gain set is for " + to_string(gains.mode) + " mode, the problem " +
-                     problem.file + " flies " + to_string(problem.mode) + " mode");
+  const GainSet gains = gains_to_fly(problem, o.gains_file, false);
   if (o.has_rate && o.control_rate_hz != gains.control_rate_hz)
     throw InputError("--rate: the gain set was made for " + describe_value(gains.control_rate_hz) +
                      " Hz; a controller flies at the rate it was tuned for");
@@ -105,8 +100,12 @@ int run_closed_loop(const SimulateOptions& o) {
   if (o.has_duration) problem.timing.duration_s = o.duration_s;
   apply_integrator_overrides(o, problem.integrator);
   enforce_options(problem.timing, problem.integrator);
-  if (!o.set_file.empty() && (o.seed >= 0 || o.nominal))
-    throw InputError("--set: flies scenario --scenario K of a disturbance set; do not give --seed or --nominal with it");
+  if (!o.set_file.empty() && (o.seed >= 0 || o.nominal || o.validation_sample >= 0))
+    throw InputError("--set: flies scenario --scenario K of a disturbance set; do not give --seed, --nominal or "
+                     "--validation-sample with it");
+  if (o.validation_sample >= 0 && (o.seed >= 0 || o.nominal))
+    throw InputError("--validation-sample: flies sample K of the problem's validation section; do not give --seed or "
+                     "--nominal with it");
   if (o.set_file.empty() != (o.set_scenario < 0))
     throw InputError("--set FILE and --scenario K go together: give both or neither");
   ScenarioSpec spec = problem.scenario;
@@ -119,6 +118,16 @@ int run_closed_loop(const SimulateOptions& o) {
       throw InputError("--scenario: value " + std::to_string(o.set_scenario) + " is out of range: " + o.set_file +
                        " holds scenarios 0.." + std::to_string(set.size() - 1));
     DrawnScenario drawn = set.draw(static_cast<int>(o.set_scenario));
+    scenario = std::move(drawn.scenario);
+    set_record = std::move(drawn.record);
+  }
+  if (o.validation_sample >= 0) {
+    if (!problem.validation) throw InputError(problem.file + ": /validation: the problem has no validation section");
+    const ValidationSamples samples(problem.name, problem.validation->scenario, problem.validation->count);
+    if (o.validation_sample >= samples.size())
+      throw InputError("--validation-sample: value " + std::to_string(o.validation_sample) + " is out of range: " +
+                       problem.file + " validates samples 0.." + std::to_string(samples.size() - 1));
+    DrawnScenario drawn = samples.draw(static_cast<int>(o.validation_sample));
     scenario = std::move(drawn.scenario);
     set_record = std::move(drawn.record);
   }
@@ -135,7 +144,8 @@ int run_closed_loop(const SimulateOptions& o) {
   report["controller"] = to_string(gains.type);
   report["mode"] = to_string(gains.mode);
   report["control_rate_hz"] = problem.timing.control_rate_hz;
-  if (!set_record.is_null()) report["disturbance_set"] = nlohmann::ordered_json::parse(set_record.dump());
+  if (!set_record.is_null())
+    report[o.set_file.empty() ? "validation_sample" : "disturbance_set"] = nlohmann::ordered_json::parse(set_record.dump());
   report["scenario"] = nlohmann::ordered_json::parse(scenario_to_json(scenario).dump());
   report["integrator"] = integrator_json(problem.integrator, result.integrator);
   report["metrics"] = metrics_to_json(result.metrics);
@@ -220,6 +230,9 @@ void add_simulate_command(CLI::App& app, Action& run) {
   cmd->add_flag("--nominal", o->nominal, "Fly the nominal plant: no parameter errors, no disturbances");
   cmd->add_option("--set", o->set_file, "Disturbance set (problems/disturbances/*.json) to draw the scenario from");
   cmd->add_option("--scenario", o->set_scenario, "Index k of the set's scenario to fly, from 0")
+      ->check(CLI::Range(0L, 1000000L));
+  cmd->add_option("--validation-sample", o->validation_sample,
+                  "Fly sample K of the problem's validation section (as quadtune validate flew it), from 0")
       ->check(CLI::Range(0L, 1000000L));
   cmd->add_option("--airframe", o->airframe_file, "Open-loop replay: airframe file (problems/airframes/*.json)");
   cmd->add_option("--rotor-commands", o->rotor_commands_file,

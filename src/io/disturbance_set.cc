@@ -58,14 +58,25 @@ struct SampleSpec {
   nlohmann::json drawn = nlohmann::json::object();
 };
 
-// Sample j of a generator (disturbance_set.hpp: counter-based seeding).
-SampleSpec sample_spec(const std::string& file, const DisturbanceSetEntry& e, int j) {
+// The parameters a worst-case search moves: every one with a continuous distribution.
+bool searchable(const Distribution& d) {
+  return d.kind == DistributionKind::uniform || d.kind == DistributionKind::truncated_normal ||
+         d.kind == DistributionKind::normal;
+}
+
+// Sample j of a generator (disturbance_set.hpp: counter-based seeding). `values`, if given, replace
+// the drawn values of the searchable parameters, in order (the draws still happen, so the other
+// parameters and the scenario seed are those of sample j).
+SampleSpec sample_spec(const std::string& file, const DisturbanceSetEntry& e, int j,
+                       const std::vector<double>* values = nullptr) {
   SampleSpec s;
   const std::uint64_t scenario_seed = splitmix64(e.seed + static_cast<std::uint64_t>(j));
   ScenarioRng rng(splitmix64(scenario_seed));
   nlohmann::json t = e.template_json;
+  std::size_t next_value = 0;
   for (const DisturbanceParameter& p : e.parameters) {
-    const double x = p.distribution.sample(rng);
+    double x = p.distribution.sample(rng);
+    if (values && searchable(p.distribution)) x = values->at(next_value++);
     const nlohmann::json v =
         p.distribution.kind == DistributionKind::choice ? p.choices[static_cast<std::size_t>(x)] : nlohmann::json(x);
     t[nlohmann::json::json_pointer(p.path)] = v;
@@ -136,33 +147,78 @@ int DisturbanceSet::size() const {
   return n;
 }
 
-DrawnScenario DisturbanceSet::draw(int k) const {
+std::pair<int, int> DisturbanceSet::locate(int k) const {
   if (k < 0 || k >= size())
     throw std::out_of_range("scenario " + std::to_string(k) + " of " + file + ": the set has scenarios 0.." +
                             std::to_string(size() - 1));
   int first = 0;
   for (std::size_t i = 0; i < entries.size(); ++i) {
-    const DisturbanceSetEntry& e = entries[i];
-    if (k >= first + e.size()) {
-      first += e.size();
-      continue;
-    }
-    DrawnScenario d;
-    d.record = {{"set", name}, {"file", file}, {"sha256", sha256}, {"index", k}, {"entry", i}};
-    if (!e.generator) {
-      d.scenario = Scenario::realise(e.scenario);
-      d.record["sample"] = nullptr;
-      d.record["parameters"] = nlohmann::json::object();
-    } else {
-      const int j = k - first;
-      SampleSpec s = sample_spec(file, e, j);
-      d.scenario = Scenario::realise_sample(s.spec, j);
-      d.record["sample"] = j;
-      d.record["parameters"] = s.drawn;
-    }
-    return d;
+    if (k < first + entries[i].size()) return {static_cast<int>(i), k - first};
+    first += entries[i].size();
   }
-  throw std::logic_error("DisturbanceSet::draw: unreachable");
+  throw std::logic_error("DisturbanceSet::locate: unreachable");
+}
+
+DrawnScenario DisturbanceSet::draw(int k) const { return draw_sample(k, nullptr); }
+
+DrawnScenario DisturbanceSet::draw_sample(int k, const std::vector<double>* values) const {
+  const auto [i, j] = locate(k);
+  const DisturbanceSetEntry& e = entries[static_cast<std::size_t>(i)];
+  DrawnScenario d;
+  d.record = {{"set", name}, {"file", file}, {"sha256", sha256}, {"index", k}, {"entry", i}};
+  if (!e.generator) {
+    d.scenario = Scenario::realise(e.scenario);
+    d.record["sample"] = nullptr;
+    d.record["parameters"] = nlohmann::json::object();
+  } else {
+    SampleSpec s = sample_spec(file, e, j, values);
+    d.scenario = Scenario::realise_sample(s.spec, j);
+    d.record["sample"] = j;
+    d.record["parameters"] = s.drawn;
+  }
+  return d;
+}
+
+std::vector<SearchableParameter> DisturbanceSet::search_box(int k) const {
+  const auto [i, j] = locate(k);
+  const DisturbanceSetEntry& e = entries[static_cast<std::size_t>(i)];
+  std::vector<SearchableParameter> box;
+  if (!e.generator) return box;
+  const nlohmann::json drawn = sample_spec(file, e, j).drawn;
+  for (const DisturbanceParameter& p : e.parameters) {
+    const Distribution& d = p.distribution;
+    if (!searchable(d)) continue;
+    SearchableParameter b{p.path, d.low, d.high, drawn.at(p.path).get<double>()};
+    if (d.kind == DistributionKind::normal) {
+      b.low = d.mean - kNormalSearchStds * d.std;
+      b.high = d.mean + kNormalSearchStds * d.std;
+    }
+    box.push_back(b);
+  }
+  return box;
+}
+
+DrawnScenario DisturbanceSet::draw_with(int k, const std::vector<double>& values) const {
+  if (values.size() != search_box(k).size())
+    throw std::invalid_argument("DisturbanceSet::draw_with: one value per searchable parameter");
+  return draw_sample(k, &values);
+}
+
+ReplaySet DisturbanceSet::replay_set_with(int k, const std::vector<double>& values, const std::string& description) const {
+  const auto [i, j] = locate(k);
+  const DisturbanceSetEntry& e = entries[static_cast<std::size_t>(i)];
+  if (!e.generator) throw std::invalid_argument("DisturbanceSet::replay_set_with: scenario " + std::to_string(k) + " is fixed");
+  nlohmann::json t = e.template_json;
+  for (const auto& [path, value] : sample_spec(file, e, j, &values).drawn.items())
+    t[nlohmann::json::json_pointer(path)] = value;
+  // The generator's own seed and sample j: scenario j of this set is realised exactly as scenario k
+  // of this one (a fixed scenario could not carry the 64-bit seed splitmix64(seed + j)).
+  nlohmann::json entry = {{"type", "monte_carlo"}, {"seed", e.seed}, {"count", j + 1}, {"template", t},
+                          {"parameters", nlohmann::json::array()}};
+  nlohmann::json set = {{"format", "quadtune.disturbance_set"}, {"version", kDisturbanceSetFormatVersion},
+                        {"name", name + "_worst_case"}, {"description", description},
+                        {"entries", nlohmann::json::array({entry})}};
+  return {set, j};
 }
 
 DisturbanceSet load_disturbance_set(const std::string& path) {

@@ -1,5 +1,7 @@
 #include "quadtune/io/problem_file.hpp"
 
+#include "quadtune/io/requirements_file.hpp"
+
 #include <filesystem>
 #include <tuple>
 
@@ -36,17 +38,7 @@ IntegratorOptions read_integrator(JsonReader r) {
 ValidationSpec read_validation(JsonReader r, FlightMode mode) {
   ValidationSpec v;
   std::tie(v.scenario, v.count) = read_scenario_samples(r, "scenarios", 100000);
-  JsonReader req = r.object("requirements");
-  JsonReader rms = req.object("max_rms_error");
-  std::vector<std::string> channels = {"z", "roll", "pitch", "yaw"};
-  if (mode == FlightMode::position) channels.insert(channels.end(), {"x", "y"});
-  for (const std::string& c : channels)
-    if (rms.has(c)) v.max_rms_error.emplace_back(c, rms.number(c, Range::positive(1e3)));
-  rms.finish();  // any other key is not a channel of this mode
-  v.max_position_rms_error_m = req.number("max_position_rms_error_m", Range::positive(1e3));
-  v.max_saturation_time_s = req.number("max_saturation_time_s", Range::non_negative(1e6));
-  v.max_crashed_scenarios = static_cast<int>(req.integer("max_crashed_scenarios", 0, 100000));
-  req.finish();
+  v.requirements = read_requirements(r, "requirements", mode);
   r.finish();
   return v;
 }

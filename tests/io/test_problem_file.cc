@@ -22,8 +22,9 @@ TEST(ProblemFile, ShippedProblemsLoadWithValidationAndTuning) {
     EXPECT_EQ(p.sha256.size(), 64u);
     ASSERT_TRUE(p.validation.has_value()) << name;
     EXPECT_EQ(p.validation->count, 20);
-    EXPECT_EQ(p.validation->max_crashed_scenarios, 0);
-    EXPECT_FALSE(p.validation->max_rms_error.empty());
+    ASSERT_FALSE(p.validation->requirements.empty());
+    EXPECT_EQ(p.validation->requirements.back().metric, kCrashedScenarios);
+    EXPECT_EQ(p.validation->requirements.back().max, 0.0);
     EXPECT_GE(load_tunable_problem(p.file).tuning.space.size(), 1) << name;
     EXPECT_EQ(p.gain_set.mode, p.mode);
   }
@@ -51,14 +52,17 @@ std::string rejection(const std::function<void(json&)>& edit) {
 
 TEST(ProblemFile, RejectsBadValidationSections) {
   EXPECT_EQ(rejection([](json&) {}), "accepted");
-  EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"]["max_rms_error"]["x"] = 0.1; }),
-            ": /validation/requirements/max_rms_error/x: unknown key (check its spelling against the format's schema)");
-  EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"]["max_rms_error"]["z"] = 0.0; }),
-            ": /validation/requirements/max_rms_error/z: value 0 is out of range: must be in (0, 1000]");
+  // x is not a channel of attitude mode: the message lists the metrics that are.
+  EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"][0]["metric"] = "rms_error.x"; }).rfind(
+                ": /validation/requirements/0/metric: value \"rms_error.x\" is not allowed: must be one of \"rms_error.z\"", 0),
+            0u);
+  EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"][0]["max"] = -0.1; }),
+            ": /validation/requirements/0/max: value -0.1 is out of range: must be in [0, 1000000000]");
   EXPECT_EQ(rejection([](json& j) { j["validation"]["scenarios"].erase("count"); }),
             ": /validation/scenarios/count: missing required key");
-  EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"]["max_crashed_scenarios"] = -1; }),
-            ": /validation/requirements/max_crashed_scenarios: value -1 is out of range: must be an integer in [0, 100000]");
+  // The requirements object of earlier versions is refused, not half-read.
+  EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"] = {{"max_crashed_scenarios", 0}}; }),
+            ": /validation/requirements: must be an array of objects, got object");
 }
 
 TEST(ProblemFile, ReadsTheWindDisturbanceStrictly) {

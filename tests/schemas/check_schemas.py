@@ -25,7 +25,7 @@ def main():
     src = os.path.abspath(sys.argv[1])
     binary = sys.argv[2] if len(sys.argv) > 2 else None
     schemas = {}
-    for name in ("airframe", "gainset", "problem", "disturbance_set"):
+    for name in ("airframe", "gainset", "problem", "disturbance_set", "requirements"):
         schema = load(os.path.join(src, "schemas", name + ".schema.json"))
         Draft202012Validator.check_schema(schema)
         schemas[name] = Draft202012Validator(schema)
@@ -40,6 +40,8 @@ def main():
     shipped += [("gainset", p) for p in sorted(glob.glob(os.path.join(src, "results", "*", "gains.json")))]
     shipped += [("disturbance_set", p)
                 for p in sorted(glob.glob(os.path.join(src, "problems", "disturbances", "*.json")))]
+    shipped += [("requirements", p)
+                for p in sorted(glob.glob(os.path.join(src, "problems", "requirements", "*.json")))]
     for kind, path in shipped:
         errs = errors(kind, load(path))
         rel = os.path.relpath(path, src)

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quadtune/sim/distribution.hpp"
+#include "quadtune/sim/monte_carlo.hpp"
 #include "quadtune/sim/scenario.hpp"
 
 namespace quadtune {
@@ -43,24 +44,38 @@ struct DisturbanceSetEntry {
   int size() const { return generator ? count : 1; }
 };
 
-// Scenario k of a set and what was drawn for it (for metrics and replay).
-struct DrawnScenario {
-  Scenario scenario;
-  // {"set": name, "file": path, "sha256": hex, "index": k, "entry": i, "sample": j or null,
-  //  "parameters": {pointer: drawn value, ...}}
-  nlohmann::json record;
+inline constexpr double kNormalSearchStds = 4.0;
+
+struct ReplaySet {
+  nlohmann::json set;
+  int index = 0;
 };
 
-struct DisturbanceSet {
+struct DisturbanceSet final : ScenarioSource {
   std::string file;
   std::string sha256;
   std::string name;
   std::string description;
   std::vector<DisturbanceSetEntry> entries;
 
-  int size() const;
+  int size() const override;
   // Scenario k, 0 <= k < size() (else std::out_of_range).
-  DrawnScenario draw(int k) const;
+  DrawnScenario draw(int k) const override;
+
+  // The worst-case search (quadtune validate --worst-case): the continuous parameters of scenario
+  // k's generator with their box (uniform and truncated normal: [low, high]; normal: mean +-
+  // kNormalSearchStds std) and the values drawn for k; empty for a fixed scenario.
+  std::vector<SearchableParameter> search_box(int k) const override;
+  // Scenario k with `values` (one per search_box(k) entry) in place of the drawn ones; every other
+  // draw, the scenario seed included, is scenario k's. InputError if a value breaks a scenario rule.
+  DrawnScenario draw_with(int k, const std::vector<double>& values) const override;
+  // A disturbance set of one generator whose scenario `index` is that same flight, for
+  // `simulate --set FILE --scenario index` to fly.
+  ReplaySet replay_set_with(int k, const std::vector<double>& values, const std::string& description) const;
+
+ private:
+  std::pair<int, int> locate(int k) const;  // (entry, sample within it)
+  DrawnScenario draw_sample(int k, const std::vector<double>* values) const;
 };
 
 // Strict loading (core/strict_json.hpp): every sample of every generator is drawn and read once,

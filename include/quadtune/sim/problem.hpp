@@ -13,19 +13,17 @@
 #include "quadtune/runtime/gains.hpp"
 #include "quadtune/sim/closed_loop.hpp"
 #include "quadtune/sim/reference.hpp"
+#include "quadtune/sim/requirements.hpp"
 #include "quadtune/sim/scenario.hpp"
 
 namespace quadtune {
 
 // The validation set and its requirements (`quadtune validate` consumes them): Monte Carlo
-// samples of a scenario spec, and limits on the flight metrics of every sample.
+// samples of a scenario spec, and requirements on their flight metrics (sim/requirements.hpp).
 struct ValidationSpec {
   ScenarioSpec scenario;  // sample i: Scenario::realise_sample(scenario, i)
   int count = 0;
-  std::vector<std::pair<std::string, double>> max_rms_error;  // channel (metrics name) -> limit
-  double max_position_rms_error_m = 0.0;
-  double max_saturation_time_s = 0.0;
-  int max_crashed_scenarios = 0;
+  std::vector<Requirement> requirements;
 };
 
 struct Problem {

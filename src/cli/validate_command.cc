@@ -1,0 +1,333 @@
+// quadtune validate: flies a gain set through every scenario of a disturbance set (or of the
+// problem's validation section), judges the requirements and writes, under --out:
+//   validation.json   the verdict bound to the SHA-256 of the gain set, the problem, the set and the
+//                     requirements; aggregates and each requirement's value, margin and scenario
+//   scenarios.json, scenarios.csv, aggregates.csv   every scenario and the statistics
+//   error_distributions.png, requirement_margins.png, worst_scenario/ (trace and figures), report.html
+// --shard I/N flies one slice and writes shard-I-of-N.json instead; quadtune merge combines the
+// slices into the same files a single run writes. Exit status: 0 every requirement holds, 1 one
+// fails, 2 bad input (docs/formats.md §7).
+#include <unistd.h>
+
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "cli/commands.hpp"
+#include "cli/flight_inputs.hpp"
+#include "quadtune/core/strict_json.hpp"
+#include "quadtune/io/disturbance_set.hpp"
+#include "quadtune/io/flight_files.hpp"
+#include "quadtune/io/output_files.hpp"
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/io/requirements_file.hpp"
+#include "quadtune/io/scenario_json.hpp"
+#include "quadtune/io/sha256.hpp"
+#include "quadtune/io/validation_files.hpp"
+#include "quadtune/report/figures.hpp"
+#include "quadtune/report/validation_report.hpp"
+#include "quadtune/sim/simulation.hpp"
+#include "quadtune/tune/worst_case.hpp"
+
+#ifndef QUADTUNE_GIT_COMMIT
+#define QUADTUNE_GIT_COMMIT "unknown"
+#endif
+
+namespace quadtune::cli {
+namespace {
+
+const std::string kTool = "quadtune " QUADTUNE_VERSION " (" QUADTUNE_GIT_COMMIT ")";
+
+struct ValidateOptions {
+  std::string problem_file, gains_file, set_file, requirements_file, out_dir, shard;
+  long count = -1;
+  int threads = 0;
+  bool figures = true, quiet = false;
+  bool worst_case = false;
+  int worst_case_evaluations = 200;
+  std::string worst_case_algorithm = "LN_BOBYQA";
+};
+
+// Everything a validation reads, loaded and checked before anything is flown or written.
+struct ValidationJob {
+  Problem problem;
+  GainSet gains;
+  std::unique_ptr<ScenarioSource> source;
+  const DisturbanceSet* set = nullptr;  // the source, when it is a disturbance set
+  std::vector<Requirement> requirements;
+  ValidationInputs inputs;
+  int count = 0;
+};
+
+ValidationJob load_job(const ValidateOptions& o) {
+  if (o.worst_case) check_worst_case_algorithm(o.worst_case_algorithm);
+  ValidationJob job;
+  job.problem = load_problem(o.problem_file);
+  Problem& p = job.problem;
+  job.gains = gains_to_fly(p, o.gains_file, o.quiet);
+  p.timing.control_rate_hz = job.gains.control_rate_hz;
+  const std::string gains_file = o.gains_file.empty() ? p.gain_set_file : o.gains_file;
+  job.inputs["problem"] = {{"file", p.file}, {"sha256", p.sha256}, {"name", p.name}};
+  job.inputs["gain_set"] = {{"file", gains_file}, {"sha256", sha256_hex(read_file_bytes(gains_file))},
+                            {"controller", to_string(job.gains.type)}, {"mode", to_string(job.gains.mode)}};
+  if (!o.set_file.empty()) {
+    auto set = std::make_unique<DisturbanceSet>(load_disturbance_set(o.set_file));
+    job.inputs["scenarios"] = {{"kind", "disturbance_set"}, {"file", set->file}, {"sha256", set->sha256}, {"name", set->name}};
+    job.set = set.get();
+    job.source = std::move(set);
+  } else {
+    if (!p.validation)
+      throw InputError(p.file + ": /validation: the problem has no validation section; give --set FILE");
+    if (o.worst_case)
+      throw InputError("--worst-case: searches the parameter box of a disturbance set's generator; give --set FILE");
+    job.source = std::make_unique<ValidationSamples>(p.name, p.validation->scenario, p.validation->count);
+    job.inputs["scenarios"] = {{"kind", "problem_validation"}, {"file", p.file}, {"sha256", p.sha256}};
+  }
+  job.count = job.source->size();
+  if (o.count >= 0) {
+    if (o.count < 1 || o.count > job.source->size())
+      throw InputError("--count: value " + std::to_string(o.count) + " is out of range: the scenarios hold 1.." +
+                       std::to_string(job.source->size()));
+    job.count = static_cast<int>(o.count);
+  }
+  job.inputs["count"] = job.count;
+  if (!o.requirements_file.empty()) {
+    RequirementsFile r = load_requirements_file(o.requirements_file, p.mode);
+    job.requirements = r.requirements;
+    job.inputs["requirements"] = {{"kind", "file"}, {"file", r.file}, {"sha256", r.sha256}, {"name", r.name}};
+  } else {
+    if (!p.validation)
+      throw InputError(p.file + ": /validation: the problem states no requirements; give --requirements FILE");
+    job.requirements = p.validation->requirements;
+    job.inputs["requirements"] = {{"kind", "problem"}, {"file", p.file}, {"sha256", p.sha256}};
+  }
+  return job;
+}
+
+// "I/N" with 1 <= I <= N <= 100000.
+std::pair<int, int> parse_shard(const std::string& text) {
+  int i = 0, n = 0;
+  char slash = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n < 1 || n > 100000 ||
+      i < 1 || i > n)
+    throw InputError("--shard: \"" + text + "\" must be I/N with 1 <= I <= N <= 100000 (e.g. 3/8)");
+  return {i, n};
+}
+
+class ScenarioProgress {
+ public:
+  explicit ScenarioProgress(bool quiet) : quiet_(quiet), terminal_(::isatty(2) == 1) {}
+  void operator()(int flown, int total) {
+    if (quiet_) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double rate = elapsed > 0 ? flown / elapsed : 0.0;
+    const double left = rate > 0 ? (total - flown) / rate : 0.0;
+    if (terminal_) {
+      char bar[31];
+      const int filled = 30 * flown / std::max(1, total);
+      for (int i = 0; i < 30; ++i) bar[i] = i < filled ? '#' : '.';
+      bar[30] = '\0';
+      std::fprintf(stderr, "\r  [%s] %d/%d scenarios  %.1f/s  ~%.0f s left   ", bar, flown, total, rate, left);
+      if (flown == total) std::fputc('\n', stderr);
+    } else if (elapsed - last_ >= 2.0 || flown == total) {
+      std::fprintf(stderr, "  %d of %d scenarios flown, %.1f/s, about %.0f s left\n", flown, total, rate, left);
+      last_ = elapsed;
+    }
+  }
+
+ private:
+  bool quiet_, terminal_;
+  double last_ = -1e9;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+std::vector<ScenarioOutcome> fly(const ValidationJob& job, int first, int last, int threads, bool quiet) {
+  ScenarioProgress progress(quiet);
+  return fly_scenarios(job.problem, job.gains, *job.source, first, last, threads,
+                       [](const Scenario& s) { return scenario_to_json(s); },
+                       [&progress](int flown, int total) { progress(flown, total); });
+}
+
+// The worst scenario flown again, with its trace and flight figures.
+void write_worst_scenario(const ValidationJob& job, int k, const std::string& dir, const std::string& title) {
+  ensure_directory(dir);
+  const DrawnScenario drawn = job.source->draw(k);
+  const SimulationResult r = simulate_flight(job.problem, job.gains, drawn.scenario);
+  write_file_atomically(dir + "/trace.csv", flight_trace_csv(r.record, job.gains.type));
+  write_flight_figures(dir + "/trace.csv", dir, title + ", worst scenario " + std::to_string(k));
+}
+
+// --worst-case: the search from the worst Monte Carlo scenario, written under out/worst_case/
+// (worst_case.json, worst_case_set.json for simulate, and the flight's trace and figures); returns
+// the summary that validation.json carries.
+nlohmann::ordered_json write_worst_case(const ValidationJob& job, const ValidateOptions& o, int start,
+                                        const std::string& out, const std::string& title) {
+  const WorstCase w = search_worst_case(job.problem, job.gains, *job.source, start, job.requirements,
+                                        o.worst_case_algorithm, o.worst_case_evaluations, 1);
+  const std::string dir = out + "/worst_case";
+  ensure_directory(dir);
+  const ReplaySet replay = job.set->replay_set_with(
+      start, w.values, "The worst case quadtune validate --worst-case found from scenario " + std::to_string(start) +
+                           " of " + job.set->file + " for " + job.inputs["gain_set"]["file"].get<std::string>() +
+                           " (worst_case.json names the scenario to fly).");
+  write_file_atomically(dir + "/worst_case_set.json", replay.set.dump(2) + "\n");
+  nlohmann::ordered_json s;
+  s["algorithm"] = o.worst_case_algorithm;
+  s["evaluations"] = w.search.evaluations;
+  s["stop_reason"] = w.search.stop_reason;
+  s["start_scenario"] = start;
+  s["start_margin"] = w.start_margin;
+  s["margin"] = w.search.best_value;
+  s["worse_than_every_scenario_flown"] = w.search.best_value < w.start_margin;
+  s["replay"] = {{"set", "worst_case/worst_case_set.json"}, {"scenario", replay.index}};
+  s["parameters"] = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < w.box.size(); ++i)
+    s["parameters"].push_back({{"path", w.box[i].path}, {"low", w.box[i].low}, {"high", w.box[i].high},
+                               {"drawn", w.box[i].drawn}, {"worst", w.values[i]}});
+  bool holds = true;
+  s["requirements"] = nlohmann::ordered_json::array();
+  for (const Requirement& r : job.requirements) {
+    const RequirementResult result = evaluate(r, {{0, &w.metrics}});
+    holds = holds && result.holds;
+    s["requirements"].push_back(requirement_json(result));
+  }
+  s["holds"] = holds;
+  s["metrics"] = metrics_to_json(w.metrics);
+  write_file_atomically(dir + "/worst_case.json", s.dump(2) + "\n");
+  if (o.figures) {
+    const SimulationResult r = simulate_flight(job.problem, job.gains, job.set->draw_with(start, w.values).scenario);
+    write_file_atomically(dir + "/trace.csv", flight_trace_csv(r.record, job.gains.type));
+    write_flight_figures(dir + "/trace.csv", dir, title + ", worst case found");
+  }
+  if (!o.quiet)
+    std::cout << "worst case: tightest margin " << w.search.best_value << " after " << w.search.evaluations
+              << " flights (scenario " << start << ", the worst flown, had " << w.start_margin << "); requirements "
+              << (holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --set " << dir
+              << "/worst_case_set.json --scenario " << replay.index << "\n";
+  s.erase("metrics");
+  return s;
+}
+
+// The outputs of a whole validation (a single run or merged shards); returns the exit status.
+int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& outcomes, const std::string& out,
+                  const ValidateOptions& o) {
+  const ValidationVerdict verdict = judge(outcomes, job.requirements, job.problem.mode);
+  const std::string title = job.problem.name + ", " + to_string(job.gains.type) + ", " + std::to_string(job.count) +
+                            " scenarios";
+  write_file_atomically(out + "/scenarios.json", scenarios_json(job.inputs, outcomes));
+  write_file_atomically(out + "/scenarios.csv", scenarios_csv(outcomes, job.problem.mode));
+  write_file_atomically(out + "/aggregates.csv", aggregates_csv(verdict));
+  if (o.figures) {
+    std::vector<std::string> pngs = write_validation_figures(outcomes, verdict, job.problem.mode, out, title);
+    write_worst_scenario(job, verdict.worst_scenario, out + "/worst_scenario", title);
+    pngs.push_back(out + "/worst_scenario/tracking_error.png");
+    write_file_atomically(out + "/report.html", validation_html(job.inputs, verdict, job.problem.mode, title, kTool, pngs));
+  }
+  if (!o.quiet) std::cout << validation_summary(verdict, job.problem.mode, job.count);
+  const nlohmann::ordered_json worst_case =
+      o.worst_case ? write_worst_case(job, o, verdict.worst_scenario, out, title) : nlohmann::ordered_json();
+  // The verdict last: a validation.json present means every other file is complete.
+  write_file_atomically(out + "/validation.json", validation_json(job.inputs, verdict, kTool, worst_case));
+  if (!o.quiet) std::cout << "wrote " << out << "\n";
+  return verdict.passed() ? 0 : 1;
+}
+
+int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+int run_validate(const ValidateOptions& o) {
+  const ValidationJob job = load_job(o);
+  const std::string out = o.out_dir.empty() ? "results/" + job.problem.name + "/validate" : o.out_dir;
+  const int threads = o.threads > 0 ? o.threads : default_threads();
+  if (!o.shard.empty()) {
+    const auto [i, n] = parse_shard(o.shard);
+    const auto [first, last] = shard_range(i, n, job.count);
+    ensure_directory(out);
+    const auto outcomes = fly(job, first, last, threads, o.quiet);
+    const std::string file = out + "/shard-" + std::to_string(i) + "-of-" + std::to_string(n) + ".json";
+    write_file_atomically(file, shard_json(job.inputs, i, n, outcomes));
+    if (!o.quiet) std::cerr << "quadtune validate: shard " << i << "/" << n << ": scenarios " << first << ".." << last - 1
+                            << " flown; wrote " << file << "\n";
+    return 0;
+  }
+  ensure_directory(out);
+  const auto start = std::chrono::steady_clock::now();
+  const auto outcomes = fly(job, 0, job.count, threads, o.quiet);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!o.quiet)
+    std::cerr << "quadtune validate: " << job.count << " scenarios of " << job.problem.name << " flown in " << wall_s
+              << " s on " << threads << " thread(s)\n";
+  return write_outputs(job, outcomes, out, o);
+}
+
+// merge: the shards name their inputs; they are loaded again and must still have the SHA-256
+// the shards recorded.
+int run_merge(const std::vector<std::string>& files, const ValidateOptions& merge_options) {
+  std::vector<Shard> shards;
+  for (const std::string& f : files) shards.push_back(load_shard(f));
+  const std::vector<ScenarioOutcome> outcomes = merge_shards(shards);
+  const ValidationInputs& in = shards.front().inputs;
+  ValidateOptions o;
+  o.quiet = merge_options.quiet;
+  o.figures = merge_options.figures;
+  try {
+    o.problem_file = in.at("problem").at("file").get<std::string>();
+    o.gains_file = in.at("gain_set").at("file").get<std::string>();
+    if (in.at("scenarios").at("kind") == "disturbance_set") o.set_file = in.at("scenarios").at("file").get<std::string>();
+    if (in.at("requirements").at("kind") == "file")
+      o.requirements_file = in.at("requirements").at("file").get<std::string>();
+    o.count = in.at("count").get<long>();
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(shards.front().file + ": /inputs: must name the problem, gain set, scenarios, count and requirements");
+  }
+  const ValidationJob job = load_job(o);
+  if (nlohmann::json::parse(job.inputs.dump()) != nlohmann::json::parse(in.dump()))  // key order aside
+    throw InputError(shards.front().file + ": /inputs: the files it names have changed since it was written (SHA-256 "
+                     "or content differs): validate again");
+  const std::string out =
+      merge_options.out_dir.empty() ? "results/" + job.problem.name + "/validate" : merge_options.out_dir;
+  ensure_directory(out);
+  return write_outputs(job, outcomes, out, o);
+}
+
+}  // namespace
+
+void add_validate_command(CLI::App& app, Action& run) {
+  auto o = std::make_shared<ValidateOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "validate", "Fly a gain set through a disturbance set and judge its requirements (exit 0 pass, 1 fail, 2 bad input)");
+  cmd->add_option("--problem", o->problem_file, "Problem file (problems/*.json)")->required();
+  cmd->add_option("--gains", o->gains_file, "Gain set to validate (default: the problem's starting gain set)");
+  cmd->add_option("--set", o->set_file, "Disturbance set (problems/disturbances/*.json); default: the problem's "
+                                        "validation section");
+  cmd->add_option("--count", o->count, "Fly only the first N scenarios");
+  cmd->add_option("--requirements", o->requirements_file,
+                  "Requirements file (quadtune.requirements); default: the problem's validation requirements");
+  cmd->add_option("--threads", o->threads, "Threads flying scenarios (default: every core; the bytes do not depend on it)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
+  cmd->add_flag("--worst-case", o->worst_case,
+                "Then search the set's parameter box from the worst scenario for a worse one (NLopt)");
+  cmd->add_option("--worst-case-evaluations", o->worst_case_evaluations, "Flights the worst-case search may use [200]")
+      ->check(CLI::Range(2, 100000));
+  cmd->add_option("--worst-case-algorithm", o->worst_case_algorithm,
+                  "NLopt derivative-free algorithm of the search (LN_* or GN_*) [LN_BOBYQA]");
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)");
+  cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");
+  cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
+  cmd->callback([&run, o] { run = [o] { return run_validate(*o); }; });
+
+  auto files = std::make_shared<std::vector<std::string>>();
+  auto merge = std::make_shared<ValidateOptions>();
+  CLI::App* m = app.add_subcommand("merge", "Combine the shards of quadtune validate --shard into the outputs of one run");
+  m->add_option("shards", *files, "shard-I-of-N.json files, all N of them")->required();
+  m->add_option("--out", merge->out_dir, "Output directory (default results/<problem>/validate)");
+  m->add_flag("!--no-figures", merge->figures, "Do not draw figures or report.html");
+  m->add_flag("--quiet", merge->quiet, "Print nothing but errors");
+  m->callback([&run, files, merge] {
+    run = [files, merge] { return run_merge(*files, *merge); };
+  });
+}
+
+}  // namespace quadtune::cli

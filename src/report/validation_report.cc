@@ -1,0 +1,215 @@
+#include "quadtune/report/validation_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "quadtune/io/csv.hpp"
+#include "quadtune/report/figures.hpp"
+
+namespace quadtune {
+
+namespace {
+
+std::vector<std::string> rms_metrics(FlightMode mode) {
+  std::vector<std::string> m = {"position_rms_error_m"};
+  for (const std::string& name : scenario_metric_names(mode))
+    if (name.rfind("rms_error.", 0) == 0) m.push_back(name);
+  return m;
+}
+
+std::string fixed(double x, int digits = 4) {
+  if (!std::isfinite(x)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return buf;
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+
+std::string read_binary(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path + " to embed it in report.html");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// value / bound for the margins figure.
+double bound_ratio(const RequirementResult& r) {
+  if (!r.value) return 2.0;  // the scenario at the rank crashed
+  if (r.requirement.max > 0.0) return *r.value / r.requirement.max;
+  return r.holds ? 0.0 : 2.0;
+}
+
+std::string ecdf_panel(const std::vector<ScenarioOutcome>& outcomes, const ValidationVerdict& verdict,
+                       const std::string& metric, int block) {
+  std::vector<double> v;
+  for (const ScenarioOutcome& o : outcomes)
+    if (!o.metrics.crashed) v.push_back(scenario_metric(o.metrics, metric));
+  std::sort(v.begin(), v.end());
+  std::string s = "$d" + std::to_string(block) + " << EOD\n";
+  for (std::size_t i = 0; i < v.size(); ++i)
+    s += format_number(v[i]) + " " + format_number(static_cast<double>(i + 1) / static_cast<double>(v.size())) + "\n";
+  s += "EOD\n";
+  s += "set title " + gnuplot_quote(metric) + "\nunset arrow\n";
+  double x_max = v.empty() ? 0.0 : v.back();
+  for (const RequirementResult& r : verdict.requirements)
+    if (r.requirement.metric == metric) x_max = std::max(x_max, r.requirement.max);
+  s += "set xrange [0:" + format_number(x_max > 0.0 ? 1.05 * x_max : 1.0) + "]\n";
+  for (const RequirementResult& r : verdict.requirements)
+    if (r.requirement.metric == metric)
+      s += "set arrow from " + format_number(r.requirement.max) + ", graph 0 to " + format_number(r.requirement.max) +
+           ", graph 1 nohead lw 2 lc rgb '" + (r.holds ? "#2a9d2a" : "#d62728") + "'\n";
+  if (v.empty()) return s + "set label 1 'every scenario crashed' at graph 0.5, 0.5 center\nplot [0:1] NaN notitle\nunset label 1\n";
+  return s + "plot $d" + std::to_string(block) + " using 1:2 with steps lw 2 lc rgb '#1f77b4' notitle\n";
+}
+
+}  // namespace
+
+std::vector<std::string> write_validation_figures(const std::vector<ScenarioOutcome>& outcomes,
+                                                  const ValidationVerdict& verdict, FlightMode mode,
+                                                  const std::string& out_dir, const std::string& title) {
+  const std::vector<std::string> metrics = rms_metrics(mode);
+  const int cols = 2, rows = static_cast<int>((metrics.size() + 1) / 2);
+  std::string body = "set multiplot layout " + std::to_string(rows) + "," + std::to_string(cols) + " title " +
+                     gnuplot_quote(title + ": distribution over the scenarios that did not crash (empirical CDF)") +
+                     "\nset grid\nset ylabel 'fraction of scenarios'\nset yrange [0:1.02]\n";
+  for (std::size_t i = 0; i < metrics.size(); ++i) body += ecdf_panel(outcomes, verdict, metrics[i], static_cast<int>(i));
+  body += "unset multiplot\n";
+  const std::string distributions = out_dir + "/error_distributions.png";
+  render_png(distributions, body, 1000, 300 * rows + 100);
+
+  std::string bars = "$m << EOD\n";
+  double y_max = 1.2;
+  for (std::size_t i = 0; i < verdict.requirements.size(); ++i) {
+    const RequirementResult& r = verdict.requirements[i];
+    y_max = std::max(y_max, 1.1 * bound_ratio(r));
+    // A double-quoted label: gnuplot splits data on blanks outside double quotes.
+    std::string label = r.requirement.describe();
+    std::replace(label.begin(), label.end(), '"', '\'');
+    bars += std::to_string(i) + " " + format_number(bound_ratio(r)) + " " + (r.holds ? "0x2a9d2a" : "0xd62728") +
+            " \"" + label + "\"\n";
+  }
+  bars += "EOD\n";
+  bars += "set title " + gnuplot_quote(title + ": requirements, value / bound (1 is the bound)") +
+          "\nset style fill solid 0.8\nset boxwidth 0.6\nset grid y\nset xtics rotate by -30 left\n"
+          "set yrange [0:" + format_number(y_max) + "]\nset xrange [-0.6:" + std::to_string(verdict.requirements.size()) + "-0.4]\n"
+          "set bmargin 12\nset rmargin 12\n"
+          "plot $m using 1:2:3:xtic(4) with boxes lc rgb variable notitle, 1 with lines dt 2 lc rgb 'black' title 'bound'\n";
+  const std::string margins = out_dir + "/requirement_margins.png";
+  render_png(margins, bars, 1000, 600);
+  return {distributions, margins};
+}
+
+std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int scenarios) {
+  std::ostringstream s;
+  s << (v.passed() ? "PASS" : "FAIL") << ": " << scenarios << " scenarios, " << v.crashed << " crashed, worst scenario "
+    << v.worst_scenario << "\n";
+  for (const RequirementResult& r : v.requirements) {
+    s << "  " << (r.holds ? "ok  " : "FAIL") << "  " << r.requirement.describe() << ": ";
+    if (!r.value)
+      s << "scenario " << r.scenario << " crashed";
+    else
+      s << "value " << fixed(*r.value) << ", margin " << fixed(*r.margin)
+        << (r.scenario >= 0 ? ", scenario " + std::to_string(r.scenario) : std::string());
+    s << "\n";
+  }
+  char line[160];
+  std::snprintf(line, sizeof line, "  %-26s %10s %10s %10s %10s %10s %8s\n", "metric", "mean", "p50", "p95", "p99",
+                "worst", "scenario");
+  s << line;
+  for (const MetricSummary& m : v.aggregates) {
+    const auto names = rms_metrics(mode);
+    if (std::find(names.begin(), names.end(), m.metric) == names.end()) continue;
+    std::snprintf(line, sizeof line, "  %-26s %10s %10s %10s %10s %10s %8d\n", m.metric.c_str(), fixed(m.mean).c_str(),
+                  fixed(m.p50).c_str(), fixed(m.p95).c_str(), fixed(m.p99).c_str(), fixed(m.worst).c_str(),
+                  m.worst_scenario);
+    s << line;
+  }
+  return s.str();
+}
+
+std::string base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned n = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    for (int k = 3; k >= 0; --k) out += table[(n >> (6 * k)) & 63];
+  }
+  if (i + 1 == bytes.size()) {
+    const unsigned n = static_cast<unsigned char>(bytes[i]) << 16;
+    out += table[(n >> 18) & 63];
+    out += table[(n >> 12) & 63];
+    out += "==";
+  } else if (i + 2 == bytes.size()) {
+    const unsigned n = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8);
+    out += table[(n >> 18) & 63];
+    out += table[(n >> 12) & 63];
+    out += table[(n >> 6) & 63];
+    out += '=';
+  }
+  return out;
+}
+
+std::string validation_html(const ValidationInputs& inputs, const ValidationVerdict& v, FlightMode mode,
+                            const std::string& title, const std::string& tool, const std::vector<std::string>& figures) {
+  std::ostringstream h;
+  const bool pass = v.passed();
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << html_escape(title)
+    << "</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+       "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}"
+       "th{background:#eee}td.l{text-align:left}.pass{color:#2a7a2a}.fail{color:#c62828}img{max-width:100%}"
+       "code{font-size:90%}</style></head><body>\n";
+  h << "<h1>" << html_escape(title) << "</h1>\n<p class=\"" << (pass ? "pass" : "fail") << "\"><b>"
+    << (pass ? "PASS" : "FAIL") << "</b>: every requirement " << (pass ? "holds" : "does not hold") << " over "
+    << inputs.value("count", 0) << " scenarios; " << v.crashed << " crashed; worst scenario " << v.worst_scenario
+    << ".</p>\n";
+  h << "<h2>Inputs</h2>\n<table><tr><th>input</th><th>file</th><th>SHA-256</th></tr>\n";
+  for (const char* key : {"problem", "gain_set", "scenarios", "requirements"}) {
+    if (!inputs.contains(key)) continue;
+    const auto& in = inputs.at(key);
+    h << "<tr><td class=\"l\">" << key << "</td><td class=\"l\">"
+      << html_escape(in.contains("file") ? in.at("file").get<std::string>() : in.value("kind", ""))
+      << "</td><td class=\"l\"><code>" << html_escape(in.contains("sha256") ? in.at("sha256").get<std::string>() : "")
+      << "</code></td></tr>\n";
+  }
+  h << "</table>\n<h2>Requirements</h2>\n<table><tr><th>status</th><th>requirement</th><th>value</th><th>margin</th>"
+       "<th>scenario</th></tr>\n";
+  for (const RequirementResult& r : v.requirements)
+    h << "<tr><td class=\"l " << (r.holds ? "pass\">ok" : "fail\">FAIL") << "</td><td class=\"l\">"
+      << html_escape(r.requirement.describe()) << "</td><td>" << (r.value ? fixed(*r.value, 6) : "crashed") << "</td><td>"
+      << (r.margin ? fixed(*r.margin, 6) : "-") << "</td><td>" << r.scenario << "</td></tr>\n";
+  h << "</table>\n<h2>Aggregates (scenarios that did not crash)</h2>\n<table><tr><th>metric</th><th>count</th>"
+       "<th>mean</th><th>p50</th><th>p95</th><th>p99</th><th>worst</th><th>worst scenario</th></tr>\n";
+  for (const MetricSummary& m : v.aggregates)
+    h << "<tr><td class=\"l\">" << m.metric << "</td><td>" << m.count << "</td><td>" << fixed(m.mean, 6) << "</td><td>"
+      << fixed(m.p50, 6) << "</td><td>" << fixed(m.p95, 6) << "</td><td>" << fixed(m.p99, 6) << "</td><td>"
+      << fixed(m.worst, 6) << "</td><td>" << m.worst_scenario << "</td></tr>\n";
+  h << "</table>\n<h2>Figures</h2>\n";
+  for (const std::string& f : figures) {
+    const std::string name = f.substr(f.find_last_of('/') + 1);
+    h << "<figure><img alt=\"" << html_escape(name) << "\" src=\"data:image/png;base64," << base64(read_binary(f))
+      << "\"><figcaption>" << html_escape(name) << "</figcaption></figure>\n";
+  }
+  h << "<p><small>" << html_escape(tool) << "; mode " << to_string(mode)
+    << ". Percentiles are nearest-rank; a crashed scenario ranks above every flown one.</small></p>\n</body></html>\n";
+  return h.str();
+}
+
+}  // namespace quadtune

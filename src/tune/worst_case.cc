@@ -1,0 +1,103 @@
+#include "quadtune/tune/worst_case.hpp"
+
+#include <nlopt.hpp>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "quadtune/core/strict_json.hpp"
+#include "quadtune/sim/simulation.hpp"
+
+namespace quadtune {
+namespace {
+
+struct Search {
+  const std::function<double(const std::vector<double>&)>* f;
+  BoxSearchResult* result;
+};
+
+double objective(const std::vector<double>& x, std::vector<double>& /*grad: derivative-free*/, void* data) {
+  Search& s = *static_cast<Search*>(data);
+  double v = (*s.f)(x);
+  if (!std::isfinite(v)) v = 1e30;
+  s.result->values.push_back(v);
+  ++s.result->evaluations;
+  if (s.result->evaluations == 1 || v < s.result->best_value) {
+    s.result->best_value = v;
+    s.result->best_x = x;
+  }
+  return v;
+}
+
+}  // namespace
+
+void check_worst_case_algorithm(const std::string& algorithm) {
+  const std::string kind = algorithm.substr(0, 3);
+  if (nlopt_algorithm_from_string(algorithm.c_str()) < 0 || (kind != "LN_" && kind != "GN_"))
+    throw InputError("--worst-case-algorithm: \"" + algorithm +
+                     "\" is not an NLopt derivative-free algorithm (LN_* or GN_*, e.g. LN_BOBYQA, LN_SBPLX, GN_CRS2_LM)");
+}
+
+BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vector<double>&)>& f,
+                                     const std::vector<double>& x0, const std::string& algorithm,
+                                     int max_evaluations, std::uint64_t seed) {
+  if (x0.empty()) throw std::invalid_argument("minimise_in_unit_box: nothing to search (no parameter)");
+  check_worst_case_algorithm(algorithm);
+  const int code = nlopt_algorithm_from_string(algorithm.c_str());
+  BoxSearchResult result;
+  Search search{&f, &result};
+  nlopt::srand(static_cast<unsigned long>(seed));
+  nlopt::opt opt(static_cast<nlopt::algorithm>(code), static_cast<unsigned>(x0.size()));
+  opt.set_lower_bounds(std::vector<double>(x0.size(), 0.0));
+  opt.set_upper_bounds(std::vector<double>(x0.size(), 1.0));
+  opt.set_min_objective(objective, &search);
+  opt.set_maxeval(max_evaluations);
+  opt.set_xtol_rel(1e-6);
+  std::vector<double> x = x0;
+  double value = 0.0;
+  try {
+    result.stop_reason = nlopt_result_to_string(static_cast<nlopt_result>(opt.optimize(x, value)));
+  } catch (const nlopt::roundoff_limited&) {
+    result.stop_reason = "ROUNDOFF_LIMITED";
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("NLopt " + algorithm + " refused the search: " + e.what());
+  } catch (const std::runtime_error&) {
+    if (opt.last_optimize_result() != nlopt::FAILURE) throw;
+    result.stop_reason = "FAILURE (the algorithm gave up; best point kept)";
+  }
+  return result;
+}
+
+WorstCase search_worst_case(const Problem& problem, const GainSet& gains, const ScenarioSource& source, int start,
+                            const std::vector<Requirement>& requirements, const std::string& algorithm,
+                            int max_evaluations, std::uint64_t seed) {
+  WorstCase w;
+  w.start = start;
+  w.box = source.search_box(start);
+  std::vector<double> x0;  // the parameters of non-zero width, scaled to [0, 1]
+  for (const SearchableParameter& p : w.box)
+    if (p.high > p.low) x0.push_back((p.drawn - p.low) / (p.high - p.low));
+  if (x0.empty())
+    throw InputError("--worst-case: scenario " + std::to_string(start) + " has no continuous parameter to move (a fixed "
+                     "scenario, or only fixed and choice distributions)");
+  auto values_at = [&](const std::vector<double>& x) {
+    std::vector<double> v;
+    std::size_t i = 0;
+    for (const SearchableParameter& p : w.box) v.push_back(p.high > p.low ? p.low + x.at(i++) * (p.high - p.low) : p.drawn);
+    return v;
+  };
+  auto margin = [&](const std::vector<double>& x) {
+    try {
+      return tightest_margin(requirements, simulate_flight(problem, gains, source.draw_with(start, values_at(x)).scenario).metrics);
+    } catch (const InputError&) {
+      return 1e3;
+    }
+  };
+  w.search = minimise_in_unit_box(margin, x0, algorithm, max_evaluations, seed);
+  w.start_margin = w.search.values.front();
+  w.values = values_at(w.search.best_x);
+  w.metrics = simulate_flight(problem, gains, source.draw_with(start, w.values).scenario).metrics;
+  return w;
+}
+
+}  // namespace quadtune

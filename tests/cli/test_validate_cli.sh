@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# quadtune validate and merge from the outside: the same bytes on 1 or 2 threads and from merged
+# shards, any scenario re-flown alone by simulate gives the metrics of the validation, the record
+# binds the verdict to the inputs' SHA-256, a failed requirement exits 1 and names itself, and bad
+# input exits 2 and writes nothing.
+set -u
+quadtune=$1
+src=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+problem="$src/problems/paper.json"
+gains="$src/results/paper/gains.json"
+set_file="$src/problems/disturbances/moderate.json"
+base=(--problem "$problem" --gains "$gains" --set "$set_file")
+inputs=("${base[@]}" --count 6)
+common=("${inputs[@]}" --quiet)
+
+"$quadtune" validate "${common[@]}" --threads 1 --out "$work/t1" || fail "validate on 1 thread failed"
+"$quadtune" validate "${common[@]}" --threads 2 --out "$work/t2" || fail "validate on 2 threads failed"
+for i in 1 2 3; do
+  "$quadtune" validate "${common[@]}" --shard "$i/3" --out "$work/shards" || fail "shard $i/3 failed"
+done
+"$quadtune" merge "$work"/shards/shard-*-of-3.json --out "$work/merged" --quiet || fail "merge failed"
+for f in validation.json scenarios.json scenarios.csv aggregates.csv report.html requirement_margins.png \
+         error_distributions.png worst_scenario/trace.csv; do
+  [ -s "$work/t1/$f" ] || fail "validate wrote no $f"
+  cmp -s "$work/t1/$f" "$work/t2/$f" || fail "$f differs between 1 and 2 threads"
+  cmp -s "$work/t1/$f" "$work/merged/$f" || fail "$f differs between a single run and merged shards"
+done
+grep -q 'src="data:image/png;base64,' "$work/t1/report.html" || fail "report.html embeds no figure"
+! grep -q 'src="[^d]' "$work/t1/report.html" || fail "report.html refers to a file outside itself"
+
+/usr/bin/python3 - "$work" "$problem" "$gains" "$set_file" "$quadtune" <<'PY' || fail "record or re-flight check failed"
+import hashlib, json, subprocess, sys
+work, problem, gains, set_file, quadtune = sys.argv[1:]
+record = json.load(open(f"{work}/t1/validation.json"))
+sha = lambda p: hashlib.sha256(open(p, "rb").read()).hexdigest()
+inputs = record["inputs"]
+assert inputs["problem"]["sha256"] == sha(problem), "problem sha256"
+assert inputs["gain_set"]["sha256"] == sha(gains), "gain set sha256"
+assert inputs["scenarios"]["sha256"] == sha(set_file), "set sha256"
+assert record["verdict"] in ("pass", "fail") and inputs["count"] == 6
+scenarios = json.load(open(f"{work}/t1/scenarios.json"))["scenarios"]
+assert [s["index"] for s in scenarios] == list(range(6))
+for k in (0, 4):
+    out = f"{work}/alone{k}"
+    subprocess.run([quadtune, "simulate", "--problem", problem, "--gains", gains, "--set", set_file,
+                    "--scenario", str(k), "--no-figures", "--quiet", "--out", out], check=True)
+    alone = json.load(open(f"{out}/metrics.json"))["metrics"]
+    assert alone == scenarios[k]["metrics"], f"scenario {k} re-flown alone differs"
+PY
+
+# A requirement the gains cannot meet: exit 1, and the terminal names it, its value and its scenario.
+cat > "$work/strict.json" <<'JSON'
+{"format": "quadtune.requirements", "version": 1, "name": "strict", "description": "beyond reach",
+ "requirements": [{"metric": "rms_error.z", "percentile": 50, "max": 1e-6},
+                  {"metric": "crashed_scenarios", "max": 0}]}
+JSON
+"$quadtune" validate "${inputs[@]}" --requirements "$work/strict.json" --no-figures --out "$work/strict" \
+  > "$work/stdout" 2> "$work/stderr"
+status=$?
+[ "$status" -eq 1 ] || fail "a failed requirement gave exit status $status, not 1"
+grep -q '^FAIL' "$work/stdout" || fail "no FAIL verdict on the terminal: $(cat "$work/stdout")"
+grep -q 'FAIL  p50 of rms_error.z <= 1e-06: value [0-9.e-]*, margin -[0-9.e-]*, scenario [0-5]' "$work/stdout" ||
+  fail "the failed requirement is not named with value, margin and scenario: $(cat "$work/stdout")"
+grep -q '"verdict": "fail"' "$work/strict/validation.json" || fail "validation.json does not record the failure"
+
+expect_rejected() {  # expect_rejected <message fragment> <command and args...>
+  local fragment=$1; shift
+  local out="$work/rejected"
+  rm -rf "$out"
+  "$quadtune" "$@" --out "$out" > "$work/stdout" 2> "$work/stderr"
+  local status=$?
+  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $*"
+  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
+  [ ! -e "$out" ] || fail "a rejected run wrote $out"
+}
+expect_rejected "--count: value 0 is out of range" validate "${base[@]}" --count 0
+expect_rejected "--count: value 100000 is out of range" validate "${base[@]}" --count 100000
+expect_rejected "--shard: \"4/3\" must be I/N" validate "${common[@]}" --shard 4/3
+expect_rejected "no_such_set.json" validate --problem "$problem" --set "$work/no_such_set.json"
+printf '{"format": "quadtune.requirements", "version": 1, "name": "x", "description": "",
+  "requirements": [{"metric": "rms_error.x", "percentile": 95, "max": 1}]}' > "$work/bad_req.json"
+expect_rejected "bad_req.json: /requirements/0/metric" validate "${common[@]}" --requirements "$work/bad_req.json"
+expect_rejected "gainsets/paper_pid.json" validate --problem "$src/problems/x500_figure_eight.json" \
+  --gains "$src/problems/gainsets/paper_pid.json"
+# Shards whose inputs changed since they were flown are refused.
+cp "$gains" "$work/gains.json"
+"$quadtune" validate --problem "$problem" --gains "$work/gains.json" --set "$set_file" --count 2 --quiet --shard 1/1 --out "$work/changed" || fail "shard 1/1 failed"
+printf ' ' >> "$work/gains.json"
+expect_rejected "have changed since it was written" merge "$work/changed/shard-1-of-1.json"
+expect_rejected "shard 2 of 3 is missing" merge "$work/shards/shard-1-of-3.json" "$work/shards/shard-3-of-3.json"
+echo "ok: validate and merge"
