@@ -46,8 +46,7 @@ struct ValidateOptions {
   int threads = 0;
   bool figures = true, quiet = false;
   bool worst_case = false;
-  int worst_case_evaluations = 200;
-  std::string worst_case_algorithm = "LN_BOBYQA";
+  WorstCaseOptions worst;
 };
 
 // Everything a validation reads, loaded and checked before anything is flown or written.
@@ -62,7 +61,7 @@ struct ValidationJob {
 };
 
 ValidationJob load_job(const ValidateOptions& o) {
-  if (o.worst_case) check_worst_case_algorithm(o.worst_case_algorithm);
+  if (o.worst_case) check_worst_case_algorithm(o.worst.algorithm);
   ValidationJob job;
   job.problem = load_problem(o.problem_file);
   Problem& p = job.problem;
@@ -164,8 +163,7 @@ void write_worst_scenario(const ValidationJob& job, int k, const std::string& di
 // the summary that validation.json carries.
 nlohmann::ordered_json write_worst_case(const ValidationJob& job, const ValidateOptions& o, int start,
                                         const std::string& out, const std::string& title) {
-  const WorstCase w = search_worst_case(job.problem, job.gains, *job.source, start, job.requirements,
-                                        o.worst_case_algorithm, o.worst_case_evaluations, 1);
+  const WorstCase w = search_worst_case(job.problem, job.gains, *job.source, start, job.requirements, o.worst);
   const std::string dir = out + "/worst_case";
   ensure_directory(dir);
   const ReplaySet replay = job.set->replay_set_with(
@@ -174,12 +172,13 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
                            " (worst_case.json names the scenario to fly).");
   write_file_atomically(dir + "/worst_case_set.json", replay.set.dump(2) + "\n");
   nlohmann::ordered_json s;
-  s["algorithm"] = o.worst_case_algorithm;
+  s["algorithm"] = o.worst.algorithm;
+  s["initial_step"] = o.worst.initial_step;
   s["evaluations"] = w.search.evaluations;
   s["stop_reason"] = w.search.stop_reason;
   s["start_scenario"] = start;
-  s["start_margin"] = w.start_margin;
-  s["margin"] = w.search.best_value;
+  s["start_score"] = w.start_margin;
+  s["score"] = w.search.best_value;
   s["worse_than_every_scenario_flown"] = w.search.best_value < w.start_margin;
   s["replay"] = {{"set", "worst_case/worst_case_set.json"}, {"scenario", replay.index}};
   s["parameters"] = nlohmann::ordered_json::array();
@@ -195,6 +194,7 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
   }
   s["holds"] = holds;
   s["metrics"] = metrics_to_json(w.metrics);
+  s["history"] = w.search.values;  // every flight's severity score, in the order flown
   write_file_atomically(dir + "/worst_case.json", s.dump(2) + "\n");
   if (o.figures) {
     const SimulationResult r = simulate_flight(job.problem, job.gains, job.set->draw_with(start, w.values).scenario);
@@ -202,18 +202,19 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
     write_flight_figures(dir + "/trace.csv", dir, title + ", worst case found");
   }
   if (!o.quiet)
-    std::cout << "worst case: tightest margin " << w.search.best_value << " after " << w.search.evaluations
-              << " flights (scenario " << start << ", the worst flown, had " << w.start_margin << "); requirements "
+    std::cout << "worst case: severity score " << w.search.best_value << " after " << w.search.evaluations
+              << " flights (scenario " << start << ", the worst flown, scored " << w.start_margin << "); requirements "
               << (holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --set " << dir
               << "/worst_case_set.json --scenario " << replay.index << "\n";
   s.erase("metrics");
+  s.erase("history");
   return s;
 }
 
 // The outputs of a whole validation (a single run or merged shards); returns the exit status.
 int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& outcomes, const std::string& out,
                   const ValidateOptions& o) {
-  const ValidationVerdict verdict = judge(outcomes, job.requirements, job.problem.mode);
+  const ValidationVerdict verdict = judge(outcomes, job.requirements, job.problem.mode, job.problem.timing.duration_s);
   const std::string title = job.problem.name + ", " + to_string(job.gains.type) + ", " + std::to_string(job.count) +
                             " scenarios";
   write_file_atomically(out + "/scenarios.json", scenarios_json(job.inputs, outcomes));
@@ -309,10 +310,13 @@ void add_validate_command(CLI::App& app, Action& run) {
   cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
   cmd->add_flag("--worst-case", o->worst_case,
                 "Then search the set's parameter box from the worst scenario for a worse one (NLopt)");
-  cmd->add_option("--worst-case-evaluations", o->worst_case_evaluations, "Flights the worst-case search may use [200]")
+  cmd->add_option("--worst-case-evaluations", o->worst.max_evaluations, "Flights the worst-case search may use [200]")
       ->check(CLI::Range(2, 100000));
-  cmd->add_option("--worst-case-algorithm", o->worst_case_algorithm,
-                  "NLopt derivative-free algorithm of the search (LN_* or GN_*) [LN_BOBYQA]");
+  cmd->add_option("--worst-case-algorithm", o->worst.algorithm,
+                  "NLopt derivative-free algorithm of the search (LN_* or GN_*) [LN_SBPLX]");
+  cmd->add_option("--worst-case-step", o->worst.initial_step,
+                  "First step of the search, as a fraction of each parameter's box, (0, 0.5] [0.02]")
+      ->check(CLI::Range(1e-6, 0.5));
   cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");

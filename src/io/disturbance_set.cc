@@ -209,8 +209,8 @@ ReplaySet DisturbanceSet::replay_set_with(int k, const std::vector<double>& valu
   const DisturbanceSetEntry& e = entries[static_cast<std::size_t>(i)];
   if (!e.generator) throw std::invalid_argument("DisturbanceSet::replay_set_with: scenario " + std::to_string(k) + " is fixed");
   nlohmann::json t = e.template_json;
-  for (const auto& [path, value] : sample_spec(file, e, j, &values).drawn.items())
-    t[nlohmann::json::json_pointer(path)] = value;
+  const SampleSpec sample = sample_spec(file, e, j, &values);
+  for (const auto& [path, value] : sample.drawn.items()) t[nlohmann::json::json_pointer(path)] = value;
   // The generator's own seed and sample j: scenario j of this set is realised exactly as scenario k
   // of this one (a fixed scenario could not carry the 64-bit seed splitmix64(seed + j)).
   nlohmann::json entry = {{"type", "monte_carlo"}, {"seed", e.seed}, {"count", j + 1}, {"template", t},

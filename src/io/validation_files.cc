@@ -89,7 +89,7 @@ bool ValidationVerdict::passed() const {
 }
 
 ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std::vector<Requirement>& requirements,
-                        FlightMode mode) {
+                        FlightMode mode, double planned_duration_s) {
   ValidationVerdict v;
   const std::vector<ScenarioMetrics> view = metrics_view(outcomes);
   for (const Requirement& r : requirements) v.requirements.push_back(evaluate(r, view));
@@ -97,8 +97,7 @@ ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std:
   double worst = std::numeric_limits<double>::infinity();
   for (const ScenarioOutcome& o : outcomes) {
     v.crashed += o.metrics.crashed ? 1 : 0;
-    double score = tightest_margin(requirements, o.metrics);
-    if (std::isinf(score)) score = -o.metrics.position_rms_error_m;  // no metric requirement: the largest error
+    const double score = severity_score(requirements, o.metrics, planned_duration_s);
     if (v.worst_scenario < 0 || score < worst) {
       worst = score;
       v.worst_scenario = o.index;

@@ -20,12 +20,14 @@ void FlightRecord::record(const Tick<double>& tick) {
 
 namespace {
 
-// Errors and values of one reported channel over the flight.
-struct Series {
-  std::vector<double> error, value, reference;
-};
+// The tick's error, value and reference of channel c (z, roll, pitch, yaw, x, y).
+void append_channel(ChannelSeries& s, double error, double value, double reference) {
+  s.error.push_back(error);
+  s.value.push_back(value);
+  s.reference.push_back(reference);
+}
 
-ChannelMetrics channel_metrics(const Series& s, const std::vector<double>& t, double dt) {
+ChannelMetrics channel_metrics(const ChannelSeries& s, const std::vector<double>& t, double dt) {
   ChannelMetrics m;
   const std::size_t n = s.error.size();
   if (n == 0) return m;
@@ -58,9 +60,73 @@ ChannelMetrics channel_metrics(const Series& s, const std::vector<double>& t, do
 
 }  // namespace
 
+MetricSeries::MetricSeries(FlightMode m, long ticks) : mode(m), channels(m == FlightMode::position ? 6 : 4) {
+  const auto n = static_cast<std::size_t>(std::max(0L, ticks) + 1);
+  time_s.reserve(n);
+  for (ChannelSeries& c : channels) {
+    c.error.reserve(n);
+    c.value.reserve(n);
+    c.reference.reserve(n);
+  }
+  position_error_squared.reserve(n);
+  virtual_input.reserve(n);
+  rotor_command.reserve(n);
+  saturated.reserve(n);
+  tilt_floor_active.reserve(n);
+}
+
+void MetricSeries::record(const Tick<double>& tick) {
+  const ControllerTelemetry<double>& tm = tick.telemetry;
+  time_s.push_back(tick.t);
+  for (int c = 0; c < 4; ++c) {
+    const double e = tm.channel[static_cast<std::size_t>(c)].error;
+    append_channel(channels[static_cast<std::size_t>(c)], e, tm.inner_reference(c) + e, tm.inner_reference(c));
+  }
+  const Eigen::Vector4d& ref = tick.reference.value;
+  if (mode == FlightMode::position) {
+    for (int c = 0; c < 2; ++c)
+      append_channel(channels[static_cast<std::size_t>(4 + c)], tm.horizontal_error(c), tick.state(c), ref(c));
+    position_error_squared.push_back((tick.state.head<3>() - ref.head<3>()).squaredNorm());
+  } else {
+    const double e = tick.state(2) - ref(0);
+    position_error_squared.push_back(e * e);
+  }
+  virtual_input.push_back(tm.virtual_input_applied);
+  rotor_command.push_back(tm.rotor_speed_cmd_radps);
+  saturated.push_back(tm.saturated_rotors > 0 ? 1 : 0);
+  tilt_floor_active.push_back(tm.tilt_floor_active ? 1 : 0);
+}
+
 FlightMetrics compute_metrics(const FlightRecord& r, double hover_thrust_N) {
+  MetricSeries s(r.mode, static_cast<long>(r.size()));
+  s.outcome = r.outcome;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    s.time_s.push_back(r.time_s[k]);
+    for (std::size_t c = 0; c < 4; ++c) {
+      const double e = r.channel[k][c].error;
+      append_channel(s.channels[c], e, r.inner_reference[k](static_cast<int>(c)) + e,
+                     r.inner_reference[k](static_cast<int>(c)));
+    }
+    if (r.mode == FlightMode::position) {
+      for (int c = 0; c < 2; ++c)
+        append_channel(s.channels[static_cast<std::size_t>(4 + c)], r.horizontal_error[k](c), r.state[k](c),
+                       r.reference[k](c));
+      s.position_error_squared.push_back((r.state[k].head<3>() - r.reference[k].head<3>()).squaredNorm());
+    } else {
+      const double e = r.state[k](2) - r.reference[k](0);
+      s.position_error_squared.push_back(e * e);
+    }
+    s.virtual_input.push_back(r.virtual_input[k]);
+    s.rotor_command.push_back(r.rotor_command[k]);
+    s.saturated.push_back(r.saturated_rotors[k] > 0 ? 1 : 0);
+    s.tilt_floor_active.push_back(r.tilt_floor_active[k]);
+  }
+  return compute_metrics(s, hover_thrust_N);
+}
+
+FlightMetrics compute_metrics(const MetricSeries& r, double hover_thrust_N) {
   FlightMetrics m;
-  const std::size_t n = r.size();
+  const std::size_t n = r.time_s.size();
   m.crashed = r.outcome.crashed;
   m.crash_time_s = r.outcome.crash_time_s;
   m.crash_reason = r.outcome.crash_reason;
@@ -68,40 +134,13 @@ FlightMetrics compute_metrics(const FlightRecord& r, double hover_thrust_N) {
   const double dt = n > 1 ? r.time_s[1] - r.time_s[0] : 0.0;
   m.duration_s = r.time_s.back() - r.time_s.front() + dt;
 
-  std::vector<Series> series;
   m.channel_names = {"z", "roll", "pitch", "yaw"};
-  for (int c = 0; c < 4; ++c) {
-    Series s;
-    for (std::size_t k = 0; k < n; ++k) {
-      s.error.push_back(r.channel[k][static_cast<std::size_t>(c)].error);
-      s.reference.push_back(r.inner_reference[k](c));
-      s.value.push_back(r.inner_reference[k](c) + r.channel[k][static_cast<std::size_t>(c)].error);
-    }
-    series.push_back(std::move(s));
-  }
-  if (r.mode == FlightMode::position) {
-    for (int c = 0; c < 2; ++c) {
-      m.channel_names.push_back(c == 0 ? "x" : "y");
-      Series s;
-      for (std::size_t k = 0; k < n; ++k) {
-        s.error.push_back(r.horizontal_error[k](c));
-        s.reference.push_back(r.reference[k](c));
-        s.value.push_back(r.state[k](c));
-      }
-      series.push_back(std::move(s));
-    }
-  }
-  for (const Series& s : series) m.channel.push_back(channel_metrics(s, r.time_s, dt));
+  if (r.mode == FlightMode::position) m.channel_names.insert(m.channel_names.end(), {"x", "y"});
+  for (const ChannelSeries& s : r.channels) m.channel.push_back(channel_metrics(s, r.time_s, dt));
 
   double pos2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    double e2;
-    if (r.mode == FlightMode::position) {
-      e2 = (r.state[k].head<3>() - r.reference[k].head<3>()).squaredNorm();
-    } else {
-      const double e = r.state[k](2) - r.reference[k](0);
-      e2 = e * e;
-    }
+    const double e2 = r.position_error_squared[k];
     pos2 += e2;
     m.position_max_error_m = std::max(m.position_max_error_m, std::sqrt(e2));
   }
@@ -112,7 +151,7 @@ FlightMetrics compute_metrics(const FlightRecord& r, double hover_thrust_N) {
   double tv = 0.0, msi = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     effort2 += (r.virtual_input[k] - hover).cwiseAbs2();
-    if (r.saturated_rotors[k] > 0) m.saturation_time_s += dt;
+    if (r.saturated[k]) m.saturation_time_s += dt;
     if (r.tilt_floor_active[k]) m.tilt_floor_time_s += dt;
     if (k + 1 < n) {
       const Eigen::Vector4d d = r.rotor_command[k + 1] - r.rotor_command[k];

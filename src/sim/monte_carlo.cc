@@ -37,7 +37,7 @@ std::vector<ScenarioOutcome> fly_scenarios(const Problem& problem, const GainSet
         DrawnScenario drawn = source.draw(k);
         ScenarioOutcome& o = outcomes[static_cast<std::size_t>(i)];
         o.index = k;
-        o.metrics = simulate_flight(problem, gains, drawn.scenario).metrics;
+        o.metrics = simulate_flight_metrics(problem, gains, drawn.scenario);
         o.scenario = describe(drawn.scenario);
         o.drawn = std::move(drawn.record);
         std::lock_guard<std::mutex> lock(report_mutex);

@@ -160,7 +160,7 @@ std::vector<MetricSummary> summarise(const std::vector<ScenarioMetrics>& scenari
 }
 
 double tightest_margin(const std::vector<Requirement>& requirements, const FlightMetrics& m) {
-  if (m.crashed) return -1.0 - (m.duration_s > 0.0 ? 1.0 - m.crash_time_s / m.duration_s : 1.0);
+  if (m.crashed) return -std::numeric_limits<double>::infinity();
   double tightest = std::numeric_limits<double>::infinity();
   for (const Requirement& req : requirements) {
     if (req.metric == kCrashedScenarios) continue;
@@ -168,6 +168,15 @@ double tightest_margin(const std::vector<Requirement>& requirements, const Fligh
     tightest = std::min(tightest, req.max > 0.0 ? (req.max - v) / req.max : -v);
   }
   return tightest;
+}
+
+double severity_score(const std::vector<Requirement>& requirements, const FlightMetrics& m,
+                      double planned_duration_s) {
+  if (m.crashed)
+    return -2.0 + (planned_duration_s > 0.0 ? std::clamp(m.crash_time_s / planned_duration_s, 0.0, 1.0) : 0.0);
+  double margin = tightest_margin(requirements, m);
+  if (std::isinf(margin)) margin = -m.position_rms_error_m;
+  return margin >= 0.0 ? margin : margin / (1.0 - margin);
 }
 
 }  // namespace quadtune

@@ -40,7 +40,7 @@ void check_worst_case_algorithm(const std::string& algorithm) {
 
 BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vector<double>&)>& f,
                                      const std::vector<double>& x0, const std::string& algorithm,
-                                     int max_evaluations, std::uint64_t seed) {
+                                     int max_evaluations, double initial_step, std::uint64_t seed) {
   if (x0.empty()) throw std::invalid_argument("minimise_in_unit_box: nothing to search (no parameter)");
   check_worst_case_algorithm(algorithm);
   const int code = nlopt_algorithm_from_string(algorithm.c_str());
@@ -53,6 +53,7 @@ BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vecto
   opt.set_min_objective(objective, &search);
   opt.set_maxeval(max_evaluations);
   opt.set_xtol_rel(1e-6);
+  opt.set_initial_step(initial_step);
   std::vector<double> x = x0;
   double value = 0.0;
   try {
@@ -69,8 +70,7 @@ BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vecto
 }
 
 WorstCase search_worst_case(const Problem& problem, const GainSet& gains, const ScenarioSource& source, int start,
-                            const std::vector<Requirement>& requirements, const std::string& algorithm,
-                            int max_evaluations, std::uint64_t seed) {
+                            const std::vector<Requirement>& requirements, const WorstCaseOptions& options) {
   WorstCase w;
   w.start = start;
   w.box = source.search_box(start);
@@ -88,15 +88,18 @@ WorstCase search_worst_case(const Problem& problem, const GainSet& gains, const 
   };
   auto margin = [&](const std::vector<double>& x) {
     try {
-      return tightest_margin(requirements, simulate_flight(problem, gains, source.draw_with(start, values_at(x)).scenario).metrics);
+      const Scenario s = source.draw_with(start, values_at(x)).scenario;
+      return severity_score(requirements, simulate_flight_metrics(problem, gains, s), problem.timing.duration_s);
     } catch (const InputError&) {
       return 1e3;
     }
   };
-  w.search = minimise_in_unit_box(margin, x0, algorithm, max_evaluations, seed);
-  w.start_margin = w.search.values.front();
+  w.start_margin = severity_score(requirements, simulate_flight_metrics(problem, gains, source.draw(start).scenario),
+                                  problem.timing.duration_s);
+  w.search = minimise_in_unit_box(margin, x0, options.algorithm, options.max_evaluations, options.initial_step,
+                                  options.seed);
   w.values = values_at(w.search.best_x);
-  w.metrics = simulate_flight(problem, gains, source.draw_with(start, w.values).scenario).metrics;
+  w.metrics = simulate_flight_metrics(problem, gains, source.draw_with(start, w.values).scenario);
   return w;
 }
 

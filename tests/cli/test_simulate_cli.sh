@@ -99,7 +99,7 @@ grep -q '"/disturbances/0/bound/0"' "$work/d/metrics.json" || fail "metrics.json
 printf '{"format": "quadtune.disturbance_set", "version": 1, "name": "x", "description": "", "entries": [{"type": "monte_carlo", "seed": 1, "count": 2, "template": {"name": "t", "mass_error": 0.1, "inertia_error": 0.1, "disturbances": []}, "parameters": [{"path": "/mass_error", "distribution": {"type": "uniform", "low": 1.0, "high": 1.5}}]}]}' > "$work/bad_set.json"
 expect_rejected "bad_set.json: /entries/0/template/mass_error: value" \
   --problem "$src/problems/paper.json" --set "$work/bad_set.json" --scenario 0
-expect_rejected "--scenario: value 99 is out of range" \
-  --problem "$src/problems/paper.json" --set "$set_file" --scenario 99
+expect_rejected "--scenario: value 1000 is out of range" \
+  --problem "$src/problems/paper.json" --set "$set_file" --scenario 1000
 expect_rejected "--set FILE and --scenario K go together" --problem "$src/problems/paper.json" --set "$set_file"
 echo "cli_simulate: all checks passed"

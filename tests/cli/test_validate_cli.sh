@@ -67,6 +67,27 @@ grep -q 'FAIL  p50 of rms_error.z <= 1e-06: value [0-9.e-]*, margin -[0-9.e-]*, 
   fail "the failed requirement is not named with value, margin and scenario: $(cat "$work/stdout")"
 grep -q '"verdict": "fail"' "$work/strict/validation.json" || fail "validation.json does not record the failure"
 
+# The worst-case search: never better than where it starts, written as a set that simulate flies to
+# the same metrics.
+"$quadtune" validate --problem "$problem" --gains "$gains" --set "$src/problems/disturbances/severe.json" --count 8 \
+  --worst-case --worst-case-evaluations 12 --no-figures --quiet --out "$work/worst"
+status=$?
+[ "$status" -le 1 ] || fail "validate --worst-case exited with $status"
+/usr/bin/python3 - "$work" "$problem" "$gains" "$quadtune" <<'PY' || fail "worst-case check failed"
+import json, subprocess, sys
+work, problem, gains, quadtune = sys.argv[1:]
+w = json.load(open(f"{work}/worst/worst_case/worst_case.json"))
+summary = json.load(open(f"{work}/worst/validation.json"))["worst_case"]
+assert summary["score"] == w["score"] and summary["evaluations"] == w["evaluations"] == 12
+assert w["score"] <= w["start_score"], "the search ended worse than it started"
+assert w["score"] == min(w["history"]) and len(w["history"]) == 12
+assert w["start_scenario"] == json.load(open(f"{work}/worst/validation.json"))["worst_scenario"]
+subprocess.run([quadtune, "simulate", "--problem", problem, "--gains", gains, "--set",
+                f"{work}/worst/worst_case/worst_case_set.json", "--scenario", str(w["replay"]["scenario"]),
+                "--no-figures", "--quiet", "--out", f"{work}/worst_replay"], check=True)
+assert json.load(open(f"{work}/worst_replay/metrics.json"))["metrics"] == w["metrics"], "the replay differs"
+PY
+
 expect_rejected() {  # expect_rejected <message fragment> <command and args...>
   local fragment=$1; shift
   local out="$work/rejected"
@@ -80,6 +101,9 @@ expect_rejected() {  # expect_rejected <message fragment> <command and args...>
 expect_rejected "--count: value 0 is out of range" validate "${base[@]}" --count 0
 expect_rejected "--count: value 100000 is out of range" validate "${base[@]}" --count 100000
 expect_rejected "--shard: \"4/3\" must be I/N" validate "${common[@]}" --shard 4/3
+expect_rejected "--worst-case: searches the parameter box of a disturbance set" validate --problem "$problem" --worst-case
+expect_rejected "--worst-case-algorithm: \"LD_LBFGS\" is not an NLopt derivative-free algorithm" validate \
+  "${common[@]}" --worst-case --worst-case-algorithm LD_LBFGS
 expect_rejected "no_such_set.json" validate --problem "$problem" --set "$work/no_such_set.json"
 printf '{"format": "quadtune.requirements", "version": 1, "name": "x", "description": "",
   "requirements": [{"metric": "rms_error.x", "percentile": 95, "max": 1}]}' > "$work/bad_req.json"

@@ -6,7 +6,10 @@
 #include <cstdio>
 
 #include "quadtune/plant/cvode_integrator.hpp"
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/sim/open_loop.hpp"
+#include "quadtune/sim/simulation.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {
@@ -104,6 +107,47 @@ TEST(Integrators, Rk4ConvergesAtFourthOrder) {
     EXPECT_GT(ratio, 14.0) << "error ratio " << ratio << " when the step halves";
     EXPECT_LT(ratio, 18.0) << "error ratio " << ratio << " when the step halves";
   }
+}
+
+// The default integrator (RK4, one step per 1 kHz control tick) against a tight reference (RK4 at
+// 32 steps per tick, itself checked against CVODE at rtol 1e-12), in closed loop: the shipped
+// default problem's 10 s flight with its tuned gains under its scenario. The largest position
+// difference over the whole flight is the global error validate's metrics carry. Measured:
+// 2.7e-11 m for RK4 x1 and 1.8e-8 m for CVODE at 1e-12, which is re-initialised at every tick and
+// accumulates its local error over 10000 ticks (README, "Accuracy"). The bounds sit near these.
+TEST(Integrators, TheDefaultKeepsTheGlobalErrorOfATenSecondFlightBelowAMicrometre) {
+  Problem problem = load_problem(test::source_path("problems/paper.json"));
+  const GainSet gains = load_gain_set(test::source_path("results/paper/gains.json"));
+  ASSERT_EQ(problem.timing.duration_s, 10.0);
+  ASSERT_EQ(problem.integrator.method, IntegratorMethod::rk4);
+  ASSERT_EQ(problem.integrator.rk4_substeps, 1);
+  const Scenario scenario = Scenario::realise(problem.scenario);
+  auto positions = [&](const IntegratorOptions& options) {
+    Problem p = problem;
+    p.integrator = options;
+    std::vector<Eigen::Vector3d> out;
+    for (const auto& x : simulate_flight(p, gains, scenario).record.state) out.push_back(position_W(x));
+    return out;
+  };
+  auto max_difference = [](const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+    EXPECT_EQ(a.size(), b.size());
+    double d = 0.0;
+    for (std::size_t k = 0; k < std::min(a.size(), b.size()); ++k) d = std::max(d, (a[k] - b[k]).norm());
+    return d;
+  };
+  IntegratorOptions tight = problem.integrator;
+  tight.rk4_substeps = 32;
+  IntegratorOptions cvode = problem.integrator;
+  cvode.method = IntegratorMethod::cvode;
+  cvode.cvode_rtol = 1e-12;
+  cvode.cvode_atol = 1e-14;
+  const auto reference = positions(tight);
+  const double rk4_error = max_difference(positions(problem.integrator), reference);
+  const double cvode_error = max_difference(positions(cvode), reference);
+  std::printf("global position error over 10 s: RK4 x1 %.3g m, CVODE 1e-12 %.3g m (against RK4 x32)\n", rk4_error,
+              cvode_error);
+  EXPECT_LT(rk4_error, 1e-10);
+  EXPECT_LT(cvode_error, 1e-7);  // the reference itself, from an independent integrator
 }
 
 }  // namespace

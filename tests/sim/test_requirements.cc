@@ -136,18 +136,38 @@ TEST(Requirements, AggregatesCoverTheScenariosThatDidNotCrash) {
 }
 
 TEST(Requirements, TheTightestMarginIsTheSmallestRelativeOne) {
-  const FlightMetrics m = distinct_metrics(0.0);  // rms_error.z 0, position 0.2, saturation 0.4
+  const FlightMetrics m = distinct_metrics(0.0);  // rms_error.roll 0.01, position 0.2, saturation 0.4
   const std::vector<Requirement> reqs = {{"position_rms_error_m", 95.0, 0.25},  // (0.25-0.2)/0.25 = 0.2
-                                         {"saturation_time_s", 100.0, 0.5},     // 0.2 exactly too
+                                         {"saturation_time_s", 100.0, 0.8},     // (0.8-0.4)/0.8 = 0.5
                                          {"rms_error.roll", 100.0, 0.02},       // (0.02-0.01)/0.02 = 0.5
                                          {kCrashedScenarios, 100.0, 0.0}};
   EXPECT_NEAR(tightest_margin(reqs, m), 0.2, 1e-15);
+  EXPECT_NEAR(severity_score(reqs, m, 10.0), 0.2, 1e-15);  // a positive margin is its own score
   const std::vector<Requirement> zero_bound = {{"saturation_time_s", 100.0, 0.0}};
   EXPECT_DOUBLE_EQ(tightest_margin(zero_bound, m), -0.4);
-  FlightMetrics crashed = m;
+  EXPECT_DOUBLE_EQ(severity_score(zero_bound, m, 10.0), -0.4 / 1.4);
+  const std::vector<Requirement> only_crashes = {{kCrashedScenarios, 100.0, 0.0}};
+  EXPECT_TRUE(std::isinf(tightest_margin(only_crashes, m)));
+  EXPECT_DOUBLE_EQ(severity_score(only_crashes, m, 10.0), -0.2 / 1.2);  // minus the position RMS error
+}
+
+TEST(Requirements, ACrashScoresBelowEveryFlightThatDidNotCrash) {
+  const std::vector<Requirement> reqs = {{"position_rms_error_m", 95.0, 0.01}};
+  FlightMetrics far_off = distinct_metrics(0.0);
+  far_off.position_rms_error_m = 100.0;  // margin -9999: its score stays above -1
+  EXPECT_DOUBLE_EQ(severity_score(reqs, far_off, 10.0), -9999.0 / 10000.0);
+  FlightMetrics farther = far_off;
+  farther.position_rms_error_m = 200.0;  // a worse flight scores lower, however far off both are
+  EXPECT_LT(severity_score(reqs, farther, 10.0), severity_score(reqs, far_off, 10.0));
+  EXPECT_LT(severity_score(reqs, far_off, 10.0), severity_score(reqs, distinct_metrics(0.0), 10.0));
+  FlightMetrics crashed = distinct_metrics(0.0);
   crashed.crashed = true;
-  crashed.crash_time_s = 2.5;  // a quarter of the 10 s flight
-  EXPECT_DOUBLE_EQ(tightest_margin(reqs, crashed), -1.75);
+  crashed.crash_time_s = 2.5;  // a quarter of the planned 10 s flight
+  crashed.duration_s = 2.5;    // the metrics cover the flight until the crash
+  EXPECT_DOUBLE_EQ(severity_score(reqs, crashed, 10.0), -1.75);
+  crashed.crash_time_s = 5.0;
+  crashed.duration_s = 5.0;
+  EXPECT_DOUBLE_EQ(severity_score(reqs, crashed, 10.0), -1.5);  // a later crash is less severe
 }
 
 TEST(Requirements, DescribeNamesPercentileMetricAndBound) {

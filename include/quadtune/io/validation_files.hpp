@@ -28,12 +28,13 @@ struct ValidationVerdict {
   std::vector<RequirementResult> requirements;
   std::vector<MetricSummary> aggregates;
   int crashed = 0;
-  int worst_scenario = -1;  // the lowest tightest_margin (sim/requirements.hpp)
+  int worst_scenario = -1;  // the lowest severity_score (sim/requirements.hpp), ties to the lower index
   bool passed() const;
 };
 
+// planned_duration_s: the flights' duration, against which severity_score measures a crash's time.
 ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std::vector<Requirement>& requirements,
-                        FlightMode mode);
+                        FlightMode mode, double planned_duration_s);
 
 nlohmann::ordered_json outcome_to_json(const ScenarioOutcome& outcome);
 nlohmann::ordered_json requirement_json(const RequirementResult& result);

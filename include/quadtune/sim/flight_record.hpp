@@ -53,7 +53,30 @@ struct FlightMetrics {
   std::string crash_reason;
 };
 
+// The errors, values and references of one reported channel over a flight.
+struct ChannelSeries {
+  std::vector<double> error, value, reference;
+};
+
+// What compute_metrics reads of a flight, per tick: a tenth of a FlightRecord, kept by the
+// commands that need only the metrics (validate; the record costs most of a flight's time).
+struct MetricSeries {
+  FlightMode mode = FlightMode::attitude;
+  FlightOutcome outcome;
+  std::vector<double> time_s;
+  std::vector<ChannelSeries> channels;  // z, roll, pitch, yaw (+ x, y in position mode)
+  std::vector<double> position_error_squared;  // 3D (position mode) or altitude
+  std::vector<Eigen::Vector4d> virtual_input;  // applied, after the mixer
+  std::vector<Eigen::Vector4d> rotor_command;
+  std::vector<char> saturated, tilt_floor_active;
+
+  MetricSeries(FlightMode mode, long ticks);  // room for `ticks` + 1 ticks
+  void record(const Tick<double>& tick);
+};
+
 // hover_thrust_N: the nominal m g, the reference of the z channel's control effort.
+FlightMetrics compute_metrics(const MetricSeries& series, double hover_thrust_N);
+// The same metrics, from the record's series (bit for bit those of a MetricSeries of the flight).
 FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
 
 }  // namespace quadtune

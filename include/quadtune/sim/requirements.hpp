@@ -66,8 +66,20 @@ struct MetricSummary {
 std::vector<MetricSummary> summarise(const std::vector<ScenarioMetrics>& scenarios, FlightMode mode);
 
 // The smallest relative margin over the requirements (not kCrashedScenarios) for one flight, as if
-// it were the whole set: max - value over max (minus the value when max is 0). A crash scores
-// -1 - (1 - crash_time / duration), so an earlier crash is worse. The worst-case search minimises it.
+// it were the whole set: max - value over max (minus the value when max is 0); +inf when no
+// requirement bounds a metric, -inf for a crashed flight.
 double tightest_margin(const std::vector<Requirement>& requirements, const FlightMetrics& metrics);
+
+// How close one flight comes to breaking the requirements, for ranking scenarios (the worst
+// scenario of a validation) and for the worst-case search, which minimises it. With m the tightest
+// margin (or minus the position RMS error when no requirement bounds a metric):
+//   m                        for m >= 0
+//   m / (1 - m) in (-1, 0)   for m < 0   (monotone, continuous with slope 1 at 0, and far from flat:
+//                            margins -30 and -50 score -0.968 and -0.980, where exp(m) - 1 would
+//                            give -1 for both in double precision)
+//   -2 + t_crash / T         for a crash, in [-2, -1]: below every flight that did not crash, an
+//                            earlier crash lower still (T the planned duration of the flight)
+double severity_score(const std::vector<Requirement>& requirements, const FlightMetrics& metrics,
+                      double planned_duration_s);
 
 }  // namespace quadtune

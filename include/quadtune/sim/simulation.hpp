@@ -16,4 +16,8 @@ struct SimulationResult {
 // integrator and crash limits).
 SimulationResult simulate_flight(const Problem& problem, const GainSet& gains, const Scenario& scenario);
 
+// The same flight keeping only what its metrics need (sim/flight_record.hpp, MetricSeries): the
+// metrics of simulate_flight bit for bit, in a fraction of the time and memory.
+FlightMetrics simulate_flight_metrics(const Problem& problem, const GainSet& gains, const Scenario& scenario);
+
 }  // namespace quadtune
