@@ -1,120 +1,189 @@
 #pragma once
 // The definition of flight_cost<T>, included by the translation units that instantiate it
-// (one per scalar type, so the Jet instantiations compile in parallel).
+// (one per scalar type, so the Jet instantiations compile in parallel). The cost is defined in
+// flight_cost.hpp and docs/cost.md; here it is computed in four steps: the coefficients that turn
+// a window's sums into residuals, the sums gathered tick by tick, the residuals closed window by
+// window, and the terms and means read back from the residuals.
 #include <cmath>
+#include <type_traits>
 
 #include "quadtune/tune/flight_cost.hpp"
 
 namespace quadtune {
 
-template <typename T>
-FlightCost<T> flight_cost(const CostContext& ctx, const Scenario& scenario, const ControllerGains<T>& gains) {
-  using std::sqrt;
-  const Problem& problem = *ctx.problem;
+namespace flight_cost_detail {
+
+// Coefficients that turn a window's sum into a residual: J_term = 1/2 r^2, r^2 = coefficient * sum.
+struct ResidualCoefficients {
+  Eigen::Vector4d track, effort;
+  double chatter = 0.0;
+  long total_ticks = 0;   // ticks flown, the initial one included
+  double duration = 0.0;  // s: total_ticks * dt
+  double chatter_count() const { return 4.0 * static_cast<double>(total_ticks - 1); }  // rotor increments
+};
+
+inline ResidualCoefficients residual_coefficients(const CostContext& ctx) {
   const CostWeights& w = ctx.weights;
   const CostNormalisers& n = ctx.normalisers;
-  const PlantModel plant = scenario.true_plant(PlantModel::from_airframe(problem.airframe));
-  ClosedLoopSetup setup{&plant, &scenario, problem.reference.get(), ctx.base->mode, problem.timing, problem.limits};
-  QuadrotorController<T> controller(*ctx.base, gains);
-  const int substeps = problem.integrator.rk4_substeps;
-  const double dt = problem.timing.period_s();
-  const long total_ticks = ctx.ticks() + 1;
-  const double duration = static_cast<double>(total_ticks) * dt;
-  const Eigen::Vector4d hover(ctx.base->nominal.weight_N(), 0.0, 0.0, 0.0);
-  const double itae_eps = 1e-6;  // |e| ~ sqrt(e^2 + eps^2): smooth at e = 0 for the derivatives
-
-  // Coefficients that turn a window's sum into a residual: J_term = 1/2 r^2.
-  Eigen::Vector4d c_track, c_effort;
+  ResidualCoefficients k;
+  k.total_ticks = ctx.ticks() + 1;
+  k.duration = static_cast<double>(k.total_ticks) * ctx.problem->timing.period_s();
   for (int c = 0; c < 4; ++c) {
-    c_track(c) = 2.0 * w.track / (4.0 * duration * n.track(c));
-    c_effort(c) = 2.0 * w.effort / (4.0 * duration * n.effort(c));
+    k.track(c) = 2.0 * w.track / (4.0 * k.duration * n.track(c));
+    k.effort(c) = 2.0 * w.effort / (4.0 * k.duration * n.effort(c));
   }
-  const double c_chatter = 2.0 * w.chatter / (4.0 * static_cast<double>(total_ticks - 1) * n.chatter);
+  k.chatter = 2.0 * w.chatter / (k.chatter_count() * n.chatter);
+  return k;
+}
 
-  FlightCost<T> out;
-  out.residuals.assign(static_cast<std::size_t>(ctx.residual_count()), T(0.0));
-  Eigen::Matrix<T, 4, 1> sum_track = Eigen::Matrix<T, 4, 1>::Zero(), sum_effort = sum_track, sum_chatter = sum_track;
-  Eigen::Matrix<T, 4, 1> last_cmd = Eigen::Matrix<T, 4, 1>::Zero();
-  long saturated_ticks = 0;
-  int window = 0;
-  auto residual = [](const T& sum, double coefficient) {
-    return sum > T(0.0) ? T(sqrt(sum * T(coefficient))) : T(0.0);  // sqrt'(0) is infinite
-  };
-  auto close_window = [&] {
+// The tracking errors of the mode's reference channels (z, roll, pitch, yaw or x, y, z, yaw).
+template <typename T>
+Eigen::Matrix<T, 4, 1> tracking_errors(FlightMode mode, const ControllerTelemetry<T>& tm) {
+  Eigen::Matrix<T, 4, 1> e;
+  if (mode == FlightMode::attitude) {
+    for (int c = 0; c < 4; ++c) e(c) = tm.channel[static_cast<std::size_t>(c)].error;
+  } else {
+    e << tm.horizontal_error(0), tm.horizontal_error(1), tm.channel[0].error, tm.channel[3].error;
+  }
+  return e;
+}
+
+template <typename T>
+double value_of(const T& x) {
+  if constexpr (std::is_same_v<T, double>) return x;
+  else if constexpr (std::is_same_v<T, float>) return static_cast<double>(x);
+  else return x.a;
+}
+
+// The sums of one window, tick by tick, and the residuals they close into (12 per window:
+// track, effort, chatter of each channel).
+template <typename T>
+class WindowSums {
+ public:
+  using Vec4 = Eigen::Matrix<T, 4, 1>;
+
+  WindowSums(const CostContext& ctx, const ResidualCoefficients& k, std::vector<T>& residuals)
+      : weights_(ctx.weights),
+        dt_(ctx.problem->timing.period_s()),
+        hover_(ctx.base->nominal.weight_N(), 0.0, 0.0, 0.0),
+        k_(k),
+        residuals_(residuals) {}
+
+  void add(const Tick<T>& tick, const Vec4& e) {
+    using std::sqrt;
+    const ControllerTelemetry<T>& tm = tick.telemetry;
+    const double itae_eps = 1e-6;  // |e| ~ sqrt(e^2 + eps^2): smooth at e = 0 for the derivatives
     for (int c = 0; c < 4; ++c) {
-      const std::size_t base = static_cast<std::size_t>(12 * window + 3 * c);
-      out.residuals[base] = residual(sum_track(c), c_track(c));
-      out.residuals[base + 1] = residual(sum_effort(c), c_effort(c));
-      out.residuals[base + 2] = residual(sum_chatter(c), c_chatter);
+      if (weights_.tracking == TrackingIntegral::ise) {
+        track_(c) += e(c) * e(c) * T(dt_);
+      } else {
+        track_(c) += T(tick.t * dt_) * sqrt(e(c) * e(c) + T(itae_eps * itae_eps));
+      }
+      const T du = tm.virtual_input_applied(c) - T(hover_(c));
+      effort_(c) += du * du * T(dt_);
+      if (tick.k > 0) {
+        const T dc = tm.rotor_speed_cmd_radps(c) - last_cmd_(c);
+        chatter_(c) += dc * dc;
+      }
     }
-    sum_track.setZero();
-    sum_effort.setZero();
-    sum_chatter.setZero();
-    ++window;
-  };
+    last_cmd_ = tm.rotor_speed_cmd_radps;
+    if (tm.saturated_rotors > 0) ++saturated_ticks_;
+    if ((tick.k + 1) % weights_.window_ticks == 0) close();
+  }
 
-  const FlightOutcome outcome = fly_closed_loop<T>(
-      setup, controller, initial_state(setup).template cast<T>(),
-      [&](PlantState<T>& x, const PlantInput<T>& u, double, double h, const PlantModel& tick_plant) {
-        rk4_advance(tick_plant, x, u, h, substeps);
-      },
-      [&](const Tick<T>& tick) {
-        const ControllerTelemetry<T>& tm = tick.telemetry;
-        Eigen::Matrix<T, 4, 1> e;
-        if (setup.mode == FlightMode::attitude) {
-          for (int c = 0; c < 4; ++c) e(c) = tm.channel[static_cast<std::size_t>(c)].error;
-        } else {
-          e << tm.horizontal_error(0), tm.horizontal_error(1), tm.channel[0].error, tm.channel[3].error;
-        }
-        for (int c = 0; c < 4; ++c) {
-          if (w.tracking == TrackingIntegral::ise) {
-            sum_track(c) += e(c) * e(c) * T(dt);
-          } else {
-            sum_track(c) += T(tick.t * dt) * sqrt(e(c) * e(c) + T(itae_eps * itae_eps));
-          }
-          const T du = tm.virtual_input_applied(c) - T(hover(c));
-          sum_effort(c) += du * du * T(dt);
-          if (tick.k > 0) {
-            const T dc = tm.rotor_speed_cmd_radps(c) - last_cmd(c);
-            sum_chatter(c) += dc * dc;
-          }
-        }
-        last_cmd = tm.rotor_speed_cmd_radps;
-        if (tm.saturated_rotors > 0) ++saturated_ticks;
-        if ((tick.k + 1) % w.window_ticks == 0) close_window();
-      });
-  if (window < ctx.windows()) close_window();  // the last, partial window (or the crash)
+  void close() {
+    for (int c = 0; c < 4; ++c) {
+      const std::size_t base = static_cast<std::size_t>(12 * window_ + 3 * c);
+      residuals_[base] = residual(track_(c), k_.track(c));
+      residuals_[base + 1] = residual(effort_(c), k_.effort(c));
+      residuals_[base + 2] = residual(chatter_(c), k_.chatter);
+    }
+    track_.setZero();
+    effort_.setZero();
+    chatter_.setZero();
+    ++window_;
+  }
 
-  // Terms and raw means from the residuals.
-  for (int wi = 0; wi < ctx.windows(); ++wi) {
+  int windows_closed() const { return window_; }
+  long saturated_ticks() const { return saturated_ticks_; }
+
+ private:
+  static T residual(const T& sum, double coefficient) {
+    using std::sqrt;
+    return sum > T(0.0) ? T(sqrt(sum * T(coefficient))) : T(0.0);  // sqrt'(0) is infinite
+  }
+
+  const CostWeights& weights_;
+  double dt_;
+  Eigen::Vector4d hover_;
+  const ResidualCoefficients& k_;
+  std::vector<T>& residuals_;
+  Vec4 track_ = Vec4::Zero(), effort_ = Vec4::Zero(), chatter_ = Vec4::Zero(), last_cmd_ = Vec4::Zero();
+  long saturated_ticks_ = 0;
+  int window_ = 0;
+};
+
+// The track, effort and chatter terms and the raw means, read back from the residuals.
+template <typename T>
+void add_window_terms(const ResidualCoefficients& k, int windows, FlightCost<T>& out) {
+  for (int wi = 0; wi < windows; ++wi) {
     for (int c = 0; c < 4; ++c) {
       const std::size_t base = static_cast<std::size_t>(12 * wi + 3 * c);
-      auto value = [&](std::size_t i) {
-        const T& r = out.residuals[i];
-        if constexpr (std::is_same_v<T, double>) return r;
-        else if constexpr (std::is_same_v<T, float>) return static_cast<double>(r);
-        else return r.a;
-      };
-      const double rt = value(base), re = value(base + 1), rc = value(base + 2);
+      const double rt = value_of(out.residuals[base]), re = value_of(out.residuals[base + 1]),
+                   rc = value_of(out.residuals[base + 2]);
       out.terms.track += 0.5 * rt * rt;
       out.terms.effort += 0.5 * re * re;
       out.terms.chatter += 0.5 * rc * rc;
-      out.means.track(c) += rt * rt / c_track(c) / duration;  // r^2 = coefficient * sum
-      out.means.effort(c) += re * re / c_effort(c) / duration;
-      out.means.chatter += rc * rc / c_chatter / (4.0 * static_cast<double>(total_ticks - 1));
+      out.means.track(c) += rt * rt / k.track(c) / k.duration;  // r^2 = coefficient * sum
+      out.means.effort(c) += re * re / k.effort(c) / k.duration;
+      out.means.chatter += rc * rc / k.chatter / k.chatter_count();
     }
   }
+}
+
+// The last two residuals: the saturated fraction of the flight and the crash penalty.
+template <typename T>
+void add_saturation_and_crash(const CostContext& ctx, const ResidualCoefficients& k, long saturated_ticks,
+                              const FlightOutcome& outcome, FlightCost<T>& out) {
+  const CostWeights& w = ctx.weights;
   const std::size_t sat_index = static_cast<std::size_t>(12 * ctx.windows());
-  const double saturation = w.saturation * static_cast<double>(saturated_ticks) / static_cast<double>(total_ticks);
+  const double saturation = w.saturation * static_cast<double>(saturated_ticks) / static_cast<double>(k.total_ticks);
   out.residuals[sat_index] = T(std::sqrt(2.0 * saturation));
   out.terms.saturation = saturation;
   out.crashed = outcome.crashed;
   out.crash_time_s = outcome.crash_time_s;
   if (outcome.crashed) {
-    const double penalty = w.crash * (1.0 + (duration - outcome.crash_time_s) / duration);
+    const double penalty = w.crash * (1.0 + (k.duration - outcome.crash_time_s) / k.duration);
     out.residuals[sat_index + 1] = T(std::sqrt(2.0 * penalty));
     out.terms.crash = penalty;
   }
+}
+
+}  // namespace flight_cost_detail
+
+template <typename T>
+FlightCost<T> flight_cost(const CostContext& ctx, const Scenario& scenario, const ControllerGains<T>& gains) {
+  using namespace flight_cost_detail;
+  const Problem& problem = *ctx.problem;
+  const PlantModel plant = scenario.true_plant(PlantModel::from_airframe(problem.airframe));
+  ClosedLoopSetup setup{&plant, &scenario, problem.reference.get(), ctx.base->mode, problem.timing, problem.limits};
+  QuadrotorController<T> controller(*ctx.base, gains);
+  const int substeps = problem.integrator.rk4_substeps;
+  const ResidualCoefficients k = residual_coefficients(ctx);
+
+  FlightCost<T> out;
+  out.residuals.assign(static_cast<std::size_t>(ctx.residual_count()), T(0.0));
+  WindowSums<T> sums(ctx, k, out.residuals);
+  const FlightOutcome outcome = fly_closed_loop<T>(
+      setup, controller, initial_state(setup).template cast<T>(),
+      [&](PlantState<T>& x, const PlantInput<T>& u, double, double h, const PlantModel& tick_plant) {
+        rk4_advance(tick_plant, x, u, h, substeps);
+      },
+      [&](const Tick<T>& tick) { sums.add(tick, tracking_errors(setup.mode, tick.telemetry)); });
+  if (sums.windows_closed() < ctx.windows()) sums.close();  // the last, partial window (or the crash)
+
+  add_window_terms(k, ctx.windows(), out);
+  add_saturation_and_crash(ctx, k, sums.saturated_ticks(), outcome, out);
   return out;
 }
 
