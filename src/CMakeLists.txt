@@ -17,7 +17,7 @@ function(quadtune_layer name)
   set_target_properties(quadtune_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-quadtune_layer(core core/strict_json.cc core/rules.cc)
+quadtune_layer(core core/strict_json.cc core/json_format.cc core/rules.cc)
 target_link_libraries(quadtune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 quadtune_layer(plant plant/integrator.cc plant/cvode_integrator.cc)

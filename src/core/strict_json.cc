@@ -1,5 +1,7 @@
 #include "quadtune/core/strict_json.hpp"
 
+#include "quadtune/core/json_format.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -374,11 +376,17 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& file)
   return builder.take();
 }
 
-JsonReader::JsonReader(const nlohmann::json& object, std::string file, std::string pointer)
-    : object_(&object), file_(std::move(file)), pointer_(std::move(pointer)) {
+JsonReader::JsonReader(const nlohmann::json& object, std::string file, std::string pointer, const ObjectFormat* format)
+    : object_(&object), format_(format), file_(std::move(file)), pointer_(std::move(pointer)) {
   if (!object.is_object())
     throw InputError(file_ + ": " + (pointer_.empty() ? "/" : pointer_) + ": must be a JSON object, got " +
                      type_name(object));
+}
+
+JsonReader JsonReader::bound_to(const ObjectFormat& format) const {
+  JsonReader r = *this;
+  r.format_ = &format;
+  return r;
 }
 
 nlohmann::json JsonReader::parse_file(const std::string& path) { return parse_json_text(read_input_file(path), path); }
@@ -402,7 +410,126 @@ const nlohmann::json& JsonReader::require(const std::string& key) {
   return *it;
 }
 
+// ---------------------------------------------------------------------------------------------
+// A reader bound to a format table (core/json_format.hpp).
+
+namespace {
+const char* kind_name(FieldKind k) {
+  switch (k) {
+    case FieldKind::constant: return "constant";
+    case FieldKind::string: return "string";
+    case FieldKind::choice: return "choice";
+    case FieldKind::boolean: return "boolean";
+    case FieldKind::integer: return "integer";
+    case FieldKind::number: return "number";
+    case FieldKind::numbers: return "numbers";
+    case FieldKind::integers: return "integers";
+    case FieldKind::strings: return "strings";
+    case FieldKind::object: return "object";
+    case FieldKind::objects: return "objects";
+    case FieldKind::raw: return "raw";
+  }
+  return "?";
+}
+// A table's message with "{got}" replaced by a length.
+std::string with_count(std::string message, std::size_t n) {
+  if (const std::size_t at = message.find("{got}"); at != std::string::npos) message.replace(at, 5, std::to_string(n));
+  return message;
+}
+// "\"cw\" or \"ccw\"", or "one of \"a\", \"b\", \"c\"".
+std::string alternatives(const std::vector<std::string>& allowed) {
+  if (allowed.size() == 2) return "\"" + allowed[0] + "\" or \"" + allowed[1] + "\"";
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "one of \"" : ", \"") + a + "\"";
+  return list;
+}
+std::string integer_interval(long lo, long hi) {
+  std::string s = "[";  // (one + chain trips GCC 12's -Wrestrict false positive)
+  s += std::to_string(lo);
+  s += ", ";
+  s += std::to_string(hi);
+  s += "]";
+  return s;
+}
+}  // namespace
+
+const FieldFormat* JsonReader::field(const std::string& key, std::initializer_list<FieldKind> kinds) const {
+  if (format_ == nullptr) return nullptr;
+  const FieldFormat* f = format_->find(*object_, key);
+  const std::string where = "format table of " + (pointer_.empty() ? std::string("/") : pointer_) + " (" + file_ + ")";
+  if (f == nullptr) throw std::logic_error(where + " lists no key \"" + key + "\" here");
+  for (FieldKind k : kinds)
+    if (f->kind == k) return f;
+  throw std::logic_error(where + ": key \"" + key + "\" is a " + kind_name(f->kind) + ", read as another kind");
+}
+
+void JsonReader::check_length(const std::string& key, const nlohmann::json& array, const FieldFormat& f) const {
+  if (f.size != 0 && array.size() != f.size)
+    fail(key, f.size_message.empty() ? "must have exactly " + std::to_string(f.size) + " elements, got " +
+                                           std::to_string(array.size())
+                                     : with_count(f.size_message, array.size()));
+  if (array.size() < f.min_items) fail(key, with_count(f.min_message, array.size()));
+}
+
+namespace {
+[[noreturn]] void unbound(const std::string& key) {
+  throw std::logic_error("JsonReader: \"" + key + "\" read without a rule by a reader bound to no format table");
+}
+[[noreturn]] void rule_twice(const std::string& key) {
+  throw std::logic_error("JsonReader: \"" + key + "\" read with a rule of its own by a reader bound to a format table");
+}
+}  // namespace
+
+double JsonReader::number(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::number});
+  if (f == nullptr) unbound(key);
+  return read_number(key, f->range);
+}
+
+long JsonReader::integer(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::integer});
+  if (f == nullptr) unbound(key);
+  return read_integer(key, f->lo, f->hi);
+}
+
+std::size_t JsonReader::choice(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::choice});
+  if (f == nullptr) unbound(key);
+  return read_choice(key, f->choices);
+}
+
+std::vector<double> JsonReader::numbers(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::numbers});
+  if (f == nullptr) unbound(key);
+  return read_numbers(key, f->size, f->range);
+}
+
+std::vector<long> JsonReader::integers(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::integers});
+  if (f == nullptr) unbound(key);
+  const nlohmann::json& v = require(key);
+  if (!v.is_array()) fail(key, std::string("must be an array of integers, got ") + type_name(v));
+  check_length(key, v, *f);
+  std::vector<long> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const std::string where = pointer(key) + "/" + std::to_string(i);
+    if (!v[i].is_number()) fail_at(where, std::string("must be a number, got ") + type_name(v[i]) + " " + describe_value(v[i]));
+    const double x = v[i].get<double>();
+    if (x != std::floor(x)) fail_at(where, "value " + describe_value(v[i]) + " must be an integer");
+    if (x < static_cast<double>(f->lo) || x > static_cast<double>(f->hi))
+      fail_at(where, "value " + describe_value(v[i]) + " is out of range: must be an integer in " +
+                         integer_interval(f->lo, f->hi));
+    out.push_back(static_cast<long>(x));
+  }
+  return out;
+}
+
 double JsonReader::number(const std::string& key, const Range& range) {
+  if (format_ != nullptr) rule_twice(key);
+  return read_number(key, range);
+}
+
+double JsonReader::read_number(const std::string& key, const Range& range) {
   const nlohmann::json& v = require(key);
   if (!v.is_number()) fail(key, std::string("must be a number, got ") + type_name(v) + " " + describe_value(v));
   const double x = v.get<double>();
@@ -411,6 +538,11 @@ double JsonReader::number(const std::string& key, const Range& range) {
 }
 
 long JsonReader::integer(const std::string& key, long lo, long hi) {
+  if (format_ != nullptr) rule_twice(key);
+  return read_integer(key, lo, hi);
+}
+
+long JsonReader::read_integer(const std::string& key, long lo, long hi) {
   const nlohmann::json& v = require(key);
   if (!v.is_number_integer())
     fail(key, std::string("must be an integer, got ") + type_name(v) + " " + describe_value(v));
@@ -426,18 +558,29 @@ long JsonReader::integer(const std::string& key, long lo, long hi) {
 }
 
 bool JsonReader::boolean(const std::string& key) {
+  field(key, {FieldKind::boolean});
   const nlohmann::json& v = require(key);
   if (!v.is_boolean()) fail(key, std::string("must be true or false, got ") + type_name(v) + " " + describe_value(v));
   return v.get<bool>();
 }
 
 std::string JsonReader::string(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::string, FieldKind::constant, FieldKind::choice});
   const nlohmann::json& v = require(key);
   if (!v.is_string()) fail(key, std::string("must be a string, got ") + type_name(v) + " " + describe_value(v));
-  return v.get<std::string>();
+  std::string s = v.get<std::string>();
+  if (f != nullptr && f->kind == FieldKind::constant && s != f->choices.at(0))
+    fail(key, "value " + describe_value(v) + " must be \"" + f->choices[0] + "\"");
+  if (f != nullptr && f->kind == FieldKind::string && s.size() < f->min_items) fail(key, with_count(f->min_message, s.size()));
+  return s;
 }
 
 std::size_t JsonReader::choice(const std::string& key, const std::vector<std::string>& allowed) {
+  if (format_ != nullptr) rule_twice(key);
+  return read_choice(key, allowed);
+}
+
+std::size_t JsonReader::read_choice(const std::string& key, const std::vector<std::string>& allowed) {
   const std::string s = string(key);
   for (std::size_t i = 0; i < allowed.size(); ++i)
     if (allowed[i] == s) return i;
@@ -447,6 +590,11 @@ std::size_t JsonReader::choice(const std::string& key, const std::vector<std::st
 }
 
 std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size, const Range& range) {
+  if (format_ != nullptr) rule_twice(key);
+  return read_numbers(key, size, range);
+}
+
+std::vector<double> JsonReader::read_numbers(const std::string& key, std::size_t size, const Range& range) {
   const nlohmann::json& v = require(key);
   if (!v.is_array()) fail(key, std::string("must be an array of numbers, got ") + type_name(v));
   if (size != 0 && v.size() != size)
@@ -464,34 +612,55 @@ std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size
 }
 
 std::vector<std::string> JsonReader::strings(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::strings});
   const nlohmann::json& v = require(key);
   if (!v.is_array()) fail(key, std::string("must be an array of strings, got ") + type_name(v));
+  if (f != nullptr) check_length(key, v, *f);
   std::vector<std::string> out;
   for (std::size_t i = 0; i < v.size(); ++i) {
-    if (!v[i].is_string()) fail_at(pointer(key) + "/" + std::to_string(i), std::string("must be a string, got ") + type_name(v[i]));
+    const std::string where = pointer(key) + "/" + std::to_string(i);
+    if (!v[i].is_string()) fail_at(where, std::string("must be a string, got ") + type_name(v[i]));
     out.push_back(v[i].get<std::string>());
+    if (f != nullptr && !f->choices.empty() &&
+        std::find(f->choices.begin(), f->choices.end(), out.back()) == f->choices.end())
+      fail_at(where, "value " + describe_value(v[i]) + " must be " + alternatives(f->choices));
   }
   return out;
 }
 
 JsonReader JsonReader::object(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::object});
   const nlohmann::json& v = require(key);
   if (!v.is_object()) fail(key, std::string("must be a JSON object, got ") + type_name(v));
-  return JsonReader(v, file_, pointer(key));
+  return JsonReader(v, file_, pointer(key), f != nullptr ? f->format.get() : nullptr);
 }
 
 std::vector<JsonReader> JsonReader::objects(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::objects});
   const nlohmann::json& v = require(key);
   if (!v.is_array()) fail(key, std::string("must be an array of objects, got ") + type_name(v));
+  if (f != nullptr) check_length(key, v, *f);
   std::vector<JsonReader> out;
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (!v[i].is_object()) fail_at(pointer(key) + "/" + std::to_string(i), std::string("must be a JSON object, got ") + type_name(v[i]));
-    out.emplace_back(v[i], file_, pointer(key) + "/" + std::to_string(i));
+    out.emplace_back(v[i], file_, pointer(key) + "/" + std::to_string(i), f != nullptr ? f->format.get() : nullptr);
   }
   return out;
 }
 
-const nlohmann::json& JsonReader::raw(const std::string& key) { return require(key); }
+const nlohmann::json& JsonReader::raw(const std::string& key) {
+  const FieldFormat* f = field(key, {FieldKind::raw, FieldKind::object});
+  const nlohmann::json& v = require(key);
+  if (f == nullptr) return v;
+  const bool shaped = f->kind == FieldKind::object                ? v.is_object()
+                      : f->raw == RawShape::null_or_object  ? v.is_null() || v.is_object()
+                      : f->raw == RawShape::non_empty_array ? v.is_array() && !v.empty()
+                                                            : true;
+  if (!shaped)
+    fail(key, f->kind == FieldKind::object ? std::string("must be a JSON object, got ") + type_name(v)
+                                           : "value " + describe_value(v) + " " + f->min_message);
+  return v;
+}
 
 void JsonReader::finish() const {
   for (auto it = object_->begin(); it != object_->end(); ++it)

@@ -3,6 +3,7 @@
 // reads, a wrong type or a value outside its rule is an InputError whose message names the file,
 // the JSON path (RFC 6901 pointer), the value and the rule. Loading never fills in a silent default.
 #include <cstddef>
+#include <initializer_list>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -57,22 +58,47 @@ struct Range {
   std::string describe() const;  // "must be in (0, 10]"
 };
 
+struct ObjectFormat;  // core/json_format.hpp
+struct FieldFormat;
+enum class FieldKind;
+
+// Reads one JSON object. Bound to an ObjectFormat (core/json_format.hpp), it takes every key's
+// kind and rule from the format's table: number(key) checks the table's Range, object(key) returns
+// a reader bound to the nested format, and asking for a key the table does not list is a
+// std::logic_error (a loader out of step with its table). Unbound, the caller gives each rule.
 class JsonReader {
  public:
-  JsonReader(const nlohmann::json& object, std::string file, std::string pointer = "");
+  JsonReader(const nlohmann::json& object, std::string file, std::string pointer = "",
+             const ObjectFormat* format = nullptr);
 
   // read_input_file + parse_json_text: every rule of both is an InputError naming the file.
   static nlohmann::json parse_file(const std::string& path);
 
+  // The same object read with `format`'s rules (the keys already read stay read).
+  JsonReader bound_to(const ObjectFormat& format) const;
+  const ObjectFormat* format() const { return format_; }
+
   bool has(const std::string& key) const;
+
+  // A bound reader: the rule of `key` is the format table's.
+  double number(const std::string& key);
+  long integer(const std::string& key);
+  std::size_t choice(const std::string& key);  // the index of the value in the table's choices
+  std::vector<double> numbers(const std::string& key);
+  std::vector<long> integers(const std::string& key);
+
+  // An unbound reader: the caller gives the rule.
   double number(const std::string& key, const Range& range);
   long integer(const std::string& key, long lo, long hi);
-  bool boolean(const std::string& key);
-  std::string string(const std::string& key);
   // A string that must be one of `allowed`; returns its index in `allowed`.
   std::size_t choice(const std::string& key, const std::vector<std::string>& allowed);
   // An array of exactly `size` numbers (size 0: any non-empty length), each within `range`.
   std::vector<double> numbers(const std::string& key, std::size_t size, const Range& range);
+
+  // Either. Bound, these also apply the table's rule: a constant, a non-empty string, the allowed
+  // strings and the length of an array, the format of an object, the shape of a raw value.
+  bool boolean(const std::string& key);
+  std::string string(const std::string& key);
   std::vector<std::string> strings(const std::string& key);
   JsonReader object(const std::string& key);
   std::vector<JsonReader> objects(const std::string& key);
@@ -89,7 +115,15 @@ class JsonReader {
 
  private:
   const nlohmann::json& require(const std::string& key);
+  double read_number(const std::string& key, const Range& range);
+  long read_integer(const std::string& key, long lo, long hi);
+  std::size_t read_choice(const std::string& key, const std::vector<std::string>& allowed);
+  std::vector<double> read_numbers(const std::string& key, std::size_t size, const Range& range);
+  // The table's field `key`, which must be of one of `kinds`; null when unbound.
+  const FieldFormat* field(const std::string& key, std::initializer_list<FieldKind> kinds) const;
+  void check_length(const std::string& key, const nlohmann::json& array, const FieldFormat& f) const;
   const nlohmann::json* object_;
+  const ObjectFormat* format_ = nullptr;
   std::string file_;
   std::string pointer_;
   std::set<std::string> read_;
