@@ -3,6 +3,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/scenario_json.hpp"
 #include "quadtune/io/sha256.hpp"
@@ -11,30 +12,84 @@ namespace quadtune {
 
 namespace {
 
+// ---- The format (core/json_format.hpp): `quadtune schema --format disturbance_set` -------------
+
+FormatPtr make_distribution_format() {
+  return share(
+      ObjectFormat("How a parameter is drawn (sim/distribution.hpp).", "distribution")
+          .variants("type", "The distribution.",
+                    {{"fixed", ObjectFormat("Always value.").number("value", Range::any(), "")},
+                     {"uniform", ObjectFormat("Uniform on [low, high]; high >= low.")
+                                     .number("low", Range::any(), "")
+                                     .number("high", Range::any(), "")},
+                     {"normal", ObjectFormat("Normal.")
+                                    .number("mean", Range::any(), "")
+                                    .number("std", Range::positive(), "Standard deviation.")},
+                     {"truncated_normal",
+                      ObjectFormat("Normal truncated to [low, high]; high > low, and [low, high] holds at least 1e-3 "
+                                   "of the normal's probability.")
+                          .number("mean", Range::any(), "")
+                          .number("std", Range::positive(), "Standard deviation.")
+                          .number("low", Range::any(), "")
+                          .number("high", Range::any(), "")},
+                     {"choice", ObjectFormat("One of the values, each as likely.")
+                                    .raw("values", RawShape::non_empty_array, "The values (any JSON).",
+                                         "must be a non-empty array")}}));
+}
+
+FormatPtr make_disturbance_set_format() {
+  const FormatPtr parameter = share(
+      ObjectFormat("One drawn parameter. Rules the loader also checks: the path names a value of the template "
+                   "(a number unless drawn by choice), not the name, and no path is drawn twice.")
+          .string("path", "JSON pointer into the template (RFC 6901), e.g. \"/mass_error\".")
+          .object("distribution", make_distribution_format(), ""));
+  const FormatPtr entry = share(
+      ObjectFormat("A fixed scenario or a Monte Carlo generator. Every drawn sample must be a valid scenario.", "entry")
+          .variants("type", "The kind of entry.",
+                    {{"scenario", ObjectFormat("One fixed scenario.").object("scenario", scenario_format(), "")},
+                     {"monte_carlo",
+                      ObjectFormat("count samples of a template, sample j seeded with splitmix64(seed + j).")
+                          .integer("seed", 0, kMaxScenarioSeed, "The generator's seed.")
+                          .integer("count", 1, kMaxGeneratorCount, "Number of samples.")
+                          .object("template", share(scenario_format()->without("seed", "template")),
+                                  "A scenario without its seed.")
+                          .objects("parameters", parameter, "The drawn parameters.")}}));
+  return share(ObjectFormat("A named set of scenarios (problems/disturbances/*.json, docs/formats.md §4). Rule the "
+                            "loader also checks: at most 1e6 scenarios in all.")
+                   .constant("format", "quadtune.disturbance_set", "File format tag.")
+                   .integer("version", kDisturbanceSetFormatVersion, kDisturbanceSetFormatVersion, "Format version.")
+                   .non_empty_string("name", "Name of the set.")
+                   .string("description", "Free text for people.")
+                   .objects("entries", entry, "The entries, numbered in order into one index.")
+                   .at_least(1, "must not be empty"));
+}
+
+// ---- Reading ------------------------------------------------------------------------------------
+
 Distribution read_distribution(JsonReader r, std::vector<nlohmann::json>& choices) {
   Distribution d;
-  switch (r.choice("type", {"fixed", "uniform", "normal", "truncated_normal", "choice"})) {
+  switch (r.choice("type")) {
     case 0:
       d.kind = DistributionKind::fixed;
-      d.value = r.number("value", Range::any());
+      d.value = r.number("value");
       break;
     case 1:
       d.kind = DistributionKind::uniform;
-      d.low = r.number("low", Range::any());
-      d.high = r.number("high", Range::any());
+      d.low = r.number("low");
+      d.high = r.number("high");
       if (d.high < d.low) r.fail("high", "must be >= low (" + describe_value(d.low) + ")");
       break;
     case 2:
       d.kind = DistributionKind::normal;
-      d.mean = r.number("mean", Range::any());
-      d.std = r.number("std", Range::positive());
+      d.mean = r.number("mean");
+      d.std = r.number("std");
       break;
     case 3:
       d.kind = DistributionKind::truncated_normal;
-      d.mean = r.number("mean", Range::any());
-      d.std = r.number("std", Range::positive());
-      d.low = r.number("low", Range::any());
-      d.high = r.number("high", Range::any());
+      d.mean = r.number("mean");
+      d.std = r.number("std");
+      d.low = r.number("low");
+      d.high = r.number("high");
       if (d.high <= d.low) r.fail("high", "must be > low (" + describe_value(d.low) + ")");
       if (!(d.truncation_mass() >= 1e-3))
         r.fail("low", "[low, high] must hold at least 1e-3 of the normal's probability (it holds " +
@@ -43,7 +98,6 @@ Distribution read_distribution(JsonReader r, std::vector<nlohmann::json>& choice
     default: {
       d.kind = DistributionKind::choice;
       const nlohmann::json& values = r.raw("values");
-      if (!values.is_array() || values.empty()) r.fail("values", "must be a non-empty array");
       for (const auto& v : values) choices.push_back(v);
       d.choice_count = choices.size();
       break;
@@ -87,12 +141,9 @@ DisturbanceSetEntry read_generator(JsonReader& r, const std::string& pointer) {
   DisturbanceSetEntry e;
   e.pointer = pointer;
   e.generator = true;
-  if (r.has("seed") && r.raw("seed").is_number_unsigned() && r.raw("seed").get<std::uint64_t>() > 1ULL << 53)
-    r.fail("seed", "value " + r.raw("seed").dump() + " is out of range: must be an integer in [0, 2^53]");
-  e.seed = static_cast<std::uint64_t>(r.integer("seed", 0, kMaxScenarioSeed));
-  e.count = static_cast<int>(r.integer("count", 1, kMaxGeneratorCount));
+  e.seed = static_cast<std::uint64_t>(r.integer("seed"));
+  e.count = static_cast<int>(r.integer("count"));
   e.template_json = r.raw("template");
-  if (!e.template_json.is_object()) r.fail("template", "must be a JSON object (a scenario without its seed)");
   if (e.template_json.contains("seed"))
     r.fail_at(r.pointer("template") + "/seed", "not allowed: a generator's samples are seeded from its own seed");
   {
@@ -129,6 +180,11 @@ DisturbanceSetEntry read_generator(JsonReader& r, const std::string& pointer) {
 }
 
 }  // namespace
+
+const ObjectFormat& disturbance_set_format() {
+  static const FormatPtr format = make_disturbance_set_format();
+  return *format;
+}
 
 int DisturbanceSet::size() const {
   int n = 0;
@@ -177,20 +233,18 @@ DisturbanceSet load_disturbance_set(const std::string& path) {
     throw InputError(path + ": not valid JSON: " + e.what());
   }
   if (!json.is_object()) throw InputError(path + ": must be a JSON object");
-  JsonReader r(json, path);
-  if (r.string("format") != "quadtune.disturbance_set") r.fail("format", "must be \"quadtune.disturbance_set\"");
-  r.integer("version", kDisturbanceSetFormatVersion, kDisturbanceSetFormatVersion);
+  JsonReader r(json, path, "", &disturbance_set_format());
+  r.string("format");
+  r.integer("version");
   set.name = r.string("name");
-  if (set.name.empty()) r.fail("name", "must not be empty");
   set.description = r.string("description");
   const std::vector<JsonReader> entries = r.objects("entries");
-  if (entries.empty()) r.fail("entries", "must not be empty");
   long total = 0;
   for (std::size_t i = 0; i < entries.size(); ++i) {
     JsonReader e = entries[i];
     const std::string pointer = r.pointer("entries") + "/" + std::to_string(i);
     DisturbanceSetEntry entry;
-    if (e.choice("type", {"scenario", "monte_carlo"}) == 0) {
+    if (e.choice("type") == 0) {
       entry.pointer = pointer;
       JsonReader s = e.object("scenario");
       entry.scenario = read_scenario_spec(s);

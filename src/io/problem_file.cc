@@ -9,6 +9,7 @@
 #include "quadtune/io/scenario_json.hpp"
 #include "quadtune/io/sha256.hpp"
 #include "quadtune/io/tuning_json.hpp"
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
@@ -21,13 +22,94 @@ std::string resolve_path(const std::string& file, const std::string& relative) {
 
 namespace {
 
+// ---- The format (core/json_format.hpp): `quadtune schema --format problem` ---------------------
+
+// The channels a validation requirement may name in `mode`.
+std::vector<std::string> validation_channels(FlightMode mode) {
+  std::vector<std::string> channels = {"z", "roll", "pitch", "yaw"};
+  if (mode == FlightMode::position) channels.insert(channels.end(), {"x", "y"});
+  return channels;
+}
+
+FormatPtr make_flight_format() {
+  using I = IntegratorOptions;
+  const FormatPtr integrator = share(
+      ObjectFormat("How the plant is integrated between control ticks.")
+          .choice("method", {"rk4", "cvode"}, "Fixed-step RK4 or adaptive CVODE.")
+          .integer("rk4_substeps", I::kRk4Substeps.lo, I::kRk4Substeps.hi, "RK4 steps per control period.")
+          .number("cvode_rtol", I::kCvodeRtol, "CVODE relative tolerance.")
+          .number("cvode_atol", I::kCvodeAtol, "CVODE absolute tolerance.")
+          .choice("cvode_multistep", {"adams", "bdf"}, "CVODE's multistep method."));
+  const FormatPtr crash = share(
+      ObjectFormat("A flight crashes, and stops, beyond these limits.")
+          .number("max_tilt_rad", CrashLimits::kMaxTilt, "Largest tilt of body z from vertical, rad.")
+          .number("max_tracking_error_m", CrashLimits::kMaxTrackingError,
+                  "Largest position (position mode) or altitude (attitude mode) error, m."));
+  return share(ObjectFormat("The flight. Rule the loader also checks: control_rate_hz equals the gain set's.")
+                   .number("duration_s", FlightTiming::kDuration, "Flight duration, s.")
+                   .number("control_rate_hz", kControlRateRangeHz, "Control rate, Hz.")
+                   .object("integrator", integrator, "")
+                   .object("crash_limits", crash, ""));
+}
+
+FormatPtr validation_format(FlightMode mode) {
+  ObjectFormat rms("Largest RMS tracking error per channel (m or rad); a channel left out is not checked.");
+  for (const std::string& c : validation_channels(mode))
+    rms.number(c, Range::positive(1e3), "").optional();
+  const FormatPtr requirements = share(
+      ObjectFormat("What every validation run must meet.")
+          .object("max_rms_error", share(std::move(rms)), "")
+          .number("max_position_rms_error_m", Range::positive(1e3), "Largest RMS position error, m.")
+          .number("max_saturation_time_s", Range::non_negative(1e6), "Longest time with a saturated rotor, s.")
+          .integer("max_crashed_scenarios", 0, 100000, "Most scenarios allowed to crash."));
+  return share(ObjectFormat("Monte Carlo validation of a gain set.", std::string("validation_") + to_string(mode))
+                   .object("scenarios", scenario_samples_format(100000), "The validation scenarios.")
+                   .object("requirements", requirements, ""));
+}
+
+FormatPtr make_problem_format() {
+  ObjectFormat f(
+      "A tuning problem: vehicle, starting gains, reference, flight, scenario, validation and tuning "
+      "(problems/*.json, docs/formats.md). Rules the loader also checks: the name has no spaces or slashes, the "
+      "gain set is for the problem's mode, and control_rate_hz equals the gain set's.");
+  f.constant("format", "quadtune.problem", "File format tag.")
+      .integer("version", kProblemFormatVersion, kProblemFormatVersion, "Format version.")
+      .non_empty_string("name", "Name of the problem; names the results directory.")
+      .string("description", "Free text for people.")
+      .string("airframe", "The airframe file, relative to this file.")
+      .choice("mode", {"attitude", "position"}, "The flight mode.")
+      .string("gain_set", "The starting gain-set file, relative to this file.")
+      .object("flight", make_flight_format(), "")
+      .object("scenario", scenario_format(), "The scenario `quadtune simulate` flies.")
+      .object("tuning", tuning_format(), "What `quadtune tune` does.")
+      .optional();
+  for (FlightMode mode : {FlightMode::attitude, FlightMode::position})
+    f.when("mode", to_string(mode),
+           ObjectFormat()
+               .object("reference", reference_format(mode), "")
+               .object("validation", validation_format(mode), "")
+               .optional());
+  return share(std::move(f));
+}
+
+}  // namespace
+
+const ObjectFormat& problem_format() {
+  static const FormatPtr format = make_problem_format();
+  return *format;
+}
+
+namespace {
+
+// ---- Reading ------------------------------------------------------------------------------------
+
 IntegratorOptions read_integrator(JsonReader r) {
   IntegratorOptions o;
-  o.method = r.choice("method", {"rk4", "cvode"}) == 0 ? IntegratorMethod::rk4 : IntegratorMethod::cvode;
-  o.rk4_substeps = static_cast<int>(r.integer("rk4_substeps", 1, 1000));
-  o.cvode_rtol = r.number("cvode_rtol", Range::any());
-  o.cvode_atol = r.number("cvode_atol", Range::any());
-  o.cvode_multistep = r.choice("cvode_multistep", {"adams", "bdf"}) == 0 ? CvodeMultistep::adams : CvodeMultistep::bdf;
+  o.method = r.choice("method") == 0 ? IntegratorMethod::rk4 : IntegratorMethod::cvode;
+  o.rk4_substeps = static_cast<int>(r.integer("rk4_substeps"));
+  o.cvode_rtol = r.number("cvode_rtol");
+  o.cvode_atol = r.number("cvode_atol");
+  o.cvode_multistep = r.choice("cvode_multistep") == 0 ? CvodeMultistep::adams : CvodeMultistep::bdf;
   enforce(o.validate(), r);
   r.finish();
   return o;
@@ -35,17 +117,15 @@ IntegratorOptions read_integrator(JsonReader r) {
 
 ValidationSpec read_validation(JsonReader r, FlightMode mode) {
   ValidationSpec v;
-  std::tie(v.scenario, v.count) = read_scenario_samples(r, "scenarios", 100000);
+  std::tie(v.scenario, v.count) = read_scenario_samples(r, "scenarios");
   JsonReader req = r.object("requirements");
   JsonReader rms = req.object("max_rms_error");
-  std::vector<std::string> channels = {"z", "roll", "pitch", "yaw"};
-  if (mode == FlightMode::position) channels.insert(channels.end(), {"x", "y"});
-  for (const std::string& c : channels)
-    if (rms.has(c)) v.max_rms_error.emplace_back(c, rms.number(c, Range::positive(1e3)));
+  for (const std::string& c : validation_channels(mode))
+    if (rms.has(c)) v.max_rms_error.emplace_back(c, rms.number(c));
   rms.finish();  // any other key is not a channel of this mode
-  v.max_position_rms_error_m = req.number("max_position_rms_error_m", Range::positive(1e3));
-  v.max_saturation_time_s = req.number("max_saturation_time_s", Range::non_negative(1e6));
-  v.max_crashed_scenarios = static_cast<int>(req.integer("max_crashed_scenarios", 0, 100000));
+  v.max_position_rms_error_m = req.number("max_position_rms_error_m");
+  v.max_saturation_time_s = req.number("max_saturation_time_s");
+  v.max_crashed_scenarios = static_cast<int>(req.integer("max_crashed_scenarios"));
   req.finish();
   r.finish();
   return v;
@@ -63,16 +143,16 @@ ProblemSections read_problem_file(const std::string& path) {
   const std::string bytes = read_input_file(path);
   p.sha256 = sha256_hex(bytes);
   const nlohmann::json json = parse_json_text(bytes, path);
-  JsonReader r(json, path);
-  if (r.string("format") != "quadtune.problem") r.fail("format", "must be \"quadtune.problem\"");
-  r.integer("version", kProblemFormatVersion, kProblemFormatVersion);
+  JsonReader r(json, path, "", &problem_format());
+  r.string("format");
+  r.integer("version");
   p.name = r.string("name");
-  if (p.name.empty() || p.name.find_first_of("/\\ ") != std::string::npos)
+  if (p.name.find_first_of("/\\ ") != std::string::npos)
     r.fail("name", "must be a non-empty name without spaces or slashes (it names the results directory)");
   p.description = r.string("description");
   p.airframe_file = resolve_path(path, r.string("airframe"));
   p.airframe = load_airframe(p.airframe_file);
-  p.mode = r.choice("mode", {"attitude", "position"}) == 0 ? FlightMode::attitude : FlightMode::position;
+  p.mode = r.choice("mode") == 0 ? FlightMode::attitude : FlightMode::position;
   p.gain_set_file = resolve_path(path, r.string("gain_set"));
   p.gain_set = load_gain_set(p.gain_set_file);
   if (p.gain_set.mode != p.mode)
@@ -84,8 +164,8 @@ ProblemSections read_problem_file(const std::string& path) {
     p.reference = read_reference(ref, p.mode);
   }
   JsonReader flight = r.object("flight");
-  p.timing.duration_s = flight.number("duration_s", Range::any());
-  p.timing.control_rate_hz = flight.number("control_rate_hz", Range::any());
+  p.timing.duration_s = flight.number("duration_s");
+  p.timing.control_rate_hz = flight.number("control_rate_hz");
   enforce(p.timing.validate(), flight);
   if (p.timing.control_rate_hz != p.gain_set.control_rate_hz)
     flight.fail("control_rate_hz", "value " + describe_value(p.timing.control_rate_hz) +
@@ -93,8 +173,8 @@ ProblemSections read_problem_file(const std::string& path) {
                                        describe_value(p.gain_set.control_rate_hz));
   p.integrator = read_integrator(flight.object("integrator"));
   JsonReader crash = flight.object("crash_limits");
-  p.limits.max_tilt_rad = crash.number("max_tilt_rad", Range::any());
-  p.limits.max_tracking_error_m = crash.number("max_tracking_error_m", Range::any());
+  p.limits.max_tilt_rad = crash.number("max_tilt_rad");
+  p.limits.max_tracking_error_m = crash.number("max_tracking_error_m");
   enforce(p.limits.validate(), crash);
   crash.finish();
   flight.finish();

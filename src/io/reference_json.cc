@@ -13,7 +13,7 @@ namespace quadtune {
 
 namespace {
 
-// Physical sanity bounds shared by the readers.
+// Physical sanity bounds shared by the formats.
 const Range kLevel = Range::closed(-1e4, 1e4);         // a position (m) or an angle (rad)
 const Range kTime = Range::non_negative(1e6);          // s
 const Range kDuration = Range::positive(1e6);          // s
@@ -21,44 +21,132 @@ const Range kFrequency = Range::positive(1000.0);      // rad/s
 const Range kSize = Range::positive(1000.0);           // m
 const Range kAngularRate = Range::closed(-1000.0, 1000.0);  // rad/s; the sign is the direction
 
+// ---- The formats (core/json_format.hpp) ---------------------------------------------------------
+
+FormatPtr make_signal_format() {
+  const FormatPtr term = share(ObjectFormat("One sine term.")
+                                   .number("amplitude", kLevel, "Amplitude A_k (m or rad).")
+                                   .number("frequency_radps", kFrequency, "Frequency w_k, rad/s.")
+                                   .number("phase_rad", Range::any(), "Phase p_k, rad."));
+  return share(
+      ObjectFormat("A scalar reference signal r(t) with analytic derivatives (sim/reference.hpp), in the channel's "
+                   "unit (m or rad).",
+                   "signal")
+          .variants(
+              "type", "Signal kind.",
+              {{"hold", ObjectFormat("r(t) = value.").number("value", kLevel, "Held value.")},
+               {"step", ObjectFormat("Smoothed step r(t) = from + (to - from) s((t - start_s) / rise_time_s), s the "
+                                     "quintic smoothstep.")
+                            .number("from", kLevel, "Value before the step.")
+                            .number("to", kLevel, "Value after the step.")
+                            .number("start_s", kTime, "Start of the rise, s.")
+                            .number("rise_time_s", kDuration, "Rise time, s.")},
+               {"sines", ObjectFormat("r(t) = offset + sum_k A_k sin(w_k t + p_k).")
+                             .number("offset", kLevel, "Constant offset.")
+                             .objects("terms", term, "At least one sine term.")
+                             .at_least(1, "must have at least one term")}}));
+}
+
+FormatPtr make_path_format() {
+  const FormatPtr point = share(ObjectFormat("One waypoint. Rule the loader also checks: the first is at time 0 and "
+                                             "times increase strictly.")
+                                    .number("time_s", kTime, "s.")
+                                    .numbers("position_m", 3, kLevel, "World position, m (z up)."));
+  return share(
+      ObjectFormat("A position path p(t) (sim/reference.hpp).", "path")
+          .variants("type", "Path kind.",
+                    {{"circle", ObjectFormat("A horizontal circle.")
+                                    .numbers("center_m", 3, kLevel, "Centre, m.")
+                                    .number("radius_m", kSize, "Radius, m.")
+                                    .number("angular_rate_radps", kAngularRate, "rad/s; the sign is the direction.")
+                                    .number("phase_rad", Range::any(), "Starting angle, rad.")},
+                     {"figure_eight", ObjectFormat("A horizontal figure eight (lemniscate of Gerono).")
+                                          .numbers("center_m", 3, kLevel, "Centre, m.")
+                                          .number("size_m", kSize, "Half width, m.")
+                                          .number("angular_rate_radps", kAngularRate, "rad/s.")},
+                     {"waypoints", ObjectFormat("A smooth spline through waypoints.")
+                                       .objects("points", point, "At least 2 waypoints.")
+                                       .at_least(2, "needs at least 2 waypoints, got {got}")},
+                     {"csv", ObjectFormat("A spline through a CSV trajectory (time_s,x_m,y_m,z_m).")
+                                 .string("file", "The CSV file, relative to the JSON file's directory.")
+                                 .at_least(1, "must name a CSV file")}}));
+}
+
+const FormatPtr& signal_format() {
+  static const FormatPtr format = make_signal_format();
+  return format;
+}
+
+const FormatPtr& path_format() {
+  static const FormatPtr format = make_path_format();
+  return format;
+}
+
+FormatPtr channels_format(FlightMode mode) {
+  ObjectFormat f("One signal per reference channel.", std::string("channels_") + to_string(mode));
+  for (const std::string& name : reference_channel_names(mode)) f.object(name, signal_format(), "");
+  return share(std::move(f));
+}
+
+FormatPtr make_reference_format(FlightMode mode) {
+  const std::string name = std::string("reference_") + to_string(mode);
+  if (mode == FlightMode::attitude)
+    return share(ObjectFormat("What to track: one signal per channel z, roll, pitch, yaw.", name)
+                     .object("channels", channels_format(mode), ""));
+  return share(ObjectFormat("What to track: {\"channels\": ...} (x, y, z, yaw) or {\"path\": PATH, \"yaw\": SIGNAL}.",
+                            name)
+                   .when_present("path", ObjectFormat()
+                                             .object("path", path_format(), "")
+                                             .object("yaw", signal_format(), "The yaw reference, rad."))
+                   .when_absent("path", ObjectFormat().object("channels", channels_format(mode), "")));
+}
+
 std::string joined(const std::array<std::string, 4>& names) {
   return names[0] + ", " + names[1] + ", " + names[2] + ", " + names[3];
 }
 
 Eigen::Vector3d vector3(JsonReader& r, const std::string& key) {
-  const auto v = r.numbers(key, 3, kLevel);
+  const auto v = r.numbers(key);
   return {v[0], v[1], v[2]};
 }
 
 }  // namespace
 
-Signal read_signal(JsonReader& r) {
+FormatPtr reference_format(FlightMode mode) {
+  static const FormatPtr attitude = make_reference_format(FlightMode::attitude);
+  static const FormatPtr position = make_reference_format(FlightMode::position);
+  return mode == FlightMode::attitude ? attitude : position;
+}
+
+// ---- Reading ------------------------------------------------------------------------------------
+
+Signal read_signal(JsonReader& reader) {
+  JsonReader r = reader.bound_to(*signal_format());
   Signal signal;
-  switch (r.choice("type", {"hold", "step", "sines"})) {
+  switch (r.choice("type")) {
     case 0:
-      signal = HoldSignal{r.number("value", kLevel)};
+      signal = HoldSignal{r.number("value")};
       break;
     case 1: {
       StepSignal s;
-      s.from = r.number("from", kLevel);
-      s.to = r.number("to", kLevel);
-      s.start_s = r.number("start_s", kTime);
-      s.rise_time_s = r.number("rise_time_s", kDuration);
+      s.from = r.number("from");
+      s.to = r.number("to");
+      s.start_s = r.number("start_s");
+      s.rise_time_s = r.number("rise_time_s");
       signal = s;
       break;
     }
     default: {
       SinesSignal s;
-      s.offset = r.number("offset", kLevel);
+      s.offset = r.number("offset");
       for (JsonReader term : r.objects("terms")) {
         SineTerm k;
-        k.amplitude = term.number("amplitude", kLevel);
-        k.frequency_radps = term.number("frequency_radps", kFrequency);
-        k.phase_rad = term.number("phase_rad", Range::any());
+        k.amplitude = term.number("amplitude");
+        k.frequency_radps = term.number("frequency_radps");
+        k.phase_rad = term.number("phase_rad");
         term.finish();
         s.terms.push_back(k);
       }
-      if (s.terms.empty()) r.fail("terms", "must have at least one term");
       signal = s;
       break;
     }
@@ -67,64 +155,73 @@ Signal read_signal(JsonReader& r) {
   return signal;
 }
 
-Path read_path(JsonReader& r) {
+namespace {
+
+WaypointPath read_waypoints(JsonReader& r) {
+  WaypointPath w;
+  for (JsonReader point : r.objects("points")) {
+    Waypoint p;
+    p.time_s = point.number("time_s");
+    if (w.points.empty() && p.time_s != 0.0) point.fail("time_s", "the first waypoint must be at time 0");
+    if (!w.points.empty() && p.time_s <= w.points.back().time_s)
+      point.fail("time_s", "waypoint times must increase strictly (" + format_number(p.time_s) + " follows " +
+                               format_number(w.points.back().time_s) + ")");
+    p.p_W_m = vector3(point, "position_m");
+    point.finish();
+    w.points.push_back(p);
+  }
+  return w;
+}
+
+SplinePath read_csv_path(JsonReader& r) {
+  const std::string file = r.string("file");
+  // Relative names resolve against the directory of the JSON file that names them.
+  std::filesystem::path resolved(file);
+  if (resolved.is_relative()) resolved = std::filesystem::path(r.file()).parent_path() / resolved;
+  // A regular file only (checked without opening it: a FIFO would block).
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(resolved, ec))
+    r.fail("file", "cannot open \"" + resolved.string() + "\": " +
+                       (std::filesystem::exists(resolved, ec) ? "not a regular file" : "no such file"));
+  return load_path_csv(resolved.string());
+}
+
+}  // namespace
+
+Path read_path(JsonReader& reader) {
+  JsonReader r = reader.bound_to(*path_format());
   Path path;
-  switch (r.choice("type", {"circle", "figure_eight", "waypoints", "csv"})) {
+  switch (r.choice("type")) {
     case 0: {
       CirclePath c;
       c.center_W_m = vector3(r, "center_m");
-      c.radius_m = r.number("radius_m", kSize);
-      c.angular_rate_radps = r.number("angular_rate_radps", kAngularRate);
-      c.phase_rad = r.number("phase_rad", Range::any());
+      c.radius_m = r.number("radius_m");
+      c.angular_rate_radps = r.number("angular_rate_radps");
+      c.phase_rad = r.number("phase_rad");
       path = c;
       break;
     }
     case 1: {
       FigureEightPath f;
       f.center_W_m = vector3(r, "center_m");
-      f.size_m = r.number("size_m", kSize);
-      f.angular_rate_radps = r.number("angular_rate_radps", kAngularRate);
+      f.size_m = r.number("size_m");
+      f.angular_rate_radps = r.number("angular_rate_radps");
       path = f;
       break;
     }
-    case 2: {
-      WaypointPath w;
-      for (JsonReader point : r.objects("points")) {
-        Waypoint p;
-        p.time_s = point.number("time_s", kTime);
-        if (w.points.empty() && p.time_s != 0.0) point.fail("time_s", "the first waypoint must be at time 0");
-        if (!w.points.empty() && p.time_s <= w.points.back().time_s)
-          point.fail("time_s", "waypoint times must increase strictly (" + format_number(p.time_s) + " follows " +
-                                   format_number(w.points.back().time_s) + ")");
-        p.p_W_m = vector3(point, "position_m");
-        point.finish();
-        w.points.push_back(p);
-      }
-      if (w.points.size() < 2)
-        r.fail("points", "needs at least 2 waypoints, got " + std::to_string(w.points.size()));
-      path = w;
+    case 2:
+      path = read_waypoints(r);
       break;
-    }
-    default: {
-      const std::string file = r.string("file");
-      if (file.empty()) r.fail("file", "must name a CSV file");
-      // Relative names resolve against the directory of the JSON file that names them.
-      std::filesystem::path resolved(file);
-      if (resolved.is_relative()) resolved = std::filesystem::path(r.file()).parent_path() / resolved;
-      // A regular file only (checked without opening it: a FIFO would block).
-      std::error_code ec;
-      if (!std::filesystem::is_regular_file(resolved, ec))
-        r.fail("file", "cannot open \"" + resolved.string() + "\": " +
-                           (std::filesystem::exists(resolved, ec) ? "not a regular file" : "no such file"));
-      path = load_path_csv(resolved.string());
+    default:
+      path = read_csv_path(r);
       break;
-    }
   }
   r.finish();
   return path;
 }
 
-std::unique_ptr<Reference> read_reference(JsonReader& r, FlightMode mode) {
+std::unique_ptr<Reference> read_reference(JsonReader& reader, FlightMode mode) {
+  JsonReader r = reader.bound_to(*reference_format(mode));
   const auto names = reference_channel_names(mode);
   if (r.has("path")) {
     if (mode == FlightMode::attitude)
@@ -139,9 +236,9 @@ std::unique_ptr<Reference> read_reference(JsonReader& r, FlightMode mode) {
   }
   if (!r.has("channels") && mode == FlightMode::position)
     r.fail("channels", "missing required key (or give \"path\" and \"yaw\")");
-  // Read as a sub-tree so that a key that is not a channel of this mode gets its own message.
+  // A key that is not a channel of this mode gets its own message.
   const nlohmann::json& channels_json = r.raw("channels");
-  JsonReader channels(channels_json, r.file(), r.pointer("channels"));
+  JsonReader channels = r.object("channels");
   for (auto it = channels_json.begin(); it != channels_json.end(); ++it)
     if (std::find(names.begin(), names.end(), it.key()) == names.end())
       channels.fail(it.key(), std::string("not a channel in ") + to_string(mode) + " mode (the channels are " +

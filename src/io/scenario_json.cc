@@ -9,16 +9,126 @@ namespace quadtune {
 
 namespace {
 
-// "frequency_radps": [min, max] of a drawn frequency, each in (0, 1000] rad/s, min <= max.
+// ---- The formats (core/json_format.hpp) ---------------------------------------------------------
+
+const Range kFrequency = Range::positive(1000.0);  // rad/s
+const Range kStart = Range::closed(0.0, 3600.0);   // s
+const std::vector<std::string> kLoadQuantities = {"force", "torque"};
+const std::vector<std::string> kLoadFrames = {"world", "body"};
+const std::vector<std::string> kDrydenSeverities = {"light", "moderate", "severe"};
+const std::vector<std::string> kSensedQuantities = {"position", "velocity", "attitude", "attitude_rate"};
+
+ObjectFormat& frequency_range(ObjectFormat& f) {
+  return f.numbers("frequency_radps", 2, kFrequency, "[min, max] of the drawn frequencies, rad/s; min <= max.");
+}
+
+ObjectFormat bounded_channel_format() {
+  ObjectFormat f("Bounded channel disturbances d_c = bound_c sin(w_c t + p_c), w_c and p_c drawn (sim/scenario.hpp).");
+  f.numbers("bound", 4, Range::non_negative(1000.0), "Bounds of z (m/s^2), roll, pitch, yaw (rad/s^2).");
+  return frequency_range(f);
+}
+
+ObjectFormat wind_format() {
+  ObjectFormat f("Mean wind plus sinusoidal gusts (world frame).");
+  f.numbers("mean_mps", 3, Range::closed(-100.0, 100.0), "Mean wind velocity, m/s.")
+      .number("gust_amplitude_mps", Range::non_negative(100.0), "Gust amplitude, m/s.");
+  return frequency_range(f);
+}
+
+ObjectFormat external_load_format() {
+  return ObjectFormat("A force or torque on the body.")
+      .choice("quantity", kLoadQuantities, "Force (N) or torque (N m).")
+      .choice("frame", kLoadFrames, "The frame of the amplitude.")
+      .numbers("amplitude", 3, Range::closed(-1e4, 1e4), "Amplitude vector, N or N m.")
+      .variants("profile", "Time profile.",
+                {{"constant", ObjectFormat("Constant load.")},
+                 {"sine", ObjectFormat("amplitude sin(frequency t + phase).")
+                              .number("frequency_radps", kFrequency, "rad/s.")
+                              .number("phase_rad", Range::closed(-100.0, 100.0), "rad.")},
+                 {"step", ObjectFormat("On from start_s.").number("start_s", kStart, "s.")}});
+}
+
+ObjectFormat gust_format() {
+  return ObjectFormat("A 1-cosine discrete gust.")
+      .numbers("amplitude_mps", 3, Range::closed(-100.0, 100.0), "Peak gust velocity, m/s.")
+      .number("length_m", Range::positive(1e4), "Gust length, m.")
+      .number("airspeed_mps", Range::positive(100.0), "Airspeed through the gust, m/s.")
+      .number("start_s", kStart, "s.");
+}
+
+ObjectFormat dryden_format() {
+  return ObjectFormat("Dryden turbulence, the low-altitude forms (MIL-F-8785C). Rule the loader also checks: "
+                      "duration_s * sample_rate_hz <= 1e6.")
+      .choice("severity", kDrydenSeverities, "Turbulence severity.")
+      .number("altitude_m", Range::closed(3.048, 304.8), "Altitude, m (10 to 1000 ft).")
+      .number("airspeed_mps", Range::positive(100.0), "m/s.")
+      .number("heading_rad", Range::closed(-10.0, 10.0), "rad.")
+      .number("duration_s", Range::positive(3600.0), "Length of the drawn turbulence, s.")
+      .number("sample_rate_hz", Range::closed(1.0, 1e4), "Hz.");
+}
+
+ObjectFormat motor_fault_format() {
+  return ObjectFormat("A motor losing efficiency.")
+      .integer("motor", 1, 4, "The motor, 1 to 4.")
+      .number("start_s", kStart, "s.")
+      .number("efficiency", Range::closed(0.0, 1.0), "Remaining efficiency.")
+      .number("ramp_s", Range::closed(0.0, 3600.0), "Ramp time, s.");
+}
+
+ObjectFormat thrust_decay_format() {
+  return ObjectFormat("Thrust decaying over the flight.")
+      .number("loss_per_s", Range::closed(0.0, 1.0), "Fraction lost per second.");
+}
+
+ObjectFormat sensor_format() {
+  return ObjectFormat("A noisy, biased, sampled and delayed measurement.")
+      .choice("quantity", kSensedQuantities, "What is measured.")
+      .numbers("noise_std", 3, Range::non_negative(100.0), "Noise standard deviation (the quantity's unit).")
+      .numbers("bias", 3, Range::closed(-100.0, 100.0), "Bias (the quantity's unit).")
+      .number("sample_rate_hz", Range::positive(1e5), "Hz.")
+      .integer("delay_ticks", 0, 1000, "Delay in control ticks.");
+}
+
+FormatPtr make_disturbance_format() {
+  return share(ObjectFormat("One disturbance of a scenario (sim/scenario.hpp).", "disturbance")
+                   .variants("type", "The kind of disturbance.",
+                             {{"bounded_channel", bounded_channel_format()},
+                              {"wind", wind_format()},
+                              {"external_load", external_load_format()},
+                              {"gust", gust_format()},
+                              {"dryden", dryden_format()},
+                              {"motor_fault", motor_fault_format()},
+                              {"thrust_decay", thrust_decay_format()},
+                              {"sensor", sensor_format()}}));
+}
+
+FormatPtr make_scenario_format() {
+  static const FormatPtr disturbance = make_disturbance_format();
+  return share(ObjectFormat("A scenario: parameter errors and disturbances (sim/scenario.hpp).", "scenario")
+                   .non_empty_string("name", "Name of the scenario.")
+                   .integer("seed", 0, kMaxScenarioSeed, "Seed of the drawn values.")
+                   .number("mass_error", Range::closed(0.0, 0.9), "Relative mass error bound.")
+                   .number("inertia_error", Range::closed(0.0, 0.9), "Relative inertia error bound.")
+                   .objects("disturbances", disturbance, "May be empty."));
+}
+
+// ---- Reading ------------------------------------------------------------------------------------
+
+// "frequency_radps": [min, max] of a drawn frequency, min <= max.
 std::pair<double, double> read_frequency_range(JsonReader& r) {
-  const auto w = r.numbers("frequency_radps", 2, Range::positive(1000.0));
+  const auto w = r.numbers("frequency_radps");
   if (w[0] > w[1]) r.fail("frequency_radps", "must be [min, max] with min <= max");
   return {w[0], w[1]};
 }
 
+Eigen::Vector3d vector3(JsonReader& r, const std::string& key) {
+  const auto v = r.numbers(key);
+  return {v[0], v[1], v[2]};
+}
+
 BoundedChannelDisturbanceSpec read_bounded_channel(JsonReader& r) {
   BoundedChannelDisturbanceSpec d;
-  const auto bound = r.numbers("bound", 4, Range::non_negative(1000.0));
+  const auto bound = r.numbers("bound");
   d.bound = Eigen::Vector4d(bound[0], bound[1], bound[2], bound[3]);
   std::tie(d.frequency_min_radps, d.frequency_max_radps) = read_frequency_range(r);
   return d;
@@ -26,35 +136,29 @@ BoundedChannelDisturbanceSpec read_bounded_channel(JsonReader& r) {
 
 WindSpec read_wind(JsonReader& r) {
   WindSpec w;
-  const auto mean = r.numbers("mean_mps", 3, Range::closed(-100.0, 100.0));
-  w.mean_W_mps = Eigen::Vector3d(mean[0], mean[1], mean[2]);
-  w.gust_amplitude_mps = r.number("gust_amplitude_mps", Range::non_negative(100.0));
+  w.mean_W_mps = vector3(r, "mean_mps");
+  w.gust_amplitude_mps = r.number("gust_amplitude_mps");
   std::tie(w.frequency_min_radps, w.frequency_max_radps) = read_frequency_range(r);
   return w;
 }
 
-Eigen::Vector3d vector3(JsonReader& r, const std::string& key, const Range& range) {
-  const auto v = r.numbers(key, 3, range);
-  return {v[0], v[1], v[2]};
-}
-
 ExternalLoadSpec read_external_load(JsonReader& r) {
   ExternalLoadSpec e;
-  e.quantity = r.choice("quantity", {"force", "torque"}) == 0 ? LoadQuantity::force : LoadQuantity::torque;
-  e.frame = r.choice("frame", {"world", "body"}) == 0 ? LoadFrame::world : LoadFrame::body;
-  e.amplitude = vector3(r, "amplitude", Range::closed(-1e4, 1e4));
-  switch (r.choice("profile", {"constant", "sine", "step"})) {
+  e.quantity = r.choice("quantity") == 0 ? LoadQuantity::force : LoadQuantity::torque;
+  e.frame = r.choice("frame") == 0 ? LoadFrame::world : LoadFrame::body;
+  e.amplitude = vector3(r, "amplitude");
+  switch (r.choice("profile")) {
     case 0:
       e.profile = LoadProfile::constant;
       break;
     case 1:
       e.profile = LoadProfile::sine;
-      e.frequency_radps = r.number("frequency_radps", Range::positive(1000.0));
-      e.phase_rad = r.number("phase_rad", Range::closed(-100.0, 100.0));
+      e.frequency_radps = r.number("frequency_radps");
+      e.phase_rad = r.number("phase_rad");
       break;
     default:
       e.profile = LoadProfile::step;
-      e.start_s = r.number("start_s", Range::closed(0.0, 3600.0));
+      e.start_s = r.number("start_s");
       break;
   }
   return e;
@@ -62,22 +166,22 @@ ExternalLoadSpec read_external_load(JsonReader& r) {
 
 GustSpec read_gust(JsonReader& r) {
   GustSpec g;
-  g.amplitude_mps = vector3(r, "amplitude_mps", Range::closed(-100.0, 100.0));
-  g.length_m = r.number("length_m", Range::positive(1e4));
-  g.airspeed_mps = r.number("airspeed_mps", Range::positive(100.0));
-  g.start_s = r.number("start_s", Range::closed(0.0, 3600.0));
+  g.amplitude_mps = vector3(r, "amplitude_mps");
+  g.length_m = r.number("length_m");
+  g.airspeed_mps = r.number("airspeed_mps");
+  g.start_s = r.number("start_s");
   return g;
 }
 
 DrydenSpec read_dryden(JsonReader& r) {
   DrydenSpec d;
-  const std::size_t severity = r.choice("severity", {"light", "moderate", "severe"});
+  const std::size_t severity = r.choice("severity");
   d.severity = severity == 0 ? DrydenSeverity::light : severity == 1 ? DrydenSeverity::moderate : DrydenSeverity::severe;
-  d.altitude_m = r.number("altitude_m", Range::closed(3.048, 304.8));  // 10 to 1000 ft: the low-altitude forms
-  d.airspeed_mps = r.number("airspeed_mps", Range::positive(100.0));
-  d.heading_rad = r.number("heading_rad", Range::closed(-10.0, 10.0));
-  d.duration_s = r.number("duration_s", Range::positive(3600.0));
-  d.sample_rate_hz = r.number("sample_rate_hz", Range::closed(1.0, 1e4));
+  d.altitude_m = r.number("altitude_m");
+  d.airspeed_mps = r.number("airspeed_mps");
+  d.heading_rad = r.number("heading_rad");
+  d.duration_s = r.number("duration_s");
+  d.sample_rate_hz = r.number("sample_rate_hz");
   if (d.duration_s * d.sample_rate_hz > 1e6)
     r.fail("sample_rate_hz", "duration_s * sample_rate_hz must be at most 1e6 samples");
   return d;
@@ -85,36 +189,37 @@ DrydenSpec read_dryden(JsonReader& r) {
 
 MotorFaultSpec read_motor_fault(JsonReader& r) {
   MotorFaultSpec m;
-  m.motor = static_cast<int>(r.integer("motor", 1, 4)) - 1;
-  m.start_s = r.number("start_s", Range::closed(0.0, 3600.0));
-  m.efficiency = r.number("efficiency", Range::closed(0.0, 1.0));
-  m.ramp_s = r.number("ramp_s", Range::closed(0.0, 3600.0));
+  m.motor = static_cast<int>(r.integer("motor")) - 1;
+  m.start_s = r.number("start_s");
+  m.efficiency = r.number("efficiency");
+  m.ramp_s = r.number("ramp_s");
   return m;
 }
 
 SensorSpec read_sensor(JsonReader& r) {
   SensorSpec s;
-  const std::size_t q = r.choice("quantity", {"position", "velocity", "attitude", "attitude_rate"});
+  const std::size_t q = r.choice("quantity");
   s.quantity = q == 0 ? SensedQuantity::position
                : q == 1 ? SensedQuantity::velocity
                : q == 2 ? SensedQuantity::attitude
                         : SensedQuantity::attitude_rate;
-  s.noise_std = vector3(r, "noise_std", Range::non_negative(100.0));
-  s.bias = vector3(r, "bias", Range::closed(-100.0, 100.0));
-  s.sample_rate_hz = r.number("sample_rate_hz", Range::positive(1e5));
-  s.delay_ticks = static_cast<int>(r.integer("delay_ticks", 0, 1000));
+  s.noise_std = vector3(r, "noise_std");
+  s.bias = vector3(r, "bias");
+  s.sample_rate_hz = r.number("sample_rate_hz");
+  s.delay_ticks = static_cast<int>(r.integer("delay_ticks"));
   return s;
 }
 
 ThrustDecaySpec read_thrust_decay(JsonReader& r) {
   ThrustDecaySpec t;
-  t.loss_per_s = r.number("loss_per_s", Range::closed(0.0, 1.0));
+  t.loss_per_s = r.number("loss_per_s");
   return t;
 }
 
+// `type` indexes the variants of make_disturbance_format().
 DisturbanceSpec read_disturbance(JsonReader& r) {
   DisturbanceSpec d;
-  switch (r.choice("type", {"bounded_channel", "wind", "external_load", "gust", "dryden", "motor_fault", "thrust_decay", "sensor"})) {
+  switch (r.choice("type")) {
     case 1:
       d = read_wind(r);
       break;
@@ -146,17 +251,24 @@ DisturbanceSpec read_disturbance(JsonReader& r) {
 
 }  // namespace
 
-ScenarioSpec read_scenario_spec(JsonReader& r) {
+const FormatPtr& scenario_format() {
+  static const FormatPtr format = make_scenario_format();
+  return format;
+}
+
+FormatPtr scenario_samples_format(long max_count) {
+  return share(ObjectFormat("Monte Carlo samples of one scenario spec.")
+                   .object("scenario", scenario_format(), "")
+                   .integer("count", 1, max_count, "Number of samples."));
+}
+
+ScenarioSpec read_scenario_spec(JsonReader& reader) {
+  JsonReader r = reader.bound_to(*scenario_format());
   ScenarioSpec s;
   s.name = r.string("name");
-  if (s.name.empty()) r.fail("name", "must not be empty");
-  // integer() reads a long: an unsigned JSON value beyond its range must not wrap around first.
-  if (r.has("seed") && r.raw("seed").is_number_unsigned() && r.raw("seed").get<std::uint64_t>() > 1ULL << 53)
-    r.fail("seed", "value " + r.raw("seed").dump() + " is out of range: must be an integer in [0, " +
-                       std::to_string(kMaxScenarioSeed) + "]");
-  s.seed = static_cast<std::uint64_t>(r.integer("seed", 0, kMaxScenarioSeed));
-  s.mass_error = r.number("mass_error", Range::closed(0.0, 0.9));
-  s.inertia_error = r.number("inertia_error", Range::closed(0.0, 0.9));
+  s.seed = static_cast<std::uint64_t>(r.integer("seed"));
+  s.mass_error = r.number("mass_error");
+  s.inertia_error = r.number("inertia_error");
   for (JsonReader d : r.objects("disturbances")) s.disturbances.push_back(read_disturbance(d));
   r.finish();
   return s;
@@ -240,11 +352,11 @@ nlohmann::json disturbance_json(const ThrustDecay& t) { return {{"type", "thrust
 
 }  // namespace
 
-std::pair<ScenarioSpec, int> read_scenario_samples(JsonReader& reader, const std::string& key, int max_count) {
+std::pair<ScenarioSpec, int> read_scenario_samples(JsonReader& reader, const std::string& key) {
   JsonReader samples = reader.object(key);
   JsonReader spec = samples.object("scenario");
   ScenarioSpec scenario = read_scenario_spec(spec);
-  const int count = static_cast<int>(samples.integer("count", 1, max_count));
+  const int count = static_cast<int>(samples.integer("count"));
   samples.finish();
   return {std::move(scenario), count};
 }

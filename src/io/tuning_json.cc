@@ -11,6 +11,85 @@
 
 namespace quadtune {
 
+namespace {
+
+// ---- The formats (core/json_format.hpp) ---------------------------------------------------------
+
+FormatPtr make_stage_format() {
+  using S = StageSpec;
+  return share(
+      ObjectFormat("One optimizer stage; each stage starts from the best point so far. Rule the loader also "
+                   "checks: an NLopt algorithm name NLopt knows, which needs no local optimizer of its own.",
+                   "stage")
+          .number("max_time_s", S::kMaxTime, "Time budget of the stage, s.")
+          .variants("optimizer", "The optimizer library.",
+                    {{"nlopt", ObjectFormat("An NLopt algorithm (LD_* are fed the exact gradient).")
+                                   .string("algorithm", "NLopt's name, e.g. GN_CRS2_LM, LN_BOBYQA, LD_LBFGS.")
+                                   .integer("max_evaluations", S::kMaxEvaluations.lo, S::kMaxEvaluations.hi,
+                                            "Evaluation budget.")
+                                   .integer("multistart", S::kMultistart.lo, S::kMultistart.hi,
+                                            "Local algorithms: random starts in all.")
+                                   .number("ftol_rel", S::kTolerance, "Relative tolerance on the cost.")
+                                   .number("xtol_rel", S::kTolerance, "Relative tolerance on the gains.")},
+                     {"ceres", ObjectFormat("Ceres' nonlinear least squares on the residuals.")
+                                   .choice("method", {"levenberg_marquardt", "dogleg"}, "Trust-region method.")
+                                   .choice("jacobian", {"jet", "numeric"}, "Exact (Jet) or numeric Jacobian.")
+                                   .integer("max_iterations", S::kMaxIterations.lo, S::kMaxIterations.hi,
+                                            "Iteration budget.")
+                                   .number("function_tolerance", S::kTolerance, "Ceres' function tolerance.")}}));
+}
+
+FormatPtr make_tuning_format() {
+  using W = CostWeights;
+  const FormatPtr entry = share(
+      ObjectFormat("One searched gain. Rules the loader also checks: the gain belongs to the starting gain set's "
+                   "controller, the bounds lie within the gain's range and hold the starting value, tied channels "
+                   "start equal, a log scale has a positive lower bound, and Gamma's upper bound keeps "
+                   "Gamma dt (1 + sigma) < 2.",
+                   "search_entry")
+          .string("gain", "A gain of the starting gain set's controller (or of the outer loop).")
+          .strings("channels", "Channels tied to one value: z, roll, pitch, yaw, or \"outer_loop\" alone.")
+          .at_least(1, "must name at least one channel (z, roll, pitch, yaw or outer_loop)")
+          .numbers("bounds", 2, Range::any(), "[lower, upper] of the search.")
+          .choice("scale", {"linear", "log"}, "Searched linearly or on a log scale."));
+  const FormatPtr weights = share(ObjectFormat("Weights of the cost's terms (docs/cost.md).")
+                                      .number("track", W::kWeight, "Tracking.")
+                                      .number("effort", W::kWeight, "Control effort.")
+                                      .number("chatter", W::kWeight, "Rotor command increments.")
+                                      .number("saturation", W::kWeight, "Fraction of saturated ticks.")
+                                      .number("crash", W::kCrashWeight, "Crash penalty."));
+  const FormatPtr cost = share(ObjectFormat("The cost J (docs/cost.md).")
+                                   .choice("tracking", {"ise", "itae"}, "Tracking integral.")
+                                   .object("weights", weights, "")
+                                   .integer("window_ticks", W::kWindowTicks.lo, W::kWindowTicks.hi,
+                                            "Ticks per residual window."));
+  const FormatPtr optimizer = share(ObjectFormat("The optimizer pipeline.")
+                                        .integer("seed", 0, kMaxScenarioSeed, "Seed of the optimizers.")
+                                        .integer("threads", 1, 256, "Threads evaluating training scenarios.")
+                                        .objects("stages", stage_format(), "Stages run in order.")
+                                        .at_least(1, "must list at least one optimizer stage"));
+  return share(ObjectFormat("What `quadtune tune` searches and how (docs/formats.md). Rule the loader also "
+                            "checks: at most 32 gains.",
+                            "tuning")
+                   .objects("search_space", entry, "The gains searched.")
+                   .at_least(1, "must list at least one gain to search")
+                   .object("cost", cost, "")
+                   .object("training_scenarios", scenario_samples_format(1000), "The training scenarios.")
+                   .object("optimizer", optimizer, ""));
+}
+
+}  // namespace
+
+const FormatPtr& stage_format() {
+  static const FormatPtr format = make_stage_format();
+  return format;
+}
+
+const FormatPtr& tuning_format() {
+  static const FormatPtr format = make_tuning_format();
+  return format;
+}
+
 SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start) {
   SearchSpace space;
   const auto table = channel_gain_table(start.type);
@@ -19,12 +98,10 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
   const double dt = 1.0 / start.control_rate_hz;
   std::vector<std::pair<bool, int>> claimed;  // (outer, gain * 4 + channel) already searched
   const auto entries = problem.objects(key);
-  if (entries.empty()) problem.fail(key, "must list at least one gain to search");
   for (JsonReader e : entries) {
     SearchParameter p;
     p.gain = e.string("gain");
     p.channels = e.strings("channels");
-    if (p.channels.empty()) e.fail("channels", "must name at least one channel (z, roll, pitch, yaw or outer_loop)");
     p.outer_loop = p.channels.size() == 1 && p.channels[0] == "outer_loop";
     const auto& info_table = p.outer_loop ? outer_table : table;
     const auto it = std::find_if(info_table.begin(), info_table.end(), [&](const GainInfo& g) { return p.gain == g.name; });
@@ -47,7 +124,7 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
         p.channel_indices.push_back(static_cast<int>(c - names.begin()));
       }
     }
-    const auto bounds = e.numbers("bounds", 2, Range::any());
+    const auto bounds = e.numbers("bounds");
     p.lo = bounds[0];
     p.hi = bounds[1];
     const Range allowed{info.min, info.max, info.min_inclusive, info.max_inclusive};
@@ -55,7 +132,7 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
       e.fail("bounds", "[" + describe_value(p.lo) + ", " + describe_value(p.hi) + "] must lie within the range of " +
                            p.gain + ": " + allowed.describe());
     if (!(p.hi > p.lo)) e.fail("bounds", "the upper bound must be greater than the lower bound");
-    p.log_scale = e.choice("scale", {"linear", "log"}) == 1;
+    p.log_scale = e.choice("scale") == 1;
     if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
     const bool gamma = !p.outer_loop && p.gain == "Gamma";
     if (gamma) {
@@ -95,55 +172,54 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
   return space;
 }
 
-StageSpec read_stage(JsonReader& r) {
-  constexpr long kInt = std::numeric_limits<int>::max();
+StageSpec read_stage(JsonReader& reader) {
+  JsonReader r = reader.bound_to(*stage_format());
   StageSpec s;
-  s.kind = r.choice("optimizer", {"nlopt", "ceres"}) == 0 ? OptimizerKind::nlopt : OptimizerKind::ceres;
-  s.max_time_s = r.number("max_time_s", Range::any());
+  s.kind = r.choice("optimizer") == 0 ? OptimizerKind::nlopt : OptimizerKind::ceres;
+  s.max_time_s = r.number("max_time_s");
   if (s.kind == OptimizerKind::nlopt) {
     s.algorithm = r.string("algorithm");
-    s.max_evaluations = r.integer("max_evaluations", -kInt, kInt);
-    s.multistart = static_cast<int>(r.integer("multistart", -kInt, kInt));
-    s.ftol_rel = r.number("ftol_rel", Range::any());
-    s.xtol_rel = r.number("xtol_rel", Range::any());
+    s.max_evaluations = r.integer("max_evaluations");
+    s.multistart = static_cast<int>(r.integer("multistart"));
+    s.ftol_rel = r.number("ftol_rel");
+    s.xtol_rel = r.number("xtol_rel");
   } else {
-    s.method = r.choice("method", {"levenberg_marquardt", "dogleg"}) == 0 ? CeresMethod::levenberg_marquardt
-                                                                           : CeresMethod::dogleg;
-    s.jacobian = r.choice("jacobian", {"jet", "numeric"}) == 0 ? CeresJacobian::jet : CeresJacobian::numeric;
-    s.max_iterations = static_cast<int>(r.integer("max_iterations", -kInt, kInt));
-    s.function_tolerance = r.number("function_tolerance", Range::any());
+    s.method = r.choice("method") == 0 ? CeresMethod::levenberg_marquardt : CeresMethod::dogleg;
+    s.jacobian = r.choice("jacobian") == 0 ? CeresJacobian::jet : CeresJacobian::numeric;
+    s.max_iterations = static_cast<int>(r.integer("max_iterations"));
+    s.function_tolerance = r.number("function_tolerance");
   }
   enforce(s.validate(), r);
   r.finish();
   return s;
 }
 
-TuningSpec read_tuning_spec(JsonReader& r, const GainSet& start) {
+TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
+  JsonReader r = reader.bound_to(*tuning_format());
   TuningSpec t;
   t.space = read_search_space(r, "search_space", start);
   if (t.space.size() > 32) r.fail("search_space", "at most 32 gains can be searched at once");
 
   JsonReader cost = r.object("cost");
-  t.weights.tracking = cost.choice("tracking", {"ise", "itae"}) == 0 ? TrackingIntegral::ise : TrackingIntegral::itae;
+  t.weights.tracking = cost.choice("tracking") == 0 ? TrackingIntegral::ise : TrackingIntegral::itae;
   JsonReader weights = cost.object("weights");
-  t.weights.track = weights.number("track", Range::any());
-  t.weights.effort = weights.number("effort", Range::any());
-  t.weights.chatter = weights.number("chatter", Range::any());
-  t.weights.saturation = weights.number("saturation", Range::any());
-  t.weights.crash = weights.number("crash", Range::any());
-  t.weights.window_ticks = static_cast<int>(cost.integer("window_ticks", -100000000L, 100000000L));
+  t.weights.track = weights.number("track");
+  t.weights.effort = weights.number("effort");
+  t.weights.chatter = weights.number("chatter");
+  t.weights.saturation = weights.number("saturation");
+  t.weights.crash = weights.number("crash");
+  t.weights.window_ticks = static_cast<int>(cost.integer("window_ticks"));
   if (const RuleCheck broken = t.weights.validate())
     (broken->field == "window_ticks" ? cost : weights).fail(broken->field, broken->message);
   weights.finish();
   cost.finish();
 
-  std::tie(t.training, t.training_count) = read_scenario_samples(r, "training_scenarios", 1000);
+  std::tie(t.training, t.training_count) = read_scenario_samples(r, "training_scenarios");
 
   JsonReader optimizer = r.object("optimizer");
-  t.seed = static_cast<std::uint64_t>(optimizer.integer("seed", 0, 1L << 53));
-  t.threads = static_cast<int>(optimizer.integer("threads", 1, 256));
+  t.seed = static_cast<std::uint64_t>(optimizer.integer("seed"));
+  t.threads = static_cast<int>(optimizer.integer("threads"));
   for (JsonReader stage : optimizer.objects("stages")) t.stages.push_back(read_stage(stage));
-  if (t.stages.empty()) optimizer.fail("stages", "must list at least one optimizer stage");
   optimizer.finish();
   r.finish();
   return t;

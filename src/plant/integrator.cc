@@ -23,9 +23,9 @@ std::unique_ptr<PlantIntegrator> make_integrator(const PlantModel& model, const 
 }
 
 RuleCheck IntegratorOptions::validate() const {
-  if (auto v = check_integer("rk4_substeps", rk4_substeps, 1, 1000)) return v;
-  if (auto v = check_number("cvode_rtol", cvode_rtol, Range::closed(1e-14, 1e-2))) return v;
-  return check_number("cvode_atol", cvode_atol, Range::closed(1e-16, 1.0));
+  if (auto v = check_integer("rk4_substeps", rk4_substeps, kRk4Substeps)) return v;
+  if (auto v = check_number("cvode_rtol", cvode_rtol, kCvodeRtol)) return v;
+  return check_number("cvode_atol", cvode_atol, kCvodeAtol);
 }
 
 const char* to_string(IntegratorMethod method) { return method == IntegratorMethod::rk4 ? "rk4" : "cvode"; }

@@ -3,8 +3,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "quadtune/runtime/rotor_json.hpp"
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/core/strict_json.hpp"
+#include "quadtune/runtime/rotor_json.hpp"
 #include "quadtune/runtime/channel_law.hpp"
 
 namespace quadtune {
@@ -16,8 +17,6 @@ const std::vector<std::string> kSurfaces = {"ntsm", "tsm"};
 const std::vector<std::string> kSwitching = {"sign", "sat", "tanh"};
 const std::vector<std::string> kAdaptation = {"leakage", "paper"};
 const std::vector<std::string> kLeakageTarget = {"nominal", "zero"};
-
-Range range_of(const GainInfo& info) { return {info.min, info.max, info.min_inclusive, info.max_inclusive}; }
 
 std::string number_text(double x) {
   std::ostringstream s;
@@ -35,33 +34,108 @@ bool uses(ControllerType t, const char* key) {
   return false;
 }
 
+// ---- The format (core/json_format.hpp): `quadtune schema --format gainset` ----------------------
+
+ObjectFormat structure_format(ControllerType type) {
+  ObjectFormat f("The law's structural choices (docs/controller.md). Rule the loader also checks: an ANNC or "
+                 "NN-TSMC network has at least one neuron (a non-empty rbf_grid or the constant neuron).",
+                 "structure_" + kTypes[static_cast<std::size_t>(type)]);
+  if (uses(type, "surface")) f.choice("surface", kSurfaces, "Terminal surface: nonsingular (ntsm, eq. 32) or plain (tsm).");
+  if (uses(type, "switching")) f.choice("switching", kSwitching, "Switching function of the reaching law.");
+  if (uses(type, "adaptation"))
+    f.choice("adaptation", kAdaptation, "Switching-gain adaptation: with leakage, or the paper's eq. (43).");
+  if (uses(type, "leakage_target"))
+    f.choice("leakage_target", kLeakageTarget, "What the leakage pulls the switching gain toward.");
+  if (uses(type, "rbf_grid"))
+    f.integers("rbf_grid", 2, 0, 5, "Gaussian centres of the RBF network: grid_x by grid_v over [-1, 1]^2.");
+  if (uses(type, "constant_neuron")) f.boolean("constant_neuron", "Whether the network has a constant neuron.");
+  if (uses(type, "power_smoothing"))
+    f.number("power_smoothing", Range::closed(0.0, 1.0), "Smoothing of the fractional powers near 0 (0: none).");
+  f.number("tilt_cos_floor", Range::closed(0.1, 1.0), "Floor of cos(tilt) in the mixer's thrust compensation.");
+  return f;
+}
+
+FormatPtr gains_format(std::span<const GainInfo> table, const std::string& name, const std::string& description) {
+  ObjectFormat f(description, name);
+  for (const GainInfo& g : table)
+    f.number(g.name, Range{g.min, g.max, g.min_inclusive, g.max_inclusive},
+             std::string(g.description) + " [" + g.unit + "]");
+  return share(std::move(f));
+}
+
+FormatPtr channels_format(ControllerType type) {
+  const std::string name = kTypes[static_cast<std::size_t>(type)];
+  const FormatPtr gains = gains_format(channel_gain_table(type), "gains_" + name, "The gains of one channel.");
+  ObjectFormat f("The gains of each inner channel.", "channels_" + name);
+  for (const std::string& channel : inner_channel_names()) f.object(channel, gains, "");
+  return share(std::move(f));
+}
+
+FormatPtr make_gain_set_format() {
+  const FormatPtr nominal = share(
+      ObjectFormat("The vehicle the gains were made for: the controller's nominal model.")
+          .string("airframe", "Name of the airframe (a warning when it differs from the problem's).")
+          .number("mass_kg", Range::positive(1000.0), "Nominal mass, kg.")
+          .numbers("inertia_kgm2", 3, Range::positive(100.0), "Nominal principal moments of inertia, kg m^2.")
+          .number("gravity_mps2", Range::positive(30.0), "Gravitational acceleration, m/s^2.")
+          .object("rotors", share(rotor_format("The nominal rotor block.", "")), ""));
+  const FormatPtr provenance = share(
+      ObjectFormat("Where the gains come from.")
+          .string("tool", "The program and version that wrote the file.")
+          .string("problem", "The problem file the gains were tuned or chosen for.")
+          .string("problem_sha256", "SHA-256 of that problem file.")
+          .string("note", "Free text.")
+          .raw("tuning", RawShape::null_or_object, "null for hand-chosen gains, else the tuning record.",
+               "must be null (hand-chosen gains) or the tuning record object"));
+  ObjectFormat f(
+      "One JSON file that fully defines a controller (docs/formats.md). Rules between gains the loader also "
+      "checks: Gamma dt (1 + sigma) < 2 (eq. 23 at the control rate), c_min < c_max with the nominal c* in "
+      "[c_min, c_max], L_min <= L0 <= L_max, and in position mode (omega dt)^2 + 4 zeta omega dt < 4 and "
+      "zeta omega dt < 1 for the command filter.");
+  f.constant("format", "quadtune.gainset", "File format tag.")
+      .integer("version", kGainSetFormatVersion, kGainSetFormatVersion, "Format version.")
+      .choice("controller", kTypes, "The control law.")
+      .choice("mode", kModes, "Attitude (z, roll, pitch, yaw) or position (x, y, z, yaw) tracking.")
+      .number("control_rate_hz", kControlRateRangeHz, "The control rate the gains are made for, Hz.")
+      .object("nominal_vehicle", nominal, "")
+      .object("provenance", provenance, "");
+  for (std::size_t t = 0; t < kTypes.size(); ++t) {
+    const auto type = static_cast<ControllerType>(t);
+    f.when("controller", kTypes[t],
+           ObjectFormat()
+               .object("structure", share(structure_format(type)), "")
+               .object("channels", channels_format(type), ""));
+  }
+  f.when("mode", "position",
+         ObjectFormat().object("outer_loop", gains_format(outer_loop_gain_table(), "outer_loop",
+                                                         "The outer (position) loop's gains."), ""));
+  return share(std::move(f));
+}
+
+// ---- Reading ------------------------------------------------------------------------------------
+
 ControllerStructure read_structure(JsonReader r, ControllerType type) {
   ControllerStructure s;
-  if (uses(type, "surface")) s.surface = static_cast<SurfaceForm>(r.choice("surface", kSurfaces));
-  if (uses(type, "switching")) s.switching = static_cast<SwitchingFunction>(r.choice("switching", kSwitching));
-  if (uses(type, "adaptation")) s.adaptation = static_cast<SwitchingAdaptation>(r.choice("adaptation", kAdaptation));
-  if (uses(type, "leakage_target"))
-    s.leakage_target = static_cast<LeakageTarget>(r.choice("leakage_target", kLeakageTarget));
+  if (uses(type, "surface")) s.surface = static_cast<SurfaceForm>(r.choice("surface"));
+  if (uses(type, "switching")) s.switching = static_cast<SwitchingFunction>(r.choice("switching"));
+  if (uses(type, "adaptation")) s.adaptation = static_cast<SwitchingAdaptation>(r.choice("adaptation"));
+  if (uses(type, "leakage_target")) s.leakage_target = static_cast<LeakageTarget>(r.choice("leakage_target"));
   if (uses(type, "rbf_grid")) {
-    const auto grid = r.numbers("rbf_grid", 2, Range::closed(0, 5));
-    for (std::size_t i = 0; i < 2; ++i)
-      if (grid[i] != std::floor(grid[i]))
-        r.fail_at(r.pointer("rbf_grid") + "/" + std::to_string(i),
-                  "value " + number_text(grid[i]) + " must be an integer number of centres in [0, 5]");
+    const auto grid = r.integers("rbf_grid");
     s.rbf_grid_x = static_cast<int>(grid[0]);
     s.rbf_grid_v = static_cast<int>(grid[1]);
   }
   if (uses(type, "constant_neuron")) s.constant_neuron = r.boolean("constant_neuron");
   if (uses(type, "rbf_grid") && neuron_count(s) == 0)
     r.fail("constant_neuron", "the network needs at least one neuron: a non-empty rbf_grid or the constant neuron");
-  if (uses(type, "power_smoothing")) s.power_smoothing = r.number("power_smoothing", Range::closed(0.0, 1.0));
-  s.tilt_cos_floor = r.number("tilt_cos_floor", Range::closed(0.1, 1.0));
+  if (uses(type, "power_smoothing")) s.power_smoothing = r.number("power_smoothing");
+  s.tilt_cos_floor = r.number("tilt_cos_floor");
   r.finish();
   return s;
 }
 
 void read_gains(JsonReader r, std::span<const GainInfo> table, double* out) {
-  for (std::size_t i = 0; i < table.size(); ++i) out[i] = r.number(table[i].name, range_of(table[i]));
+  for (std::size_t i = 0; i < table.size(); ++i) out[i] = r.number(table[i].name);
   r.finish();
 }
 
@@ -123,10 +197,10 @@ namespace {
 VehicleParameters read_nominal(JsonReader r) {
   VehicleParameters v;
   v.name = r.string("airframe");
-  v.mass_kg = r.number("mass_kg", Range::positive(1000.0));
-  const auto I = r.numbers("inertia_kgm2", 3, Range::positive(100.0));
+  v.mass_kg = r.number("mass_kg");
+  const auto I = r.numbers("inertia_kgm2");
   v.inertia_kgm2 = Eigen::Vector3d(I[0], I[1], I[2]);
-  v.gravity_mps2 = r.number("gravity_mps2", Range::positive(30.0));
+  v.gravity_mps2 = r.number("gravity_mps2");
   JsonReader rotors = r.object("rotors");
   read_rotor_parameters(rotors, v);
   rotors.finish();
@@ -136,15 +210,19 @@ VehicleParameters read_nominal(JsonReader r) {
 
 }  // namespace
 
+const ObjectFormat& gain_set_format() {
+  static const FormatPtr format = make_gain_set_format();
+  return *format;
+}
+
 GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
-  JsonReader r(json, file);
+  JsonReader r(json, file, "", &gain_set_format());
   GainSet set;
-  if (const std::string f = r.string("format"); f != "quadtune.gainset")
-    r.fail("format", "value \"" + f + "\" must be \"quadtune.gainset\"");
-  r.integer("version", kGainSetFormatVersion, kGainSetFormatVersion);
-  set.type = static_cast<ControllerType>(r.choice("controller", kTypes));
-  set.mode = static_cast<FlightMode>(r.choice("mode", kModes));
-  set.control_rate_hz = r.number("control_rate_hz", kControlRateRangeHz);
+  r.string("format");
+  r.integer("version");
+  set.type = static_cast<ControllerType>(r.choice("controller"));
+  set.mode = static_cast<FlightMode>(r.choice("mode"));
+  set.control_rate_hz = r.number("control_rate_hz");
   set.structure = read_structure(r.object("structure"), set.type);
   set.nominal = read_nominal(r.object("nominal_vehicle"));
 
@@ -171,8 +249,6 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   set.provenance.problem_sha256 = p.string("problem_sha256");
   set.provenance.note = p.string("note");
   const nlohmann::json& tuning = p.raw("tuning");
-  if (!tuning.is_null() && !tuning.is_object())
-    p.fail("tuning", "value " + describe_value(tuning) + " must be null (hand-chosen gains) or the tuning record object");
   if (tuning.is_object()) set.provenance.tuning_json = tuning.dump();
   p.finish();
   r.finish();

@@ -8,7 +8,7 @@ namespace {
 constexpr GainInfo kNntsmcGains[] = {
     {"beta", "unit^(1/a-1) s^(-1/a) (ntsm), unit^(1-a) s^-1 (tsm)", 0.0, 1e4, false, true, true, "terminal surface gain beta (eq. 32)"},
     {"exponent", "1", 0.5, 1.0, false, false, false, "exponent a = h/n, h < n < 2h odd (eq. 32)"},
-    {"Gamma", "1/s", 0.0, 1e6, false, true, true, "estimator adaptation rate Gamma (eq. 23); Gamma dt < 2"},
+    {"Gamma", "1/s", 0.0, 1e6, false, true, true, "estimator adaptation rate Gamma (eq. 23); Gamma dt (1 + sigma) < 2"},
     {"sigma", "1", 0.0, 1e3, true, true, true, "estimator leakage sigma (eq. 23)"},
     {"rho", "u / (channel unit s)", 0.0, 1e4, true, true, true, "switching-gain adaptation rate rho (eq. 43)"},
     {"lambda", "s", 0.0, 10.0, false, true, true, "low-pass filter time constant lambda (eqs. 15-17)"},

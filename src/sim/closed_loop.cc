@@ -3,8 +3,8 @@
 namespace quadtune {
 
 RuleCheck CrashLimits::validate() const {
-  if (auto v = check_number("max_tilt_rad", max_tilt_rad, Range::left_open(0.0, 3.14159))) return v;
-  return check_number("max_tracking_error_m", max_tracking_error_m, Range::left_open(0.0, 1e4));
+  if (auto v = check_number("max_tilt_rad", max_tilt_rad, kMaxTilt)) return v;
+  return check_number("max_tracking_error_m", max_tracking_error_m, kMaxTrackingError);
 }
 
 PlantState<double> initial_state(const ClosedLoopSetup& setup) {

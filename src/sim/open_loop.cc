@@ -18,7 +18,7 @@ long FlightTiming::ticks() const { return std::lround(duration_s * control_rate_
 
 RuleCheck FlightTiming::validate() const {
   if (auto v = check_number("control_rate_hz", control_rate_hz, kControlRateRangeHz)) return v;
-  return check_number("duration_s", duration_s, Range::left_open(0.0, 3600.0));
+  return check_number("duration_s", duration_s, kDuration);
 }
 
 OpenLoopTrace fly_open_loop(const PlantState<double>& initial_state,

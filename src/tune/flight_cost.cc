@@ -16,12 +16,12 @@ CostTerms& CostTerms::operator+=(const CostTerms& o) {
 CostTerms CostTerms::scaled(double s) const { return {track * s, effort * s, chatter * s, saturation * s, crash * s}; }
 
 RuleCheck CostWeights::validate() const {
-  if (auto v = check_number("track", track, Range::non_negative(1e6))) return v;
-  if (auto v = check_number("effort", effort, Range::non_negative(1e6))) return v;
-  if (auto v = check_number("chatter", chatter, Range::non_negative(1e6))) return v;
-  if (auto v = check_number("saturation", saturation, Range::non_negative(1e6))) return v;
-  if (auto v = check_number("crash", crash, Range::positive(1e9))) return v;
-  return check_integer("window_ticks", window_ticks, 1, 100000);
+  if (auto v = check_number("track", track, kWeight)) return v;
+  if (auto v = check_number("effort", effort, kWeight)) return v;
+  if (auto v = check_number("chatter", chatter, kWeight)) return v;
+  if (auto v = check_number("saturation", saturation, kWeight)) return v;
+  if (auto v = check_number("crash", crash, kCrashWeight)) return v;
+  return check_integer("window_ticks", window_ticks, kWindowTicks);
 }
 
 CostNormalisers normalisers_from(const std::vector<FlightMeans>& start, const VehicleParameters& nominal) {

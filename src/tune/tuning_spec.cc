@@ -11,7 +11,7 @@ std::string StageSpec::describe() const {
 }
 
 RuleCheck StageSpec::validate() const {
-  if (auto v = check_number("max_time_s", max_time_s, Range::positive(86400.0))) return v;
+  if (auto v = check_number("max_time_s", max_time_s, kMaxTime)) return v;
   if (kind == OptimizerKind::nlopt) {
     const nlopt_algorithm a = nlopt_algorithm_from_string(algorithm.c_str());
     if (static_cast<int>(a) < 0 || a >= NLOPT_NUM_ALGORITHMS)
@@ -21,13 +21,13 @@ RuleCheck StageSpec::validate() const {
       return RuleViolation{"algorithm", "\"" + algorithm +
                                             "\" needs a local optimizer of its own, which quadtune does not configure: "
                                             "use a pipeline stage per optimizer instead"};
-    if (auto v = check_integer("max_evaluations", max_evaluations, 1, 10000000)) return v;
-    if (auto v = check_integer("multistart", multistart, 1, 1000)) return v;
-    if (auto v = check_number("ftol_rel", ftol_rel, Range::closed(0.0, 1.0))) return v;
-    return check_number("xtol_rel", xtol_rel, Range::closed(0.0, 1.0));
+    if (auto v = check_integer("max_evaluations", max_evaluations, kMaxEvaluations)) return v;
+    if (auto v = check_integer("multistart", multistart, kMultistart)) return v;
+    if (auto v = check_number("ftol_rel", ftol_rel, kTolerance)) return v;
+    return check_number("xtol_rel", xtol_rel, kTolerance);
   }
-  if (auto v = check_integer("max_iterations", max_iterations, 1, 100000)) return v;
-  return check_number("function_tolerance", function_tolerance, Range::closed(0.0, 1.0));
+  if (auto v = check_integer("max_iterations", max_iterations, kMaxIterations)) return v;
+  return check_number("function_tolerance", function_tolerance, kTolerance);
 }
 
 }  // namespace quadtune

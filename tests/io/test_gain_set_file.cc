@@ -213,7 +213,7 @@ TEST(GainSetFileRejects, WrongTypes) {
   EXPECT_EQ(rejection([](json& j) { j["structure"]["constant_neuron"] = 1; }),
             "edited.json: /structure/constant_neuron: must be true or false, got number 1");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = 3; }),
-            "edited.json: /structure/rbf_grid: must be an array of numbers, got number");
+            "edited.json: /structure/rbf_grid: must be an array of integers, got number");
   EXPECT_EQ(rejection([](json& j) { j["channels"]["z"] = json::array({1.0}); }),
             "edited.json: /channels/z: must be a JSON object, got array");
   EXPECT_EQ(rejection([](json& j) { j["version"] = 1.0; }), "edited.json: /version: must be an integer, got number 1");
@@ -371,17 +371,17 @@ TEST(GainSetFileRejects, OuterLoopOnlyInPositionMode) {
 
 TEST(GainSetFileRejects, BadRbfGrid) {
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {2.5, 3}; }),
-            "edited.json: /structure/rbf_grid/0: value 2.5 must be an integer number of centres in [0, 5]");
+            "edited.json: /structure/rbf_grid/0: value 2.5 must be an integer");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {3, 6}; }),
-            "edited.json: /structure/rbf_grid/1: value 6 is out of range: must be in [0, 5]");
+            "edited.json: /structure/rbf_grid/1: value 6 is out of range: must be an integer in [0, 5]");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {-1, 3}; }),
-            "edited.json: /structure/rbf_grid/0: value -1 is out of range: must be in [0, 5]");
+            "edited.json: /structure/rbf_grid/0: value -1 is out of range: must be an integer in [0, 5]");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {3, 3, 3}; }),
             "edited.json: /structure/rbf_grid: must have exactly 2 elements, got 3");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {3, "3"}; }),
             "edited.json: /structure/rbf_grid/1: must be a number, got string \"3\"");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {5.5, 3}; }, ControllerType::annc),
-            "edited.json: /structure/rbf_grid/0: value 5.5 is out of range: must be in [0, 5]");
+            "edited.json: /structure/rbf_grid/0: value 5.5 must be an integer");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["rbf_grid"] = {5, 5}; }), "accepted");
 }
 

@@ -17,8 +17,17 @@ struct RuleViolation {
 using RuleCheck = std::optional<RuleViolation>;
 
 // Finite and inside `range` (NaN and infinities break every range).
+// The allowed values of an integer option, [lo, hi].
+struct IntegerRange {
+  long lo;
+  long hi;
+};
+
 RuleCheck check_number(const std::string& field, double value, const Range& range);
 RuleCheck check_integer(const std::string& field, long value, long lo, long hi);
+inline RuleCheck check_integer(const std::string& field, long value, IntegerRange range) {
+  return check_integer(field, value, range.lo, range.hi);
+}
 
 // Reports a broken rule of a section read by `reader` at the field's JSON path.
 inline void enforce(const RuleCheck& check, const JsonReader& reader) {

@@ -1,6 +1,6 @@
 #pragma once
 // Disturbance sets, `quadtune.disturbance_set` v1 (problems/disturbances/*.json; docs/formats.md §4,
-// schemas/disturbance_set.schema.json): a list of entries, each a fixed scenario or a Monte Carlo
+// schemas/disturbance_set.schema.json, generated from disturbance_set_format()): a list of entries, each a fixed scenario or a Monte Carlo
 // generator (a scenario template, a count, a seed, and per parameter a distribution over the value
 // at a JSON pointer inside the template). The entries are numbered in order into one index
 // k = 0 .. size() - 1 (a scenario counts 1, a generator its count).
@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/sim/distribution.hpp"
 #include "quadtune/sim/scenario.hpp"
 
@@ -65,6 +66,10 @@ struct DisturbanceSet {
 
 // Strict loading (core/strict_json.hpp): every sample of every generator is drawn and read once,
 // so a distribution that can leave a value's rule is refused here, naming the file and the path.
+// The format of a disturbance-set file: the loader's rules, and its schema
+// (`quadtune schema --format disturbance_set`).
+const ObjectFormat& disturbance_set_format();
+
 DisturbanceSet load_disturbance_set(const std::string& path);
 
 }  // namespace quadtune

@@ -2,10 +2,11 @@
 // Problem files (problems/*.json, `quadtune.problem` version 1). Paths inside (airframe, gain set,
 // CSV references) are relative to the problem file's directory. Every section is read strictly on
 // every load, the tuning section included, whichever command asks. The format is documented in
-// docs/formats.md and schemas/problem.schema.json.
+// docs/formats.md and schemas/problem.schema.json (generated from problem_format()).
 #include <optional>
 #include <string>
 
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/sim/problem.hpp"
 #include "quadtune/tune/tuning_spec.hpp"
 
@@ -18,6 +19,9 @@ struct TunableProblem {
   Problem problem;
   TuningSpec tuning;
 };
+
+// The format of a problem file: the loader's rules, and its schema (`quadtune schema --format problem`).
+const ObjectFormat& problem_format();
 
 // Reads and checks the whole file (its tuning section too, if it has one).
 Problem load_problem(const std::string& path);

@@ -1,5 +1,6 @@
 #pragma once
-// The "reference" object of a problem file (strict, io/strict_json.hpp). The flight mode comes
+// The "reference" object of a problem file (strict, core/strict_json.hpp; its format table is
+// reference_format(mode)). The flight mode comes
 // from the caller, not from this object. Two forms:
 //   {"channels": {NAME: SIGNAL, ...}}    exactly the four reference_channel_names(mode)
 //   {"path": PATH, "yaw": SIGNAL}        position mode only
@@ -14,13 +15,18 @@
 #include <memory>
 #include <string>
 
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/runtime/flight_mode.hpp"
 #include "quadtune/sim/reference.hpp"
 
 namespace quadtune {
 
-// `reader` is the reference object itself; every reader here calls finish() on what it reads.
+// The format of a reference object in `mode` (core/json_format.hpp).
+FormatPtr reference_format(FlightMode mode);
+
+// `reader` is the reference object itself (bound to the format or not); every reader here calls
+// finish() on what it reads.
 std::unique_ptr<Reference> read_reference(JsonReader& reader, FlightMode mode);
 Signal read_signal(JsonReader& reader);
 Path read_path(JsonReader& reader);

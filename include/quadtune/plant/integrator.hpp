@@ -22,7 +22,10 @@ struct IntegratorOptions {
   CvodeMultistep cvode_multistep = CvodeMultistep::adams;  // Adams + fixed point: the plant is not stiff
   long cvode_max_steps_per_tick = 100000;
 
-  // rk4_substeps in [1, 1000], cvode_rtol in [1e-14, 1e-2], cvode_atol in [1e-16, 1].
+  // The rules of validate(), which the problem file's format states too (io/problem_file.cc).
+  static constexpr IntegerRange kRk4Substeps{1, 1000};
+  static inline const Range kCvodeRtol = Range::closed(1e-14, 1e-2);
+  static inline const Range kCvodeAtol = Range::closed(1e-16, 1.0);
   RuleCheck validate() const;
 };
 

@@ -1,15 +1,19 @@
 #pragma once
 // Gain-set files (`quadtune.gainset` version 1): one JSON file fully defines a controller. The
-// format is documented in docs/formats.md and schemas/gainset.schema.json.
+// format is documented in docs/formats.md and schemas/gainset.schema.json (generated from gain_set_format()).
 // Part of the runtime library: nlohmann-json only.
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/runtime/gains.hpp"
 
 namespace quadtune {
 
 inline constexpr int kGainSetFormatVersion = 1;
+
+// The format of a gain-set file: the loader's rules, and its schema (`quadtune schema --format gainset`).
+const ObjectFormat& gain_set_format();
 
 GainSet load_gain_set(const std::string& path);
 GainSet read_gain_set(const nlohmann::json& json, const std::string& file);

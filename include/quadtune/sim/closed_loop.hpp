@@ -47,7 +47,9 @@ struct CrashLimits {
   double max_tilt_rad = 1.4;          // body z more than 80 deg from vertical
   double max_tracking_error_m = 20.0;  // position (position mode) or altitude (attitude mode) error
 
-  // max_tilt_rad in (0, 3.14159], max_tracking_error_m in (0, 1e4].
+  // The rules of validate(), which the problem file's format states too (io/problem_file.cc).
+  static inline const Range kMaxTilt = Range::left_open(0.0, 3.14159);
+  static inline const Range kMaxTrackingError = Range::left_open(0.0, 1e4);
   RuleCheck validate() const;
 };
 

@@ -24,7 +24,9 @@ struct FlightTiming {
   long ticks() const;  // round(duration * rate)
   double period_s() const { return 1.0 / control_rate_hz; }
 
-  // control_rate_hz in [10, 1e5], duration_s in (0, 3600].
+  // The rules of validate() (control_rate_hz in kControlRateRangeHz), which the problem file's
+  // format states too (io/problem_file.cc).
+  static inline const Range kDuration = Range::left_open(0.0, 3600.0);
   RuleCheck validate() const;
 };
 

@@ -33,7 +33,10 @@ struct CostWeights {
   double crash = 100.0;
   int window_ticks = 50;
 
-  // track, effort, chatter, saturation in [0, 1e6]; crash in (0, 1e9]; window_ticks in [1, 1e5].
+  // The rules of validate(), which the problem file's format states too (io/tuning_json.cc).
+  static inline const Range kWeight = Range::non_negative(1e6);  // track, effort, chatter, saturation
+  static inline const Range kCrashWeight = Range::positive(1e9);
+  static constexpr IntegerRange kWindowTicks{1, 100000};
   RuleCheck validate() const;
 };
 

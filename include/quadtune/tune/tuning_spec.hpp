@@ -32,9 +32,13 @@ struct StageSpec {
 
   std::string describe() const;  // "nlopt GN_CRS2_LM" or "ceres levenberg_marquardt (jet)"
 
-  // max_time_s in (0, 86400]; NLopt: an algorithm name NLopt knows that needs no local optimizer of
-  // its own, max_evaluations in [1, 1e7], multistart in [1, 1000], ftol_rel and xtol_rel in [0, 1];
-  // Ceres: max_iterations in [1, 1e5], function_tolerance in [0, 1].
+  // The rules of validate(), which the problem file's format states too (io/tuning_json.cc). NLopt
+  // also needs an algorithm name it knows that needs no local optimizer of its own.
+  static inline const Range kMaxTime = Range::positive(86400.0);
+  static constexpr IntegerRange kMaxEvaluations{1, 10000000};
+  static constexpr IntegerRange kMultistart{1, 1000};
+  static inline const Range kTolerance = Range::closed(0.0, 1.0);  // ftol_rel, xtol_rel, function_tolerance
+  static constexpr IntegerRange kMaxIterations{1, 100000};
   RuleCheck validate() const;
 };
 
