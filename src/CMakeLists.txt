@@ -89,6 +89,7 @@ add_executable(quadtune
   cli/simulate_command.cc
   cli/init_gains_command.cc
   cli/tune_command.cc
+  cli/schema_command.cc
 )
 target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

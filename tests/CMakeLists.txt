@@ -61,7 +61,13 @@ add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_S
 add_test(NAME architecture_layers_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py ${QUADTUNE_SOURCE_DIR} --self-test)
 
-# Schemas: every shipped file validates against its schema (python3-jsonschema, draft 2020-12), and
-# out-of-range values are refused by both the schema and the loader (quadtune simulate exits 2).
+# Schemas: each checked-in schema is what `quadtune schema` generates from its loader's format
+# table; every shipped file validates against its schema (python3-jsonschema, draft 2020-12); and
+# every range a schema states on a shipped value is probed at and just beyond its bounds against both
+# the schema and the loader (quadtune schema --check).
+foreach(format airframe gainset problem disturbance_set)
+  add_test(NAME schema_generated_${format} COMMAND Python3::Interpreter
+           ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_generated.py ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune> ${format})
+endforeach()
 add_test(NAME schemas_shipped_files COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_schemas.py
          ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune>)

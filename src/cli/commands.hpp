@@ -11,5 +11,6 @@ using Action = std::function<int()>;
 void add_simulate_command(CLI::App& app, Action& run);
 void add_init_gains_command(CLI::App& app, Action& run);
 void add_tune_command(CLI::App& app, Action& run);
+void add_schema_command(CLI::App& app, Action& run);
 
 }  // namespace quadtune::cli

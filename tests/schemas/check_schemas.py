@@ -1,12 +1,23 @@
 #!/usr/bin/env python3
 """Validates every shipped file against its JSON Schema (draft 2020-12, python3-jsonschema), and
-checks that the schema and the real loader (the quadtune binary) both refuse out-of-range values.
+probes every numeric range the schemas state against the real loader (the quadtune binary).
 
 usage: check_schemas.py SOURCE_DIR [QUADTUNE_BINARY]
-Without the binary only the shipped files and the schema side of the rejections are checked."""
+
+The probes walk each shipped file alongside its schema (following $ref, allOf and the if/then
+cases that apply). For every range a schema gives a number of a shipped file (minimum, maximum,
+exclusiveMinimum, exclusiveMaximum), a copy of the file gets a value just beyond the bound (the
+next double, or the next integer) or at an exclusive bound: the schema and `quadtune schema --check`
+must both refuse it, the loader naming the value's JSON pointer. A value at an inclusive bound must
+be accepted by the schema, and by the loader unless a rule between values (which a schema cannot
+state) refuses it for another reason. Each range is probed once, at the first value it applies to.
+Kinds of disturbance no shipped file uses are added to copies of shipped files (SYNTHETIC below),
+so that every range a schema states is probed: a range no file reaches is a failure. Without the
+binary only the shipped files and the schema side are checked."""
 import copy
 import glob
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -15,33 +26,272 @@ import tempfile
 
 from jsonschema import Draft202012Validator
 
+KINDS = ("airframe", "gainset", "problem", "disturbance_set")
+BOUNDS = ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum")
+
 
 def load(path):
     with open(path, encoding="utf-8") as f:
         return json.load(f)
 
 
+# One of each kind of disturbance, requirement and distribution that no shipped file uses, added to
+# a copy of a shipped file: (kind, shipped file, edit).
+EXTRA_DISTURBANCES = [
+    {"type": "external_load", "quantity": "force", "frame": "world", "amplitude": [0.1, 0, 0], "profile": "sine",
+     "frequency_radps": 1.0, "phase_rad": 0.0},
+    {"type": "external_load", "quantity": "torque", "frame": "body", "amplitude": [0, 0, 0.01], "profile": "step",
+     "start_s": 1.0},
+    {"type": "gust", "amplitude_mps": [1, 0, 0], "length_m": 10.0, "airspeed_mps": 5.0, "start_s": 1.0},
+    {"type": "dryden", "severity": "light", "altitude_m": 10.0, "airspeed_mps": 5.0, "heading_rad": 0.0,
+     "duration_s": 10.0, "sample_rate_hz": 100.0},
+    {"type": "motor_fault", "motor": 2, "start_s": 1.0, "efficiency": 0.9, "ramp_s": 0.5},
+    {"type": "thrust_decay", "loss_per_s": 0.01},
+    {"type": "sensor", "quantity": "attitude", "noise_std": [0.001, 0.001, 0.001], "bias": [0, 0, 0],
+     "sample_rate_hz": 500.0, "delay_ticks": 1},
+]
+
+
+def with_every_disturbance_and_requirement(problem):
+    problem["scenario"]["disturbances"] += copy.deepcopy(EXTRA_DISTURBANCES)
+    problem["validation"]["requirements"]["max_rms_error"].update({"roll": 0.5, "pitch": 0.5})
+
+
+def with_every_distribution(dset):
+    generator = next(e for e in dset["entries"] if e["type"] == "monte_carlo")
+    generator["parameters"].append({"path": "/mass_error", "distribution": {"type": "normal", "mean": 0.05, "std": 1e-4}})
+    dset["entries"].append({"type": "scenario", "scenario": {
+        "name": "every_load", "seed": 1, "mass_error": 0.0, "inertia_error": 0.0,
+        "disturbances": copy.deepcopy(EXTRA_DISTURBANCES[:2])}})
+
+
+SYNTHETIC = [
+    ("problem", os.path.join("problems", "x500_figure_eight.json"), with_every_disturbance_and_requirement),
+    ("disturbance_set", os.path.join("problems", "disturbances", "mild.json"), with_every_distribution),
+]
+
+
+def probe_documents(src):
+    """(kind, file, content) of every shipped file, then of the synthetic copies."""
+    docs = [(kind, os.path.relpath(path, src), load(path)) for kind, path in shipped_files(src)]
+    for kind, rel, edit in SYNTHETIC:
+        data = load(os.path.join(src, rel))
+        edit(data)
+        docs.append((kind, rel, data))
+    return docs
+
+
+def shipped_files(root):
+    files = [("problem", p) for p in sorted(glob.glob(os.path.join(root, "problems", "*.json")))]
+    files += [("airframe", p) for p in sorted(glob.glob(os.path.join(root, "problems", "airframes", "*.json")))]
+    files += [("gainset", p) for p in sorted(glob.glob(os.path.join(root, "problems", "gainsets", "*.json")))]
+    files += [("disturbance_set", p) for p in sorted(glob.glob(os.path.join(root, "problems", "disturbances", "*.json")))]
+    return files
+
+
+class Schema:
+    """One file format's schema, with the subschemas that apply to a value."""
+
+    def __init__(self, schema):
+        Draft202012Validator.check_schema(schema)
+        self.root = schema
+        self.validator = Draft202012Validator(schema)
+
+    def errors(self, data):
+        return sorted(self.validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+
+    def applicable(self, node, instance):
+        """node and every subschema of it that applies to instance ($ref, allOf, if/then)."""
+        out, stack = [], [node]
+        while stack:
+            s = stack.pop()
+            if not isinstance(s, dict):
+                continue
+            out.append(s)
+            if "$ref" in s:
+                ref = s["$ref"]
+                assert ref.startswith("#/$defs/"), ref
+                stack.append(self.root["$defs"][ref[len("#/$defs/"):]])
+            stack.extend(s.get("allOf", []))
+            if "if" in s and Draft202012Validator(s["if"]).is_valid(instance):
+                stack.append(s.get("then", {}))
+        return out
+
+    def ranges(self, instance, path=(), node=None):
+        """(path, schema node, bound keyword) for every bound stated on a number of instance."""
+        nodes = self.applicable(self.root if node is None else node, instance)
+        if isinstance(instance, bool):
+            return
+        if isinstance(instance, (int, float)):
+            for s in nodes:
+                for b in BOUNDS:
+                    if b in s:
+                        yield path, s, b
+        elif isinstance(instance, dict):
+            for key, value in instance.items():
+                for s in nodes:
+                    if key in s.get("properties", {}):
+                        yield from self.ranges(value, path + (key,), s["properties"][key])
+        elif isinstance(instance, list):
+            for i, value in enumerate(instance):
+                for s in nodes:
+                    if "items" in s:
+                        yield from self.ranges(value, path + (i,), s["items"])
+
+
+def stated_ranges(schema, where="#"):
+    """Every (schema location, bound keyword) the schema states."""
+    if isinstance(schema, dict):
+        for b in BOUNDS:
+            if b in schema:
+                yield where, b
+        for k, v in schema.items():
+            yield from stated_ranges(v, where + "/" + k)
+    elif isinstance(schema, list):
+        for i, v in enumerate(schema):
+            yield from stated_ranges(v, where + "/" + str(i))
+
+
+def locations(schema, where="#"):
+    """id(node) -> its location, for the report."""
+    out = {}
+    if isinstance(schema, dict):
+        out[id(schema)] = where
+        for k, v in schema.items():
+            out.update(locations(v, where + "/" + k))
+    elif isinstance(schema, list):
+        for i, v in enumerate(schema):
+            out.update(locations(v, where + "/" + str(i)))
+    return out
+
+
+def probe_values(node, bound):
+    """(value, must be refused) probes of one bound."""
+    x = node[bound]
+    integer = node.get("type") == "integer"
+    if bound == "minimum":
+        return [(x - 1 if integer else math.nextafter(x, -math.inf), True), (x, False)]
+    if bound == "maximum":
+        return [(x + 1 if integer else math.nextafter(x, math.inf), True), (x, False)]
+    return [(x, True)]  # an exclusive bound itself
+
+
+def pointer(path):
+    return "".join("/" + str(p).replace("~", "~0").replace("/", "~1") for p in path)
+
+
+def set_at(data, path, value):
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+
+
+class Loader:
+    """`quadtune schema --format KIND --check FILE` on a copy of problems/."""
+
+    def __init__(self, binary, src, tmp):
+        self.binary = binary
+        self.tree = os.path.join(tmp, "problems")
+        shutil.copytree(os.path.join(src, "problems"), self.tree)
+        self.src = src
+
+    def check(self, kind, rel, data):
+        path = os.path.join(self.tree, os.path.relpath(rel, "problems"))
+        with open(path, "rb") as f:
+            original = f.read()
+        try:
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump(data, f, indent=2)
+            run = subprocess.run([self.binary, "schema", "--format", kind, "--check", path],
+                                 capture_output=True, text=True, timeout=300)
+        finally:
+            with open(path, "wb") as f:
+                f.write(original)
+        return run.returncode, (run.stderr.strip().splitlines() or [""])[-1]
+
+
+def probe_ranges(schemas, src, loader):
+    failures, probed = 0, {kind: set() for kind in KINDS}
+    for kind, rel, original in probe_documents(src):
+        schema = schemas[kind]
+        where = locations(schema.root)
+        status, message = loader.check(kind, rel, original) if loader else (0, "")
+        if schema.errors(original) or status != 0:
+            failures += 1
+            print(f"FAIL {rel} as probed: schema errors {[e.message[:80] for e in schema.errors(original)[:3]]}, "
+                  f"the loader exits {status}: {message[:200]}")
+            continue
+        for value_path, node, bound in list(schema.ranges(original)):
+            key = (where[id(node)], bound)
+            if key in probed[kind]:
+                continue
+            probed[kind].add(key)
+            for value, refuse in probe_values(node, bound):
+                data = copy.deepcopy(original)
+                set_at(data, value_path, value)
+                desc = f"{rel} {pointer(value_path)} = {value!r} ({bound} of {key[0]})"
+                schema_refuses = bool(schema.errors(data))
+                if schema_refuses != refuse:
+                    failures += 1
+                    print(f"FAIL {desc}: the schema {'refuses' if schema_refuses else 'accepts'} it")
+                    continue
+                if loader is None:
+                    continue
+                status, message = loader.check(kind, rel, data)
+                range_error = pointer(value_path) + ": value" in message and (
+                    "out of range" in message or "must be an integer" in message)
+                if refuse and not (status == 2 and pointer(value_path) + ":" in message):
+                    failures += 1
+                    print(f"FAIL {desc}: the schema refuses it, the loader exits {status}: {message[:200]}")
+                elif not refuse and status != 0 and (status != 2 or range_error):
+                    failures += 1
+                    print(f"FAIL {desc}: the schema accepts it, the loader exits {status}: {message[:200]}")
+                elif not refuse and status == 2:
+                    print(f"ok   {desc}: accepted by the schema; a rule between values refuses it: {message[:120]}")
+                else:
+                    print(f"ok   {desc}: {'refused' if refuse else 'accepted'} by both")
+    for kind in KINDS:
+        stated = set(stated_ranges(schemas[kind].root))
+        missing = sorted(stated - probed[kind])
+        print(f"{kind}: {len(stated & probed[kind])} of {len(stated)} stated bounds probed")
+        for location, bound in missing:
+            failures += 1
+            print(f"FAIL not probed: {kind} {location} {bound} (no file reaches it: extend SYNTHETIC)")
+    return failures
+
+
+def probe_cross_rule(schemas, src, loader):
+    """A rule between values a schema cannot state: Gamma dt (1 + sigma) < 2. The schema accepts it
+    and only the loader refuses it."""
+    rel = os.path.join("problems", "gainsets", "paper_nntsmc.json")
+    data = load(os.path.join(src, rel))
+    dt = 1.0 / data["control_rate_hz"]
+    data["channels"]["roll"]["sigma"] = 1.0
+    data["channels"]["roll"]["Gamma"] = 1.5 / dt
+    failures = 0
+    if schemas["gainset"].errors(data):
+        failures += 1
+        print("FAIL Gamma dt (1 + sigma) >= 2: the schema refuses it, yet it cannot state the rule")
+    if loader is not None:
+        status, message = loader.check("gainset", rel, data)
+        if status != 2 or "/channels/roll/Gamma" not in message:
+            failures += 1
+            print(f"FAIL Gamma dt (1 + sigma) >= 2: the loader exits {status}: {message[:200]}")
+        else:
+            print(f"ok   Gamma dt (1 + sigma) >= 2: the schema accepts it, the loader refuses it: {message[:120]}")
+    return failures
+
+
 def main():
     src = os.path.abspath(sys.argv[1])
     binary = sys.argv[2] if len(sys.argv) > 2 else None
-    schemas = {}
-    for name in ("airframe", "gainset", "problem", "disturbance_set"):
-        schema = load(os.path.join(src, "schemas", name + ".schema.json"))
-        Draft202012Validator.check_schema(schema)
-        schemas[name] = Draft202012Validator(schema)
+    schemas = {kind: Schema(load(os.path.join(src, "schemas", kind + ".schema.json"))) for kind in KINDS}
     failures = 0
-
-    def errors(kind, data):
-        return sorted(schemas[kind].iter_errors(data), key=lambda e: list(e.absolute_path))
-
-    shipped = [("problem", p) for p in sorted(glob.glob(os.path.join(src, "problems", "*.json")))]
-    shipped += [("airframe", p) for p in sorted(glob.glob(os.path.join(src, "problems", "airframes", "*.json")))]
-    shipped += [("gainset", p) for p in sorted(glob.glob(os.path.join(src, "problems", "gainsets", "*.json")))]
+    shipped = shipped_files(src)
     shipped += [("gainset", p) for p in sorted(glob.glob(os.path.join(src, "results", "*", "gains.json")))]
-    shipped += [("disturbance_set", p)
-                for p in sorted(glob.glob(os.path.join(src, "problems", "disturbances", "*.json")))]
     for kind, path in shipped:
-        errs = errors(kind, load(path))
+        errs = schemas[kind].errors(load(path))
         rel = os.path.relpath(path, src)
         if errs:
             failures += 1
@@ -49,65 +299,10 @@ def main():
                 print(f"FAIL {rel} ({kind}): /{'/'.join(map(str, e.absolute_path))}: {e.message[:200]}")
         else:
             print(f"ok   {rel} against {kind}.schema.json")
-
-    # Out-of-range values: (description, file kind, file, JSON path, value, schema must refuse).
-    gain = ["channels", "roll"]
-    cases = [
-        ("gain set lambda = 0", "gainset", "gainsets/paper_nntsmc.json", gain + ["lambda"], 0.0, True),
-        ("gain set exponent = 1", "gainset", "gainsets/paper_nntsmc.json", gain + ["exponent"], 1.0, True),
-        ("gain set kappa = -1", "gainset", "gainsets/paper_nntsmc.json", gain + ["kappa"], -1.0, True),
-        ("gain set c_min = 0", "gainset", "gainsets/paper_nntsmc.json", gain + ["c_min"], 0.0, True),
-        ("gain set tilt_cos_floor = 0.05", "gainset", "gainsets/paper_nntsmc.json",
-         ["structure", "tilt_cos_floor"], 0.05, True),
-        ("airframe mass_kg = 0", "airframe", "airframes/paper.json", ["mass_kg"], 0.0, True),
-        ("airframe motor_time_constant_s = 2", "airframe", "airframes/paper.json",
-         ["rotors", "motor_time_constant_s"], 2.0, True),
-        ("airframe aerodynamics rotor_drag_kg_per_rad = -1e-5", "airframe", "airframes/paper.json",
-         ["aerodynamics", "rotor_drag_kg_per_rad"], -1e-5, True),
-        ("problem duration_s = 0", "problem", "paper.json", ["flight", "duration_s"], 0.0, True),
-        ("problem cvode_rtol = 0.1", "problem", "paper.json", ["flight", "integrator", "cvode_rtol"], 0.1, True),
-        ("problem rk4_substeps = 0", "problem", "paper.json", ["flight", "integrator", "rk4_substeps"], 0, True),
-        ("problem max_tilt_rad = 4", "problem", "paper.json", ["flight", "crash_limits", "max_tilt_rad"], 4.0, True),
-        ("problem scenario mass_error = 0.95", "problem", "paper.json", ["scenario", "mass_error"], 0.95, True),
-        # A rule between values that a schema cannot state: only the loader refuses it.
-        ("gain set Gamma dt < 2 but Gamma dt (1 + sigma) >= 2", "gainset", "gainsets/paper_nntsmc.json",
-         None, None, False),
-    ]
-    for desc, kind, rel, path, value, schema_refuses in cases:
-        original = load(os.path.join(src, "problems", rel))
-        data = copy.deepcopy(original)
-        if path is None:  # the Gamma rule: sigma = 1, Gamma dt = 1.5
-            dt = 1.0 / data["control_rate_hz"]
-            data["channels"]["roll"]["sigma"] = 1.0
-            data["channels"]["roll"]["Gamma"] = 1.5 / dt
-        else:
-            node = data
-            for key in path[:-1]:
-                node = node[key]
-            assert path[-1] in node, (rel, path)
-            node[path[-1]] = value
-        refused = bool(errors(kind, data))
-        if refused != schema_refuses:
-            failures += 1
-            print(f"FAIL {desc}: the schema {'refuses' if refused else 'accepts'} it")
-        else:
-            print(f"ok   {desc}: the schema {'refuses' if refused else 'accepts (cannot express the rule)'}")
-        if binary is None:
-            continue
-        with tempfile.TemporaryDirectory() as tmp:
-            shutil.copytree(os.path.join(src, "problems"), os.path.join(tmp, "problems"))
-            with open(os.path.join(tmp, "problems", rel), "w", encoding="utf-8") as f:
-                json.dump(data, f, indent=2)
-            run = subprocess.run([binary, "simulate", "--problem", os.path.join(tmp, "problems", "paper.json"),
-                                  "--quiet", "--no-figures", "--duration", "0.01", "--out", os.path.join(tmp, "out")],
-                                 capture_output=True, text=True, timeout=300)
-            message = (run.stderr.strip().splitlines() or [""])[-1][:160]
-            if run.returncode != 2:
-                failures += 1
-                print(f"FAIL {desc}: quadtune exited {run.returncode}, expected 2: {message}")
-            else:
-                print(f"ok   {desc}: quadtune refuses it (exit 2): {message}")
-
+    with tempfile.TemporaryDirectory() as tmp:
+        loader = Loader(binary, src, tmp) if binary else None
+        failures += probe_ranges(schemas, src, loader)
+        failures += probe_cross_rule(schemas, src, loader)
     print(f"{failures} failure(s)")
     return 1 if failures else 0
 
