@@ -31,6 +31,8 @@ quadtune_test(test_figures report/test_figures.cc)
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.
 add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
+add_test(NAME cli_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_schema_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
 quadtune_test(test_closed_loop runtime/test_closed_loop.cc)
 quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ceres::ceres)
 # One step of every law by hand; linked with the runtime layer only, so it rebuilds in seconds

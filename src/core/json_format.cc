@@ -253,6 +253,16 @@ class SchemaWriter {
     }
   }
 
+  // The schema of each element of an array field.
+  ojson item_schema(const FieldFormat& f) {
+    if (f.kind == FieldKind::objects) return reference(f.format);
+    if (f.kind == FieldKind::strings) return f.choices.empty() ? ojson{{"type", "string"}} : ojson{{"enum", f.choices}};
+    if (f.kind == FieldKind::integers) return {{"type", "integer"}, {"minimum", f.lo}, {"maximum", f.hi}};
+    ojson item = {{"type", "number"}};
+    add_bounds(item, f.range);
+    return item;
+  }
+
   ojson field_schema(const FieldFormat& f) {
     ojson s;
     if (!f.description.empty()) s["description"] = f.description;
@@ -280,31 +290,15 @@ class SchemaWriter {
         add_bounds(s, f.range);
         break;
       case FieldKind::numbers:
-      case FieldKind::integers: {
-        s["type"] = "array";
-        add_length(s, f);
-        ojson item;
-        if (f.kind == FieldKind::numbers) {
-          item["type"] = "number";
-          add_bounds(item, f.range);
-        } else {
-          item = {{"type", "integer"}, {"minimum", f.lo}, {"maximum", f.hi}};
-        }
-        s["items"] = item;
-        break;
-      }
+      case FieldKind::integers:
       case FieldKind::strings:
-        s["type"] = "array";
-        add_length(s, f);
-        s["items"] = f.choices.empty() ? ojson{{"type", "string"}} : ojson{{"enum", f.choices}};
-        break;
-      case FieldKind::object:
-        s.update(reference(f.format));
-        break;
       case FieldKind::objects:
         s["type"] = "array";
         add_length(s, f);
-        s["items"] = reference(f.format);
+        s["items"] = item_schema(f);
+        break;
+      case FieldKind::object:
+        s.update(reference(f.format));
         break;
       case FieldKind::raw:
         if (f.raw == RawShape::null_or_object) s["type"] = {"null", "object"};
