@@ -10,15 +10,17 @@ exclusiveMinimum, exclusiveMaximum), a copy of the file gets a value just beyond
 next double, or the next integer) or at an exclusive bound: the schema and `quadtune schema --check`
 must both refuse it, the loader naming the value's JSON pointer. A value at an inclusive bound must
 be accepted by the schema, and by the loader unless a rule between values (which a schema cannot
-state) refuses it for another reason. Each range is probed once, at the first value it applies to.
+state; CROSS_RULES below) refuses it. The loader runs on two copies of the tree in parallel. Each range is probed once, at the first value it applies to.
 Kinds of disturbance no shipped file uses are added to copies of shipped files (SYNTHETIC below),
 so that every range a schema states is probed: a range no file reaches is a failure. Without the
 binary only the shipped files and the schema side are checked."""
+import concurrent.futures
 import copy
 import glob
 import json
 import math
 import os
+import queue
 import shutil
 import subprocess
 import sys
@@ -68,6 +70,21 @@ def with_every_distribution(dset):
 SYNTHETIC = [
     ("problem", os.path.join("problems", "x500_figure_eight.json"), with_every_disturbance_and_requirement),
     ("disturbance_set", os.path.join("problems", "disturbances", "mild.json"), with_every_distribution),
+]
+
+
+# The rules between values (which a schema cannot state) the loaders check, by a fragment of their
+# message. A value at an inclusive bound may be refused by one of these and by nothing else: any other
+# refusal is a range of the loader the schema does not state.
+CROSS_RULES = [
+    "gives Gamma * dt * (1 + sigma)",                # eq. (23) stable at the control rate
+    "must lie in [L_min, L_max]", "must be >= L_min", "must be greater than c_min", "the nominal c*",
+    "the command filter needs",                      # position mode's command filter at the rate
+    "differs from the gain set's control_rate_hz",
+    "the first waypoint must be at time 0", "waypoint times must increase strictly",
+    "must be [min, max] with min <= max",
+    "cannot hover: thrust-to-weight", "triangle inequality", "must be greater than speed_min_radps",
+    "duration_s * sample_rate_hz must be at most",
 ]
 
 
@@ -188,16 +205,21 @@ def set_at(data, path, value):
 
 
 class Loader:
-    """`quadtune schema --format KIND --check FILE` on a copy of problems/."""
+    """`quadtune schema --format KIND --check FILE` on copies of problems/, one per worker."""
 
-    def __init__(self, binary, src, tmp):
+    def __init__(self, binary, src, tmp, workers=2):
         self.binary = binary
-        self.tree = os.path.join(tmp, "problems")
-        shutil.copytree(os.path.join(src, "problems"), self.tree)
-        self.src = src
+        self.trees = queue.Queue()
+        for i in range(workers):
+            tree = os.path.join(tmp, f"tree{i}", "problems")
+            shutil.copytree(os.path.join(src, "problems"), tree)
+            self.trees.put(tree)
+        self.workers = workers
 
     def check(self, kind, rel, data):
-        path = os.path.join(self.tree, os.path.relpath(rel, "problems"))
+        """(exit status, last line of stderr) of loading `data` in place of the shipped file `rel`."""
+        tree = self.trees.get()
+        path = os.path.join(tree, os.path.relpath(rel, "problems"))
         with open(path, "rb") as f:
             original = f.read()
         try:
@@ -208,20 +230,49 @@ class Loader:
         finally:
             with open(path, "wb") as f:
                 f.write(original)
+            self.trees.put(tree)
         return run.returncode, (run.stderr.strip().splitlines() or [""])[-1]
 
+    def check_all(self, jobs):
+        """check() of every (kind, rel, data), in order, run by the workers in parallel."""
+        with concurrent.futures.ThreadPoolExecutor(self.workers) as pool:
+            return list(pool.map(lambda job: self.check(*job), jobs))
 
-def probe_ranges(schemas, src, loader):
-    failures, probed = 0, {kind: set() for kind in KINDS}
+
+class Probe:
+    """One value at or beyond a bound, in a copy of a document."""
+
+    def __init__(self, kind, rel, data, value_path, value, refuse, where):
+        self.kind, self.rel, self.data, self.path, self.refuse = kind, rel, data, value_path, refuse
+        self.desc = f"{rel} {pointer(value_path)} = {value!r} ({where})"
+
+    def judge(self, status, message):
+        """A failure message, or None: beyond a bound the loader refuses, naming the value's pointer; at
+        an inclusive bound it accepts, or refuses for a reason other than the value's range."""
+        at = pointer(self.path) + ":"
+        range_error = at + " value" in message and ("out of range" in message or "must be an integer" in message)
+        if self.refuse and not (status == 2 and at in message):
+            return f"the schema refuses it, the loader exits {status}: {message[:200]}"
+        if not self.refuse and status != 0 and (status != 2 or range_error):
+            return f"the schema accepts it, the loader exits {status}: {message[:200]}"
+        if not self.refuse and status == 2 and not any(rule in message for rule in CROSS_RULES):
+            return (f"the schema accepts it, the loader refuses it for a reason that is not a known rule between "
+                    f"values (a range the schema does not state? else add the rule to CROSS_RULES): {message[:200]}")
+        return None
+
+
+def collect_probes(schemas, src):
+    """The probes of every range the schemas give a value of a document, each range once, and the
+    schema side of each checked; returns (probes, failures, {kind: probed (location, bound)})."""
+    probes, failures, probed = [], 0, {kind: set() for kind in KINDS}
     for kind, rel, original in probe_documents(src):
         schema = schemas[kind]
         where = locations(schema.root)
-        status, message = loader.check(kind, rel, original) if loader else (0, "")
-        if schema.errors(original) or status != 0:
+        if schema.errors(original):
             failures += 1
-            print(f"FAIL {rel} as probed: schema errors {[e.message[:80] for e in schema.errors(original)[:3]]}, "
-                  f"the loader exits {status}: {message[:200]}")
+            print(f"FAIL {rel} as probed: {[e.message[:80] for e in schema.errors(original)[:3]]}")
             continue
+        probes.append(Probe(kind, rel, original, (), "unchanged", False, "the document itself"))
         for value_path, node, bound in list(schema.ranges(original)):
             key = (where[id(node)], bound)
             if key in probed[kind]:
@@ -230,27 +281,29 @@ def probe_ranges(schemas, src, loader):
             for value, refuse in probe_values(node, bound):
                 data = copy.deepcopy(original)
                 set_at(data, value_path, value)
-                desc = f"{rel} {pointer(value_path)} = {value!r} ({bound} of {key[0]})"
-                schema_refuses = bool(schema.errors(data))
-                if schema_refuses != refuse:
+                probe = Probe(kind, rel, data, value_path, value, refuse, f"{bound} of {key[0]}")
+                if bool(schema.errors(data)) != refuse:
                     failures += 1
-                    print(f"FAIL {desc}: the schema {'refuses' if schema_refuses else 'accepts'} it")
-                    continue
-                if loader is None:
-                    continue
-                status, message = loader.check(kind, rel, data)
-                range_error = pointer(value_path) + ": value" in message and (
-                    "out of range" in message or "must be an integer" in message)
-                if refuse and not (status == 2 and pointer(value_path) + ":" in message):
-                    failures += 1
-                    print(f"FAIL {desc}: the schema refuses it, the loader exits {status}: {message[:200]}")
-                elif not refuse and status != 0 and (status != 2 or range_error):
-                    failures += 1
-                    print(f"FAIL {desc}: the schema accepts it, the loader exits {status}: {message[:200]}")
-                elif not refuse and status == 2:
-                    print(f"ok   {desc}: accepted by the schema; a rule between values refuses it: {message[:120]}")
+                    print(f"FAIL {probe.desc}: the schema {'accepts' if refuse else 'refuses'} it")
                 else:
-                    print(f"ok   {desc}: {'refused' if refuse else 'accepted'} by both")
+                    probes.append(probe)
+    return probes, failures, probed
+
+
+def probe_ranges(schemas, src, loader):
+    probes, failures, probed = collect_probes(schemas, src)
+    if loader is not None:
+        results = loader.check_all([(p.kind, p.rel, p.data) for p in probes])
+        for probe, (status, message) in zip(probes, results):
+            problem = probe.judge(status, message) if probe.path else (
+                None if status == 0 else f"the loader exits {status}: {message[:200]}")
+            if problem:
+                failures += 1
+                print(f"FAIL {probe.desc}: {problem}")
+            elif status == 2 and not probe.refuse:
+                print(f"ok   {probe.desc}: accepted by the schema; a rule between values refuses it: {message[:160]}")
+            else:
+                print(f"ok   {probe.desc}: {'refused' if probe.refuse else 'accepted'} by both")
     for kind in KINDS:
         stated = set(stated_ranges(schemas[kind].root))
         missing = sorted(stated - probed[kind])
