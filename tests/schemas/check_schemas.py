@@ -10,10 +10,11 @@ exclusiveMinimum, exclusiveMaximum), a copy of the file gets a value just beyond
 next double, or the next integer) or at an exclusive bound: the schema and `quadtune schema --check`
 must both refuse it, the loader naming the value's JSON pointer. A value at an inclusive bound must
 be accepted by the schema, and by the loader unless a rule between values (which a schema cannot
-state; CROSS_RULES below) refuses it. The loader runs on two copies of the tree in parallel. Each range is probed once, at the first value it applies to.
-Kinds of disturbance no shipped file uses are added to copies of shipped files (SYNTHETIC below),
-so that every range a schema states is probed: a range no file reaches is a failure. Without the
-binary only the shipped files and the schema side are checked."""
+state; CROSS_RULES below) refuses it. Each range is probed once, at the first value it applies
+to. Kinds of disturbance no shipped file uses are added to copies of shipped files (SYNTHETIC
+below), so that every range a schema states is probed: a range no file reaches is a failure. The
+loader runs on two copies of the tree in parallel. Without the binary only the shipped files and
+the schema side are checked."""
 import concurrent.futures
 import copy
 import glob
