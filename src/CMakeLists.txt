@@ -17,7 +17,7 @@ function(quadtune_layer name)
   set_target_properties(quadtune_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-quadtune_layer(core core/strict_json.cc core/rules.cc)
+quadtune_layer(core core/strict_json.cc core/json_format.cc core/rules.cc)
 target_link_libraries(quadtune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 quadtune_layer(plant plant/integrator.cc plant/cvode_integrator.cc)
@@ -95,6 +95,7 @@ add_executable(quadtune
   cli/init_gains_command.cc
   cli/tune_command.cc
   cli/validate_command.cc
+  cli/schema_command.cc
 )
 target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -22,6 +22,7 @@ quadtune_test(test_airframe_file io/test_airframe_file.cc)
 quadtune_test(test_csv io/test_csv.cc)
 quadtune_test(test_problem_file io/test_problem_file.cc)
 quadtune_test(test_strict_json io/test_strict_json.cc)
+quadtune_test(test_json_format core/test_json_format.cc)
 quadtune_test(test_reference sim/test_reference.cc)
 quadtune_test(test_scenario sim/test_scenario.cc)
 quadtune_test(test_disturbances sim/test_disturbances.cc)
@@ -35,6 +36,8 @@ add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate
 # validate and merge: the same bytes on any thread count and from merged shards; exit 1 on a failed
 # requirement, 2 on bad input.
 add_test(NAME cli_validate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_validate_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
+add_test(NAME cli_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_schema_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 quadtune_test(test_closed_loop runtime/test_closed_loop.cc)
 quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ceres::ceres)
@@ -66,7 +69,13 @@ add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_S
 add_test(NAME architecture_layers_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py ${QUADTUNE_SOURCE_DIR} --self-test)
 
-# Schemas: every shipped file validates against its schema (python3-jsonschema, draft 2020-12), and
-# out-of-range values are refused by both the schema and the loader (quadtune simulate exits 2).
+# Schemas: each checked-in schema is what `quadtune schema` generates from its loader's format
+# table; every shipped file validates against its schema (python3-jsonschema, draft 2020-12); and
+# every range a schema states on a shipped value is probed at and just beyond its bounds against both
+# the schema and the loader (quadtune schema --check).
+foreach(format airframe gainset problem disturbance_set requirements)
+  add_test(NAME schema_generated_${format} COMMAND Python3::Interpreter
+           ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_generated.py ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune> ${format})
+endforeach()
 add_test(NAME schemas_shipped_files COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_schemas.py
          ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune>)

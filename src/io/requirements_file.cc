@@ -1,5 +1,7 @@
 #include "quadtune/io/requirements_file.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 #include <utility>
 
@@ -9,15 +11,60 @@ namespace quadtune {
 
 namespace {
 
-Requirement read_requirement(JsonReader r, const std::vector<std::string>& metrics) {
+// ---- The format (core/json_format.hpp): `quadtune schema --format requirements` ----------------
+
+// Every metric a requirement may name, in the order of the "metric" variants: the scenario metrics
+// of position mode (a superset of attitude mode's), then the crash count.
+std::vector<std::string> requirement_metrics() {
+  std::vector<std::string> m = scenario_metric_names(FlightMode::position);
+  m.push_back(kCrashedScenarios);
+  return m;
+}
+
+// One table for every metric, so the schema states each range once; what depends on the metric is
+// checked by read_requirement (and named in the description).
+FormatPtr make_requirement_format() {
+  return share(
+      ObjectFormat("A bound on a statistic of one per-scenario metric, or on the crash count (docs/formats.md §6). "
+                   "Rules the loader also checks: percentile is required, except for crashed_scenarios, which takes "
+                   "none and whose max is a whole number of scenarios in [0, 1000000]; x and y only in position "
+                   "mode; the same metric and percentile at most once in a list.",
+                   "requirement")
+          .choice("metric", requirement_metrics(), "The metric bounded.")
+          .number("percentile", Range::left_open(0.0, 100.0),
+                  "Nearest rank, ceil(p N / 100); a crashed scenario ranks above every flown one.")
+          .optional()
+          .number("max", Range::non_negative(1e9), "Largest value allowed, in the metric's unit."));
+}
+
+FormatPtr make_requirements_file_format() {
+  return share(ObjectFormat("Requirements for quadtune validate --requirements (problems/requirements/*.json, "
+                            "docs/formats.md §6).")
+                   .constant("format", "quadtune.requirements", "File format tag.")
+                   .integer("version", kRequirementsFormatVersion, kRequirementsFormatVersion, "Format version.")
+                   .non_empty_string("name", "Name of the requirements.")
+                   .string("description", "Free text for people.")
+                   .objects("requirements", requirement_format(), "The requirements, all of which must hold.")
+                   .at_least(1, "must hold at least one requirement"));
+}
+
+// ---- Reading ------------------------------------------------------------------------------------
+
+Requirement read_requirement(JsonReader r, FlightMode mode) {
   Requirement q;
-  q.metric = metrics[r.choice("metric", metrics)];
+  q.metric = requirement_metrics()[r.choice("metric")];
+  q.max = r.number("max");
   if (q.metric == kCrashedScenarios) {
     if (r.has("percentile")) r.fail("percentile", "not allowed: crashed_scenarios counts every crash");
-    q.max = static_cast<double>(r.integer("max", 0, 1000000));
+    if (q.max != std::floor(q.max) || q.max > 1e6)
+      r.fail("max", "value " + describe_value(q.max) +
+                        " is not a crash count: crashed_scenarios takes a whole number of scenarios in [0, 1000000]");
   } else {
-    q.percentile = r.number("percentile", Range::left_open(0.0, 100.0));
-    q.max = r.number("max", Range::non_negative(1e9));
+    const auto names = scenario_metric_names(mode);
+    if (std::find(names.begin(), names.end(), q.metric) == names.end())
+      r.fail("metric", "\"" + q.metric + "\" is not a metric of " + to_string(mode) + " mode (x and y are position mode's)");
+    if (!r.has("percentile")) r.fail("percentile", "missing required key (every metric but crashed_scenarios has one)");
+    q.percentile = r.number("percentile");
   }
   r.finish();
   return q;
@@ -25,19 +72,26 @@ Requirement read_requirement(JsonReader r, const std::vector<std::string>& metri
 
 }  // namespace
 
+FormatPtr requirement_format() {
+  static const FormatPtr format = make_requirement_format();
+  return format;
+}
+
+const ObjectFormat& requirements_file_format() {
+  static const FormatPtr format = make_requirements_file_format();
+  return *format;
+}
+
 std::vector<Requirement> read_requirements(JsonReader& r, const std::string& key, FlightMode mode) {
-  std::vector<std::string> metrics = scenario_metric_names(mode);
-  metrics.push_back(kCrashedScenarios);
   std::vector<Requirement> out;
   std::set<std::pair<std::string, double>> seen;
   int i = 0;
   for (JsonReader q : r.objects(key)) {
-    out.push_back(read_requirement(q, metrics));
+    out.push_back(read_requirement(q, mode));
     if (!seen.emplace(out.back().metric, out.back().percentile).second)
       r.fail_at(r.pointer(key) + "/" + std::to_string(i), "requires " + out.back().describe() + " a second time");
     ++i;
   }
-  if (out.empty()) r.fail(key, "must hold at least one requirement");
   return out;
 }
 
@@ -47,11 +101,10 @@ RequirementsFile load_requirements_file(const std::string& path, FlightMode mode
   const std::string bytes = read_input_file(path);
   f.sha256 = sha256_hex(bytes);
   const nlohmann::json json = parse_json_text(bytes, path);
-  JsonReader r(json, path);
-  if (r.string("format") != "quadtune.requirements") r.fail("format", "must be \"quadtune.requirements\"");
-  r.integer("version", kRequirementsFormatVersion, kRequirementsFormatVersion);
+  JsonReader r(json, path, "", &requirements_file_format());
+  r.string("format");
+  r.integer("version");
   f.name = r.string("name");
-  if (f.name.empty()) r.fail("name", "must not be empty");
   f.description = r.string("description");
   f.requirements = read_requirements(r, "requirements", mode);
   r.finish();

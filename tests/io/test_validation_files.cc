@@ -112,7 +112,7 @@ TEST(ValidationFiles, MergingNeedsEveryShardOnceWithTheSameInputs) {
 
 std::vector<Requirement> read_array(const std::string& array_json, FlightMode mode = FlightMode::position) {
   const nlohmann::json j = nlohmann::json::parse("{\"requirements\": " + array_json + "}");
-  JsonReader r(j, "req.json");
+  JsonReader r(j, "req.json", "", &requirements_file_format());
   return read_requirements(r, "requirements", mode);
 }
 
@@ -140,7 +140,9 @@ TEST(RequirementsFile, RefusesWhatItCannotJudge) {
   QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "crashed_scenarios", "percentile": 50, "max": 0}])"); },
                               "/requirements/0/percentile: not allowed");
   QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "crashed_scenarios", "max": 0.5}])"); },
-                              "/requirements/0/max");
+                              "/requirements/0/max", "not a crash count");
+  QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "rms_error.z", "max": 0.5}])"); },
+                              "/requirements/0/percentile: missing required key");
   QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "rms_error.z", "percentile": 95, "max": 1},
                                                   {"metric": "rms_error.z", "percentile": 95, "max": 2}])"); },
                               "/requirements/1", "a second time");
@@ -157,7 +159,7 @@ TEST(RequirementsFile, AFileNamesItsFormat) {
   EXPECT_EQ(f.sha256.size(), 64u);
   const std::string bad = write_temp_file("bad.json", R"({"format": "quadtune.problem", "version": 1})");
   QUADTUNE_EXPECT_INPUT_ERROR([&] { load_requirements_file(bad, FlightMode::attitude); },
-                              "bad.json: /format: must be \"quadtune.requirements\"");
+                              "bad.json: /format: value \"quadtune.problem\" must be \"quadtune.requirements\"");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtune/core/json_format.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/sim/requirements.hpp"
 
@@ -26,7 +27,12 @@ struct RequirementsFile {
   std::vector<Requirement> requirements;
 };
 
-// The array under `key` of `reader`.
+// The format of one requirement (core/json_format.hpp), and of a requirements file:
+// `quadtune schema --format requirements`.
+FormatPtr requirement_format();
+const ObjectFormat& requirements_file_format();
+
+// The array under `key` of `reader`, whose format's field `key` is objects of requirement_format().
 std::vector<Requirement> read_requirements(JsonReader& reader, const std::string& key, FlightMode mode);
 
 RequirementsFile load_requirements_file(const std::string& path, FlightMode mode);
