@@ -35,6 +35,7 @@ quadtune_require(SUNDIALS libsundials-dev 6.4 CONFIG COMPONENTS cvode)
 quadtune_require(NLopt libnlopt-cxx-dev 2.7 CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
 quadtune_require(Ceres libceres-dev 2.1 CONFIG)
 quadtune_require(CLI11 libcli11-dev 2.1 CONFIG)
+quadtune_require(MPI libopenmpi-dev COMPONENTS CXX)  # validate beyond one machine (mpirun)
 find_package(Threads REQUIRED)
 
 set(QUADTUNE_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")

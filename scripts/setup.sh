@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev       # Google Benchmark: the benchmarks
   gnuplot-nox            # figures (PNG via the pngcairo terminal)
   python3-jsonschema     # the schema test (tests/schemas/check_schemas.py)
+  libopenmpi-dev openmpi-bin   # Open MPI: mpirun -n K quadtune validate
 )
 
 if dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | grep -vq '^install ok installed$' \

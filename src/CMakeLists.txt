@@ -95,9 +95,10 @@ add_executable(quadtune
   cli/init_gains_command.cc
   cli/tune_command.cc
   cli/validate_command.cc
+  cli/mpi_world.cc
   cli/schema_command.cc
 )
-target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11)
+target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11 MPI::MPI_CXX)
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(quadtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # The commit of the checkout at configure time, recorded in tuned gain sets.

@@ -2,9 +2,12 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/mpi_world.hpp"
 #include "quadtune/core/strict_json.hpp"
 
 int main(int argc, char** argv) {
+  const quadtune::cli::MpiWorld world(argc, argv);  // one rank unless started by mpirun
+  quadtune::cli::set_mpi_world(&world);
   CLI::App app{"quadtune: tune, validate and deploy the gains of an NN-TSMC quadrotor controller"};
   app.require_subcommand(1);
   quadtune::cli::Action run;
@@ -26,10 +29,13 @@ int main(int argc, char** argv) {
   try {
     return run();
   } catch (const quadtune::InputError& e) {
-    std::cerr << "quadtune: error: " << e.what() << "\n";
+    if (world.rank() == 0) std::cerr << "quadtune: error: " << e.what() << "\n";
+    if (world.size() > 1) world.abort(2);
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "quadtune: failed: " << e.what() << "\n";
+    std::cerr << "quadtune: failed" << (world.size() > 1 ? " on rank " + std::to_string(world.rank()) : "") << ": "
+              << e.what() << "\n";
+    if (world.size() > 1) world.abort(1);
     return 1;
   }
 }

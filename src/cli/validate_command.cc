@@ -17,6 +17,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/flight_inputs.hpp"
+#include "cli/mpi_world.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/flight_files.hpp"
@@ -237,10 +238,35 @@ int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& 
 
 int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
-int run_validate(const ValidateOptions& o) {
+// mpirun -n K: rank r flies shard r + 1 of K, rank 0 gathers the shards, merges them and writes
+// what a single process writes; every rank returns rank 0's exit status.
+int run_validate_ranks(const ValidationJob& job, const ValidateOptions& o, const std::string& out, int threads) {
+  const MpiWorld& world = mpi_world();
+  if (!o.shard.empty()) throw InputError("--shard: under mpirun the ranks share the scenarios already; give one of them");
+  const auto [first, last] = shard_range(world.rank() + 1, world.size(), job.count);
+  if (world.rank() == 0) ensure_directory(out);
+  const auto mine = fly(job, first, last, threads, o.quiet || world.rank() > 0);
+  const std::vector<std::string> parts =
+      world.gather_to_root(shard_json(job.inputs, world.rank() + 1, world.size(), mine));
+  int status = 0;
+  if (world.rank() == 0) {
+    std::vector<Shard> shards;
+    for (std::size_t r = 0; r < parts.size(); ++r) shards.push_back(shard_from_text(parts[r], "MPI rank " + std::to_string(r)));
+    if (!o.quiet)
+      std::cerr << "quadtune validate: " << job.count << " scenarios of " << job.problem.name << " flown on "
+                << world.size() << " MPI ranks\n";
+    status = write_outputs(job, merge_shards(shards), out, o);
+  }
+  return world.broadcast_from_root(status);
+}
+
+int run_validate(const ValidateOptions& given) {
+  ValidateOptions o = given;
+  if (mpi_world().rank() > 0) o.quiet = true;  // rank 0 speaks for the job
   const ValidationJob job = load_job(o);
   const std::string out = o.out_dir.empty() ? "results/" + job.problem.name + "/validate" : o.out_dir;
   const int threads = o.threads > 0 ? o.threads : default_threads();
+  if (mpi_world().size() > 1) return run_validate_ranks(job, o, out, threads);
   if (!o.shard.empty()) {
     const auto [i, n] = parse_shard(o.shard);
     const auto [first, last] = shard_range(i, n, job.count);

@@ -249,8 +249,10 @@ FlightMetrics metrics_from_json(const nlohmann::json& j, const std::string& file
   return m;
 }
 
-Shard load_shard(const std::string& path) {
-  const nlohmann::json j = parse_json_text(read_input_file(path, kMaxShardBytes), path);
+Shard load_shard(const std::string& path) { return shard_from_text(read_input_file(path, kMaxShardBytes), path); }
+
+Shard shard_from_text(const std::string& text, const std::string& path) {
+  const nlohmann::json j = parse_json_text(text, path);
   if (!j.is_object() || j.value("format", "") != "quadtune.validation_shard")
     bad(path, "/format", "must be \"quadtune.validation_shard\" (a file written by quadtune validate --shard)");
   if (j.value("version", 0) != kValidationFormatVersion)

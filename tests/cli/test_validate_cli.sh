@@ -29,6 +29,18 @@ for f in validation.json scenarios.json scenarios.csv aggregates.csv report.html
   cmp -s "$work/t1/$f" "$work/t2/$f" || fail "$f differs between 1 and 2 threads"
   cmp -s "$work/t1/$f" "$work/merged/$f" || fail "$f differs between a single run and merged shards"
 done
+# Two MPI ranks (oversubscribed, allowed as root as CI runs): the bytes of a single process.
+command -v mpirun > /dev/null || fail "mpirun is missing: scripts/setup.sh installs openmpi-bin"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+mpirun -n 2 "$quadtune" validate "${common[@]}" --threads 1 --out "$work/mpi" > "$work/mpi.log" 2>&1 ||
+  fail "mpirun -n 2 quadtune validate failed: $(tail -5 "$work/mpi.log")"
+for f in validation.json scenarios.json scenarios.csv aggregates.csv report.html; do
+  cmp -s "$work/t1/$f" "$work/mpi/$f" || fail "$f differs between one process and two MPI ranks"
+done
+mpirun -n 2 "$quadtune" validate "${base[@]}" --count 0 --out "$work/mpi_rejected" > "$work/mpi.log" 2>&1
+status=$?
+[ "$status" -eq 2 ] || fail "bad input under mpirun exited with $status, not 2"
+[ ! -e "$work/mpi_rejected" ] || fail "bad input under mpirun wrote $work/mpi_rejected"
 grep -q 'src="data:image/png;base64,' "$work/t1/report.html" || fail "report.html embeds no figure"
 ! grep -q 'src="[^d]' "$work/t1/report.html" || fail "report.html refers to a file outside itself"
 

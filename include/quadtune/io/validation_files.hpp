@@ -56,6 +56,8 @@ struct Shard {
   std::vector<ScenarioOutcome> outcomes;
 };
 Shard load_shard(const std::string& path);
+// The same from a shard's text (an MPI rank's share); `name` stands for the file in messages.
+Shard shard_from_text(const std::string& text, const std::string& name);
 // The outcomes of a complete set of shards, in index order: every shard once, the same inputs, no
 // scenario missing (each rule broken is an InputError naming the files).
 std::vector<ScenarioOutcome> merge_shards(const std::vector<Shard>& shards);

@@ -1,0 +1,37 @@
+#pragma once
+// Ranks of an MPI job (Open MPI), for `mpirun -n K quadtune validate`. MPI is started only when
+// the process was launched by mpirun (its environment names the job's size); a plain
+// `quadtune ...` is one rank and never touches MPI.
+#include <string>
+#include <vector>
+
+namespace quadtune::cli {
+
+class MpiWorld {
+ public:
+  // MPI_Init when launched by mpirun with more than one rank; MPI_Finalize in the destructor.
+  MpiWorld(int& argc, char**& argv);
+  ~MpiWorld();
+  MpiWorld(const MpiWorld&) = delete;
+  MpiWorld& operator=(const MpiWorld&) = delete;
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  // Every rank's `mine`, in rank order, on rank 0 (empty elsewhere).
+  std::vector<std::string> gather_to_root(const std::string& mine) const;
+  // Rank 0's value on every rank.
+  int broadcast_from_root(int value) const;
+  // Ends every rank of the job (one rank's failure must not leave the others waiting).
+  [[noreturn]] void abort(int code) const;
+
+ private:
+  bool started_ = false;
+  int rank_ = 0;
+  int size_ = 1;
+};
+
+// The world of this process (set by main before any command runs).
+const MpiWorld& mpi_world();
+void set_mpi_world(const MpiWorld* world);
+
+}  // namespace quadtune::cli
