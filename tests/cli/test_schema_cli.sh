@@ -1,25 +1,14 @@
 #!/usr/bin/env bash
 # quadtune schema from the outside: --out writes what stdout shows, --check loads a file with its
 # format's loader, and bad input exits with status 2 and says why.
-set -u
-quadtune=$1
-src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/cli_support.sh"
 
 "$quadtune" schema --format airframe > "$work/stdout.json" || fail "schema --format airframe failed"
 "$quadtune" schema --format airframe --out "$work/out.json" || fail "schema --out failed"
 cmp -s "$work/stdout.json" "$work/out.json" || fail "--out wrote other bytes than stdout"
 "$quadtune" schema --format problem --check "$src/problems/paper.json" || fail "--check refused problems/paper.json"
 
-expect_rejected() {  # expect_rejected <message fragment> <args...>
-  local fragment=$1; shift
-  "$quadtune" schema "$@" > "$work/stdout" 2> "$work/stderr"
-  local status=$?
-  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $*"
-  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
-}
+expect_rejected() { expect_exit_2 "$1" - schema "${@:2}"; }  # <message fragment> <args...>
 
 expect_rejected '"gains" is not a file format: one of airframe, gainset, problem, disturbance_set' --format gains
 expect_rejected "--format is required" --check "$src/problems/paper.json"

@@ -1,12 +1,7 @@
 #!/usr/bin/env bash
 # quadtune simulate from the outside: a replay writes its files, the same input gives the same
 # bytes, and bad input exits with status 2, names the problem and writes nothing.
-set -u
-quadtune=$1
-src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/cli_support.sh"
 
 "$quadtune" simulate --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --out "$work/a" --quiet || fail "replay failed"
@@ -20,16 +15,7 @@ cmp -s "$work/a/trace.csv" "$work/b/trace.csv" || fail "the same replay gave dif
 "$quadtune" simulate --airframe "$src/problems/airframes/x500.json" --integrator cvode \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --out "$work/c" --quiet || fail "cvode replay failed"
 
-expect_rejected() {  # expect_rejected <message fragment> <args...>
-  local fragment=$1; shift
-  local out="$work/rejected"
-  rm -rf "$out"
-  "$quadtune" simulate "$@" --out "$out" > "$work/stdout" 2> "$work/stderr"
-  local status=$?
-  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $*"
-  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
-  [ ! -e "$out" ] || fail "a rejected run wrote $out"
-}
+expect_rejected() { expect_exit_2 "$1" "$work/rejected" simulate "${@:2}" --out "$work/rejected"; }
 
 printf '{"format": "quadtune.airframe"}' > "$work/bad_airframe.json"
 expect_rejected "bad_airframe.json: /version: missing required key" \

@@ -3,12 +3,7 @@
 # shards, any scenario re-flown alone by simulate gives the metrics of the validation, the record
 # binds the verdict to the inputs' SHA-256, a failed requirement exits 1 and names itself, and bad
 # input exits 2 and writes nothing.
-set -u
-quadtune=$1
-src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/cli_support.sh"
 
 problem="$src/problems/paper.json"
 gains="$src/results/paper/gains.json"
@@ -100,16 +95,7 @@ subprocess.run([quadtune, "simulate", "--problem", problem, "--gains", gains, "-
 assert json.load(open(f"{work}/worst_replay/metrics.json"))["metrics"] == w["metrics"], "the replay differs"
 PY
 
-expect_rejected() {  # expect_rejected <message fragment> <command and args...>
-  local fragment=$1; shift
-  local out="$work/rejected"
-  rm -rf "$out"
-  "$quadtune" "$@" --out "$out" > "$work/stdout" 2> "$work/stderr"
-  local status=$?
-  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $*"
-  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
-  [ ! -e "$out" ] || fail "a rejected run wrote $out"
-}
+expect_rejected() { expect_exit_2 "$1" "$work/rejected" "${@:2}" --out "$work/rejected"; }  # <fragment> <command args...>
 expect_rejected "--count: value 0 is out of range" validate "${base[@]}" --count 0
 expect_rejected "--count: value 100000 is out of range" validate "${base[@]}" --count 100000
 expect_rejected "--shard: \"4/3\" must be I/N" validate "${common[@]}" --shard 4/3

@@ -1,0 +1,21 @@
+# Sourced by the command-line tests (tests/cli/test_*_cli.sh) with the quadtune binary and the
+# source tree as $1 and $2: a temporary directory removed at exit, fail, and the bad-input check.
+set -u
+quadtune=$1
+src=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+# expect_exit_2 <message fragment> <output path or -> <quadtune arguments...>: quadtune exits with
+# status 2, says <fragment> on stderr, and (unless -) leaves <output path> unwritten.
+expect_exit_2() {
+  local fragment=$1 out=$2
+  shift 2
+  [ "$out" = - ] || rm -rf "$out"
+  "$quadtune" "$@" > "$work/stdout" 2> "$work/stderr"
+  local status=$?
+  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $*"
+  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
+  [ "$out" = - ] || [ ! -e "$out" ] || fail "a rejected run wrote $out"
+}
