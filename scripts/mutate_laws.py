@@ -7,8 +7,8 @@ the header, and prints caught/planted.
 
 A mutant is caught when a test binary fails; one that does not compile is reported as invalid and
 not counted. By default each mutant is run
-against test_law_equations (the hand-computed one-step tests, linked with the runtime layer only, so
-a rebuild takes seconds); with --full, a mutant that survives it is also run against
+against test_law_equations and test_flatness (the hand-computed one-step tests,
+linked with the runtime layer only, so a rebuild takes seconds); with --full, a mutant that survives it is also run against
 test_controller_runtime and test_closed_loop (these link the whole stack: a rebuild takes minutes).
 The build directory must already be configured (see the README's build line). Exit status 0 when
 every mutant is caught, 1 otherwise.
@@ -24,6 +24,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 RT = "include/quadtune/runtime/"
 N, B, O, M, C = RT + "nntsmc_law.hpp", RT + "baseline_laws.hpp", RT + "outer_loop.hpp", RT + "mixer.hpp", RT + "channel_law.hpp"
+F = RT + "flatness.hpp"
 
 # (file, original text, mutated text, description); the original text must occur exactly once.
 MUTANTS = [
@@ -92,17 +93,42 @@ MUTANTS = [
     # outer loop
     (O, "accel_d(0) - k(kp) * e(0)", "accel_d(0) + k(kp) * e(0)", "outer loop: kp sign (x)"),
     (O, "- k(kd) * e_dot(1)", "- k(kd) * e(1)", "outer loop: e_dot -> e (y)"),
-    (O, "T az = accel_d(2) + T(g_);", "T az = accel_d(2) - T(g_);", "outer loop: gravity sign"),
-    (O, "(ax * sy - ay * cy) / norm", "(ax * cy - ay * sy) / norm", "outer loop: roll from the wrong yaw components"),
-    (O, "atan2(ax * cy + ay * sy, az)", "atan2(ax * cy - ay * sy, az)", "outer loop: pitch yaw-term sign"),
+    (O, "accel_d(2) + T(g_));", "accel_d(2) - T(g_));", "outer loop: gravity sign"),
+    (O, "(a(0) * sy - a(1) * cy) / norm", "(a(0) * cy - a(1) * sy) / norm", "outer loop: roll from the wrong yaw components"),
+    (O, "atan2(a(0) * cy + a(1) * sy, a(2))", "atan2(a(0) * cy - a(1) * sy, a(2))", "outer loop: pitch yaw-term sign"),
     (O, "- T(2.0) * z * w * out_.rate", "+ T(2.0) * z * w * out_.rate", "command filter: damping sign"),
     (O, "w * w * (cmd - out_.angle)", "w * (cmd - out_.angle)", "command filter: omega^2 -> omega"),
     (O, "out_.angle += T(dt_) * out_.rate;", "out_.angle += T(dt_) * out_.accel;", "command filter: integrates accel"),
+    # flat-output feedforward (docs/controller.md §7.2): the outer loop's flat path and the flatness map
+    (O, "out.rate(i) = ref.euler_rate(i) + delta.rate(i);", "out.rate(i) = ref.euler_rate(i) - delta.rate(i);",
+     "feedforward: sign of the filtered correction's rate"),
+    (O, "filter(k, cmd - ref_angle);", "filter(k, ref_angle - cmd);", "feedforward: correction sign"),
+    (O, "out.accel(i) = ref.euler_accel(i) + delta.accel(i);", "out.accel(i) = delta.accel(i);",
+     "feedforward: reference angular acceleration dropped"),
+    (O, "desired_acceleration(k, zero, zero, accel_d);", "desired_acceleration(k, zero, zero, -accel_d);",
+     "feedforward: sign of the reference acceleration"),
+    (F, "const Eigen::Matrix<T, 3, 1> bd = c - yaw_rate * e3_cross(b);", "const Eigen::Matrix<T, 3, 1> bd = c + yaw_rate * e3_cross(b);",
+     "flatness: yaw-rate term sign in b_dot"),
+    (F, "rotate_minus_yaw(cy, sy, a_ddot) - yaw_rate * e3_cross(c)", "rotate_minus_yaw(cy, sy, a_ddot) + yaw_rate * e3_cross(c)",
+     "flatness: psi_dot e3 x c sign in b_ddot"),
+    (F, "- yaw_accel * e3_cross(b)", "+ yaw_accel * e3_cross(b)", "flatness: psi_ddot term sign"),
+    (F, "const T N = b(2) * bd(0) - b(0) * bd(2);", "const T N = b(2) * bd(0) + b(0) * bd(2);", "flatness: theta_dot numerator sign"),
+    (F, "const T P = b(1) * rho_dot - rho * bd(1);", "const T P = rho * bd(1) - b(1) * rho_dot;", "flatness: phi_dot sign"),
+    (F, "(N_dot * D - N * D_dot) / (D * D)", "(N_dot * D + N * D_dot) / (D * D)", "flatness: theta_ddot quotient rule sign"),
+    (F, "- rho_dot * rho_dot / rho", "+ rho_dot * rho_dot / rho", "flatness: rho_ddot sign"),
+    (F, "out(0) += -ct * d(1) * d(2);", "out(0) += ct * d(1) * d(2);", "flatness: W_dot sign (body x)"),
+    (F, "return {rate(0) - st * rate(2),", "return {rate(0) + st * rate(2),", "flatness: W(eta) sign"),
+    (F, "return {c * v(0) + s * v(1), -s * v(0) + c * v(1), v(2)};", "return {c * v(0) - s * v(1), s * v(0) + c * v(1), v(2)};",
+     "flatness: rotates by +psi instead of -psi"),
+    (F, "sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,", "sp * ct, sp * st * sf - cp * cf, sp * st * cf - cp * sf,",
+     "rotation_zyx: wrong entry"),
+    (F, "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, a_dot);", "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, -a_dot);",
+     "flatness: jerk sign"),
     # mixer
     (M, "U(0) = u(0) / tilt;", "U(0) = u(0) * tilt;", "mixer: tilt compensation multiplies"),
     (M, "out.virtual_input_applied(0) *= tilt;", "out.virtual_input_applied(0) /= tilt;", "mixer: applied u_z divided by tilt"),
     (M, "omega2(i) += U(j) * P(inverse_(i, j));", "omega2(i) += U(j) * P(inverse_(j, i));", "mixer: transposed inverse"),
-    (M, "if (tilt < T(tilt_cos_floor_)) tilt", "if (tilt > T(tilt_cos_floor_)) tilt", "mixer: floor as a ceiling"),
+    (M, "if (tilt < T(tilt_cos_floor_)) {", "if (tilt > T(tilt_cos_floor_)) {", "mixer: floor as a ceiling"),
     (M, "omega2_applied(j) * P(allocation_(i, j))", "omega2(j) * P(allocation_(i, j))", "mixer: applied = unclipped"),
     (M, "T tilt = cos(roll) * cos(pitch);", "T tilt = cos(roll) * cos(roll);", "mixer: tilt from roll twice"),
 ]
@@ -138,7 +164,7 @@ def main():
 
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, interrupted)
-    fast = ["test_law_equations"]
+    fast = ["test_law_equations", "test_flatness"]
     slow = ["test_controller_runtime", "test_closed_loop"]
 
     mutants = [m for m in MUTANTS if args.only in m[3]]
@@ -174,7 +200,8 @@ def main():
             caught += 1
         else:
             survivors.append(what)
-    (ROOT / "tests/runtime/test_law_equations.cc").touch()  # its object was built from the last mutant
+    for t in ("test_law_equations", "test_flatness"):  # their objects were built from the last mutant
+        (ROOT / "tests/runtime" / (t + ".cc")).touch()
     caught_by(build, fast + (slow if args.full else []))  # rebuild from the restored headers
     planted = len(mutants) - len(invalid)
     print(f"caught/planted: {caught}/{planted}" + (f" ({len(invalid)} did not compile: {invalid})" if invalid else ""))

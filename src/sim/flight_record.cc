@@ -126,4 +126,17 @@ FlightMetrics compute_metrics(const FlightRecord& r, double hover_thrust_N) {
   return m;
 }
 
+double position_rms_error_after(const FlightRecord& r, double from_s) {
+  double sum = 0.0;
+  long count = 0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    if (r.time_s[k] < from_s) continue;
+    const double e2 = r.mode == FlightMode::position ? (r.state[k].head<3>() - r.reference[k].head<3>()).squaredNorm()
+                                                     : std::pow(r.state[k](2) - r.reference[k](0), 2);
+    sum += e2;
+    ++count;
+  }
+  return count == 0 ? 0.0 : std::sqrt(sum / static_cast<double>(count));
+}
+
 }  // namespace quadtune

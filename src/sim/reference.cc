@@ -15,7 +15,7 @@ ScalarSample smoothstep(double tau) {
           60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)};
 }
 
-ScalarSample HoldSignal::at(double) const { return {value, 0.0, 0.0}; }
+ScalarSample HoldSignal::at(double) const { return {value, 0.0, 0.0, 0.0, 0.0}; }
 
 ScalarSample StepSignal::at(double t) const {
   // r = a + (b - a) s(tau), tau = (t - t0) / T: chain rule gives r' = (b - a) s' / T, r'' = (b - a) s'' / T^2
@@ -25,14 +25,17 @@ ScalarSample StepSignal::at(double t) const {
 }
 
 ScalarSample SinesSignal::at(double t) const {
-  // r = c + sum A sin(w t + p), r' = sum A w cos(.), r'' = -sum A w^2 sin(.)
-  ScalarSample r{offset, 0.0, 0.0};
+  // r = c + sum A sin(w t + p), r' = sum A w cos(.), r'' = -sum A w^2 sin(.),
+  // r''' = -sum A w^3 cos(.), r'''' = sum A w^4 sin(.)
+  ScalarSample r{offset, 0.0, 0.0, 0.0, 0.0};
   for (const SineTerm& k : terms) {
     const double angle = k.frequency_radps * t + k.phase_rad;
-    const double s = std::sin(angle), c = std::cos(angle);
+    const double s = std::sin(angle), c = std::cos(angle), w = k.frequency_radps;
     r.value += k.amplitude * s;
-    r.rate += k.amplitude * k.frequency_radps * c;
-    r.accel -= k.amplitude * k.frequency_radps * k.frequency_radps * s;
+    r.rate += k.amplitude * w * c;
+    r.accel -= k.amplitude * w * w * s;
+    r.jerk -= k.amplitude * w * w * w * c;
+    r.snap += k.amplitude * w * w * w * w * s;
   }
   return r;
 }
@@ -41,26 +44,34 @@ ScalarSample evaluate(const Signal& signal, double t) {
   return std::visit([t](const auto& s) { return s.at(t); }, signal);
 }
 
+bool is_flat(const Signal& signal) { return !std::holds_alternative<StepSignal>(signal); }
+
 PathSample CirclePath::at(double t) const {
-  // theta = w t + p: p = c + r (cos, sin, 0), v = r w (-sin, cos, 0), a = -r w^2 (cos, sin, 0)
+  // theta = w t + p: p = c + r (cos, sin, 0), v = r w (-sin, cos, 0), a = -r w^2 (cos, sin, 0),
+  // jerk = r w^3 (sin, -cos, 0), snap = r w^4 (cos, sin, 0)
   const double theta = angular_rate_radps * t + phase_rad;
   const double c = std::cos(theta), s = std::sin(theta), w = angular_rate_radps;
   PathSample out;
   out.p_W_m = center_W_m + radius_m * Eigen::Vector3d(c, s, 0.0);
   out.v_W_mps = radius_m * w * Eigen::Vector3d(-s, c, 0.0);
   out.a_W_mps2 = -radius_m * w * w * Eigen::Vector3d(c, s, 0.0);
+  out.j_W_mps3 = radius_m * w * w * w * Eigen::Vector3d(s, -c, 0.0);
+  out.s_W_mps4 = radius_m * w * w * w * w * Eigen::Vector3d(c, s, 0.0);
   return out;
 }
 
 PathSample FigureEightPath::at(double t) const {
   // x = a sin(w t), y = (a/2) sin(2 w t): vx = a w cos(w t), vy = a w cos(2 w t),
-  // ax = -a w^2 sin(w t), ay = -2 a w^2 sin(2 w t)
-  const double w = angular_rate_radps, a = size_m;
+  // ax = -a w^2 sin(w t), ay = -2 a w^2 sin(2 w t), jx = -a w^3 cos(w t), jy = -4 a w^3 cos(2 w t),
+  // sx = a w^4 sin(w t), sy = 8 a w^4 sin(2 w t)
+  const double w = angular_rate_radps, a = size_m, w2 = w * w, w3 = w2 * w, w4 = w3 * w;
   const double s1 = std::sin(w * t), c1 = std::cos(w * t), s2 = std::sin(2.0 * w * t), c2 = std::cos(2.0 * w * t);
   PathSample out;
   out.p_W_m = center_W_m + Eigen::Vector3d(a * s1, 0.5 * a * s2, 0.0);
   out.v_W_mps = Eigen::Vector3d(a * w * c1, a * w * c2, 0.0);
-  out.a_W_mps2 = Eigen::Vector3d(-a * w * w * s1, -2.0 * a * w * w * s2, 0.0);
+  out.a_W_mps2 = Eigen::Vector3d(-a * w2 * s1, -2.0 * a * w2 * s2, 0.0);
+  out.j_W_mps3 = Eigen::Vector3d(-a * w3 * c1, -4.0 * a * w3 * c2, 0.0);
+  out.s_W_mps4 = Eigen::Vector3d(a * w4 * s1, 8.0 * a * w4 * s2, 0.0);
   return out;
 }
 
@@ -147,6 +158,14 @@ PathSample evaluate(const Path& path, double t) {
   return std::visit([t](const auto& p) { return p.at(t); }, path);
 }
 
+bool is_flat(const Path& path) {
+  return std::holds_alternative<CirclePath>(path) || std::holds_alternative<FigureEightPath>(path);
+}
+
+ChannelReference::ChannelReference(std::array<Signal, 4> channels) : channels_(std::move(channels)), flat_(true) {
+  for (const Signal& s : channels_) flat_ = flat_ && is_flat(s);
+}
+
 ReferenceSample<double> ChannelReference::at(double t) const {
   ReferenceSample<double> r;
   for (int i = 0; i < 4; ++i) {
@@ -154,7 +173,12 @@ ReferenceSample<double> ChannelReference::at(double t) const {
     r.value(i) = s.value;
     r.rate(i) = s.rate;
     r.accel(i) = s.accel;
+    if (flat_) {
+      r.jerk(i) = s.jerk;
+      r.snap(i) = s.snap;
+    }
   }
+  r.flat = flat_;
   return r;
 }
 
@@ -165,6 +189,11 @@ ReferenceSample<double> PathReference::at(double t) const {
   r.value << p.p_W_m, yaw.value;
   r.rate << p.v_W_mps, yaw.rate;
   r.accel << p.a_W_mps2, yaw.accel;
+  if (flat_) {
+    r.jerk << p.j_W_mps3, yaw.jerk;
+    r.snap << p.s_W_mps4, yaw.snap;
+  }
+  r.flat = flat_;
   return r;
 }
 

@@ -231,5 +231,89 @@ TEST(ClosedLoop, LiteralPaperLawFliesThePaperProblem) {
   for (std::size_t c = 0; c < 4; ++c) EXPECT_LT(r.metrics.channel[c].rms_error, limit[c]) << "channel " << c;
 }
 
+// A reference with its jerk and snap withheld (not flat): position mode then takes the attitude
+// references' derivatives from the command filter (docs/controller.md §7.1) instead of the flat
+// outputs (§7.2). Everything else about the flight is the same.
+class WithoutFlatOutputs final : public Reference {
+ public:
+  explicit WithoutFlatOutputs(const Reference& r) : r_(r) {}
+  ReferenceSample<double> at(double t) const override {
+    ReferenceSample<double> s = r_.at(t);
+    s.jerk.setZero();
+    s.snap.setZero();
+    s.flat = false;
+    return s;
+  }
+
+ private:
+  const Reference& r_;
+};
+
+struct FeedforwardEffect {
+  double with_rms, without_rms;  // position RMS after the first 2 s [m]
+};
+
+// The problem's reference flown with its tuned gains (results/<name>/gains.json) on `airframe`, with
+// the flat outputs and without them.
+FeedforwardEffect feedforward_effect(const std::string& name, const Airframe& airframe, const Scenario& scenario) {
+  const Problem problem = load_problem(test::source_path("problems/" + name + ".json"));
+  const GainSet gains = load_gain_set(test::source_path("results/" + name + "/gains.json"));
+  const double duration = problem.timing.duration_s;
+  const auto with = fly(airframe, gains, *problem.reference, scenario, duration);
+  const auto without = fly(airframe, gains, WithoutFlatOutputs(*problem.reference), scenario, duration);
+  EXPECT_FALSE(with.metrics.crashed);
+  EXPECT_FALSE(without.metrics.crashed);
+  const FeedforwardEffect e{position_rms_error_after(with.record, 2.0), position_rms_error_after(without.record, 2.0)};
+  std::printf("%s (%s, %s): position RMS after 2 s with the flat feedforward %.6f m, with the command filter %.6f m\n",
+              name.c_str(), airframe.name.c_str(), scenario.name().c_str(), e.with_rms, e.without_rms);
+  return e;
+}
+
+// The airframe with its drag and rotor aerodynamics removed: what is left of the position error on a
+// circle is the controller's own lag and tracking error, which the feedforward is for.
+Airframe without_drag(Airframe a) {
+  a.drag_coefficient_B_Nspm.setZero();
+  a.aerodynamics = RotorAerodynamics{};
+  a.name += " without drag";
+  return a;
+}
+
+TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
+  // Same gains, same flight; only the source of the attitude references' derivatives differs
+  // (docs/controller.md §7.1 against §7.2). Nominal plant, drag removed.
+  const FeedforwardEffect circle =
+      feedforward_effect("crazyflie2_circle", without_drag(shipped_airframe("crazyflie2")), Scenario::nominal());
+  const FeedforwardEffect eight =
+      feedforward_effect("x500_figure_eight", without_drag(shipped_airframe("x500")), Scenario::nominal());
+  // Measured: circle 25.41 mm with the flat outputs against 26.02 mm with the command filter;
+  // figure-eight 8.38 mm against 12.02 mm.
+  EXPECT_NEAR(circle.with_rms, 0.02541, 0.0002);
+  EXPECT_NEAR(circle.without_rms, 0.02602, 0.0002);
+  EXPECT_LT(circle.with_rms, circle.without_rms - 0.0004);
+  EXPECT_NEAR(eight.with_rms, 0.00838, 0.0002);
+  EXPECT_NEAR(eight.without_rms, 0.01202, 0.0002);
+  EXPECT_LT(eight.with_rms, 0.75 * eight.without_rms);
+}
+
+TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
+  // With the airframes' drag the along-track drag force dominates the error, and the command filter's
+  // lag happens to help: it turns the centripetal thrust slightly forward, against the drag (README,
+  // "NN-TSMC against a geometric SE(3) controller"). Recorded as measured, 1 % tolerance:
+  //   crazyflie2_circle nominal 17.73 mm (flat) / 15.33 mm (filter), own scenario 18.04 / 15.84 mm;
+  //   x500_figure_eight nominal 24.58 / 19.37 mm, own scenario 77.70 / 76.57 mm.
+  const double expected[2][4] = {{0.017733, 0.015331, 0.018036, 0.015840}, {0.024578, 0.019371, 0.077698, 0.076568}};
+  int p = 0;
+  for (const char* name : {"crazyflie2_circle", "x500_figure_eight"}) {
+    const Problem problem = load_problem(test::source_path(std::string("problems/") + name + ".json"));
+    const FeedforwardEffect nominal = feedforward_effect(name, problem.airframe, Scenario::nominal());
+    const FeedforwardEffect own = feedforward_effect(name, problem.airframe, Scenario::realise(problem.scenario));
+    const double* e = expected[p++];
+    EXPECT_NEAR(nominal.with_rms, e[0], 0.01 * e[0]) << name;
+    EXPECT_NEAR(nominal.without_rms, e[1], 0.01 * e[1]) << name;
+    EXPECT_NEAR(own.with_rms, e[2], 0.01 * e[2]) << name;
+    EXPECT_NEAR(own.without_rms, e[3], 0.01 * e[3]) << name;
+  }
+}
+
 }  // namespace
 }  // namespace quadtune

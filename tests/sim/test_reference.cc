@@ -1,5 +1,6 @@
-// Reference trajectories: every signal and path has analytic rates and accelerations that agree with
-// central finite differences; known values at known instants; the JSON format is strict.
+// Reference trajectories: every signal and path has analytic rates and accelerations (and, for the
+// flat kinds, jerks and snaps) that agree with central finite differences; known values at known
+// instants; the JSON format is strict.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,6 +31,16 @@ void expect_derivatives_match(const Reference& ref, const std::vector<double>& t
       const double fd_accel = (hi.rate(i) - lo.rate(i)) / (2 * h);
       EXPECT_NEAR(mid.rate(i), fd_rate, tolerance * (1.0 + std::abs(fd_rate))) << "channel " << i << " t " << t;
       EXPECT_NEAR(mid.accel(i), fd_accel, tolerance * (1.0 + std::abs(fd_accel))) << "channel " << i << " t " << t;
+      if (!mid.flat) {
+        EXPECT_EQ(mid.jerk(i), 0.0);
+        EXPECT_EQ(mid.snap(i), 0.0);
+        continue;
+      }
+      // Flat kinds: jerk ~ (accel(t+h) - accel(t-h)) / 2h, snap ~ (jerk(t+h) - jerk(t-h)) / 2h.
+      const double fd_jerk = (hi.accel(i) - lo.accel(i)) / (2 * h);
+      const double fd_snap = (hi.jerk(i) - lo.jerk(i)) / (2 * h);
+      EXPECT_NEAR(mid.jerk(i), fd_jerk, tolerance * (1.0 + std::abs(fd_jerk))) << "channel " << i << " t " << t;
+      EXPECT_NEAR(mid.snap(i), fd_snap, tolerance * (1.0 + std::abs(fd_snap))) << "channel " << i << " t " << t;
     }
   }
 }
@@ -132,6 +143,58 @@ TEST(Reference, CircleAndFigureEight) {
   EXPECT_NEAR(e->at(std::numbers::pi).value(0), 3.0, 1e-14);  // w t = pi/2: the far end of the eight
   EXPECT_NEAR(e->at(std::numbers::pi).value(1), 0.0, 1e-14);
   expect_derivatives_match(*e, {0.0, 1.1, 2.9, 7.4});
+}
+
+TEST(Reference, CircleAndFigureEightJerkAndSnapInClosedForm) {
+  // Circle: jerk = r w^3 (sin, -cos, 0) (|jerk| = r w^3, perpendicular to the acceleration),
+  // snap = -w^2 accel. Figure-eight: each coordinate is a sine, so snap = w_k^4 (p - c) per coordinate.
+  const json circle = {{"type", "circle"}, {"center_m", {1.0, 2.0, 3.0}}, {"radius_m", 2.0},
+                       {"angular_rate_radps", 0.8}, {"phase_rad", 0.3}};
+  const auto c = parse(with_path(circle), FlightMode::position);
+  for (double t : {0.0, 1.7, 6.2}) {
+    const ReferenceSample<double> s = c->at(t);
+    EXPECT_TRUE(s.flat);
+    EXPECT_NEAR(s.jerk.head<3>().norm(), 2.0 * 0.8 * 0.8 * 0.8, 1e-14);
+    EXPECT_NEAR(s.jerk.head<3>().dot(s.accel.head<3>()), 0.0, 1e-14);
+    expect_near(s.snap.head<3>(), -0.64 * s.accel.head<3>(), 1e-14);
+    // Counter-clockwise: the jerk is the acceleration turned by +90 deg times w.
+    expect_near(s.jerk.head<3>(), 0.8 * Eigen::Vector3d(-s.accel(1), s.accel(0), 0.0), 1e-14);
+  }
+  const json eight = {{"type", "figure_eight"}, {"center_m", {0.0, 0.0, 1.5}}, {"size_m", 3.0}, {"angular_rate_radps", 0.5}};
+  const auto e = parse(with_path(eight), FlightMode::position);
+  for (double t : {0.4, 2.2, 9.1}) {
+    const ReferenceSample<double> s = e->at(t);
+    EXPECT_NEAR(s.snap(0), std::pow(0.5, 4) * s.value(0), 1e-14);
+    EXPECT_NEAR(s.snap(1), std::pow(1.0, 4) * s.value(1), 1e-14);
+    EXPECT_NEAR(s.jerk(0), -0.25 * s.rate(0), 1e-14);  // x = a sin(w t): x''' = -w^2 x'
+    EXPECT_NEAR(s.jerk(1), -1.0 * s.rate(1), 1e-14);
+  }
+}
+
+TEST(Reference, OnlyKindsSmoothToSnapAreFlat) {
+  // Flat: circle, figure-eight, holds and sines. Not flat (the command filter supplies the attitude
+  // references' derivatives, docs/controller.md §7.1): steps, waypoints, CSV splines.
+  EXPECT_TRUE(parse(with_path({{"type", "circle"}, {"center_m", {0.0, 0.0, 1.0}}, {"radius_m", 1.0},
+                               {"angular_rate_radps", 1.0}, {"phase_rad", 0.0}}),
+                    FlightMode::position)->at(1.0).flat);
+  EXPECT_FALSE(parse(with_path(waypoints()), FlightMode::position)->at(1.0).flat);
+  EXPECT_FALSE(parse({{"path", {{"type", "circle"}, {"center_m", {0.0, 0.0, 1.0}}, {"radius_m", 1.0},
+                                {"angular_rate_radps", 1.0}, {"phase_rad", 0.0}}},
+                      {"yaw", step(0.0, 1.0, 0.0, 1.0)}},
+                     FlightMode::position)->at(1.0).flat);
+  EXPECT_FALSE(parse(attitude_channels(), FlightMode::attitude)->at(1.0).flat);  // has steps
+  const json smooth = {{"channels", {{"x", sines()}, {"y", hold(2.0)}, {"z", sines()}, {"yaw", hold(0.3)}}}};
+  const auto r = parse(smooth, FlightMode::position);
+  EXPECT_TRUE(r->at(1.0).flat);
+  expect_derivatives_match(*r, {0.0, 0.8, 2.6, 5.5});
+  // A sum of sines: snap = sum A w^4 sin(.), jerk = -sum A w^3 cos(.).
+  const double t = 0.8;
+  const double snap = std::sin(t) + 0.3 * std::pow(2.7, 4) * std::sin(2.7 * t + 0.4) +
+                      0.1 * std::pow(6.1, 4) * std::sin(6.1 * t - 1.2);
+  const double jerk = -std::cos(t) - 0.3 * std::pow(2.7, 3) * std::cos(2.7 * t + 0.4) -
+                      0.1 * std::pow(6.1, 3) * std::cos(6.1 * t - 1.2);
+  EXPECT_NEAR(r->at(t).snap(0), snap, 1e-13);
+  EXPECT_NEAR(r->at(t).jerk(0), jerk, 1e-13);
 }
 
 TEST(Reference, WaypointsRestAtEveryPoint) {

@@ -6,7 +6,8 @@
 // channel laws differ (nntsmc_law.hpp, baseline_laws.hpp), the outer loop and mixer are shared.
 //
 // Per tick:
-//   position mode: the outer loop turns the x, y errors into roll and pitch references
+//   position mode: the outer loop turns the x, y errors into roll and pitch references, with
+//   their derivatives from the reference's flat outputs or from a command filter
 //   each inner channel (z, roll, pitch, yaw) computes its virtual input u_i
 //   the mixer turns u into rotor commands, and each channel learns the u actually applied
 // A non-finite measurement, reference or command holds the last command (and is flagged)
@@ -86,7 +87,12 @@ class QuadrotorController {
       const Eigen::Matrix<T, 2, 1> e(y.position_W_m(0) - r.value(0), y.position_W_m(1) - r.value(1));
       const Eigen::Matrix<T, 2, 1> e_dot(y.velocity_W_mps(0) - r.rate(0), y.velocity_W_mps(1) - r.rate(1));
       const Eigen::Matrix<T, 3, 1> accel_d(r.accel(0), r.accel(1), r.accel(2));
-      const AttitudeCommand<T> att = outer_.step(gains_.outer, e, e_dot, accel_d, r.value(3));
+      // A reference smooth to snap feeds the attitude channels from its flat outputs (§7.2);
+      // any other goes through the command filter (§7.1).
+      const AttitudeCommand<T> att =
+          r.flat ? outer_.step_flat(gains_.outer, e, e_dot, accel_d, r.jerk.template head<3>(),
+                                    r.snap.template head<3>(), r.value(3), r.rate(3), r.accel(3))
+                 : outer_.step(gains_.outer, e, e_dot, accel_d, r.value(3));
       telemetry_.horizontal_error = e;
       channel[0] = {y.position_W_m(2), y.velocity_W_mps(2), r.value(2), r.rate(2), r.accel(2), false};
       for (int i = 0; i < 2; ++i)
@@ -140,7 +146,8 @@ class QuadrotorController {
   }
   static bool all_finite(const Measurement<T>& y, const ReferenceSample<T>& r) {
     return finite_vector(y.position_W_m) && finite_vector(y.velocity_W_mps) && finite_vector(y.euler_rad) &&
-           finite_vector(y.euler_rate_radps) && finite_vector(r.value) && finite_vector(r.rate) && finite_vector(r.accel);
+           finite_vector(y.euler_rate_radps) && finite_vector(r.value) && finite_vector(r.rate) &&
+           finite_vector(r.accel) && finite_vector(r.jerk) && finite_vector(r.snap);
   }
 
   GainSet set_;

@@ -1,14 +1,22 @@
 #pragma once
 // Position mode's outer loop (docs/controller.md §7): desired accelerations
-//   a_x = x_d_ddot - kp e_x - kd e_x_dot,  a_y likewise,  a_z = z_d_ddot + g
+//   a_x = x_d_ddot - kp e_x - kd e_x_dot,  a_y likewise,  a_z = max(z_d_ddot + g, 0.1 g)
 // give the thrust direction; with yaw psi_d (Z-Y-X Euler angles, R e3 = a / |a|):
-//   theta_d = atan2(a_x cos psi + a_y sin psi, a_z),  phi_d = asin((a_x sin psi - a_y cos psi) / |a|)
-// both limited to +-tilt_max, then a second-order command filter
-//   r_ddot = omega^2 (r_cmd - r) - 2 zeta omega r_dot   (semi-implicit Euler per tick)
-// supplies phi_d, theta_d and their first and second derivatives to the inner loop.
+//   theta_cmd = atan2(a_x cos psi + a_y sin psi, a_z),  phi_cmd = asin((a_x sin psi - a_y cos psi) / |a|)
+// both limited to +-tilt_max. The inner roll and pitch channels get phi_d, theta_d with their first
+// and second derivatives from one of two paths:
+//   step()       references without derivatives beyond the acceleration (waypoints, CSV; §7.1): a
+//                second-order command filter on the whole command,
+//                r_ddot = omega^2 (r_cmd - r) - 2 zeta omega r_dot   (semi-implicit Euler per tick)
+//   step_flat()  references smooth to snap (ReferenceSample::flat; §7.2): the reference's own
+//                attitude and its derivatives from the flatness map (flatness.hpp, with the jerk and
+//                snap), plus the feedback's correction (the command minus that attitude) through the
+//                same filter, so that the reference part has no lag and the feedback part keeps
+//                derivatives consistent with its angle.
 #include <Eigen/Core>
 #include <cmath>
 
+#include "quadtune/runtime/flatness.hpp"
 #include "quadtune/runtime/gains.hpp"
 
 namespace quadtune {
@@ -28,25 +36,74 @@ class CommandFilteredOuterLoop {
   void reset() { first_ = true; }
 
   // e, e_dot: horizontal position and velocity errors; accel_d: reference accelerations x, y, z.
+  // The command filter's output (§7.1).
   AttitudeCommand<T> step(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& e,
                           const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& accel_d,
                           const T& yaw) {
+    return filter(k, tilt_command(k, desired_acceleration(k, e, e_dot, accel_d), yaw));
+  }
+
+  // The flat-output feedforward (§7.2): with a_ref = [x_d_ddot, y_d_ddot, max(z_d_ddot + g, 0.1 g)]
+  // (no feedback) and its derivatives jerk_d and snap_d, the flatness map gives the reference attitude
+  // (phi_r, theta_r) and its first two derivatives; the correction delta = (phi_cmd, theta_cmd) -
+  // (phi_r, theta_r) goes through the command filter; the result is their sum. An angle beyond
+  // tilt_max is held on the limit with zero rate and acceleration.
+  AttitudeCommand<T> step_flat(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& e,
+                               const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& accel_d,
+                               const Eigen::Matrix<T, 3, 1>& jerk_d, const Eigen::Matrix<T, 3, 1>& snap_d,
+                               const T& yaw, const T& yaw_rate, const T& yaw_accel) {
+    using namespace outer_gain;
+    const Eigen::Matrix<T, 2, 1> zero = Eigen::Matrix<T, 2, 1>::Zero();
+    const Eigen::Matrix<T, 3, 1> a_ref = desired_acceleration(k, zero, zero, accel_d);
+    const FlatAttitude<T> ref = flat_attitude<T>(a_ref, jerk_d, snap_d, yaw, yaw_rate, yaw_accel);
+    const Eigen::Matrix<T, 2, 1> ref_angle = ref.euler.template head<2>();
+    const Eigen::Matrix<T, 2, 1> cmd = tilt_command(k, desired_acceleration(k, e, e_dot, accel_d), yaw);
+    const AttitudeCommand<T> delta = filter(k, cmd - ref_angle);
+    AttitudeCommand<T> out;
+    for (int i = 0; i < 2; ++i) {
+      out.angle(i) = ref.euler(i) + delta.angle(i);
+      out.rate(i) = ref.euler_rate(i) + delta.rate(i);
+      out.accel(i) = ref.euler_accel(i) + delta.accel(i);
+      if (out.angle(i) >= k(tilt_max) || out.angle(i) <= -k(tilt_max)) {  // on or beyond the limit
+        out.angle(i) = clamp_value(out.angle(i), -k(tilt_max), k(tilt_max));
+        out.rate(i) = T(0.0);
+        out.accel(i) = T(0.0);
+      }
+    }
+    return out;
+  }
+
+  // a = [x_d_ddot - kp e_x - kd e_x_dot, y likewise, max(z_d_ddot + g, 0.1 g)] [m/s^2]
+  Eigen::Matrix<T, 3, 1> desired_acceleration(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& e,
+                                              const Eigen::Matrix<T, 2, 1>& e_dot,
+                                              const Eigen::Matrix<T, 3, 1>& accel_d) const {
+    using namespace outer_gain;
+    Eigen::Matrix<T, 3, 1> a(accel_d(0) - k(kp) * e(0) - k(kd) * e_dot(0), accel_d(1) - k(kp) * e(1) - k(kd) * e_dot(1),
+                             accel_d(2) + T(g_));
+    if (a(2) < T(0.1 * g_)) a(2) = T(0.1 * g_);  // never command a thrust pointing down
+    return a;
+  }
+
+ private:
+  // (phi_cmd, theta_cmd) of R e3 = a / |a| at yaw psi, each clamped to +-tilt_max.
+  static Eigen::Matrix<T, 2, 1> tilt_command(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 3, 1>& a, const T& yaw) {
     using namespace outer_gain;
     using std::asin;
     using std::atan2;
     using std::cos;
     using std::sin;
     using std::sqrt;
-    const T ax = accel_d(0) - k(kp) * e(0) - k(kd) * e_dot(0);
-    const T ay = accel_d(1) - k(kp) * e(1) - k(kd) * e_dot(1);
-    T az = accel_d(2) + T(g_);
-    if (az < T(0.1 * g_)) az = T(0.1 * g_);  // never command a thrust pointing down
-    const T norm = sqrt(ax * ax + ay * ay + az * az);
+    const T norm = sqrt(a(0) * a(0) + a(1) * a(1) + a(2) * a(2));
     const T cy = cos(yaw), sy = sin(yaw);
-    Eigen::Matrix<T, 2, 1> cmd(asin(clamp_value((ax * sy - ay * cy) / norm, T(-1.0), T(1.0))),
-                               atan2(ax * cy + ay * sy, az));
+    Eigen::Matrix<T, 2, 1> cmd(asin(clamp_value((a(0) * sy - a(1) * cy) / norm, T(-1.0), T(1.0))),
+                               atan2(a(0) * cy + a(1) * sy, a(2)));
     for (int i = 0; i < 2; ++i) cmd(i) = clamp_value(cmd(i), -k(tilt_max), k(tilt_max));
+    return cmd;
+  }
 
+  // One tick of the second-order command filter on `cmd` (§7.1); the first tick starts on cmd at rest.
+  AttitudeCommand<T> filter(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& cmd) {
+    using namespace outer_gain;
     if (first_) {
       out_.angle = cmd;
       out_.rate.setZero();
@@ -61,10 +118,9 @@ class CommandFilteredOuterLoop {
     return out_;
   }
 
- private:
   double dt_, g_;
   bool first_ = true;
-  AttitudeCommand<T> out_;
+  AttitudeCommand<T> out_;  // the filter's state
 };
 
 }  // namespace quadtune

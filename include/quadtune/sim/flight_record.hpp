@@ -56,4 +56,9 @@ struct FlightMetrics {
 // hover_thrust_N: the nominal m g, the reference of the z channel's control effort.
 FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
 
+// The RMS of the 3-D position error |p - p_d| over the ticks at t >= from_s (position mode; the
+// altitude error in attitude mode), e.g. from_s = 2 to leave out the start-up transient. 0 when no
+// tick is that late.
+double position_rms_error_after(const FlightRecord& record, double from_s);
+
 }  // namespace quadtune

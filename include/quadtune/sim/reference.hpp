@@ -1,5 +1,8 @@
 #pragma once
-// Reference trajectories with analytic first and second derivatives (docs/formats.md §2.2).
+// Reference trajectories with analytic derivatives (docs/formats.md §2.2): value, rate and
+// acceleration always; jerk and snap too for the smooth kinds (hold, sines, circle, figure-eight),
+// whose samples are marked `flat` (reference_sample.hpp). Steps, waypoint segments and CSV splines
+// are not smooth to snap (their jerk jumps); position mode flies them through the command filter.
 // A Reference gives the four channels of flight_mode.hpp:
 // [z, roll, pitch, yaw] in attitude mode, [x, y, z, yaw] in position mode.
 //
@@ -22,7 +25,7 @@ namespace quadtune {
 class Reference {
  public:
   virtual ~Reference() = default;
-  virtual ReferenceSample<double> at(double t) const = 0;  // value, rate, accel, all analytic
+  virtual ReferenceSample<double> at(double t) const = 0;  // all analytic
 };
 
 // One scalar channel at one instant.
@@ -30,6 +33,8 @@ struct ScalarSample {
   double value = 0.0;
   double rate = 0.0;
   double accel = 0.0;
+  double jerk = 0.0;  // given by the flat kinds (hold, sines); 0 otherwise
+  double snap = 0.0;
 };
 
 // The quintic smoothstep s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 with tau clamped to [0, 1]:
@@ -66,6 +71,7 @@ struct SinesSignal {  // r(t) = offset + sum_k A_k sin(w_k t + p_k)
 
 using Signal = std::variant<HoldSignal, StepSignal, SinesSignal>;
 ScalarSample evaluate(const Signal& signal, double t);
+bool is_flat(const Signal& signal);  // analytic derivatives up to snap: hold, sines
 
 // ---- 3-D paths (world frame, z up) -------------------------------------------------------------
 
@@ -73,6 +79,8 @@ struct PathSample {
   Eigen::Vector3d p_W_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_W_mps = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_W_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d j_W_mps3 = Eigen::Vector3d::Zero();  // given by the flat kinds (circle, figure-eight)
+  Eigen::Vector3d s_W_mps4 = Eigen::Vector3d::Zero();
 };
 
 struct CirclePath {  // p = c + r (cos(w t + p0), sin(w t + p0), 0); w > 0 is counter-clockwise from above
@@ -122,28 +130,32 @@ class SplinePath {
 
 using Path = std::variant<CirclePath, FigureEightPath, WaypointPath, SplinePath>;
 PathSample evaluate(const Path& path, double t);
+bool is_flat(const Path& path);  // analytic derivatives up to snap: circle, figure-eight
 
 // ---- the two reference forms -------------------------------------------------------------------
 
 // One signal per channel, in the mode's channel order (reference_channel_names()).
 class ChannelReference final : public Reference {
  public:
-  explicit ChannelReference(std::array<Signal, 4> channels) : channels_(std::move(channels)) {}
+  explicit ChannelReference(std::array<Signal, 4> channels);
   ReferenceSample<double> at(double t) const override;
 
  private:
   std::array<Signal, 4> channels_;
+  bool flat_;  // every channel is flat
 };
 
 // Position mode: channels [x, y, z] from the path, yaw from its own signal.
 class PathReference final : public Reference {
  public:
-  PathReference(Path path, Signal yaw) : path_(std::move(path)), yaw_(std::move(yaw)) {}
+  PathReference(Path path, Signal yaw)
+      : path_(std::move(path)), yaw_(std::move(yaw)), flat_(is_flat(path_) && is_flat(yaw_)) {}
   ReferenceSample<double> at(double t) const override;
 
  private:
   Path path_;
   Signal yaw_;
+  bool flat_;
 };
 
 }  // namespace quadtune
