@@ -7,7 +7,7 @@ the header, and prints caught/planted.
 
 A mutant is caught when a test binary fails; one that does not compile is reported as invalid and
 not counted. By default each mutant is run
-against test_law_equations and test_flatness (the hand-computed one-step tests,
+against test_law_equations, test_flatness and test_se3_law (the hand-computed one-step tests,
 linked with the runtime layer only, so a rebuild takes seconds); with --full, a mutant that survives it is also run against
 test_controller_runtime and test_closed_loop (these link the whole stack: a rebuild takes minutes).
 The build directory must already be configured (see the README's build line). Exit status 0 when
@@ -24,7 +24,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 RT = "include/quadtune/runtime/"
 N, B, O, M, C = RT + "nntsmc_law.hpp", RT + "baseline_laws.hpp", RT + "outer_loop.hpp", RT + "mixer.hpp", RT + "channel_law.hpp"
-F = RT + "flatness.hpp"
+F, S = RT + "flatness.hpp", RT + "se3_law.hpp"
 
 # (file, original text, mutated text, description); the original text must occur exactly once.
 MUTANTS = [
@@ -124,6 +124,33 @@ MUTANTS = [
      "rotation_zyx: wrong entry"),
     (F, "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, a_dot);", "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, -a_dot);",
      "flatness: jerk sign"),
+    # se3 (docs/controller.md §8.1; Lee, Leok & McClamroch 2010)
+    (S, "out.e_R = T(0.5) * vee<T>(d.R.transpose() * R - RtRd);", "out.e_R = T(0.5) * vee<T>(RtRd - d.R.transpose() * R);", "se3: e_R sign"),
+    (S, "out.e_Omega = W - W_d;", "out.e_Omega = W + W_d;", "se3: e_Omega sign"),
+    (S, "const Eigen::Matrix<T, 3, 1> W_d = RtRd * d.body_rate;", "const Eigen::Matrix<T, 3, 1> W_d = d.body_rate;",
+     "se3: Omega_d without R^T R_d"),
+    (S, "hat<T>(W) * W_d - RtRd * d.body_accel", "hat<T>(W) * W_d + RtRd * d.body_accel", "se3: Omega_dot_d sign"),
+    (S, "hat<T>(W) * W_d - RtRd * d.body_accel", "hat<T>(W_d) * W - RtRd * d.body_accel", "se3: hat(Omega) Omega_d operands swapped"),
+    (S, "+ W.cross(JW) -", "- W.cross(JW) -", "se3: gyroscopic term sign"),
+    (S, "out.wrench(0) = T(m_) * a.dot(R.col(2));", "out.wrench(0) = T(m_) * a.norm();", "se3: thrust not projected on R e3"),
+    (S, "- kW.cwiseProduct(out.e_Omega)", "- kW.cwiseProduct(out.e_R)", "se3: k_Omega on e_R"),
+    (S, "kv(k.outer(derivative), k.outer(derivative), k.channel[0](derivative))",
+     "kv(k.outer(proportional), k.outer(derivative), k.channel[0](derivative))", "se3: k_v,x from k_x"),
+    (S, "kx(k.outer(proportional), k.outer(proportional), k.channel[0](proportional))",
+     "kx(k.outer(proportional), k.outer(proportional), k.outer(proportional))", "se3: vertical k_x from the outer loop"),
+    (S, "a(2) += T(g_);", "a(2) -= T(g_);", "se3: gravity sign"),
+    (S, "r.jerk.template head<3>() - (kx.cwiseProduct(out.e_v) + kv.cwiseProduct(e_a)) / T(m_);",
+     "r.jerk.template head<3>() + (kx.cwiseProduct(out.e_v) + kv.cwiseProduct(e_a)) / T(m_);", "se3: feedback derivative sign in a_dot"),
+    (S, "e_a(2) -= T(g_);", "e_a(2) += T(g_);", "se3: gravity sign in the model acceleration"),
+    (S, "r.snap.template head<3>() - kx.cwiseProduct(e_a) / T(m_);", "r.snap.template head<3>();",
+     "se3: feedback term of a_ddot dropped"),
+    (S, "S << T(0.0), -v(2), v(1), v(2), T(0.0), -v(0), -v(1), v(0), T(0.0);",
+     "S << T(0.0), v(2), -v(1), -v(2), T(0.0), v(0), v(1), -v(0), T(0.0);", "se3: hat transposed"),
+    (S, "return {S(2, 1), S(0, 2), S(1, 0)};", "return {S(1, 2), S(0, 2), S(1, 0)};", "se3: vee reads the wrong entry"),
+    (S, "J_.template cast<T>().cwiseProduct(feedforward)", "J_.template cast<T>().cwiseProduct(-feedforward)",
+     "se3: feedforward moment sign"),
+    (M, "allocate_into(U, out);\n    return out;\n  }\n\n  const", "allocate_into(U * 2.0, out);\n    return out;\n  }\n\n  const",
+     "mixer: allocate scales the wrench"),
     # mixer
     (M, "U(0) = u(0) / tilt;", "U(0) = u(0) * tilt;", "mixer: tilt compensation multiplies"),
     (M, "out.virtual_input_applied(0) *= tilt;", "out.virtual_input_applied(0) /= tilt;", "mixer: applied u_z divided by tilt"),
@@ -164,7 +191,7 @@ def main():
 
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, interrupted)
-    fast = ["test_law_equations", "test_flatness"]
+    fast = ["test_law_equations", "test_flatness", "test_se3_law"]
     slow = ["test_controller_runtime", "test_closed_loop"]
 
     mutants = [m for m in MUTANTS if args.only in m[3]]
@@ -200,7 +227,7 @@ def main():
             caught += 1
         else:
             survivors.append(what)
-    for t in ("test_law_equations", "test_flatness"):  # their objects were built from the last mutant
+    for t in ("test_law_equations", "test_flatness", "test_se3_law"):  # their objects were built from the last mutant
         (ROOT / "tests/runtime" / (t + ".cc")).touch()
     caught_by(build, fast + (slow if args.full else []))  # rebuild from the restored headers
     planted = len(mutants) - len(invalid)

@@ -36,6 +36,7 @@ quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ce
 # (scripts/mutate_laws.py rebuilds it once per planted mutant).
 quadtune_test(test_law_equations runtime/test_law_equations.cc LAYER runtime)
 quadtune_test(test_flatness runtime/test_flatness.cc LAYER runtime)
+quadtune_test(test_se3_law runtime/test_se3_law.cc LAYER runtime)
 quadtune_test(test_smooth runtime/test_smooth.cc LIBS Ceres::ceres)
 quadtune_test(test_gain_set_file io/test_gain_set_file.cc)
 quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)

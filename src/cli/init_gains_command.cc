@@ -18,8 +18,8 @@ void add_init_gains_command(CLI::App& app, Action& run) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("init-gains", "Write a hand-chosen starting gain set for an airframe");
   cmd->add_option("--airframe", o->airframe, "Airframe file")->required();
-  cmd->add_option("--controller", o->controller, "nntsmc, smc, annc or pid")
-      ->capture_default_str()->check(CLI::IsMember({"nntsmc", "smc", "annc", "pid"}));
+  cmd->add_option("--controller", o->controller, "nntsmc, smc, annc, pid or se3 (position mode only)")
+      ->capture_default_str()->check(CLI::IsMember({"nntsmc", "smc", "annc", "pid", "se3"}));
   cmd->add_option("--mode", o->mode, "attitude or position")->capture_default_str()->check(CLI::IsMember({"attitude", "position"}));
   cmd->add_option("--rate", o->rate, "Control rate in Hz, [10, 1e5]")->capture_default_str();
   cmd->add_option("--out", o->out, "Gain-set file to write")->required();
@@ -31,6 +31,7 @@ void add_init_gains_command(CLI::App& app, Action& run) {
       const ControllerType type = o->controller == "nntsmc" ? ControllerType::nntsmc
                                   : o->controller == "smc"  ? ControllerType::smc
                                   : o->controller == "annc" ? ControllerType::annc
+                                  : o->controller == "se3"  ? ControllerType::se3
                                                             : ControllerType::pid;
       const FlightMode mode = o->mode == "attitude" ? FlightMode::attitude : FlightMode::position;
       write_file_atomically(o->out, gain_set_to_string(starting_gain_set(airframe, type, mode, o->rate)));

@@ -54,7 +54,7 @@ std::string flight_trace_csv(const FlightRecord& r, ControllerType type) {
   columns.push_back("saturated");
   const bool adaptive_c = type == ControllerType::nntsmc;
   const bool adaptive_w = type == ControllerType::nntsmc || type == ControllerType::annc;
-  const bool switching_gain = type != ControllerType::pid;
+  const bool switching_gain = type != ControllerType::pid && type != ControllerType::se3;
   for (const auto& c : inner) {
     if (adaptive_c) columns.push_back("c_hat_" + c);
     if (adaptive_w) columns.push_back("w_norm_" + c);

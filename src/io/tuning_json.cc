@@ -13,8 +13,7 @@ namespace quadtune {
 
 SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start) {
   SearchSpace space;
-  const auto table = channel_gain_table(start.type);
-  const auto outer_table = outer_loop_gain_table();
+  const auto outer_table = outer_loop_gain_table(start.type);
   const auto names = inner_channel_names();
   const double dt = 1.0 / start.control_rate_hz;
   std::vector<std::pair<bool, int>> claimed;  // (outer, gain * 4 + channel) already searched
@@ -26,12 +25,19 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
     p.channels = e.strings("channels");
     if (p.channels.empty()) e.fail("channels", "must name at least one channel (z, roll, pitch, yaw or outer_loop)");
     p.outer_loop = p.channels.size() == 1 && p.channels[0] == "outer_loop";
-    const auto& info_table = p.outer_loop ? outer_table : table;
+    // The table of the first channel named; the others must have the gain at the same place (checked below).
+    const auto first = std::find(names.begin(), names.end(), p.channels[0]);
+    const auto info_table =
+        p.outer_loop ? outer_table
+                     : channel_gain_table(start.type, first == names.end() ? 0 : static_cast<std::size_t>(first - names.begin()));
     const auto it = std::find_if(info_table.begin(), info_table.end(), [&](const GainInfo& g) { return p.gain == g.name; });
     if (it == info_table.end()) {
       std::string list;
       for (const GainInfo& g : info_table) list += (list.empty() ? "" : ", ") + std::string(g.name);
-      e.fail("gain", "\"" + p.gain + "\" is not a gain of " + (p.outer_loop ? "the outer loop" : to_string(start.type)) +
+      e.fail("gain", "\"" + p.gain + "\" is not a gain of " +
+                         (p.outer_loop ? std::string("the outer loop")
+                          : start.type == ControllerType::se3 ? std::string("se3 in channel ") + p.channels[0]
+                                                              : std::string(to_string(start.type))) +
                          ": one of " + list);
     }
     const GainInfo& info = *it;
@@ -45,6 +51,10 @@ SearchSpace read_search_space(JsonReader& problem, const std::string& key, const
           e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
                     "\"" + p.channels[i] + "\" is not a channel: one of z, roll, pitch, yaw (or outer_loop alone)");
         p.channel_indices.push_back(static_cast<int>(c - names.begin()));
+        const auto own = channel_gain_table(start.type, static_cast<std::size_t>(c - names.begin()));
+        if (own[static_cast<std::size_t>(p.gain_index)].name != p.gain)
+          e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
+                    "\"" + p.gain + "\" is not a gain of " + to_string(start.type) + " in channel " + p.channels[i]);
       }
     }
     const auto bounds = e.numbers("bounds", 2, Range::any());

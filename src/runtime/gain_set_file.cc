@@ -10,7 +10,7 @@
 namespace quadtune {
 namespace {
 
-const std::vector<std::string> kTypes = {"nntsmc", "smc", "annc", "pid"};
+const std::vector<std::string> kTypes = {"nntsmc", "smc", "annc", "pid", "se3"};
 const std::vector<std::string> kModes = {"attitude", "position"};
 const std::vector<std::string> kSurfaces = {"ntsm", "tsm"};
 const std::vector<std::string> kSwitching = {"sign", "sat", "tanh"};
@@ -28,6 +28,7 @@ std::string number_text(double x) {
 
 bool uses(ControllerType t, const char* key) {
   const std::string k = key;
+  if (t == ControllerType::se3) return false;  // allocates its own thrust: no tilt compensation either
   if (k == "tilt_cos_floor") return true;
   if (t == ControllerType::nntsmc) return true;
   if (t == ControllerType::smc) return k == "switching";
@@ -55,7 +56,7 @@ ControllerStructure read_structure(JsonReader r, ControllerType type) {
   if (uses(type, "rbf_grid") && neuron_count(s) == 0)
     r.fail("constant_neuron", "the network needs at least one neuron: a non-empty rbf_grid or the constant neuron");
   if (uses(type, "power_smoothing")) s.power_smoothing = r.number("power_smoothing", Range::closed(0.0, 1.0));
-  s.tilt_cos_floor = r.number("tilt_cos_floor", Range::closed(0.1, 1.0));
+  if (uses(type, "tilt_cos_floor")) s.tilt_cos_floor = r.number("tilt_cos_floor", Range::closed(0.1, 1.0));
   r.finish();
   return s;
 }
@@ -106,7 +107,7 @@ std::string gain_rule_violation(const GainSet& set) {
                                number_text(step) + ": must be < 2, or the weight update is unstable at this rate");
     }
   }
-  if (set.mode == FlightMode::position) {
+  if (set.mode == FlightMode::position && set.type != ControllerType::se3) {
     using namespace outer_gain;
     // Semi-implicit Euler of the command filter is stable for h^2 + 4 zeta h < 4, h = omega dt.
     const double h = set.gains.outer(filter_omega) * dt, zeta = set.gains.outer(filter_zeta);
@@ -144,22 +145,24 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   r.integer("version", kGainSetFormatVersion, kGainSetFormatVersion);
   set.type = static_cast<ControllerType>(r.choice("controller", kTypes));
   set.mode = static_cast<FlightMode>(r.choice("mode", kModes));
+  if (!flies_in_mode(set.type, set.mode))
+    r.fail("mode", "value \"" + std::string(to_string(set.mode)) + "\": controller \"" + to_string(set.type) +
+                       "\" flies position mode only (it needs the position reference; docs/controller.md §8.1)");
   set.control_rate_hz = r.number("control_rate_hz", kControlRateRangeHz);
   set.structure = read_structure(r.object("structure"), set.type);
   set.nominal = read_nominal(r.object("nominal_vehicle"));
 
-  const auto table = channel_gain_table(set.type);
   JsonReader channels = r.object("channels");
   const auto names = inner_channel_names();
   for (std::size_t i = 0; i < 4; ++i) {
     ChannelGains<double>& g = set.gains.channel[i];
     g.setZero();
-    read_gains(channels.object(names[i]), table, g.data());
+    read_gains(channels.object(names[i]), channel_gain_table(set.type, i), g.data());
   }
   channels.finish();
   set.gains.outer.setZero();
   if (set.mode == FlightMode::position) {
-    read_gains(r.object("outer_loop"), outer_loop_gain_table(), set.gains.outer.data());
+    read_gains(r.object("outer_loop"), outer_loop_gain_table(set.type), set.gains.outer.data());
   } else if (r.has("outer_loop")) {
     r.fail("outer_loop", "only position-mode gain sets have an outer loop (mode is \"attitude\")");
   }
@@ -198,13 +201,13 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
   if (uses(set.type, "rbf_grid")) st["rbf_grid"] = {s.rbf_grid_x, s.rbf_grid_v};
   if (uses(set.type, "constant_neuron")) st["constant_neuron"] = s.constant_neuron;
   if (uses(set.type, "power_smoothing")) st["power_smoothing"] = s.power_smoothing;
-  st["tilt_cos_floor"] = s.tilt_cos_floor;
-  j["structure"] = st;
+  if (uses(set.type, "tilt_cos_floor")) st["tilt_cos_floor"] = s.tilt_cos_floor;
+  j["structure"] = st.is_null() ? ordered_json::object() : st;
 
-  const auto table = channel_gain_table(set.type);
   const auto names = inner_channel_names();
   ordered_json channels;
   for (std::size_t i = 0; i < 4; ++i) {
+    const auto table = channel_gain_table(set.type, i);
     ordered_json c;
     for (std::size_t k = 0; k < table.size(); ++k) c[table[k].name] = set.gains.channel[i](static_cast<int>(k));
     channels[names[i]] = c;
@@ -212,7 +215,7 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
   j["channels"] = channels;
   if (set.mode == FlightMode::position) {
     ordered_json o;
-    const auto outer = outer_loop_gain_table();
+    const auto outer = outer_loop_gain_table(set.type);
     for (std::size_t k = 0; k < outer.size(); ++k) o[outer[k].name] = set.gains.outer(static_cast<int>(k));
     j["outer_loop"] = o;
   }

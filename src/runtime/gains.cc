@@ -67,6 +67,19 @@ constexpr GainInfo kOuterGains[] = {
 };
 static_assert(std::size(kOuterGains) == outer_gain::count);
 
+// Lee, Leok & McClamroch 2010 (docs/controller.md §8.1), in force and moment units.
+constexpr GainInfo kSe3PositionGains[] = {
+    {"k_x", "N/m", 0.0, 1e5, false, true, true, "position error gain k_x (F_d = -k_x e_x - k_v e_v + m g e3 + m p_d_ddot)"},
+    {"k_v", "N s/m", 0.0, 1e5, false, true, true, "velocity error gain k_v"},
+};
+static_assert(std::size(kSe3PositionGains) == se3_gain::count);
+
+constexpr GainInfo kSe3AttitudeGains[] = {
+    {"k_R", "N m/rad", 0.0, 1e4, false, true, true, "attitude error gain k_R about this body axis (e_R on SO(3))"},
+    {"k_Omega", "N m s/rad", 0.0, 1e4, false, true, true, "angular-rate error gain k_Omega about this body axis"},
+};
+static_assert(std::size(kSe3AttitudeGains) == se3_gain::count);
+
 }  // namespace
 
 const char* to_string(ControllerType t) {
@@ -75,20 +88,31 @@ const char* to_string(ControllerType t) {
     case ControllerType::smc: return "smc";
     case ControllerType::annc: return "annc";
     case ControllerType::pid: return "pid";
+    case ControllerType::se3: return "se3";
   }
   return "?";
 }
 
-std::span<const GainInfo> channel_gain_table(ControllerType type) {
+std::span<const GainInfo> channel_gain_table(ControllerType type, std::size_t channel) {
   switch (type) {
     case ControllerType::nntsmc: return kNntsmcGains;
     case ControllerType::smc: return kSmcGains;
     case ControllerType::annc: return kAnncGains;
     case ControllerType::pid: return kPidGains;
+    case ControllerType::se3:
+      if (channel == 0) return kSe3PositionGains;
+      return kSe3AttitudeGains;
   }
   return {};
 }
 
-std::span<const GainInfo> outer_loop_gain_table() { return kOuterGains; }
+std::span<const GainInfo> outer_loop_gain_table(ControllerType type) {
+  if (type == ControllerType::se3) return kSe3PositionGains;
+  return kOuterGains;
+}
+
+bool flies_in_mode(ControllerType type, FlightMode mode) {
+  return type != ControllerType::se3 || mode == FlightMode::position;
+}
 
 }  // namespace quadtune

@@ -80,9 +80,33 @@ ChannelGains<double> pid_channel(int channel) {
   return k;
 }
 
+// Lee, Leok & McClamroch 2010, section V: m = 4.34 kg, J = diag(0.0820, 0.0845, 0.1377) kg m^2,
+// k_x = 16 m, k_v = 5.6 m, k_R = 8.81, k_Omega = 2.54. Scaled to the airframe by its mass and, per
+// axis, its inertia, so that every airframe gets the paper's closed-loop shape (k_x / m = 16 s^-2,
+// k_R / J = 106 s^-2 in roll and pitch, 64 s^-2 in yaw, and so on): the textbook gains of
+// docs/controller.md §8.1. Roll and pitch both use the paper's mean roll-pitch inertia 0.08325 (its
+// vehicle is symmetric to 3 %), so that a symmetric airframe gets equal roll and pitch gains.
+constexpr double kLeeInertia[3] = {0.08325, 0.08325, 0.1377};
+constexpr double kLeeKx = 16.0, kLeeKv = 5.6, kLeeKR = 8.81, kLeeKOmega = 2.54;
+
+ChannelGains<double> se3_channel(const VehicleParameters& v, int channel) {
+  ChannelGains<double> k = ChannelGains<double>::Zero();
+  if (channel == 0) {
+    k(se3_gain::proportional) = kLeeKx * v.mass_kg;
+    k(se3_gain::derivative) = kLeeKv * v.mass_kg;
+  } else {
+    const double scale = v.inertia_kgm2(channel - 1) / kLeeInertia[channel - 1];
+    k(se3_gain::proportional) = kLeeKR * scale;
+    k(se3_gain::derivative) = kLeeKOmega * scale;
+  }
+  return k;
+}
+
 }  // namespace
 
 GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightMode mode, double control_rate_hz) {
+  if (!flies_in_mode(type, mode))
+    throw InputError(std::string("controller ") + to_string(type) + " flies position mode only, not " + to_string(mode));
   GainSet set;
   set.type = type;
   set.mode = mode;
@@ -98,10 +122,14 @@ GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightM
       case ControllerType::smc: k = smc_channel(c(i), i); break;
       case ControllerType::annc: k = annc_channel(c(i), airframe.gravity_mps2, i, dt); break;
       case ControllerType::pid: k = pid_channel(i); break;
+      case ControllerType::se3: k = se3_channel(set.nominal, i); break;
     }
   }
   set.gains.outer.setZero();
-  if (mode == FlightMode::position) {
+  if (type == ControllerType::se3) {
+    set.gains.outer(se3_gain::proportional) = kLeeKx * set.nominal.mass_kg;
+    set.gains.outer(se3_gain::derivative) = kLeeKv * set.nominal.mass_kg;
+  } else if (mode == FlightMode::position) {
     using namespace outer_gain;
     set.gains.outer(kp) = 2.0;
     set.gains.outer(kd) = 2.5;
@@ -111,7 +139,10 @@ GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightM
   }
   set.provenance.tool = "quadtune " QUADTUNE_VERSION;
   set.provenance.problem = "hand-chosen";
-  set.provenance.note = "starting gains from the rule of thumb in src/sim/starting_gains.cc, scaled to " + airframe.name;
+  set.provenance.note = type == ControllerType::se3
+                            ? "textbook gains of Lee, Leok & McClamroch 2010 (section V), scaled to the mass and "
+                              "inertia of " + airframe.name + " (src/sim/starting_gains.cc)"
+                            : "starting gains from the rule of thumb in src/sim/starting_gains.cc, scaled to " + airframe.name;
   return set;
 }
 

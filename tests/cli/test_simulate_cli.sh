@@ -102,4 +102,11 @@ expect_rejected "bad_set.json: /entries/0/template/mass_error: value" \
 expect_rejected "--scenario: value 99 is out of range" \
   --problem "$src/problems/paper.json" --set "$set_file" --scenario 99
 expect_rejected "--set FILE and --scenario K go together" --problem "$src/problems/paper.json" --set "$set_file"
+# se3 flies position mode only: an attitude-mode se3 gain set is refused by init-gains and by the loader.
+expect_rejected_command "se3 flies position mode only" "$work/se3_attitude.json" init-gains \
+  --airframe "$src/problems/airframes/crazyflie2.json" --controller se3 --mode attitude --out "$work/se3_attitude.json"
+python3 -c 'import json, sys; g = json.load(open(sys.argv[1])); g["mode"] = "attitude"; g.pop("outer_loop"); json.dump(g, open(sys.argv[2], "w"))' \
+  "$src/problems/gainsets/crazyflie2_se3.json" "$work/se3_attitude.json"
+expect_rejected "se3_attitude.json: /mode: value \"attitude\": controller \"se3\" flies position mode only" \
+  --problem "$src/problems/crazyflie2_circle.json" --gains "$work/se3_attitude.json"
 echo "cli_simulate: all checks passed"

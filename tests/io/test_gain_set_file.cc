@@ -21,7 +21,7 @@ namespace {
 using nlohmann::json;
 
 constexpr ControllerType kTypes[] = {ControllerType::nntsmc, ControllerType::smc, ControllerType::annc,
-                                     ControllerType::pid};
+                                     ControllerType::pid, ControllerType::se3};
 constexpr FlightMode kModes[] = {FlightMode::attitude, FlightMode::position};
 
 TEST(GainSetFile, WriteReadWriteGivesTheSameBytes) {
@@ -30,6 +30,7 @@ TEST(GainSetFile, WriteReadWriteGivesTheSameBytes) {
     for (ControllerType type : kTypes)
       for (FlightMode mode : kModes)
         for (double rate : {1000.0, 400.0}) {
+          if (!flies_in_mode(type, mode)) continue;  // se3: position only
           GainSet set = starting_gain_set(a, type, mode, rate);
           set.provenance.problem_sha256 = "0123abcd";
           const std::string text = gain_set_to_string(set);
@@ -40,7 +41,7 @@ TEST(GainSetFile, WriteReadWriteGivesTheSameBytes) {
           EXPECT_EQ(loaded.mode, mode);
           EXPECT_EQ(loaded.control_rate_hz, rate);
           for (std::size_t i = 0; i < 4; ++i)
-            for (std::size_t k = 0; k < channel_gain_table(type).size(); ++k)
+            for (std::size_t k = 0; k < channel_gain_table(type, i).size(); ++k)
               EXPECT_EQ(loaded.gains.channel[i](static_cast<int>(k)), set.gains.channel[i](static_cast<int>(k)));
           if (mode == FlightMode::position) {
             EXPECT_EQ(loaded.gains.outer, set.gains.outer);
@@ -132,6 +133,7 @@ TEST(GainSetFile, FlightFromTheLoadedFileIsBitwiseTheInMemoryFlight) {
   const Scenario scenario = test::paper_scenario(3);
   for (ControllerType type : kTypes)
     for (FlightMode mode : kModes) {
+      if (!flies_in_mode(type, mode)) continue;
       GainSet set = starting_gain_set(paper, type, mode, 1000.0);
       // Values with long decimal expansions, so that a lossy writer would show.
       for (auto& channel : set.gains.channel) channel *= 1.0 + 1.0 / 3.0 * 1e-3;
@@ -170,7 +172,28 @@ std::string rejection(const std::function<void(json&)>& edit, ControllerType typ
 
 TEST(GainSetFileRejects, NothingInTheUneditedFiles) {
   for (ControllerType type : kTypes)
-    for (FlightMode mode : kModes) EXPECT_EQ(rejection([](json&) {}, type, mode), "accepted");
+    for (FlightMode mode : kModes)
+      if (flies_in_mode(type, mode)) EXPECT_EQ(rejection([](json&) {}, type, mode), "accepted");
+}
+
+TEST(GainSetFileRejects, Se3InAttitudeModeAndKeysOfOtherControllers) {
+  // se3 flies position mode only (docs/controller.md §8.1): the mode is refused by name.
+  EXPECT_EQ(rejection([](json& j) { j["mode"] = "attitude"; j.erase("outer_loop"); }, ControllerType::se3,
+                      FlightMode::position),
+            "edited.json: /mode: value \"attitude\": controller \"se3\" flies position mode only (it needs the "
+            "position reference; docs/controller.md §8.1)");
+  const std::string rule = ": unknown key (check its spelling against the format's schema)";
+  EXPECT_EQ(rejection([](json& j) { j["structure"]["tilt_cos_floor"] = 0.5; }, ControllerType::se3, FlightMode::position),
+            "edited.json: /structure/tilt_cos_floor" + rule);
+  EXPECT_EQ(rejection([](json& j) { j["channels"]["z"]["k_R"] = 1.0; }, ControllerType::se3, FlightMode::position),
+            "edited.json: /channels/z/k_R" + rule);
+  EXPECT_EQ(rejection([](json& j) { j["outer_loop"]["kp"] = 1.0; }, ControllerType::se3, FlightMode::position),
+            "edited.json: /outer_loop/kp" + rule);
+  EXPECT_NE(rejection([](json& j) { j["channels"]["roll"]["k_Omega"] = 0.0; }, ControllerType::se3, FlightMode::position),
+            "accepted");
+  QUADTUNE_EXPECT_INPUT_ERROR(
+      [] { starting_gain_set(test::shipped_airframe("x500"), ControllerType::se3, FlightMode::attitude, 1000.0); },
+      "se3 flies position mode only");
 }
 
 TEST(GainSetFileRejects, UnknownKeys) {
@@ -343,10 +366,10 @@ TEST(GainSetFileRejects, LMaxBelowLMin) {
 
 TEST(GainSetFileRejects, UnknownControllerAndStructureNames) {
   EXPECT_EQ(rejection([](json& j) { j["controller"] = "lqr"; }),
-            "edited.json: /controller: value \"lqr\" is not allowed: must be one of \"nntsmc\", \"smc\", \"annc\", \"pid\"");
+            "edited.json: /controller: value \"lqr\" is not allowed: must be one of \"nntsmc\", \"smc\", \"annc\", \"pid\", \"se3\"");
   EXPECT_EQ(rejection([](json& j) { j["controller"] = "NNTSMC"; }),
             "edited.json: /controller: value \"NNTSMC\" is not allowed: must be one of \"nntsmc\", \"smc\", \"annc\", "
-            "\"pid\"");
+            "\"pid\", \"se3\"");
   EXPECT_EQ(rejection([](json& j) { j["mode"] = "rate"; }),
             "edited.json: /mode: value \"rate\" is not allowed: must be one of \"attitude\", \"position\"");
   EXPECT_EQ(rejection([](json& j) { j["structure"]["switching"] = "sigmoid"; }),

@@ -315,5 +315,26 @@ TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
   }
 }
 
+TEST(ClosedLoop, Se3TextbookGainsTrackTheCircle) {
+  // Lee et al.'s gains scaled to the Crazyflie (problems/gainsets/crazyflie2_se3.json) on the circle:
+  // drag-free nominal plant, then the problem's airframe and scenario.
+  const Problem problem = load_problem(test::source_path("problems/crazyflie2_circle.json"));
+  const GainSet se3 = load_gain_set(test::source_path("problems/gainsets/crazyflie2_se3.json"));
+  ASSERT_EQ(se3.type, ControllerType::se3);
+  const double duration = problem.timing.duration_s;
+  const auto ideal = fly(without_drag(problem.airframe), se3, *problem.reference, Scenario::nominal(), duration);
+  const auto own = fly(problem.airframe, se3, *problem.reference, Scenario::realise(problem.scenario), duration);
+  ASSERT_FALSE(ideal.metrics.crashed);
+  ASSERT_FALSE(own.metrics.crashed);
+  const double ideal_rms = position_rms_error_after(ideal.record, 2.0), own_rms = position_rms_error_after(own.record, 2.0);
+  std::printf("se3 textbook on the circle: position RMS after 2 s %.6f m without drag, %.6f m in the problem's scenario\n",
+              ideal_rms, own_rms);
+  // Measured: 0.260 mm without drag (the textbook SE(3) tracks the flat outputs almost exactly), 62.7 mm
+  // with the rotor drag, whose rolling moment at the hub height (docs/plant.md) the law has no term
+  // for: it holds a steady attitude error of about 0.08 rad.
+  EXPECT_NEAR(ideal_rms, 0.000260, 0.00002);
+  EXPECT_NEAR(own_rms, 0.0627, 0.0006);
+}
+
 }  // namespace
 }  // namespace quadtune

@@ -111,8 +111,12 @@ namespace {
 using test::fly;
 using test::shipped_airframe;
 
+// The channel-law controllers (se3, one law for the whole vehicle in position mode only, is flown
+// by the tests that loop over kModes, and by its own tests in test_se3_law.cc and test_closed_loop.cc).
 constexpr ControllerType kTypes[] = {ControllerType::nntsmc, ControllerType::smc, ControllerType::annc,
                                      ControllerType::pid};
+constexpr ControllerType kAllTypes[] = {ControllerType::nntsmc, ControllerType::smc, ControllerType::annc,
+                                        ControllerType::pid, ControllerType::se3};
 constexpr FlightMode kModes[] = {FlightMode::attitude, FlightMode::position};
 
 template <typename To, typename From>
@@ -175,8 +179,9 @@ TEST(ControllerRuntime, CountingAllocatorSeesAllocations) {
 TEST(ControllerRuntime, StepAllocatesNothingAfterConstruction) {
   for (const char* airframe : {"x500", "paper"}) {
     const Airframe a = shipped_airframe(airframe);
-    for (ControllerType type : kTypes)
+    for (ControllerType type : kAllTypes)
       for (FlightMode mode : kModes) {
+        if (!flies_in_mode(type, mode)) continue;
         GainSet set = starting_gain_set(a, type, mode, 1000.0);
         expect_no_allocation<double>(set);
         expect_no_allocation<float>(set);

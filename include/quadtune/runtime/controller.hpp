@@ -4,6 +4,8 @@
 // no I/O, no allocation after construction (a test proves it), templated on the scalar so it runs
 // in double, float and ceres::Jet, with T-typed gains. One class flies every controller type: the
 // channel laws differ (nntsmc_law.hpp, baseline_laws.hpp), the outer loop and mixer are shared.
+// The geometric se3 baseline (se3_law.hpp) is one law for the whole vehicle instead: position and
+// attitude together, its thrust and torques allocated without tilt compensation.
 //
 // Per tick:
 //   position mode: the outer loop turns the x, y errors into roll and pitch references, with
@@ -22,6 +24,7 @@
 #include "quadtune/runtime/nntsmc_law.hpp"
 #include "quadtune/runtime/outer_loop.hpp"
 #include "quadtune/runtime/reference_sample.hpp"
+#include "quadtune/runtime/se3_law.hpp"
 
 namespace quadtune {
 
@@ -47,7 +50,11 @@ class QuadrotorController {
       : set_(set),
         gains_(gains),
         mixer_(set.nominal, set.structure.tilt_cos_floor),
-        outer_(1.0 / set.control_rate_hz, set.nominal.gravity_mps2) {
+        outer_(1.0 / set.control_rate_hz, set.nominal.gravity_mps2),
+        se3_(set.nominal) {
+    if (!flies_in_mode(set.type, set.mode))
+      throw std::invalid_argument(std::string("controller ") + to_string(set.type) + " does not fly in " +
+                                  to_string(set.mode) + " mode");
     const Eigen::Vector4d c = set.nominal.nominal_c();
     for (int i = 0; i < 4; ++i) {
       ChannelModel m;
@@ -61,8 +68,10 @@ class QuadrotorController {
   explicit QuadrotorController(const GainSet& set) : QuadrotorController(set, set.gains.template cast<T>()) {}
 
   void reset() {
-    for (std::size_t i = 0; i < 4; ++i) laws_[i]->reset(gains_.channel[i]);
+    for (std::size_t i = 0; i < 4; ++i)
+      if (laws_[i]) laws_[i]->reset(gains_.channel[i]);
     outer_.reset();
+    se3_.reset();
     telemetry_ = ControllerTelemetry<T>();
     // Before the first tick: the rotors at hover.
     const double hover = set_.nominal.hover_rotor_speed_radps();
@@ -75,6 +84,7 @@ class QuadrotorController {
       return last_command_;
     }
     telemetry_.input_fault = false;
+    if (set_.type == ControllerType::se3) return step_se3(y, r);
     std::array<ChannelSignal<T>, 4> channel;
     if (set_.mode == FlightMode::attitude) {
       // References [z, roll, pitch, yaw] directly (the paper's case).
@@ -127,12 +137,41 @@ class QuadrotorController {
   const GainSet& gain_set() const { return set_; }
 
  private:
+  // The se3 law (§8.1): its wrench to the mixer as it is; the telemetry reports the errors in the
+  // inner channels' terms (z; roll, pitch, yaw against R_d's Z-Y-X angles).
+  const Eigen::Matrix<T, 4, 1>& step_se3(const Measurement<T>& y, const ReferenceSample<T>& r) {
+    const Se3Output<T> o = se3_.compute(gains_, y, r);
+    const MixerOutput<T> mixed = mixer_.allocate(o.wrench);
+    if (!finite_vector(mixed.rotor_speed_cmd_radps)) {
+      telemetry_.input_fault = true;
+      return last_command_;
+    }
+    se3_.observe_applied(mixed.virtual_input_applied(0));
+    const Eigen::Vector4d c = set_.nominal.nominal_c();
+    telemetry_.horizontal_error = o.e_x.template head<2>();
+    telemetry_.inner_reference << r.value(2), o.euler_d(0), o.euler_d(1), r.value(3);
+    telemetry_.channel[0] = {o.e_x(2), o.e_v(2), T(0.0), T(c(0)), T(0.0), T(0.0), o.wrench(0)};
+    for (int i = 1; i < 4; ++i) {
+      const T e = i == 3 ? wrap_angle(y.euler_rad(2) - o.euler_d(2)) : y.euler_rad(i - 1) - o.euler_d(i - 1);
+      telemetry_.channel[static_cast<std::size_t>(i)] = {
+          e, y.euler_rate_radps(i - 1) - o.euler_rate_d(i - 1), o.e_R(i - 1), T(c(i)), T(0.0), T(0.0), o.wrench(i)};
+    }
+    telemetry_.virtual_input_cmd = o.wrench;
+    telemetry_.virtual_input_applied = mixed.virtual_input_applied;
+    telemetry_.rotor_speed_cmd_radps = mixed.rotor_speed_cmd_radps;
+    telemetry_.saturated_rotors = mixed.saturated_rotors;
+    telemetry_.tilt_floor_active = false;
+    last_command_ = mixed.rotor_speed_cmd_radps;
+    return last_command_;
+  }
+
   static std::unique_ptr<ChannelLaw<T>> make_law(ControllerType type, const ControllerStructure& s, const ChannelModel& m) {
     switch (type) {
       case ControllerType::nntsmc: return std::make_unique<NntsmcLaw<T>>(s, m);
       case ControllerType::smc: return std::make_unique<SmcLaw<T>>(s, m);
       case ControllerType::annc: return std::make_unique<AnncLaw<T>>(s, m);
       case ControllerType::pid: return std::make_unique<PidLaw<T>>(s, m);
+      case ControllerType::se3: return nullptr;  // one law for the whole vehicle (se3_)
     }
     throw std::invalid_argument("unknown controller type");
   }
@@ -154,7 +193,8 @@ class QuadrotorController {
   ControllerGains<T> gains_;
   Mixer mixer_;
   CommandFilteredOuterLoop<T> outer_;
-  std::array<std::unique_ptr<ChannelLaw<T>>, 4> laws_;
+  Se3Law<T> se3_;
+  std::array<std::unique_ptr<ChannelLaw<T>>, 4> laws_;  // null for se3
   ControllerTelemetry<T> telemetry_;
   Eigen::Matrix<T, 4, 1> last_command_;
 };

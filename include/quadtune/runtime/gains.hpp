@@ -18,7 +18,7 @@
 
 namespace quadtune {
 
-enum class ControllerType { nntsmc, smc, annc, pid };
+enum class ControllerType { nntsmc, smc, annc, pid, se3 };
 enum class SurfaceForm { ntsm, tsm };           // docs/controller.md §4, paper eq. 32
 enum class SwitchingAdaptation { leakage, paper };  // docs/controller.md §5, paper eq. 43
 enum class LeakageTarget { nominal, zero };     // where sigma pulls W_hat (zero: the paper's eq. 23)
@@ -57,9 +57,20 @@ enum : int { kp, kp_rate, ki_rate, kd_rate, integral_limit, derivative_filter_s,
 namespace outer_gain {
 enum : int { kp, kd, tilt_max, filter_omega, filter_zeta, count };
 }
+// se3 (docs/controller.md §8.1): in channel z and in the outer loop, the position pair k_x, k_v
+// (vertical, horizontal); in channels roll, pitch, yaw, the attitude pair k_R, k_Omega per body axis.
+namespace se3_gain {
+enum : int { proportional, derivative, count };
+}
 
-std::span<const GainInfo> channel_gain_table(ControllerType type);
-std::span<const GainInfo> outer_loop_gain_table();
+// The gains of one inner channel (0..3: z, roll, pitch, yaw) of a controller type: the same table
+// for every channel except se3's (position gains in z, attitude gains in the angles).
+std::span<const GainInfo> channel_gain_table(ControllerType type, std::size_t channel);
+// The gains of position mode's outer loop: kp, kd, tilt_max and the command filter; se3's
+// horizontal k_x, k_v.
+std::span<const GainInfo> outer_loop_gain_table(ControllerType type);
+// Whether a controller type flies in this mode (se3: position only).
+bool flies_in_mode(ControllerType type, FlightMode mode);
 
 template <typename T>
 using ChannelGains = Eigen::Matrix<T, kMaxChannelGains, 1>;
@@ -110,7 +121,7 @@ struct GainSet {
   FlightMode mode = FlightMode::attitude;
   double control_rate_hz = 1000.0;
   ControllerStructure structure;
-  ControllerGains<double> gains;
+  ControllerGains<double> gains;  // se3 uses 2 of the outer loop's 5 entries (k_x, k_v)
   VehicleParameters nominal;  // the vehicle the gains were made for (`nominal_vehicle` in the file)
   Provenance provenance;
 };

@@ -5,6 +5,7 @@
 //   Omega^2 = A^-1 U (rotor_layout.hpp), clipped to [Omega_min^2, Omega_max^2], Omega = sqrt
 // It reports how many rotors saturated and the virtual inputs actually applied, A Omega_clipped^2
 // mapped back through the tilt compensation, which the estimator filters (docs/controller.md §3.1).
+// allocate() maps a thrust and torques as they are (no tilt compensation): the se3 law's wrench.
 #include <Eigen/LU>
 #include <cmath>
 
@@ -44,6 +45,25 @@ class Mixer {
     }
     Eigen::Matrix<T, 4, 1> U = u;
     U(0) = u(0) / tilt;
+    allocate_into(U, out);
+    out.virtual_input_applied(0) *= tilt;
+    return out;
+  }
+
+  // U = [thrust (N), torques (N m)] to rotor speeds, clipped; no tilt compensation.
+  template <typename T>
+  MixerOutput<T> allocate(const Eigen::Matrix<T, 4, 1>& U) const {
+    MixerOutput<T> out;
+    allocate_into(U, out);
+    return out;
+  }
+
+  const Eigen::Matrix4d& allocation() const { return allocation_; }
+
+ private:
+  template <typename T>
+  void allocate_into(const Eigen::Matrix<T, 4, 1>& U, MixerOutput<T>& out) const {
+    using std::sqrt;
     using P = Passive<T>;
     Eigen::Matrix<T, 4, 1> omega2 = Eigen::Matrix<T, 4, 1>::Zero();
     for (int i = 0; i < 4; ++i)
@@ -66,13 +86,8 @@ class Mixer {
     out.virtual_input_applied.setZero();
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j) out.virtual_input_applied(i) += omega2_applied(j) * P(allocation_(i, j));
-    out.virtual_input_applied(0) *= tilt;
-    return out;
   }
 
-  const Eigen::Matrix4d& allocation() const { return allocation_; }
-
- private:
   Eigen::Matrix4d allocation_, inverse_;
   double omega2_min_, omega2_max_, omega_min_, omega_max_, tilt_cos_floor_;
 };
