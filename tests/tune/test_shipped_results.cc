@@ -60,7 +60,8 @@ TEST_P(ShippedResult, LoadsAndBeatsTheStartingCost) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Problems, ShippedResult,
-                         testing::Values("paper", "x500_figure_eight", "crazyflie2_circle", "hummingbird_waypoints"));
+                         testing::Values("paper", "x500_figure_eight", "crazyflie2_circle", "hummingbird_waypoints",
+                                         "crazyflie2_circle_se3", "x500_figure_eight_se3"));
 
 }  // namespace
 }  // namespace quadtune
