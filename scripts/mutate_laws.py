@@ -122,7 +122,7 @@ MUTANTS = [
      "flatness: rotates by +psi instead of -psi"),
     (F, "sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,", "sp * ct, sp * st * sf - cp * cf, sp * st * cf - cp * sf,",
      "rotation_zyx: wrong entry"),
-    (F, "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, a_dot);", "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, -a_dot);",
+    (F, "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, a_dot);", "const Eigen::Matrix<T, 3, 1> c = rotate_minus_yaw(cy, sy, Eigen::Matrix<T, 3, 1>(-a_dot));",
      "flatness: jerk sign"),
     # se3 (docs/controller.md §8.1; Lee, Leok & McClamroch 2010)
     (S, "out.e_R = T(0.5) * vee<T>(d.R.transpose() * R - RtRd);", "out.e_R = T(0.5) * vee<T>(RtRd - d.R.transpose() * R);", "se3: e_R sign"),
@@ -149,7 +149,7 @@ MUTANTS = [
     (S, "return {S(2, 1), S(0, 2), S(1, 0)};", "return {S(1, 2), S(0, 2), S(1, 0)};", "se3: vee reads the wrong entry"),
     (S, "J_.template cast<T>().cwiseProduct(feedforward)", "J_.template cast<T>().cwiseProduct(-feedforward)",
      "se3: feedforward moment sign"),
-    (M, "allocate_into(U, out);\n    return out;\n  }\n\n  const", "allocate_into(U * 2.0, out);\n    return out;\n  }\n\n  const",
+    (M, "allocate_into(U, out);\n    return out;\n  }\n\n  const", "allocate_into(Eigen::Matrix<T, 4, 1>(T(2.0) * U), out);\n    return out;\n  }\n\n  const",
      "mixer: allocate scales the wrench"),
     # mixer
     (M, "U(0) = u(0) / tilt;", "U(0) = u(0) * tilt;", "mixer: tilt compensation multiplies"),
@@ -219,6 +219,10 @@ def main():
                 # Only test_law_equations saw the mutant: give the header back its time stamp, so the
                 # libraries built from the original are not rebuilt (that object is rebuilt below).
                 os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+                # The test binaries were built from the mutant and are now newer than the header:
+                # rebuild them for the next mutant, which may sit in a header one of them does not include.
+                for t in fast:
+                    (ROOT / "tests/runtime" / (t + ".cc")).touch()
         print(f"[{i:2d}/{len(mutants)}] {('INVALID ' if by.endswith('(build)') else 'caught  ') if by else 'SURVIVED'} {what:60s} {by or '':28s} {time.time() - start:5.1f} s",
               flush=True)
         if by and by.endswith("(build)"):
