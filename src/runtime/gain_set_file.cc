@@ -11,7 +11,7 @@
 namespace quadtune {
 namespace {
 
-const std::vector<std::string> kTypes = {"nntsmc", "smc", "annc", "pid"};
+const std::vector<std::string> kTypes = {"nntsmc", "smc", "annc", "pid", "se3"};
 const std::vector<std::string> kModes = {"attitude", "position"};
 const std::vector<std::string> kSurfaces = {"ntsm", "tsm"};
 const std::vector<std::string> kSwitching = {"sign", "sat", "tanh"};
@@ -27,6 +27,7 @@ std::string number_text(double x) {
 
 bool uses(ControllerType t, const char* key) {
   const std::string k = key;
+  if (t == ControllerType::se3) return false;  // allocates its own thrust: no tilt compensation either
   if (k == "tilt_cos_floor") return true;
   if (t == ControllerType::nntsmc) return true;
   if (t == ControllerType::smc) return k == "switching";
@@ -51,7 +52,8 @@ ObjectFormat structure_format(ControllerType type) {
   if (uses(type, "constant_neuron")) f.boolean("constant_neuron", "Whether the network has a constant neuron.");
   if (uses(type, "power_smoothing"))
     f.number("power_smoothing", Range::closed(0.0, 1.0), "Smoothing of the fractional powers near 0 (0: none).");
-  f.number("tilt_cos_floor", Range::closed(0.1, 1.0), "Floor of cos(tilt) in the mixer's thrust compensation.");
+  if (uses(type, "tilt_cos_floor"))
+    f.number("tilt_cos_floor", Range::closed(0.1, 1.0), "Floor of cos(tilt) in the mixer's thrust compensation.");
   return f;
 }
 
@@ -63,11 +65,22 @@ FormatPtr gains_format(std::span<const GainInfo> table, const std::string& name,
   return share(std::move(f));
 }
 
+// One format per distinct gain table: every channel shares one, except se3's z (position gains).
 FormatPtr channels_format(ControllerType type) {
   const std::string name = kTypes[static_cast<std::size_t>(type)];
-  const FormatPtr gains = gains_format(channel_gain_table(type), "gains_" + name, "The gains of one channel.");
+  const auto channels = inner_channel_names();
   ObjectFormat f("The gains of each inner channel.", "channels_" + name);
-  for (const std::string& channel : inner_channel_names()) f.object(channel, gains, "");
+  FormatPtr shared;
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    const auto table = channel_gain_table(type, i);
+    const bool like_first = table.data() == channel_gain_table(type, 0).data();
+    if (!like_first)
+      f.object(channels[i], gains_format(table, "gains_" + name + "_" + channels[i], "The gains of one channel."), "");
+    else {
+      if (!shared) shared = gains_format(table, "gains_" + name, "The gains of one channel.");
+      f.object(channels[i], shared, "");
+    }
+  }
   return share(std::move(f));
 }
 
@@ -99,16 +112,27 @@ FormatPtr make_gain_set_format() {
       .number("control_rate_hz", kControlRateRangeHz, "The control rate the gains are made for, Hz.")
       .object("nominal_vehicle", nominal, "")
       .object("provenance", provenance, "");
+  // The outer loop's gains depend on the controller; the loader requires them in position mode and
+  // refuses them in attitude mode.
+  // One format per distinct table: se3's k_x, k_v, and the outer loop every other controller shares.
+  const auto shared_outer = outer_loop_gain_table(ControllerType::nntsmc);
+  const FormatPtr outer = gains_format(shared_outer, "outer_loop",
+                                       "The outer (position) loop's gains; position mode only, where they are required.");
   for (std::size_t t = 0; t < kTypes.size(); ++t) {
     const auto type = static_cast<ControllerType>(t);
+    const auto table = outer_loop_gain_table(type);
     f.when("controller", kTypes[t],
            ObjectFormat()
                .object("structure", share(structure_format(type)), "")
-               .object("channels", channels_format(type), ""));
+               .object("channels", channels_format(type), "")
+               .object("outer_loop",
+                       table.data() == shared_outer.data()
+                           ? outer
+                           : gains_format(table, "outer_loop_" + kTypes[t],
+                                          "The outer (position) loop's gains; position mode only, where they are required."),
+                       "")
+               .optional());
   }
-  f.when("mode", "position",
-         ObjectFormat().object("outer_loop", gains_format(outer_loop_gain_table(), "outer_loop",
-                                                         "The outer (position) loop's gains."), ""));
   return share(std::move(f));
 }
 
@@ -129,7 +153,7 @@ ControllerStructure read_structure(JsonReader r, ControllerType type) {
   if (uses(type, "rbf_grid") && neuron_count(s) == 0)
     r.fail("constant_neuron", "the network needs at least one neuron: a non-empty rbf_grid or the constant neuron");
   if (uses(type, "power_smoothing")) s.power_smoothing = r.number("power_smoothing");
-  s.tilt_cos_floor = r.number("tilt_cos_floor");
+  if (uses(type, "tilt_cos_floor")) s.tilt_cos_floor = r.number("tilt_cos_floor");
   r.finish();
   return s;
 }
@@ -180,7 +204,7 @@ std::string gain_rule_violation(const GainSet& set) {
                                number_text(step) + ": must be < 2, or the weight update is unstable at this rate");
     }
   }
-  if (set.mode == FlightMode::position) {
+  if (set.mode == FlightMode::position && set.type != ControllerType::se3) {
     using namespace outer_gain;
     // Semi-implicit Euler of the command filter is stable for h^2 + 4 zeta h < 4, h = omega dt.
     const double h = set.gains.outer(filter_omega) * dt, zeta = set.gains.outer(filter_zeta);
@@ -222,22 +246,24 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   r.integer("version");
   set.type = static_cast<ControllerType>(r.choice("controller"));
   set.mode = static_cast<FlightMode>(r.choice("mode"));
+  if (!flies_in_mode(set.type, set.mode))
+    r.fail("mode", "value \"" + std::string(to_string(set.mode)) + "\": controller \"" + to_string(set.type) +
+                       "\" flies position mode only (it needs the position reference; docs/controller.md §8.1)");
   set.control_rate_hz = r.number("control_rate_hz");
   set.structure = read_structure(r.object("structure"), set.type);
   set.nominal = read_nominal(r.object("nominal_vehicle"));
 
-  const auto table = channel_gain_table(set.type);
   JsonReader channels = r.object("channels");
   const auto names = inner_channel_names();
   for (std::size_t i = 0; i < 4; ++i) {
     ChannelGains<double>& g = set.gains.channel[i];
     g.setZero();
-    read_gains(channels.object(names[i]), table, g.data());
+    read_gains(channels.object(names[i]), channel_gain_table(set.type, i), g.data());
   }
   channels.finish();
   set.gains.outer.setZero();
   if (set.mode == FlightMode::position) {
-    read_gains(r.object("outer_loop"), outer_loop_gain_table(), set.gains.outer.data());
+    read_gains(r.object("outer_loop"), outer_loop_gain_table(set.type), set.gains.outer.data());
   } else if (r.has("outer_loop")) {
     r.fail("outer_loop", "only position-mode gain sets have an outer loop (mode is \"attitude\")");
   }
@@ -274,13 +300,13 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
   if (uses(set.type, "rbf_grid")) st["rbf_grid"] = {s.rbf_grid_x, s.rbf_grid_v};
   if (uses(set.type, "constant_neuron")) st["constant_neuron"] = s.constant_neuron;
   if (uses(set.type, "power_smoothing")) st["power_smoothing"] = s.power_smoothing;
-  st["tilt_cos_floor"] = s.tilt_cos_floor;
-  j["structure"] = st;
+  if (uses(set.type, "tilt_cos_floor")) st["tilt_cos_floor"] = s.tilt_cos_floor;
+  j["structure"] = st.is_null() ? ordered_json::object() : st;
 
-  const auto table = channel_gain_table(set.type);
   const auto names = inner_channel_names();
   ordered_json channels;
   for (std::size_t i = 0; i < 4; ++i) {
+    const auto table = channel_gain_table(set.type, i);
     ordered_json c;
     for (std::size_t k = 0; k < table.size(); ++k) c[table[k].name] = set.gains.channel[i](static_cast<int>(k));
     channels[names[i]] = c;
@@ -288,7 +314,7 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
   j["channels"] = channels;
   if (set.mode == FlightMode::position) {
     ordered_json o;
-    const auto outer = outer_loop_gain_table();
+    const auto outer = outer_loop_gain_table(set.type);
     for (std::size_t k = 0; k < outer.size(); ++k) o[outer[k].name] = set.gains.outer(static_cast<int>(k));
     j["outer_loop"] = o;
   }

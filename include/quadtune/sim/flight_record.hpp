@@ -79,4 +79,9 @@ FlightMetrics compute_metrics(const MetricSeries& series, double hover_thrust_N)
 // The same metrics, from the record's series (bit for bit those of a MetricSeries of the flight).
 FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
 
+// The RMS of the 3-D position error |p - p_d| over the ticks at t >= from_s (position mode; the
+// altitude error in attitude mode), e.g. from_s = 2 to leave out the start-up transient. 0 when no
+// tick is that late.
+double position_rms_error_after(const FlightRecord& record, double from_s);
+
 }  // namespace quadtune
