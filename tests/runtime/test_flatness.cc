@@ -91,16 +91,16 @@ TEST(Flatness, DerivativesAgreeWithFiniteDifferences) {
     EXPECT_NEAR((mid.R.col(2) - g.a.normalized()).norm(), 0.0, 1e-14) << t;
     EXPECT_NEAR((mid.R.transpose() * mid.R - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-14) << t;
     EXPECT_NEAR(mid.euler(2), g.yaw, 1e-15) << t;
-    // Measured: central differences agree to ~1e-9 here (O(h^2) plus rounding over 2h).
+    // Measured: central differences agree to 1.3e-10 at most here (O(h^2) plus rounding over 2h).
     const Eigen::Vector3d fd_rate = (hi.euler - lo.euler) / (2 * h);
     const Eigen::Vector3d fd_accel = (hi.euler_rate - lo.euler_rate) / (2 * h);
-    EXPECT_NEAR((mid.euler_rate - fd_rate).norm(), 0.0, 1e-8) << t;
-    EXPECT_NEAR((mid.euler_accel - fd_accel).norm(), 0.0, 1e-8) << t;
+    EXPECT_NEAR((mid.euler_rate - fd_rate).norm(), 0.0, 1e-9) << t;
+    EXPECT_NEAR((mid.euler_accel - fd_accel).norm(), 0.0, 1e-9) << t;
     // Body rates from the rotation itself: Omega^ = R^T R_dot.
     const Eigen::Matrix3d W = mid.R.transpose() * (hi.R - lo.R) / (2 * h);
     const Eigen::Vector3d omega_fd(0.5 * (W(2, 1) - W(1, 2)), 0.5 * (W(0, 2) - W(2, 0)), 0.5 * (W(1, 0) - W(0, 1)));
-    EXPECT_NEAR((mid.body_rate - omega_fd).norm(), 0.0, 1e-8) << t;
-    EXPECT_NEAR((mid.body_accel - (hi.body_rate - lo.body_rate) / (2 * h)).norm(), 0.0, 1e-8) << t;
+    EXPECT_NEAR((mid.body_rate - omega_fd).norm(), 0.0, 1e-9) << t;
+    EXPECT_NEAR((mid.body_accel - (hi.body_rate - lo.body_rate) / (2 * h)).norm(), 0.0, 1e-9) << t;
   }
 }
 
