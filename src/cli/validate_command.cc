@@ -205,7 +205,8 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
   if (!o.quiet)
     std::cout << "worst case: severity score " << w.search.best_value << " after " << w.search.evaluations
               << " flights (scenario " << start << ", the worst flown, scored " << w.start_margin << "); requirements "
-              << (holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --set " << dir
+              << (holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --problem " << job.problem.file
+              << " --gains " << job.inputs["gain_set"]["file"].get<std::string>() << " --set " << dir
               << "/worst_case_set.json --scenario " << replay.index << "\n";
   s.erase("metrics");
   s.erase("history");
