@@ -3,12 +3,20 @@
 // 2 s and at each stage's end), nothing with --quiet.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
 
 #include "quadtune/tune/tuner.hpp"
 
 namespace quadtune::cli {
+
+// "[####......]": 30 cells, `fraction` of them filled (clamped to [0, 1]).
+inline std::string progress_bar(double fraction) {
+  const int filled = static_cast<int>(30 * std::clamp(fraction, 0.0, 1.0));
+  return "[" + std::string(static_cast<std::size_t>(filled), '#') + std::string(static_cast<std::size_t>(30 - filled), '.') + "]";
+}
 
 class StderrProgress final : public ProgressSink {
  public:
@@ -35,12 +43,8 @@ class StderrProgress final : public ProgressSink {
     const double fraction = budget > 0 ? static_cast<double>(stage_evals) / static_cast<double>(budget)
                                        : std::min(1.0, elapsed / spec.max_time_s);
     if (terminal_) {
-      char bar[31];
-      const int filled = static_cast<int>(30 * std::min(1.0, fraction));
-      for (int i = 0; i < 30; ++i) bar[i] = i < filled ? '#' : '.';
-      bar[30] = '\0';
-      std::fprintf(stderr, "\r  [%s] %5ld evals  best %.6g  %.1f evals/s  ~%.0f s left   ", bar, stage_evals, best, rate,
-                   std::max(0.0, left));
+      std::fprintf(stderr, "\r  %s %5ld evals  best %.6g  %.1f evals/s  ~%.0f s left   ", progress_bar(fraction).c_str(),
+                   stage_evals, best, rate, std::max(0.0, left));
       open_line_ = true;
     } else if (elapsed - last_print_ >= 2.0) {
       std::fprintf(stderr, "  %ld evaluations, best cost %.6g, %.1f evaluations/s, about %.0f s left\n", stage_evals, best,

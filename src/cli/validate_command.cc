@@ -18,6 +18,7 @@
 #include "cli/commands.hpp"
 #include "cli/flight_inputs.hpp"
 #include "cli/mpi_world.hpp"
+#include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/flight_files.hpp"
@@ -125,11 +126,8 @@ class ScenarioProgress {
     const double rate = elapsed > 0 ? flown / elapsed : 0.0;
     const double left = rate > 0 ? (total - flown) / rate : 0.0;
     if (terminal_) {
-      char bar[31];
-      const int filled = 30 * flown / std::max(1, total);
-      for (int i = 0; i < 30; ++i) bar[i] = i < filled ? '#' : '.';
-      bar[30] = '\0';
-      std::fprintf(stderr, "\r  [%s] %d/%d scenarios  %.1f/s  ~%.0f s left   ", bar, flown, total, rate, left);
+      std::fprintf(stderr, "\r  %s %d/%d scenarios  %.1f/s  ~%.0f s left   ",
+                   progress_bar(static_cast<double>(flown) / std::max(1, total)).c_str(), flown, total, rate, left);
       if (flown == total) std::fputc('\n', stderr);
     } else if (elapsed - last_ >= 2.0 || flown == total) {
       std::fprintf(stderr, "  %d of %d scenarios flown, %.1f/s, about %.0f s left\n", flown, total, rate, left);
