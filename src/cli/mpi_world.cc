@@ -65,6 +65,31 @@ std::vector<std::string> MpiWorld::gather_to_root(const std::string& mine) const
   return parts;
 }
 
+std::vector<std::string> MpiWorld::all_gather(const std::string& mine) const {
+  if (!started_) return {mine};
+  if (mine.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw std::runtime_error("MPI: a rank's share is larger than 2 GiB");
+  int length = static_cast<int>(mine.size());
+  std::vector<int> lengths(static_cast<std::size_t>(size_));
+  check(MPI_Allgather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Allgather");
+  std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
+  long long total = 0;
+  for (int r = 0; r < size_; ++r) {
+    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
+    total += lengths[static_cast<std::size_t>(r)];
+  }
+  if (total > std::numeric_limits<int>::max()) throw std::runtime_error("MPI: the gathered shares exceed 2 GiB");
+  std::string all(static_cast<std::size_t>(total), '\0');
+  check(MPI_Allgatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR,
+                       MPI_COMM_WORLD),
+        "MPI_Allgatherv");
+  std::vector<std::string> parts;
+  for (int r = 0; r < size_; ++r)
+    parts.push_back(all.substr(static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]),
+                               static_cast<std::size_t>(lengths[static_cast<std::size_t>(r)])));
+  return parts;
+}
+
 int MpiWorld::broadcast_from_root(int value) const {
   if (started_) check(MPI_Bcast(&value, 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Bcast");
   return value;

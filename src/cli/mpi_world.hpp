@@ -1,13 +1,15 @@
 #pragma once
-// Ranks of an MPI job (Open MPI), for `mpirun -n K quadtune validate`. MPI is started only when
+// Ranks of an MPI job (Open MPI), for `mpirun -n K quadtune validate` and `... tune`. MPI is started only when
 // the process was launched by mpirun (its environment names the job's size); a plain
 // `quadtune ...` is one rank and never touches MPI.
 #include <string>
 #include <vector>
 
+#include "quadtune/tune/process_group.hpp"
+
 namespace quadtune::cli {
 
-class MpiWorld {
+class MpiWorld final : public ProcessGroup {
  public:
   // MPI_Init when launched by mpirun with more than one rank; MPI_Finalize in the destructor.
   MpiWorld(int& argc, char**& argv);
@@ -15,10 +17,12 @@ class MpiWorld {
   MpiWorld(const MpiWorld&) = delete;
   MpiWorld& operator=(const MpiWorld&) = delete;
 
-  int rank() const { return rank_; }
-  int size() const { return size_; }
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
   // Every rank's `mine`, in rank order, on rank 0 (empty elsewhere).
   std::vector<std::string> gather_to_root(const std::string& mine) const;
+  // Every rank's `mine`, in rank order, on every rank.
+  std::vector<std::string> all_gather(const std::string& mine) const override;
   // Rank 0's value on every rank.
   int broadcast_from_root(int value) const;
   // Ends every rank of the job (one rank's failure must not leave the others waiting).

@@ -1,10 +1,13 @@
 // quadtune tune: searches a problem's gains with its optimizer pipeline and writes, under
 // results/<problem>/: gains.json (the tuned gain set, the format the runtime consumes), history.csv
 // (every evaluation), report.json, convergence.png and before/ and after/ flights with figures.
+// Under `mpirun -n K` every rank runs the pipeline in lockstep on its share of the training
+// scenarios (tune/process_group.hpp); rank 0 alone talks and writes, the same bytes as one process.
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/mpi_world.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/csv.hpp"
@@ -47,7 +50,9 @@ int run_tune(const TuneOptions& o) {
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
   TuningSpec& spec = tunable.tuning;
-  for (const std::string& w : problem.warnings) std::cerr << "quadtune: warning: " << w << "\n";
+  const MpiWorld& world = mpi_world();
+  if (world.rank() == 0)
+    for (const std::string& w : problem.warnings) std::cerr << "quadtune: warning: " << w << "\n";
   if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
   if (o.threads > 0) spec.threads = o.threads;
   for (StageSpec& s : spec.stages) {
@@ -60,12 +65,16 @@ int run_tune(const TuneOptions& o) {
     if (const RuleCheck broken = s.validate()) throw InputError(option_for(broken->field) + ": " + broken->message);
   const std::string out = o.out_dir.empty() ? "results/" + problem.name : o.out_dir;
 
-  TuningCost cost(problem, spec, spec.threads);
-  StderrProgress progress(o.quiet);
-  if (!o.quiet)
+  const bool quiet = o.quiet || world.rank() != 0;
+  TuningCost cost(problem, spec, spec.threads, &world);
+  StderrProgress progress(quiet);
+  if (!quiet)
     std::cerr << "quadtune tune: " << problem.name << ": " << cost.dimension() << " gains, " << cost.scenario_count()
-              << " training scenarios, " << spec.threads << " thread(s), seed " << spec.seed << "\n";
+              << " training scenarios, " << spec.threads << " thread(s)"
+              << (world.size() > 1 ? " on each of " + std::to_string(world.size()) + " MPI ranks" : "") << ", seed "
+              << spec.seed << "\n";
   const TuningResult result = run_pipeline(cost, spec.stages, spec.seed, &progress);
+  if (world.rank() != 0) return 0;  // rank 0 writes what every rank found
 
   const GainSet tuned = tuned_gain_set(problem, spec, cost, result, {"quadtune " QUADTUNE_VERSION, QUADTUNE_GIT_COMMIT});
   const nlohmann::ordered_json report = tuning_report(problem, spec, cost, result);

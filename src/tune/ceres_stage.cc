@@ -51,6 +51,23 @@ struct NumericResiduals {
   }
 };
 
+// The stage's time budget, decided by TuningRun::time_up (the same on every process of a job)
+// rather than by Ceres' own clock.
+class StopWhenOutOfTime final : public ceres::IterationCallback {
+ public:
+  explicit StopWhenOutOfTime(const TuningRun& run) : run_(run) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    if (!run_.time_up()) return ceres::SOLVER_CONTINUE;
+    stopped_ = true;
+    return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+  bool stopped() const { return stopped_; }
+
+ private:
+  const TuningRun& run_;
+  bool stopped_ = false;
+};
+
 }  // namespace
 
 StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
@@ -76,7 +93,8 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
       spec.method == CeresMethod::levenberg_marquardt ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = spec.max_iterations;
-  options.max_solver_time_in_seconds = spec.max_time_s;
+  StopWhenOutOfTime out_of_time(run);
+  options.callbacks.push_back(&out_of_time);
   options.function_tolerance = spec.function_tolerance;
   options.num_threads = 1;  // scenarios already run on our own threads
   options.logging_type = ceres::SILENT;
@@ -85,7 +103,9 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   ceres::Solve(options, &problem, &summary);
   StageResult result;
   result.optimizer = spec.describe();
-  result.stop_reason = ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
+  result.stop_reason = out_of_time.stopped()
+                           ? "MAXTIME_REACHED: the stage's max_time_s"
+                           : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
   return result;
 }
 

@@ -11,13 +11,21 @@ namespace {
 
 struct Trampoline {
   TuningRun* run;
+  nlopt::opt* opt = nullptr;
+  bool out_of_time = false;
 };
 
 double objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
-  TuningRun& run = *static_cast<Trampoline*>(data)->run;
+  Trampoline& t = *static_cast<Trampoline*>(data);
   const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (NLopt's C++ API)
-  const Evaluation e = run.evaluate(x, gradient);
+  const Evaluation e = t.run->evaluate(x, gradient);
   if (gradient) grad = e.gradient;
+  // The time budget is ours, not NLopt's maxtime: every process of a job must stop at the same
+  // evaluation (TuningRun::time_up).
+  if (t.run->time_up()) {
+    t.out_of_time = true;
+    t.opt->force_stop();
+  }
   return e.cost;
 }
 
@@ -31,17 +39,15 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
   nlopt::srand(static_cast<unsigned long>(seed));  // process-global in NLopt: stages run one at a time
   std::mt19937_64 rng(seed);
   Trampoline trampoline{&run};
-  const double deadline = spec.max_time_s;
   for (int start = 0; start < spec.multistart; ++start) {
     const long budget = spec.max_evaluations - run.stage_evaluations();
-    const double time_left = deadline - run.stage_elapsed_s();
-    if (budget <= 0 || time_left <= 0.0) break;
+    if (budget <= 0 || run.time_up()) break;
     nlopt::opt opt(static_cast<nlopt::algorithm>(algorithm), static_cast<unsigned>(n));
+    trampoline.opt = &opt;
     opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(n), 0.0));
     opt.set_upper_bounds(std::vector<double>(static_cast<std::size_t>(n), 1.0));
     opt.set_min_objective(objective, &trampoline);
     opt.set_maxeval(static_cast<int>(budget));
-    opt.set_maxtime(time_left);
     opt.set_ftol_rel(spec.ftol_rel);
     opt.set_xtol_rel(spec.xtol_rel);
     std::vector<double> x = run.best_theta();
@@ -54,7 +60,7 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
     } catch (const nlopt::roundoff_limited&) {
       result.stop_reason = "ROUNDOFF_LIMITED";
     } catch (const nlopt::forced_stop&) {
-      result.stop_reason = "FORCED_STOP";
+      result.stop_reason = trampoline.out_of_time ? "MAXTIME_REACHED" : "FORCED_STOP";
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("NLopt " + spec.algorithm + " refused the problem: " + e.what() +
                                   " (algorithms that need a local optimizer or constraints are not supported)");

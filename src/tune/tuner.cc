@@ -16,6 +16,7 @@ void TuningRun::begin_stage(int stage, const StageSpec& spec) {
   stage_ = stage;
   stage_spec_ = &spec;
   stage_evaluations_ = 0;
+  time_up_ = false;
   stage_start_ = std::chrono::steady_clock::now();
   if (progress_) progress_->stage_started(stage, spec);
 }
@@ -43,6 +44,7 @@ void TuningRun::record(const std::vector<double>& theta, const Evaluation& e, bo
     best_ = e;
   }
   ++stage_evaluations_;
+  if (stage_spec_) time_up_ = agreed_by_rank_zero(cost_.group(), stage_elapsed_s() >= stage_spec_->max_time_s);
   history_.push_back(row);
   if (progress_ && stage_spec_) progress_->evaluated(row, best_cost_, *stage_spec_, stage_evaluations_, stage_elapsed_s());
 }

@@ -1,15 +1,76 @@
 #include "quadtune/tune/tuning_cost.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
 #include <thread>
+#include <type_traits>
 
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 
 namespace quadtune {
+namespace {
 
-TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threads)
-    : problem_(problem), spec_(spec), threads_(std::max(1, threads)) {
+const SingleProcess kThisProcessAlone;
+
+// Scenario results as bytes for the other processes of a job, bit for bit (they run the same
+// binary on the same architecture: mpirun's processes).
+class Packer {
+ public:
+  template <typename T>
+  void put(const T& value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    bytes_.append(reinterpret_cast<const char*>(&value), sizeof value);
+  }
+  void put(const std::vector<double>& values) {
+    put(static_cast<std::uint64_t>(values.size()));
+    bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(double));
+  }
+  void put(const Eigen::Vector4d& v) {
+    for (int i = 0; i < 4; ++i) put(v[i]);
+  }
+  const std::string& bytes() const { return bytes_; }
+
+ private:
+  std::string bytes_;
+};
+
+class Unpacker {
+ public:
+  explicit Unpacker(const std::string& bytes) : bytes_(bytes) {}
+  bool done() const { return at_ == bytes_.size(); }
+  template <typename T>
+  void get(T& value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    take(&value, sizeof value);
+  }
+  void get(std::vector<double>& values) {
+    std::uint64_t n = 0;
+    get(n);
+    if (n > (bytes_.size() - at_) / sizeof(double)) throw std::runtime_error("tuning: a process sent a truncated result");
+    values.resize(static_cast<std::size_t>(n));
+    take(values.data(), values.size() * sizeof(double));
+  }
+  void get(Eigen::Vector4d& v) {
+    for (int i = 0; i < 4; ++i) get(v[i]);
+  }
+
+ private:
+  void take(void* out, std::size_t n) {
+    if (n > bytes_.size() - at_) throw std::runtime_error("tuning: a process sent a truncated result");
+    std::memcpy(out, bytes_.data() + at_, n);
+    at_ += n;
+  }
+  const std::string& bytes_;
+  std::size_t at_ = 0;
+};
+
+}  // namespace
+
+TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threads, const ProcessGroup* group)
+    : problem_(problem), spec_(spec), threads_(std::max(1, threads)), group_(group ? group : &kThisProcessAlone) {
   for (int i = 0; i < spec.training_count; ++i) scenarios_.push_back(Scenario::realise_sample(spec.training, i));
   context_.problem = &problem_;
   context_.base = &problem_.gain_set;
@@ -17,17 +78,23 @@ TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threa
   start_ = spec.space.theta_of(problem.gain_set);
   // Normalisers: the starting gains' own means, so every term starts at 1 (flight_cost.hpp).
   const ControllerGains<double> start_gains = spec_.space.gains<double>(problem_.gain_set.gains, start_.data());
-  std::vector<FlightMeans> means(scenarios_.size());
-  parallel_for(scenario_count(), [&](int s) {
-    means[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], start_gains).means;
+  std::vector<FlightCost<double>> starts(scenarios_.size());
+  for_my_scenarios([&](int s) {
+    starts[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], start_gains);
   });
+  exchange(starts, nullptr);
+  std::vector<FlightMeans> means;
+  for (const FlightCost<double>& f : starts) means.push_back(f.means);
   context_.normalisers = normalisers_from(means, problem_.gain_set.nominal);
 }
 
-void TuningCost::parallel_for(int count, const std::function<void(int)>& body) const {
+void TuningCost::for_my_scenarios(const std::function<void(int)>& body) const {
+  std::vector<int> mine;
+  for (int s = group_->rank(); s < scenario_count(); s += group_->size()) mine.push_back(s);
+  const int count = static_cast<int>(mine.size());
   const int workers = std::min(threads_, count);
   if (workers <= 1) {
-    for (int i = 0; i < count; ++i) body(i);
+    for (int s : mine) body(s);
     return;
   }
   std::vector<std::thread> pool;
@@ -35,7 +102,7 @@ void TuningCost::parallel_for(int count, const std::function<void(int)>& body) c
   for (int w = 0; w < workers; ++w) {
     pool.emplace_back([&, w] {
       try {
-        for (int i = w; i < count; i += workers) body(i);
+        for (int i = w; i < count; i += workers) body(mine[static_cast<std::size_t>(i)]);
       } catch (...) {
         errors[static_cast<std::size_t>(w)] = std::current_exception();
       }
@@ -44,6 +111,44 @@ void TuningCost::parallel_for(int count, const std::function<void(int)>& body) c
   for (auto& t : pool) t.join();
   for (auto& e : errors)
     if (e) std::rethrow_exception(e);
+}
+
+void TuningCost::exchange(std::vector<FlightCost<double>>& results, std::vector<std::vector<double>>* jacobians) const {
+  if (group_->size() == 1) return;
+  Packer packer;
+  for (int s = group_->rank(); s < scenario_count(); s += group_->size()) {
+    const FlightCost<double>& r = results[static_cast<std::size_t>(s)];
+    packer.put(s);
+    packer.put(r.residuals);
+    packer.put(r.terms);
+    packer.put(r.means.track);
+    packer.put(r.means.effort);
+    packer.put(r.means.chatter);
+    packer.put(r.crashed);
+    packer.put(r.crash_time_s);
+    if (jacobians) packer.put((*jacobians)[static_cast<std::size_t>(s)]);
+  }
+  const std::vector<std::string> shares = group_->all_gather(packer.bytes());
+  for (int rank = 0; rank < group_->size(); ++rank) {
+    if (rank == group_->rank()) continue;
+    Unpacker in(shares[static_cast<std::size_t>(rank)]);
+    while (!in.done()) {
+      int s = -1;
+      in.get(s);
+      if (s < 0 || s >= scenario_count() || s % group_->size() != rank)
+        throw std::runtime_error("tuning: process " + std::to_string(rank) + " sent scenario " + std::to_string(s) +
+                                 ", which is not its own");
+      FlightCost<double>& r = results[static_cast<std::size_t>(s)];
+      in.get(r.residuals);
+      in.get(r.terms);
+      in.get(r.means.track);
+      in.get(r.means.effort);
+      in.get(r.means.chatter);
+      in.get(r.crashed);
+      in.get(r.crash_time_s);
+      if (jacobians) in.get((*jacobians)[static_cast<std::size_t>(s)]);
+    }
+  }
 }
 
 FlightCost<double> TuningCost::scenario_residuals(int s, const double* theta, std::vector<double>* jacobian) const {
@@ -84,10 +189,11 @@ std::vector<FlightCost<double>> TuningCost::all_residuals(const double* theta,
     }
     return results;
   }
-  parallel_for(scenario_count(), [&](int s) {
+  for_my_scenarios([&](int s) {
     results[static_cast<std::size_t>(s)] =
         scenario_residuals(s, theta, jacobians ? &(*jacobians)[static_cast<std::size_t>(s)] : nullptr);
   });
+  exchange(results, jacobians);
   return results;
 }
 
@@ -118,10 +224,11 @@ Evaluation TuningCost::combine(const std::vector<FlightCost<double>>& results,
 
 Evaluation TuningCost::evaluate_gains(const ControllerGains<double>& gains) const {
   std::vector<FlightCost<double>> results(scenarios_.size());
-  parallel_for(scenario_count(), [&](int s) {
+  for_my_scenarios([&](int s) {
     results[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], gains);
     results[static_cast<std::size_t>(s)].terms = results[static_cast<std::size_t>(s)].terms.scaled(1.0 / scenario_count());
   });
+  exchange(results, nullptr);
   return combine(results, nullptr);
 }
 

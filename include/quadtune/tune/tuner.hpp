@@ -57,6 +57,9 @@ class TuningRun {
   void begin_stage(int stage, const StageSpec& spec);
   double stage_elapsed_s() const;
   double elapsed_s() const;
+  // The stage's max_time_s has passed, on process 0's clock as of the last evaluation: the same
+  // verdict on every process of a job (tune/process_group.hpp), so all stop at the same evaluation.
+  bool time_up() const { return time_up_; }
 
  private:
   const TuningCost& cost_;
@@ -68,6 +71,7 @@ class TuningRun {
   int stage_ = 0;
   const StageSpec* stage_spec_ = nullptr;
   long stage_evaluations_ = 0;
+  bool time_up_ = false;
   std::chrono::steady_clock::time_point start_, stage_start_;
 };
 

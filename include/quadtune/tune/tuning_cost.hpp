@@ -3,10 +3,13 @@
 // (common random numbers), evaluated in parallel across threads. Scenario results are summed in
 // scenario order, so the value does not depend on the thread count. A diverging candidate crashes,
 // ends its flight early and returns its finite crash penalty: no NaN reaches an optimizer.
+// Under `mpirun -n K quadtune tune` the scenarios are also spread over the job's processes
+// (tune/process_group.hpp); every process still sees every scenario's result.
 #include <functional>
 #include <vector>
 
 #include "quadtune/tune/flight_cost.hpp"
+#include "quadtune/tune/process_group.hpp"
 #include "quadtune/tune/tuning_spec.hpp"
 
 namespace quadtune {
@@ -20,7 +23,8 @@ struct Evaluation {
 
 class TuningCost {
  public:
-  TuningCost(const Problem& problem, const TuningSpec& spec, int threads);
+  // group: the processes of a multi-process job (null: this process alone). It must outlive the cost.
+  TuningCost(const Problem& problem, const TuningSpec& spec, int threads, const ProcessGroup* group = nullptr);
 
   int dimension() const { return spec_.space.size(); }
   int scenario_count() const { return static_cast<int>(scenarios_.size()); }
@@ -44,13 +48,18 @@ class TuningCost {
   int residuals_per_scenario() const { return context_.residual_count(); }
 
   int threads() const { return threads_; }
+  const ProcessGroup& group() const { return *group_; }
 
  private:
-  void parallel_for(int count, const std::function<void(int)>& body) const;
+  // body(s) for this process's scenarios (s mod K = rank), on this process's threads.
+  void for_my_scenarios(const std::function<void(int)>& body) const;
+  // Hands every process the other processes' entries of results (and jacobians when not null).
+  void exchange(std::vector<FlightCost<double>>& results, std::vector<std::vector<double>>* jacobians) const;
 
   const Problem& problem_;
   TuningSpec spec_;
   int threads_;
+  const ProcessGroup* group_;
   std::vector<Scenario> scenarios_;
   CostContext context_;
   std::vector<double> start_;

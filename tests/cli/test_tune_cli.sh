@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# quadtune tune from the outside: the tuned gains and the whole evaluation history are the same
+# bytes on 1 or 2 threads and on 1, 2 or 3 MPI ranks (with 3 training scenarios: shares of 2 and 1,
+# and of 1 each), a stage's time budget stops every rank at the same evaluation, and bad input under
+# mpirun exits 2 and writes nothing.
+source "$(dirname "$0")/cli_support.sh"
+
+# The paper's problem, shortened to 3 s and 3 training scenarios (paths made absolute).
+problem="$work/problem.json"
+/usr/bin/python3 - "$src/problems/paper.json" "$problem" <<'PY' || fail "could not write the test problem"
+import json, os, sys
+source, target = sys.argv[1:]
+p = json.load(open(source))
+here = os.path.dirname(os.path.abspath(source))
+for key in ("airframe", "gain_set"):
+    p[key] = os.path.join(here, p[key])
+p["flight"]["duration_s"] = 3.0
+p["tuning"]["training_scenarios"]["count"] = 3
+json.dump(p, open(target, "w"), indent=2)
+PY
+common=(tune --problem "$problem" --max-evaluations 8 --no-figures --quiet)
+# history.csv without its wall_s column (the 4th): the only field that depends on timing.
+history() { cut -d, -f1-3,5- "$1/history.csv"; }
+same_tuning() {  # <reference dir> <dir> <what>
+  [ -s "$2/gains.json" ] || fail "$3 wrote no gains.json"
+  cmp -s "$1/gains.json" "$2/gains.json" || fail "gains.json differs: $3"
+  [ "$(history "$1")" = "$(history "$2")" ] || fail "history.csv differs: $3"
+}
+
+"$quadtune" "${common[@]}" --threads 1 --out "$work/t1" || fail "tune on 1 thread failed"
+[ "$(history "$work/t1" | wc -l)" -gt 20 ] || fail "the history is too short to compare: $(history "$work/t1" | wc -l) rows"
+"$quadtune" "${common[@]}" --threads 2 --out "$work/t2" || fail "tune on 2 threads failed"
+same_tuning "$work/t1" "$work/t2" "1 and 2 threads"
+
+command -v mpirun > /dev/null || fail "mpirun is missing: scripts/setup.sh installs openmpi-bin"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+for ranks in 2 3; do
+  timeout 300 mpirun -n "$ranks" "$quadtune" "${common[@]}" --threads 1 --out "$work/mpi$ranks" > "$work/mpi.log" 2>&1 ||
+    fail "mpirun -n $ranks quadtune tune failed or hung: $(tail -5 "$work/mpi.log")"
+  same_tuning "$work/t1" "$work/mpi$ranks" "one process and $ranks MPI ranks"
+done
+
+# A time budget that binds: every rank stops at rank 0's verdict, so the job ends (a rank that
+# stopped alone would leave the others waiting for it), and the report says why.
+timeout 300 mpirun -n 2 "$quadtune" tune --problem "$problem" --max-time 0.2 --no-figures --quiet --threads 1 \
+  --out "$work/timed" > "$work/mpi.log" 2>&1 || fail "a time-limited mpirun tune failed or hung: $(tail -5 "$work/mpi.log")"
+grep -q '"stop_reason": "MAXTIME_REACHED' "$work/timed/report.json" || fail "no stage reports MAXTIME_REACHED"
+
+timeout 300 mpirun -n 2 "$quadtune" tune --problem "$problem" --max-evaluations 0 --out "$work/rejected" > "$work/mpi.log" 2>&1
+status=$?
+[ "$status" -eq 2 ] || fail "bad input under mpirun exited with $status, not 2"
+[ ! -e "$work/rejected" ] || fail "bad input under mpirun wrote $work/rejected"
+echo "cli_tune: ok"
