@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev       # Google Benchmark: the benchmarks
   gnuplot-nox            # figures (PNG via the pngcairo terminal)
   python3-jsonschema     # the schema test (tests/schemas/check_schemas.py)
+  python3-yaml           # the export test parses the ROS 2 parameter file (tests/cli/test_export_cli.sh)
   libopenmpi-dev openmpi-bin   # Open MPI: mpirun -n K quadtune validate
 )
 

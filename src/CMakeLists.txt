@@ -83,6 +83,7 @@ quadtune_layer(io
   io/sha256.cc
   io/tuning_json.cc
   io/validation_files.cc
+  io/gain_export.cc
 )
 target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx)
 
@@ -96,6 +97,7 @@ add_executable(quadtune
   cli/tune_command.cc
   cli/validate_command.cc
   cli/mpi_world.cc
+  cli/export_command.cc
   cli/schema_command.cc
 )
 target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11 MPI::MPI_CXX)

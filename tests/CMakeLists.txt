@@ -83,3 +83,39 @@ foreach(format airframe gainset problem disturbance_set requirements)
 endforeach()
 add_test(NAME schemas_shipped_files COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_schemas.py
          ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune>)
+
+# Export: headers written by `quadtune export --format c-header` from shipped gain sets (forced: the
+# build has no validation record). Each compiles alone, with nothing but the standard library, under
+# -Wall -Wextra -Wpedantic -Werror in C++17 and C++20 (a build failure if not), and test_exported_headers
+# loads them into the runtime and flies them against the JSON.
+set(EXPORTED_DIR ${CMAKE_CURRENT_BINARY_DIR}/exported)
+set(EXPORTED_HEADERS)
+foreach(spec "paper_double:paper:double" "paper_float:paper:float" "crazyflie2_circle_double:crazyflie2_circle:double"
+             "crazyflie2_circle_se3_double:crazyflie2_circle_se3:double")
+  string(REPLACE ":" ";" parts ${spec})
+  list(GET parts 0 header_name)
+  list(GET parts 1 result)
+  list(GET parts 2 scalar)
+  add_custom_command(OUTPUT ${EXPORTED_DIR}/${header_name}.hpp
+    COMMAND ${CMAKE_COMMAND} -E remove -f ${EXPORTED_DIR}/${header_name}.hpp
+    COMMAND $<TARGET_FILE:quadtune> export --gains ${QUADTUNE_SOURCE_DIR}/results/${result}/gains.json --format c-header
+            --scalar ${scalar} --namespace ${header_name} --force --quiet --out ${EXPORTED_DIR}/${header_name}.hpp
+    DEPENDS quadtune ${QUADTUNE_SOURCE_DIR}/results/${result}/gains.json
+    COMMENT "quadtune export: ${header_name}.hpp")
+  list(APPEND EXPORTED_HEADERS ${EXPORTED_DIR}/${header_name}.hpp)
+endforeach()
+add_custom_target(exported_headers DEPENDS ${EXPORTED_HEADERS})
+foreach(standard 17 20)
+  add_library(exported_headers_alone_cxx${standard} OBJECT export/compile_alone.cc)
+  add_dependencies(exported_headers_alone_cxx${standard} exported_headers)
+  target_include_directories(exported_headers_alone_cxx${standard} PRIVATE ${EXPORTED_DIR})
+  set_target_properties(exported_headers_alone_cxx${standard} PROPERTIES CXX_STANDARD ${standard}
+                        CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  target_compile_options(exported_headers_alone_cxx${standard} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+endforeach()
+quadtune_test(test_exported_headers export/test_exported_headers.cc)
+add_dependencies(test_exported_headers exported_headers exported_headers_alone_cxx17 exported_headers_alone_cxx20)
+target_include_directories(test_exported_headers PRIVATE ${EXPORTED_DIR})
+quadtune_test(test_odd_ratios tune/test_odd_ratios.cc LAYER tune)
+add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})

@@ -13,5 +13,6 @@ void add_init_gains_command(CLI::App& app, Action& run);
 void add_tune_command(CLI::App& app, Action& run);
 void add_validate_command(CLI::App& app, Action& run);  // and merge
 void add_schema_command(CLI::App& app, Action& run);
+void add_export_command(CLI::App& app, Action& run);
 
 }  // namespace quadtune::cli

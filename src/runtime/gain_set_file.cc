@@ -99,7 +99,12 @@ FormatPtr make_gain_set_format() {
           .string("problem_sha256", "SHA-256 of that problem file.")
           .string("note", "Free text.")
           .raw("tuning", RawShape::null_or_object, "null for hand-chosen gains, else the tuning record.",
-               "must be null (hand-chosen gains) or the tuning record object"));
+               "must be null (hand-chosen gains) or the tuning record object")
+          .raw("export", RawShape::null_or_object,
+               "Written by quadtune export: the exported gain set's SHA-256, its validation record and verdict, "
+               "whether the gate was forced and whether odd ratios were snapped (docs/formats.md §8).",
+               "must be null or the export record object")
+          .optional());
   ObjectFormat f(
       "One JSON file that fully defines a controller (docs/formats.md). Rules between gains the loader also "
       "checks: Gamma dt (1 + sigma) < 2 (eq. 23 at the control rate), c_min < c_max with the nominal c* in "
@@ -276,6 +281,10 @@ GainSet read_gain_set(const nlohmann::json& json, const std::string& file) {
   set.provenance.note = p.string("note");
   const nlohmann::json& tuning = p.raw("tuning");
   if (tuning.is_object()) set.provenance.tuning_json = tuning.dump();
+  if (p.has("export")) {
+    const nlohmann::json& exported = p.raw("export");
+    if (exported.is_object()) set.provenance.export_json = exported.dump();
+  }
   p.finish();
   r.finish();
   return set;
@@ -340,6 +349,8 @@ nlohmann::ordered_json gain_set_to_json(const GainSet& set) {
                      // sorted keys (nlohmann::json), so that write, read, write gives the same bytes
                      {"tuning", set.provenance.tuning_json.empty() ? nlohmann::ordered_json()
                                                                    : nlohmann::ordered_json(nlohmann::json::parse(set.provenance.tuning_json))}};
+  if (!set.provenance.export_json.empty())
+    j["provenance"]["export"] = nlohmann::ordered_json(nlohmann::json::parse(set.provenance.export_json));
   return j;
 }
 

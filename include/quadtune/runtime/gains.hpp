@@ -97,6 +97,7 @@ struct Provenance {
   std::string problem_sha256;
   std::string note;
   std::string tuning_json;  // the tuning record (serialised JSON object), empty for hand-chosen gains
+  std::string export_json;  // quadtune export's record (serialised JSON object), empty if never exported
 };
 
 template <typename T>

@@ -1,0 +1,248 @@
+// quadtune export: a gain set onto a vehicle, as the runtime's JSON, a self-contained C++ header or
+// a ROS 2 parameter file (docs/formats.md §8), behind a gate: a passing validation record for this
+// exact gain set (its SHA-256), or --force, which the export's provenance then records. Never
+// overwrites a file without --force. For NN-TSMC it reports, per channel, the odd ratios h/n nearest
+// to the tuned exponent and the problem's tuning cost at each; --snap exports the best of them.
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <map>
+
+#include "cli/commands.hpp"
+#include "quadtune/core/strict_json.hpp"
+#include "quadtune/io/gain_export.hpp"
+#include "quadtune/io/output_files.hpp"
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/io/sha256.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/tune/odd_ratios.hpp"
+#include "quadtune/tune/tuning_cost.hpp"
+
+#ifndef QUADTUNE_GIT_COMMIT
+#define QUADTUNE_GIT_COMMIT "unknown"
+#endif
+
+namespace quadtune::cli {
+namespace {
+
+const std::string kTool = "quadtune " QUADTUNE_VERSION " (" QUADTUNE_GIT_COMMIT ")";
+const char* const kChannelNames[4] = {"z", "roll", "pitch", "yaw"};
+
+struct ExportOptions {
+  std::string gains_file, format, scalar, validation_file, problem_file, out_file;
+  std::string name = "quadtune_gains", node = "quadtune_controller";
+  int odd_max = 99, threads = 0;
+  bool snap = false, force = false, quiet = false;
+};
+
+// The validation record's verdict on this gain file, or why it gives none.
+struct GateVerdict {
+  bool passes = false;
+  std::string reason;  // why it does not pass
+  std::string problem_file, problem_sha256;
+};
+
+GateVerdict judge_record(const std::string& path, const std::string& gain_sha256, ExportRecord& record) {
+  GateVerdict v;
+  if (path.empty()) {
+    v.reason = "no validation record was given (--validation)";
+    return v;
+  }
+  const std::string text = read_input_file(path);
+  const nlohmann::json j = parse_json_text(text, path);
+  auto field = [&](const char* pointer) -> const nlohmann::json& {
+    const nlohmann::json::json_pointer p(pointer);
+    if (!j.contains(p)) throw InputError(path + ": " + pointer + ": missing (not a validation.json of quadtune validate)");
+    return j.at(p);
+  };
+  if (!j.is_object() || j.value("format", "") != "quadtune.validation")
+    throw InputError(path + ": /format: must be \"quadtune.validation\" (the validation.json quadtune validate writes)");
+  const nlohmann::json& verdict = field("/verdict");
+  const nlohmann::json& sha = field("/inputs/gain_set/sha256");
+  const nlohmann::json& count = field("/inputs/count");
+  if (!verdict.is_string() || !sha.is_string() || !count.is_number_integer())
+    throw InputError(path + ": /verdict, /inputs/gain_set/sha256 and /inputs/count must be two strings and an integer");
+  record.validation_file = path;
+  record.validation_sha256 = sha256_hex(text);
+  record.verdict = verdict.get<std::string>();
+  record.validated_scenarios = count.get<long>();
+  if (j.contains(nlohmann::json::json_pointer("/inputs/problem/file"))) {
+    v.problem_file = j.at(nlohmann::json::json_pointer("/inputs/problem/file")).get<std::string>();
+    v.problem_sha256 = j.value(nlohmann::json::json_pointer("/inputs/problem/sha256"), std::string());
+  }
+  if (sha.get<std::string>() != gain_sha256) {
+    v.reason = path + " validated another gain set (SHA-256 " + sha.get<std::string>() + ", this one is " + gain_sha256 + ")";
+    record.verdict = "none";  // the record says nothing about this gain set
+  } else if (record.verdict != "pass") {
+    v.reason = path + " records the verdict \"" + record.verdict + "\" for this gain set";
+  } else {
+    v.passes = true;
+  }
+  return v;
+}
+
+// The problem whose tuning cost prices the odd ratios: --problem, else the validation record's
+// (when it is still there, unchanged). Empty when there is none.
+std::string pricing_problem(const ExportOptions& o, const GateVerdict& gate) {
+  if (!o.problem_file.empty()) return o.problem_file;
+  if (gate.problem_file.empty() || !std::filesystem::is_regular_file(gate.problem_file)) return "";
+  if (sha256_hex(read_file_bytes(gate.problem_file)) != gate.problem_sha256) return "";
+  return gate.problem_file;
+}
+
+struct RatioChoice {
+  OddRatio ratio;
+  double cost = 0.0;
+};
+
+// Per channel: the nearest odd ratios, the cost at each (that channel alone moved), and the one
+// --snap takes (the cheaper; the nearer in value without a problem to price them).
+GainSet report_odd_ratios(const ExportOptions& o, const GainSet& set, const std::string& problem_file) {
+  std::unique_ptr<TunableProblem> tunable;
+  std::unique_ptr<TuningCost> cost;
+  if (!problem_file.empty()) {
+    tunable = std::make_unique<TunableProblem>(load_tunable_problem(problem_file));
+    Problem& p = tunable->problem;
+    if (p.gain_set.type != set.type || p.gain_set.mode != set.mode)
+      throw InputError(problem_file + ": tunes a " + std::string(to_string(p.gain_set.type)) +
+                       " controller in another mode than the gain set " + o.gains_file + ": give --problem the one it was tuned for");
+    p.gain_set.structure = set.structure;
+    cost = std::make_unique<TuningCost>(p, tunable->tuning, o.threads > 0 ? o.threads : tunable->tuning.threads);
+  }
+  const double tuned_cost = cost ? cost->evaluate_gains(set.gains).cost : 0.0;
+  if (!o.quiet) {
+    std::cerr << "quadtune export: odd ratios h/n (h < n < 2h, n <= " << o.odd_max << ") nearest to each exponent";
+    if (cost) std::cerr << ", priced by the tuning cost of " << problem_file << " (tuned: " << tuned_cost << ")";
+    std::cerr << "\n";
+  }
+  GainSet snapped = set;
+  for (std::size_t c = 0; c < 4; ++c) {
+    const double a = set.gains.channel[c](nntsmc_gain::exponent);
+    const std::vector<OddRatio> ratios = nearest_odd_ratios(a, o.odd_max);
+    if (ratios.empty()) throw InputError("--odd-max: no odd ratio h/n with n <= " + std::to_string(o.odd_max));
+    std::vector<RatioChoice> choices;
+    for (const OddRatio& r : ratios) {
+      RatioChoice choice{r, 0.0};
+      if (cost) {
+        ControllerGains<double> g = set.gains;
+        g.channel[c](nntsmc_gain::exponent) = r.value();
+        choice.cost = cost->evaluate_gains(g).cost;
+      }
+      choices.push_back(choice);
+    }
+    const RatioChoice* best = &choices.front();
+    for (const RatioChoice& ch : choices) {
+      const bool better = cost ? ch.cost < best->cost
+                               : std::abs(ch.ratio.value() - a) < std::abs(best->ratio.value() - a);
+      if (better) best = &ch;
+    }
+    snapped.gains.channel[c](nntsmc_gain::exponent) = best->ratio.value();
+    if (o.quiet) continue;
+    std::cerr << "  " << std::left << std::setw(6) << kChannelNames[c] << " a = " << std::setprecision(6) << a << ":";
+    for (const RatioChoice& ch : choices) {
+      std::cerr << "  " << ch.ratio.h << "/" << ch.ratio.n << " = " << ch.ratio.value();
+      if (cost)
+        std::cerr << " (cost " << ch.cost << ", " << std::showpos << 100.0 * (ch.cost / tuned_cost - 1.0) << std::noshowpos
+                  << " %)";
+      if (&ch == best) std::cerr << (o.snap ? " <- exported" : " <- --snap");
+    }
+    std::cerr << "\n";
+  }
+  if (cost && !o.quiet) {
+    const double all = cost->evaluate_gains(snapped.gains).cost;
+    std::cerr << "  all channels snapped: cost " << all << " (" << std::showpos << 100.0 * (all / tuned_cost - 1.0)
+              << std::noshowpos << " %)\n";
+  }
+  return snapped;
+}
+
+int run_export(const ExportOptions& o) {
+  if (o.scalar.size() && o.format != "c-header")
+    throw InputError("--scalar: applies to --format c-header only (JSON and ROS 2 parameters hold doubles)");
+  const ExportScalar scalar = o.scalar == "float" ? ExportScalar::float32 : ExportScalar::float64;
+  if (o.format == "c-header" && (!is_identifier(o.name) || o.name == "quadtune"))
+    throw InputError("--namespace: \"" + o.name + "\" must be a C++ identifier of at most 64 characters other than quadtune");
+  if (o.format == "ros2-params" && !is_identifier(o.node))
+    throw InputError("--node: \"" + o.node + "\" must be a ROS 2 node name (letters, digits, underscores)");
+  const std::string bytes = read_file_bytes(o.gains_file);
+  const GainSet set = read_gain_set(parse_json_text(bytes, o.gains_file), o.gains_file);
+  if (o.snap && set.type != ControllerType::nntsmc)
+    throw InputError("--snap: a " + std::string(to_string(set.type)) + " gain set has no exponent h/n to snap");
+
+  ExportRecord record;
+  record.tool = kTool;
+  record.gain_set_file = o.gains_file;
+  record.gain_set_sha256 = sha256_hex(bytes);
+  const GateVerdict gate = judge_record(o.validation_file, record.gain_set_sha256, record);
+  if (!gate.passes && !o.force)
+    throw InputError("refusing to export " + o.gains_file + ": " + gate.reason +
+                     ". An autopilot flies validated gains only: run `quadtune validate --problem P --gains " +
+                     o.gains_file + " --out DIR` and pass --validation DIR/validation.json, or give --force (the "
+                     "export then records \"forced\")");
+  record.forced = !gate.passes;
+  if (std::filesystem::exists(o.out_file) && !o.force)
+    throw InputError("--out: " + o.out_file + " exists; give --force to overwrite it");
+
+  GainSet exported = set;
+  if (set.type == ControllerType::nntsmc) {
+    const GainSet snapped = report_odd_ratios(o, set, pricing_problem(o, gate));
+    if (o.snap) {
+      exported = snapped;
+      if (const std::string broken = gain_rule_violation(exported); !broken.empty())
+        throw InputError("--snap: the snapped gain set breaks a rule: " + broken);
+      record.snapped = true;
+      record.snapped_from_sha256 = record.gain_set_sha256;
+    }
+  }
+  exported = with_export_record(exported, record);
+
+  std::string text;
+  if (o.format == "json") {
+    text = gain_set_to_string(exported);
+    read_gain_set(parse_json_text(text, o.out_file), o.out_file);  // what we write must load
+  } else if (o.format == "c-header") {
+    try {
+      rounded_to(exported, scalar);
+    } catch (const InputError& e) {
+      throw InputError(std::string("--scalar float: rounded to float, the gains break a rule: ") + e.what());
+    }
+    text = c_header_text(exported, scalar, o.name);
+  } else {
+    text = ros2_params_text(exported, o.node);
+  }
+  const std::filesystem::path parent = std::filesystem::path(o.out_file).parent_path();
+  if (!parent.empty()) ensure_directory(parent.string());
+  write_file_atomically(o.out_file, text);
+  if (!o.quiet)
+    std::cerr << "quadtune export: wrote " << o.out_file << " (" << o.format << ", validation " << record.verdict
+              << (record.forced ? ", FORCED" : "") << (record.snapped ? ", snapped" : "") << ")\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_export_command(CLI::App& app, Action& run) {
+  auto o = std::make_shared<ExportOptions>();
+  CLI::App* cmd = app.add_subcommand("export", "Export a validated gain set as JSON, a C++ header or ROS 2 parameters");
+  cmd->add_option("--gains", o->gains_file, "Gain set to export (e.g. results/paper/gains.json)")->required();
+  cmd->add_option("--format", o->format, "json | c-header | ros2-params")
+      ->required()
+      ->check(CLI::IsMember({"json", "c-header", "ros2-params"}));
+  cmd->add_option("--scalar", o->scalar, "float | double: the header's number type [double]")
+      ->check(CLI::IsMember({"float", "double"}));
+  cmd->add_option("--validation", o->validation_file,
+                  "validation.json of `quadtune validate` for this gain set (the gate: its verdict must be pass)");
+  cmd->add_option("--problem", o->problem_file,
+                  "Problem whose tuning cost prices the odd ratios (default: the validation record's problem)");
+  cmd->add_flag("--snap", o->snap, "Export the best odd ratio h/n of each channel's exponent (NN-TSMC)");
+  cmd->add_option("--odd-max", o->odd_max, "Largest n of the odd ratios h/n [99]")->check(CLI::Range(3, 9999));
+  cmd->add_option("--namespace", o->name, "Namespace of the C++ header [quadtune_gains]");
+  cmd->add_option("--node", o->node, "ROS 2 node name of the parameter file [quadtune_controller]");
+  cmd->add_option("--threads", o->threads, "Threads pricing the odd ratios")->check(CLI::Range(1, 256));
+  cmd->add_option("--out", o->out_file, "File to write")->required();
+  cmd->add_flag("--force", o->force, "Export without a passing validation record (recorded as forced), overwrite --out");
+  cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
+  cmd->callback([&run, o] { run = [o] { return run_export(*o); }; });
+}
+
+}  // namespace quadtune::cli

@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# quadtune export from the outside: the gate refuses a gain set without a passing validation record
+# for its exact bytes (none, another gain set's, a failing one) and writes nothing; --force passes and
+# says "forced" in the provenance; an existing file is never overwritten without --force; the JSON
+# export loads and equals the source but for provenance.export; the ROS 2 file parses as YAML with
+# the gain set's values exactly; the odd ratios are priced and --snap exports them.
+source "$(dirname "$0")/cli_support.sh"
+
+problem="$src/problems/paper.json"
+gains="$src/results/paper/gains.json"
+"$quadtune" validate --problem "$problem" --gains "$gains" --count 4 --no-figures --quiet --out "$work/valid" ||
+  fail "validate of the shipped gains failed"
+other="$work/other_gains.json"
+sed 's/"note": "/"note": "edited /' "$gains" > "$other"  # the same gains, other bytes: another gain set
+cp "$other" "$work/other_copy.json"
+
+expect_exit_2 "no validation record" "$work/out.json" export --gains "$gains" --format json --out "$work/out.json"
+grep -qF "quadtune validate --problem P --gains" "$work/stderr" || fail "the refusal does not say how to get a record"
+expect_exit_2 "validated another gain set" "$work/out.json" export --gains "$other" --format json \
+  --validation "$work/valid/validation.json" --out "$work/out.json"
+# A failing record: the same gains judged against a requirement they cannot meet.
+cat > "$work/impossible.json" <<'JSON'
+{"format": "quadtune.requirements", "version": 1, "name": "impossible", "description": "nothing flies this well",
+ "requirements": [{"metric": "rms_error.z", "percentile": 50, "max": 1e-9}]}
+JSON
+"$quadtune" validate --problem "$problem" --gains "$gains" --count 2 --requirements "$work/impossible.json" \
+  --no-figures --quiet --out "$work/failing" > /dev/null 2>&1
+[ $? -eq 1 ] || fail "validate against an impossible requirement did not fail (exit 1)"
+expect_exit_2 'records the verdict "fail"' "$work/out.json" export --gains "$gains" --format json \
+  --validation "$work/failing/validation.json" --out "$work/out.json"
+expect_exit_2 "--scalar: applies to --format c-header only" "$work/out.json" export --gains "$gains" --format json \
+  --scalar float --validation "$work/valid/validation.json" --out "$work/out.json"
+expect_exit_2 "--snap: a pid gain set has no exponent" "$work/out.json" export --gains "$src/problems/gainsets/paper_pid.json" \
+  --format json --snap --force --out "$work/out.json"
+
+# Passing record: JSON, header and ROS 2 parameters.
+"$quadtune" export --gains "$gains" --format json --validation "$work/valid/validation.json" --problem "$problem" \
+  --out "$work/out.json" 2> "$work/report.txt" || fail "export with a passing record failed: $(cat "$work/report.txt")"
+grep -q "cost .*%" "$work/report.txt" || fail "the odd-ratio report prices no ratio: $(cat "$work/report.txt")"
+expect_exit_2 "exists; give --force" - export --gains "$gains" --format json --validation "$work/valid/validation.json" \
+  --out "$work/out.json"
+"$quadtune" export --gains "$gains" --format ros2-params --validation "$work/valid/validation.json" --quiet \
+  --out "$work/params.yaml" || fail "ROS 2 export failed"
+"$quadtune" export --gains "$gains" --format c-header --scalar float --validation "$work/valid/validation.json" --quiet \
+  --out "$work/gains.hpp" || fail "header export failed"
+"$quadtune" export --gains "$other" --format json --force --quiet --out "$work/forced.json" || fail "--force did not pass the gate"
+"$quadtune" export --gains "$gains" --format json --snap --validation "$work/valid/validation.json" --problem "$problem" \
+  --quiet --out "$work/snapped.json" || fail "--snap export failed"
+"$quadtune" simulate --problem "$problem" --gains "$work/out.json" --no-figures --out "$work/flown" > /dev/null 2>&1 ||
+  fail "the exported JSON does not fly"
+
+/usr/bin/python3 - "$work" "$gains" <<'PY' || fail "exported files check failed"
+import hashlib, json, sys, yaml
+from fractions import Fraction
+work, gains = sys.argv[1:]
+source = json.load(open(gains))
+out = json.load(open(f"{work}/out.json"))
+record = out["provenance"].pop("export")
+assert out == source, "the JSON export changed more than provenance.export"
+assert record["gain_set_sha256"] == hashlib.sha256(open(gains, "rb").read()).hexdigest(), "gain-set SHA-256"
+assert record["validation"]["verdict"] == "pass" and not record["forced"] and not record["snapped"], record
+assert record["validation"]["sha256"] == hashlib.sha256(open(f"{work}/valid/validation.json", "rb").read()).hexdigest()
+forced = json.load(open(f"{work}/forced.json"))["provenance"]["export"]
+assert forced["forced"] and forced["validation"]["verdict"] == "none", forced
+params = yaml.safe_load(open(f"{work}/params.yaml"))
+p = params["quadtune_controller"]["ros__parameters"]
+for ch, gains_of in source["channels"].items():
+    for name, value in gains_of.items():
+        assert p["channels"][ch][name] == value and type(p["channels"][ch][name]) is type(value), (ch, name)
+assert p["nominal_vehicle"]["inertia_kgm2"] == source["nominal_vehicle"]["inertia_kgm2"]
+assert p["provenance"]["export"]["validation"]["verdict"] == "pass"
+assert "tuning" not in p["provenance"], "ROS 2 parameters cannot be null"
+snapped = json.load(open(f"{work}/snapped.json"))
+assert snapped["provenance"]["export"]["snapped"]
+for ch, g in snapped["channels"].items():
+    r = Fraction(g["exponent"]).limit_denominator(99)
+    assert r.numerator % 2 == 1 and r.denominator % 2 == 1 and float(r) == g["exponent"], (ch, g["exponent"])
+    assert abs(g["exponent"] - source["channels"][ch]["exponent"]) < 0.02, (ch, g["exponent"])
+header = open(f"{work}/gains.hpp").read()
+assert "using Scalar = float;" in header and "validation: pass over 4 scenarios" in header, header[:600]
+PY
+echo "cli_export: ok"
