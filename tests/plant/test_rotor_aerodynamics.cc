@@ -58,7 +58,8 @@ PlantState<double> previous_plant_derivative(const PlantModel& model, const Plan
     dx.segment<4>(state_index::rotor).setZero();
   } else {
     const Eigen::Vector4d cmd = clipped_rotor_command<double>(model, u.rotor_speed_cmd_radps);
-    dx.segment<4>(state_index::rotor) = (cmd - Omega) * (1.0 / model.motor_time_constant_s);
+    // the former single tau_m (every motor has the airframe's here)
+    dx.segment<4>(state_index::rotor) = (cmd - Omega) * (1.0 / model.motor_time_constants_s(0));
   }
   return dx;
 }

@@ -4,7 +4,7 @@
 //   m v_dot = -m g e3 + R e3 sum(T_i) + F_ext_W - R K_drag R^T (v - v_wind)
 //   q_dot = 1/2 q (x) (0, w)
 //   I w_dot = -w x I w + M_rotors + M_ext_B
-//   Omega_dot_i = (clip(Omega_cmd_i) - Omega_i) / tau_m
+//   Omega_dot_i = (clip(Omega_cmd_i) - Omega_i) / tau_i     (tau_i = tau_m unless a scenario scales it)
 // with T_i = eta_i b Omega_i^2 and reaction torque +-eta_i k Omega_i^2 (rotor_layout.hpp), plus, when the
 // airframe's aerodynamics are on, rotor drag, induced inflow, translational lift, flapping and
 // parasitic frame drag (docs/plant.md §2.1; add_rotor_aerodynamics below).
@@ -23,7 +23,9 @@ struct PlantModel : VehicleParameters {
   Eigen::Matrix<double, 2, 4> rotor_positions_B_m = Eigen::Matrix<double, 2, 4>::Zero();
   std::array<double, 4> rotor_yaw_sign{1.0, -1.0, 1.0, -1.0};
   Eigen::Vector4d motor_efficiency = Eigen::Vector4d::Ones();  // eta_i in (0, 1]
-  double motor_time_constant_s = 0.0;
+  // tau_i per motor: the airframe's tau_m for each, unless a scenario scales them (docs/plant.md §2.2,
+  // §5.4). All zero: ideal motors; a scale is positive, so either all are zero or none is.
+  Eigen::Vector4d motor_time_constants_s = Eigen::Vector4d::Zero();
   Eigen::Vector3d drag_coefficient_B_Nspm = Eigen::Vector3d::Zero();
   RotorAerodynamics aerodynamics;
 
@@ -32,13 +34,13 @@ struct PlantModel : VehicleParameters {
     static_cast<VehicleParameters&>(m) = airframe;
     m.rotor_positions_B_m = airframe.rotors.positions_B_m();
     for (int i = 0; i < 4; ++i) m.rotor_yaw_sign[static_cast<std::size_t>(i)] = airframe.rotors.yaw_sign(i);
-    m.motor_time_constant_s = airframe.motor_time_constant_s;
+    m.motor_time_constants_s.setConstant(airframe.motor_time_constant_s);
     m.drag_coefficient_B_Nspm = airframe.drag_coefficient_B_Nspm;
     m.aerodynamics = airframe.aerodynamics;
     return m;
   }
 
-  bool ideal_motors() const { return motor_time_constant_s <= 0.0; }
+  bool ideal_motors() const { return (motor_time_constants_s.array() <= 0.0).all(); }
 };
 
 // What acts on the plant during one control period (held constant across it: zero-order hold).
@@ -165,8 +167,11 @@ PlantState<T> plant_derivative(const PlantModel& model, const PlantState<T>& x, 
   if (model.ideal_motors()) {
     dx.template segment<4>(state_index::rotor).setZero();
   } else {
+    // Each motor its own first-order lag; with equal tau_i these are the same products, bit for bit,
+    // as the former (cmd - Omega) / tau_m.
     const Vec4<T> cmd = clipped_rotor_command<T>(model, u.rotor_speed_cmd_radps);
-    dx.template segment<4>(state_index::rotor) = (cmd - Omega) * P(1.0 / model.motor_time_constant_s);
+    for (int i = 0; i < 4; ++i)
+      dx(state_index::rotor + i) = (cmd(i) - Omega(i)) * P(1.0 / model.motor_time_constants_s(i));
   }
   return dx;
 }
