@@ -39,7 +39,11 @@ FormatPtr make_flight_format() {
       ObjectFormat("A flight crashes, and stops, beyond these limits.")
           .number("max_tilt_rad", CrashLimits::kMaxTilt, "Largest tilt of body z from vertical, rad.")
           .number("max_tracking_error_m", CrashLimits::kMaxTrackingError,
-                  "Largest position (position mode) or altitude (attitude mode) error, m."));
+                  "Largest position (position mode) or altitude (attitude mode) error, m.")
+          .number("ground_z_m", CrashLimits::kGround,
+                  "The ground's height, world z, m: a flight whose centre of mass is below it crashes (reason "
+                  "\"ground\"). Absent: no ground.")
+          .optional());
   return share(ObjectFormat("The flight. Rule the loader also checks: control_rate_hz equals the gain set's.")
                    .number("duration_s", FlightTiming::kDuration, "Flight duration, s.")
                    .number("control_rate_hz", kControlRateRangeHz, "Control rate, Hz.")
@@ -155,6 +159,7 @@ ProblemSections read_problem_file(const std::string& path) {
   JsonReader crash = flight.object("crash_limits");
   p.limits.max_tilt_rad = crash.number("max_tilt_rad");
   p.limits.max_tracking_error_m = crash.number("max_tracking_error_m");
+  if (crash.has("ground_z_m")) p.limits.ground_z_m = crash.number("ground_z_m");
   enforce(p.limits.validate(), crash);
   crash.finish();
   flight.finish();

@@ -17,6 +17,8 @@ const std::vector<std::string> kLoadQuantities = {"force", "torque"};
 const std::vector<std::string> kLoadFrames = {"world", "body"};
 const std::vector<std::string> kDrydenSeverities = {"light", "moderate", "severe"};
 const std::vector<std::string> kSensedQuantities = {"position", "velocity", "attitude", "attitude_rate"};
+const Range kMotorTimeConstantScale = Range::left_open(0.0, 10.0);
+const Range kGeometryScale = Range::closed(0.5, 2.0);  // arm length, b, k
 
 ObjectFormat& frequency_range(ObjectFormat& f) {
   return f.numbers("frequency_radps", 2, kFrequency, "[min, max] of the drawn frequencies, rad/s; min <= max.");
@@ -86,7 +88,21 @@ ObjectFormat sensor_format() {
       .numbers("noise_std", 3, Range::non_negative(100.0), "Noise standard deviation (the quantity's unit).")
       .numbers("bias", 3, Range::closed(-100.0, 100.0), "Bias (the quantity's unit).")
       .number("sample_rate_hz", Range::positive(1e5), "Hz.")
+      .integer("delay_ticks", 0, 1000, "Delay in control ticks.")
+      .numbers("random_walk_per_sqrt_s", 3, Range::non_negative(100.0),
+               "Random walk of the bias (the quantity's unit per sqrt(s)): at every sample the bias steps by "
+               "N(0, (random_walk sqrt(1/sample_rate_hz))^2) per component. Absent: 0.")
+      .optional();
+}
+
+ObjectFormat command_delay_format() {
+  return ObjectFormat("Rotor speed commands reach the motors delay_ticks control ticks late.")
       .integer("delay_ticks", 0, 1000, "Delay in control ticks.");
+}
+
+ObjectFormat motor_time_constant_format() {
+  return ObjectFormat("Each motor's time constant scaled: tau_i = tau_m scale_i.")
+      .numbers("scale", 4, kMotorTimeConstantScale, "Scale of motor 1 to 4's time constant.");
 }
 
 FormatPtr make_disturbance_format() {
@@ -99,7 +115,9 @@ FormatPtr make_disturbance_format() {
                               {"dryden", dryden_format()},
                               {"motor_fault", motor_fault_format()},
                               {"thrust_decay", thrust_decay_format()},
-                              {"sensor", sensor_format()}}));
+                              {"sensor", sensor_format()},
+                              {"command_delay", command_delay_format()},
+                              {"motor_time_constant", motor_time_constant_format()}}));
 }
 
 FormatPtr make_scenario_format() {
@@ -109,6 +127,18 @@ FormatPtr make_scenario_format() {
                    .integer("seed", 0, kMaxScenarioSeed, "Seed of the drawn values.")
                    .number("mass_error", Range::closed(0.0, 0.9), "Relative mass error bound.")
                    .number("inertia_error", Range::closed(0.0, 0.9), "Relative inertia error bound.")
+                   .numbers("com_offset_m", 3, Range::closed(-1.0, 1.0),
+                            "Centre of mass offset from the rotors' centre, body frame, m. Absent: 0.")
+                   .optional()
+                   .number("arm_scale", kGeometryScale, "Scale of the arm length (rotor positions). Absent: 1.")
+                   .optional()
+                   .number("thrust_coefficient_scale", kGeometryScale, "Scale of the thrust coefficient b. Absent: 1.")
+                   .optional()
+                   .number("torque_coefficient_scale", kGeometryScale, "Scale of the torque coefficient k. Absent: 1.")
+                   .optional()
+                   .number("motor_time_constant_scale", kMotorTimeConstantScale,
+                           "Scale of every motor's time constant. Absent: 1.")
+                   .optional()
                    .objects("disturbances", disturbance, "May be empty."));
 }
 
@@ -207,7 +237,21 @@ SensorSpec read_sensor(JsonReader& r) {
   s.bias = vector3(r, "bias");
   s.sample_rate_hz = r.number("sample_rate_hz");
   s.delay_ticks = static_cast<int>(r.integer("delay_ticks"));
+  if (r.has("random_walk_per_sqrt_s")) s.random_walk = vector3(r, "random_walk_per_sqrt_s");
   return s;
+}
+
+CommandDelaySpec read_command_delay(JsonReader& r) {
+  CommandDelaySpec c;
+  c.delay_ticks = static_cast<int>(r.integer("delay_ticks"));
+  return c;
+}
+
+MotorTimeConstantSpec read_motor_time_constant(JsonReader& r) {
+  MotorTimeConstantSpec m;
+  const auto scale = r.numbers("scale");
+  m.scale = Eigen::Vector4d(scale[0], scale[1], scale[2], scale[3]);
+  return m;
 }
 
 ThrustDecaySpec read_thrust_decay(JsonReader& r) {
@@ -241,6 +285,12 @@ DisturbanceSpec read_disturbance(JsonReader& r) {
     case 7:
       d = read_sensor(r);
       break;
+    case 8:
+      d = read_command_delay(r);
+      break;
+    case 9:
+      d = read_motor_time_constant(r);
+      break;
     default:
       d = read_bounded_channel(r);
       break;
@@ -269,6 +319,12 @@ ScenarioSpec read_scenario_spec(JsonReader& reader) {
   s.seed = static_cast<std::uint64_t>(r.integer("seed"));
   s.mass_error = r.number("mass_error");
   s.inertia_error = r.number("inertia_error");
+  ParameterErrors& e = s.parameter_errors;
+  if (r.has("com_offset_m")) e.com_offset_B_m = vector3(r, "com_offset_m");
+  if (r.has("arm_scale")) e.arm_scale = r.number("arm_scale");
+  if (r.has("thrust_coefficient_scale")) e.thrust_coefficient_scale = r.number("thrust_coefficient_scale");
+  if (r.has("torque_coefficient_scale")) e.torque_coefficient_scale = r.number("torque_coefficient_scale");
+  if (r.has("motor_time_constant_scale")) e.motor_time_constant_scale = r.number("motor_time_constant_scale");
   for (JsonReader d : r.objects("disturbances")) s.disturbances.push_back(read_disturbance(d));
   r.finish();
   return s;
@@ -343,9 +399,22 @@ nlohmann::json disturbance_json(const MotorFault& m) {
 
 nlohmann::json disturbance_json(const Sensor& s) {
   const char* names[] = {"position", "velocity", "attitude", "attitude_rate"};
-  return {{"type", "sensor"}, {"quantity", names[static_cast<int>(s.spec.quantity)]}, {"noise_std", array_of(s.spec.noise_std)},
+  nlohmann::json j = {{"type", "sensor"}, {"quantity", names[static_cast<int>(s.spec.quantity)]}, {"noise_std", array_of(s.spec.noise_std)},
           {"bias", array_of(s.spec.bias)}, {"sample_rate_hz", s.spec.sample_rate_hz}, {"delay_ticks", s.spec.delay_ticks},
           {"noise_seed", s.noise_seed}};
+  if (s.walks()) {  // only then: a record without a random walk stays as it was
+    j["random_walk_per_sqrt_s"] = array_of(s.spec.random_walk);
+    j["walk_seed"] = s.walk_seed;
+  }
+  return j;
+}
+
+nlohmann::json disturbance_json(const CommandDelay& c) {
+  return {{"type", "command_delay"}, {"delay_ticks", c.spec.delay_ticks}};
+}
+
+nlohmann::json disturbance_json(const MotorTimeConstantError& m) {
+  return {{"type", "motor_time_constant"}, {"scale", array_of(m.spec.scale)}};
 }
 
 nlohmann::json disturbance_json(const ThrustDecay& t) { return {{"type", "thrust_decay"}, {"loss_per_s", t.spec.loss_per_s}}; }
@@ -368,6 +437,14 @@ nlohmann::json scenario_to_json(const Scenario& s) {
                       {"inertia_error", s.inertia_error()},
                       {"mass_scale", s.mass_scale()},
                       {"inertia_scale", array_of(s.inertia_scale())}};
+  const ParameterErrors& e = s.parameter_errors();
+  if (!e.identity()) {  // only then: a record without them stays as it was
+    j["com_offset_m"] = array_of(e.com_offset_B_m);
+    j["arm_scale"] = e.arm_scale;
+    j["thrust_coefficient_scale"] = e.thrust_coefficient_scale;
+    j["torque_coefficient_scale"] = e.torque_coefficient_scale;
+    j["motor_time_constant_scale"] = e.motor_time_constant_scale;
+  }
   if (s.is_sample()) j["monte_carlo"] = {{"base_seed", s.sample_base_seed()}, {"index", s.sample_index()}};
   nlohmann::json disturbances = nlohmann::json::array();
   for (const Disturbance& d : s.disturbances())

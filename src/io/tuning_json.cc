@@ -7,6 +7,8 @@
 #include <tuple>
 
 #include "quadtune/core/rules.hpp"
+#include "quadtune/io/disturbance_set.hpp"
+#include "quadtune/io/problem_file.hpp"
 #include "quadtune/io/scenario_json.hpp"
 
 namespace quadtune {
@@ -14,6 +16,42 @@ namespace quadtune {
 namespace {
 
 // ---- The formats (core/json_format.hpp) ---------------------------------------------------------
+
+// {"scenario": SPEC, "count": n} (samples 0..n-1 of a spec) or {"set": FILE, "count": n} (scenarios
+// 0..n-1 of a disturbance set), docs/formats.md §2.5.
+FormatPtr training_format() {
+  return share(ObjectFormat("The training scenarios: count samples of a scenario, or the first count scenarios of a "
+                            "disturbance set. Rule the loader also checks: count is at most the set's number of "
+                            "scenarios.")
+                   .integer("count", 1, 1000, "Number of training scenarios.")
+                   .when_present("set", ObjectFormat().string(
+                                            "set", "A disturbance set file (docs/formats.md §4), relative to this file."))
+                   .when_absent("set", ObjectFormat().object("scenario", scenario_format(), "")));
+}
+
+// Reads "training_scenarios" into t: the scenario spec, or the set's scenarios 0..count-1.
+void read_training(JsonReader r, TuningSpec& t) {
+  t.training_count = static_cast<int>(r.integer("count"));
+  if (r.has("set")) {
+    const std::string file = resolve_path(r.file(), r.string("set"));
+    DisturbanceSet set;
+    try {
+      set = load_disturbance_set(file);
+    } catch (const InputError& e) {
+      r.fail("set", std::string("cannot use the disturbance set: ") + e.what());
+    }
+    if (t.training_count > set.size())
+      r.fail("count", "value " + std::to_string(t.training_count) + " must be at most the number of scenarios in " +
+                          file + " (" + std::to_string(set.size()) + ")");
+    TrainingSet training{file, set.sha256, set.name, {}};
+    for (int k = 0; k < t.training_count; ++k) training.scenarios.push_back(set.draw(k).scenario);
+    t.training_set = std::move(training);
+  } else {
+    JsonReader spec = r.object("scenario");
+    t.training = read_scenario_spec(spec);
+  }
+  r.finish();
+}
 
 FormatPtr make_stage_format() {
   using S = StageSpec;
@@ -74,7 +112,7 @@ FormatPtr make_tuning_format() {
                    .objects("search_space", entry, "The gains searched.")
                    .at_least(1, "must list at least one gain to search")
                    .object("cost", cost, "")
-                   .object("training_scenarios", scenario_samples_format(1000), "The training scenarios.")
+                   .object("training_scenarios", training_format(), "The training scenarios.")
                    .object("optimizer", optimizer, ""));
 }
 
@@ -224,7 +262,7 @@ TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
   weights.finish();
   cost.finish();
 
-  std::tie(t.training, t.training_count) = read_scenario_samples(r, "training_scenarios");
+  read_training(r.object("training_scenarios"), t);
 
   JsonReader optimizer = r.object("optimizer");
   t.seed = static_cast<std::uint64_t>(optimizer.integer("seed"));

@@ -4,6 +4,8 @@ namespace quadtune {
 
 RuleCheck CrashLimits::validate() const {
   if (auto v = check_number("max_tilt_rad", max_tilt_rad, kMaxTilt)) return v;
+  if (ground_z_m)
+    if (auto v = check_number("ground_z_m", *ground_z_m, kGround)) return v;
   return check_number("max_tracking_error_m", max_tracking_error_m, kMaxTrackingError);
 }
 

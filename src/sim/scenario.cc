@@ -208,11 +208,29 @@ long Sensor::sample_index(long k, double dt) const {
   return static_cast<long>(std::floor(static_cast<double>(k) * dt * spec.sample_rate_hz + 1e-9));
 }
 
-double Sensor::noise(long sample, int component) const {
+namespace {
+// The standard normal of sample n, component i of a counter-based stream (docs/plant.md §5.5):
+// Box-Muller of the uniforms from splitmix64(seed + 2c) and splitmix64(seed + 2c + 1), c = 3n + i.
+double counter_normal(std::uint64_t seed, long sample, int component) {
   const std::uint64_t c = 3ULL * static_cast<std::uint64_t>(sample) + static_cast<std::uint64_t>(component);
-  const double u1 = static_cast<double>(splitmix64(noise_seed + 2 * c) >> 11) * 0x1.0p-53;
-  const double u2 = static_cast<double>(splitmix64(noise_seed + 2 * c + 1) >> 11) * 0x1.0p-53;
+  const double u1 = static_cast<double>(splitmix64(seed + 2 * c) >> 11) * 0x1.0p-53;
+  const double u2 = static_cast<double>(splitmix64(seed + 2 * c + 1) >> 11) * 0x1.0p-53;
   return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(kTwoPi * u2);
+}
+}  // namespace
+
+double Sensor::noise(long sample, int component) const { return counter_normal(noise_seed, sample, component); }
+
+double Sensor::walk_step(long sample, int component) const {
+  // bias_n - bias_{n-1} ~ N(0, (random_walk sqrt(dt_sample))^2), dt_sample = 1/rate (docs/plant.md §5.5)
+  return spec.random_walk(component) * std::sqrt(1.0 / spec.sample_rate_hz) * counter_normal(walk_seed, sample, component);
+}
+
+int Scenario::command_delay_ticks() const {
+  int ticks = 0;
+  for (const Disturbance& d : disturbances_)
+    if (const auto* c = std::get_if<CommandDelay>(&d)) ticks += c->spec.delay_ticks;
+  return ticks;
 }
 
 std::vector<const Sensor*> Scenario::sensors() const {
@@ -238,6 +256,10 @@ Disturbance realise_disturbance(const DrydenSpec& spec, ScenarioRng& rng) { retu
 Disturbance realise_disturbance(const MotorFaultSpec& spec, ScenarioRng& rng) { return MotorFault::realise(spec, rng); }
 Disturbance realise_disturbance(const ThrustDecaySpec& spec, ScenarioRng& rng) { return ThrustDecay::realise(spec, rng); }
 Disturbance realise_disturbance(const SensorSpec& spec, ScenarioRng& rng) { return Sensor::realise(spec, rng); }
+Disturbance realise_disturbance(const CommandDelaySpec& spec, ScenarioRng& rng) { return CommandDelay::realise(spec, rng); }
+Disturbance realise_disturbance(const MotorTimeConstantSpec& spec, ScenarioRng& rng) {
+  return MotorTimeConstantError::realise(spec, rng);
+}
 
 template <typename D>
 concept ScalesEfficiency = requires(const D& d, Eigen::Vector4d& eta) { d.scale_efficiency(0.0, eta); };
@@ -266,12 +288,16 @@ Scenario Scenario::realise(const ScenarioSpec& spec) {
   s.seed_ = spec.seed;
   s.mass_error_ = spec.mass_error;
   s.inertia_error_ = spec.inertia_error;
+  s.parameter_errors_ = spec.parameter_errors;
   ScenarioRng rng(spec.seed);
-  // Fixed draw order (scenario.hpp): mass, Ix, Iy, Iz, then the disturbances.
+  // Fixed draw order (scenario.hpp): mass, Ix, Iy, Iz, then the disturbances, then one random-walk
+  // seed per sensor (last, so every draw before it is as it was before random walks).
   s.mass_scale_ = draw_scale(spec.mass_error, rng);
   for (int i = 0; i < 3; ++i) s.inertia_scale_(i) = draw_scale(spec.inertia_error, rng);
   for (const DisturbanceSpec& d : spec.disturbances)
     s.disturbances_.push_back(std::visit([&rng](const auto& kind) { return realise_disturbance(kind, rng); }, d));
+  for (Disturbance& d : s.disturbances_)
+    if (auto* sensor = std::get_if<Sensor>(&d)) sensor->walk_seed = rng.next_u64();
   return s;
 }
 
@@ -291,6 +317,22 @@ PlantModel Scenario::true_plant(const PlantModel& nominal) const {
   PlantModel m = nominal;
   m.mass_kg *= mass_scale_;
   m.inertia_kgm2 = m.inertia_kgm2.cwiseProduct(inertia_scale_);
+  // Parameter errors (docs/plant.md §2.2): rotor i sits at arm_scale (x_i, y_i, h) - c from the true
+  // centre of mass; b, k and tau_m scaled. Each is a multiplication by 1 or a subtraction of 0 when
+  // off, which changes no bit.
+  const ParameterErrors& e = parameter_errors_;
+  m.rotors.arm_m *= e.arm_scale;
+  m.rotor_positions_B_m *= e.arm_scale;
+  m.rotor_positions_B_m.row(0).array() -= e.com_offset_B_m(0);
+  m.rotor_positions_B_m.row(1).array() -= e.com_offset_B_m(1);
+  m.aerodynamics.rotor_hub_height_m -= e.com_offset_B_m(2);
+  m.thrust_coefficient *= e.thrust_coefficient_scale;
+  m.torque_coefficient *= e.torque_coefficient_scale;
+  m.motor_time_constants_s *= e.motor_time_constant_scale;
+  // Per-motor time-constant errors (docs/plant.md §5.4): tau_i scaled, the scales of several kinds multiplied.
+  for (const Disturbance& d : disturbances_)
+    if (const auto* t = std::get_if<MotorTimeConstantError>(&d))
+      m.motor_time_constants_s = m.motor_time_constants_s.cwiseProduct(t->spec.scale);
   return m;
 }
 

@@ -10,7 +10,7 @@ namespace quadtune {
 
 TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threads)
     : problem_(problem), spec_(spec), threads_(std::max(1, threads)) {
-  for (int i = 0; i < spec.training_count; ++i) scenarios_.push_back(Scenario::realise_sample(spec.training, i));
+  scenarios_ = spec.training_scenarios();  // a scenario spec's samples or a disturbance set's scenarios
   context_.problem = &problem_;
   context_.base = &problem_.gain_set;
   context_.weights = spec.weights;

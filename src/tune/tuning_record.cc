@@ -32,7 +32,11 @@ GainSet tuned_gain_set(const Problem& problem, const TuningSpec& spec, const Tun
   for (std::size_t i = 0; i < spec.stages.size(); ++i)
     record["pipeline"].push_back({{"stage", spec.stages[i].describe()}, {"evaluations", result.stages[i].evaluations}});
   record["evaluations"] = result.history.size();
-  record["training_scenarios"] = {{"name", spec.training.name}, {"seed", spec.training.seed}, {"count", spec.training_count}};
+  if (spec.training_set)
+    record["training_scenarios"] = {{"set", spec.training_set->name}, {"file", spec.training_set->file},
+                                    {"sha256", spec.training_set->sha256}, {"count", spec.training_count}};
+  else
+    record["training_scenarios"] = {{"name", spec.training.name}, {"seed", spec.training.seed}, {"count", spec.training_count}};
   record["cost_before"] = terms_json(result.start.terms);
   record["cost_after"] = terms_json(result.best.terms);
   record["searched"] = nlohmann::json::array();

@@ -4,6 +4,11 @@
 
 namespace quadtune {
 
+std::vector<Scenario> TuningSpec::training_scenarios() const {
+  if (training_set) return training_set->scenarios;
+  return realise_many(training, training_count);
+}
+
 std::string StageSpec::describe() const {
   if (kind == OptimizerKind::nlopt) return "nlopt " + algorithm;
   return std::string("ceres ") + (method == CeresMethod::levenberg_marquardt ? "levenberg_marquardt" : "dogleg") + " (" +

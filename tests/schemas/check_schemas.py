@@ -52,11 +52,20 @@ EXTRA_DISTURBANCES = [
     {"type": "thrust_decay", "loss_per_s": 0.01},
     {"type": "sensor", "quantity": "attitude", "noise_std": [0.001, 0.001, 0.001], "bias": [0, 0, 0],
      "sample_rate_hz": 500.0, "delay_ticks": 1},
+    {"type": "sensor", "quantity": "position", "noise_std": [0, 0, 0], "bias": [0, 0, 0], "sample_rate_hz": 100.0,
+     "delay_ticks": 0, "random_walk_per_sqrt_s": [0.01, 0.01, 0.01]},
+    {"type": "command_delay", "delay_ticks": 2},
+    {"type": "motor_time_constant", "scale": [1.0, 1.1, 0.9, 1.0]},
 ]
 
 
 def with_every_disturbance_and_requirement(problem):
     problem["scenario"]["disturbances"] += copy.deepcopy(EXTRA_DISTURBANCES)
+    problem["scenario"].update({"com_offset_m": [0.001, 0.0, 0.0], "arm_scale": 1.0, "thrust_coefficient_scale": 1.0,
+                                "torque_coefficient_scale": 1.0, "motor_time_constant_scale": 1.0})
+    # The optional keys no shipped problem uses: a ground, and training scenarios from a set.
+    problem["flight"]["crash_limits"]["ground_z_m"] = -100.0
+    problem["tuning"]["training_scenarios"] = {"set": "disturbances/severe_world.json", "count": 8}
     problem["validation"]["requirements"] += [
         {"metric": "rms_error.roll", "percentile": 100, "max": 0.5},
         {"metric": "control_effort_rms.u_yaw_Nm", "percentile": 0.5, "max": 1e9},
@@ -68,6 +77,8 @@ def with_every_distribution(dset):
     generator["parameters"].append({"path": "/mass_error", "distribution": {"type": "normal", "mean": 0.05, "std": 1e-4}})
     dset["entries"].append({"type": "scenario", "scenario": {
         "name": "every_load", "seed": 1, "mass_error": 0.0, "inertia_error": 0.0,
+        "com_offset_m": [0.0, 0.0, 0.001], "arm_scale": 1.0, "thrust_coefficient_scale": 1.0,
+        "torque_coefficient_scale": 1.0, "motor_time_constant_scale": 1.0,
         "disturbances": copy.deepcopy(EXTRA_DISTURBANCES[:2])}})
 
 
@@ -91,6 +102,7 @@ CROSS_RULES = [
     "duration_s * sample_rate_hz must be at most",
     "a second time",                                 # a requirement stated twice
     "is not a crash count",                          # crashed_scenarios: a whole number of scenarios
+    "must be at most the number of scenarios",       # training from a set: count within the set
 ]
 
 

@@ -196,7 +196,8 @@ TEST(ScenarioJson, RejectsBadSpecs) {
   EXPECT_EQ(rejection([](json& j) { j["name"] = ""; }), "scenario.json: /scenario/name: must not be empty");
   EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["type"] = "hurricane"; }),
             "scenario.json: /scenario/disturbances/0/type: value \"hurricane\" is not allowed: must be one of "
-            "\"bounded_channel\", \"wind\", \"external_load\", \"gust\", \"dryden\", \"motor_fault\", \"thrust_decay\", \"sensor\"");
+            "\"bounded_channel\", \"wind\", \"external_load\", \"gust\", \"dryden\", \"motor_fault\", \"thrust_decay\", \"sensor\", "
+            "\"command_delay\", \"motor_time_constant\"");
   EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["bound"] = {0.5, 0.5, 0.5}; }),
             "scenario.json: /scenario/disturbances/0/bound: must have exactly 4 elements, got 3");
   EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["bound"][3] = -0.1; }),

@@ -8,8 +8,12 @@
 //   the scenario's disturbances at t and the commands are held while the plant is advanced by dt;
 //   a scenario with actuator faults gives the plant of that tick its motor efficiencies at t
 //   (docs/plant.md §5.4), passed to advance(x, input, t, dt, tick_plant)
-// A crash (non-finite state, tilt or tracking error beyond the limits) ends the flight early.
+//   a scenario with a command delay of d ticks (docs/plant.md §5.4) hands the plant the command of
+//   tick k - d (before d ticks have passed, the initial rotor speeds)
+// A crash (non-finite state, the ground, tilt or tracking error beyond the limits) ends the flight early.
 #include <cmath>
+#include <deque>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -46,10 +50,14 @@ Measurement<T> measure(const PlantState<T>& x) {
 struct CrashLimits {
   double max_tilt_rad = 1.4;          // body z more than 80 deg from vertical
   double max_tracking_error_m = 20.0;  // position (position mode) or altitude (attitude mode) error
+  // The ground (docs/plant.md §6), if any: a flight whose centre of mass is below z = ground_z_m at a
+  // tick ends there, crashed with the reason "ground".
+  std::optional<double> ground_z_m;
 
   // The rules of validate(), which the problem file's format states too (io/problem_file.cc).
   static inline const Range kMaxTilt = Range::left_open(0.0, 3.14159);
   static inline const Range kMaxTrackingError = Range::left_open(0.0, 1e4);
+  static inline const Range kGround = Range::closed(-1e4, 1e4);
   RuleCheck validate() const;
 };
 
@@ -87,6 +95,7 @@ std::string crash_reason(const ClosedLoopSetup& setup, const PlantState<T>& x, c
   using std::isfinite;
   for (int i = 0; i < kStateSize; ++i)
     if (!isfinite(x(i))) return "non-finite state";
+  if (setup.limits.ground_z_m && x(state_index::p + 2) < T(*setup.limits.ground_z_m)) return "ground";
   const Mat3<T> R = rotation_WB<T>(quaternion_WB(x));
   if (R(2, 2) < T(std::cos(setup.limits.max_tilt_rad))) return "tilt beyond the limit";
   T error2;
@@ -120,6 +129,9 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
     throw std::logic_error("fly_closed_loop: this scenario has actuator faults; advance must take the tick's plant");
   PlantModel tick_plant = *setup.true_plant;
   SensedMeasurement<T> sensed(*setup.scenario, dt);
+  // Commands on their way to the motors (docs/plant.md §5.4): d of them, the initial speeds first.
+  const int delay = setup.scenario->command_delay_ticks();
+  std::deque<Vec4<T>> in_flight(static_cast<std::size_t>(delay), Vec4<T>(rotor_speeds(x)));
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * dt;
     const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
@@ -132,6 +144,11 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
     }
     input.rotor_speed_cmd_radps =
         controller.step(sensed.active() ? sensed.observe(k, measure<T>(x)) : measure<T>(x), r);
+    if (delay > 0) {
+      in_flight.push_back(input.rotor_speed_cmd_radps);
+      input.rotor_speed_cmd_radps = in_flight.front();  // the command of tick k - d
+      in_flight.pop_front();
+    }
     observe(Tick<T>{k, t, x, r, controller.telemetry()});
     outcome.ticks = k;
     if (k == n) break;

@@ -7,9 +7,11 @@
 // output is fixed by the C++ standard) and is mapped to [0, 1) as (x >> 11) * 2^-53, never through
 // std::uniform_real_distribution (which differs between standard libraries). The draw order is
 // fixed and independent of the drawn values: the mass scale, the three inertia scales, then each
-// disturbance in order (its own realise()). A new disturbance kind draws after the existing ones.
-// Of the kinds below only the bounded channel disturbance, the sinusoidal wind, Dryden turbulence and
-// sensors draw anything; the others are deterministic (a disturbance set draws their values: io/disturbance_set.hpp).
+// disturbance in order (its own realise()), then one random-walk seed per sensor in order (drawn last,
+// so that the draws before it are those of the scenarios made before random walks existed). A new
+// kind draws after the existing ones. Of the kinds below only the bounded channel disturbance, the
+// sinusoidal wind, Dryden turbulence and sensors draw anything; the others, and the parameter errors
+// beyond mass and inertia, are deterministic (a disturbance set draws their values: io/disturbance_set.hpp).
 // Definitions: docs/plant.md §5.
 #include <cstdint>
 #include <array>
@@ -99,23 +101,54 @@ enum class SensedQuantity { position, velocity, attitude, attitude_rate };
 
 // What the controller receives of one quantity of its Measurement (docs/plant.md §5.5): the true
 // value delay_ticks ticks ago, sampled at sample_rate_hz (held between samples), plus bias plus
-// white noise N(0, noise_std^2) per component, drawn afresh at every sample.
+// white noise N(0, noise_std^2) per component, drawn afresh at every sample. The bias walks: at
+// every sample n >= 1, bias_n = bias_{n-1} + N(0, (random_walk sqrt(1/sample_rate_hz))^2) per
+// component, so its variance grows as random_walk^2 t (bias_0 = bias).
 struct SensorSpec {
   SensedQuantity quantity = SensedQuantity::position;
   Eigen::Vector3d noise_std = Eigen::Vector3d::Zero();  // >= 0, in the quantity's unit
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   double sample_rate_hz = 1000.0;  // > 0; at most the control rate is meaningful
   int delay_ticks = 0;             // [0, 1000]
+  Eigen::Vector3d random_walk = Eigen::Vector3d::Zero();  // >= 0, the quantity's unit per sqrt(s)
+};
+
+// Rotor speed commands reach the motors delay_ticks control ticks late (docs/plant.md §5.4).
+struct CommandDelaySpec {
+  int delay_ticks = 0;  // [0, 1000]
+};
+
+// Motor i's time constant scaled: tau_i = tau_m * scale_i (docs/plant.md §5.4).
+struct MotorTimeConstantSpec {
+  Eigen::Vector4d scale = Eigen::Vector4d::Ones();  // each (0, 10]
 };
 
 using DisturbanceSpec = std::variant<BoundedChannelDisturbanceSpec, WindSpec, ExternalLoadSpec, GustSpec, DrydenSpec,
-                                     MotorFaultSpec, ThrustDecaySpec, SensorSpec>;
+                                     MotorFaultSpec, ThrustDecaySpec, SensorSpec, CommandDelaySpec,
+                                     MotorTimeConstantSpec>;
+
+// The deterministic parameter errors of the true plant beyond mass and inertia (docs/plant.md §2.2):
+// the centre of mass moved by com_offset_B_m (body frame) from the rotors' geometric centre, and
+// the arm length, thrust coefficient b, torque coefficient k and every motor time constant scaled.
+// The identity (all defaults) leaves the plant as it was, bit for bit.
+struct ParameterErrors {
+  Eigen::Vector3d com_offset_B_m = Eigen::Vector3d::Zero();  // each [-1, 1] m
+  double arm_scale = 1.0;                 // [0.5, 2]
+  double thrust_coefficient_scale = 1.0;  // [0.5, 2]
+  double torque_coefficient_scale = 1.0;  // [0.5, 2]
+  double motor_time_constant_scale = 1.0; // (0, 10]
+  bool identity() const {
+    return (com_offset_B_m.array() == 0.0).all() && arm_scale == 1.0 && thrust_coefficient_scale == 1.0 &&
+           torque_coefficient_scale == 1.0 && motor_time_constant_scale == 1.0;
+  }
+};
 
 struct ScenarioSpec {
   std::string name;
   std::uint64_t seed = 0;
   double mass_error = 0.0;     // true mass = m_nom (1 + U(-mass_error, mass_error)), in [0, 0.9]
   double inertia_error = 0.0;  // each principal moment independently, same form, in [0, 0.9]
+  ParameterErrors parameter_errors;
   std::vector<DisturbanceSpec> disturbances;
 };
 
@@ -242,19 +275,36 @@ struct ThrustDecay {
 
 // A drawn sensor: its noise at sample n, component i, is the standard normal of the counter-based
 // uniforms u(2c), u(2c+1) with c = 3n + i, u(m) = top 53 bits of splitmix64(noise_seed + m) (Box-Muller),
-// so it needs no state and is the same on any thread.
+// so it needs no state and is the same on any thread. The random walk's increments are drawn the
+// same way from walk_seed (drawn after every disturbance: Scenario::realise).
 struct Sensor {
   SensorSpec spec;
   std::uint64_t noise_seed = 0;
-  static Sensor realise(const SensorSpec& spec, ScenarioRng& rng) { return {spec, rng.next_u64()}; }
+  std::uint64_t walk_seed = 0;
+  static Sensor realise(const SensorSpec& spec, ScenarioRng& rng) { return {spec, rng.next_u64(), 0}; }
   void add_to(double, const PlantModel&, ExternalLoad&) const {}
   // The index of the sample in force at tick k (control period dt): floor(k dt rate).
   long sample_index(long k, double dt) const;
   double noise(long sample, int component) const;
+  bool walks() const { return (spec.random_walk.array() != 0.0).any(); }
+  // The bias step of sample n >= 1, component i: random_walk_i sqrt(1/rate) times a standard normal.
+  double walk_step(long sample, int component) const;
+};
+
+struct CommandDelay {
+  CommandDelaySpec spec;
+  static CommandDelay realise(const CommandDelaySpec& spec, ScenarioRng&) { return {spec}; }
+  void add_to(double, const PlantModel&, ExternalLoad&) const {}
+};
+
+struct MotorTimeConstantError {
+  MotorTimeConstantSpec spec;
+  static MotorTimeConstantError realise(const MotorTimeConstantSpec& spec, ScenarioRng&) { return {spec}; }
+  void add_to(double, const PlantModel&, ExternalLoad&) const {}
 };
 
 using Disturbance = std::variant<BoundedChannelDisturbance, Wind, ExternalLoadDisturbance, Gust, DrydenTurbulence,
-                                 MotorFault, ThrustDecay, Sensor>;
+                                 MotorFault, ThrustDecay, Sensor, CommandDelay, MotorTimeConstantError>;
 
 class Scenario {
  public:
@@ -264,7 +314,9 @@ class Scenario {
   static Scenario realise_sample(const ScenarioSpec& spec, int index);
   static Scenario nominal();  // no parameter error, no disturbance
 
-  PlantModel true_plant(const PlantModel& nominal) const;  // mass and inertia scaled
+  // The nominal plant with the drawn mass and inertia scales and the parameter errors (docs/plant.md
+  // §2.2) and the motor time-constant errors (§5.4) applied.
+  PlantModel true_plant(const PlantModel& nominal) const;
   // This scenario's external force, torque and wind at time t on the given true plant.
   ExternalLoad external_load(double t, const PlantModel& true_plant) const;
   // Adds external_load(t) to u (the rotor command is untouched). Any scalar: the drawn values are
@@ -292,6 +344,8 @@ class Scenario {
     }
   }
   std::vector<const Sensor*> sensors() const;
+  // The command delay in control ticks: the sum of the CommandDelay kinds (docs/plant.md §5.4).
+  int command_delay_ticks() const;
   // Actuator faults (MotorFault, ThrustDecay): the true plant's motor efficiencies at time t.
   bool has_actuator_faults() const;
   Eigen::Vector4d motor_efficiency(double t, const Eigen::Vector4d& healthy) const;
@@ -307,6 +361,7 @@ class Scenario {
   int sample_index() const { return origin_.index; }
   double mass_scale() const { return mass_scale_; }
   const Eigen::Vector3d& inertia_scale() const { return inertia_scale_; }
+  const ParameterErrors& parameter_errors() const { return parameter_errors_; }
   const std::vector<Disturbance>& disturbances() const { return disturbances_; }
 
  private:
@@ -320,6 +375,7 @@ class Scenario {
   double inertia_error_ = 0.0;
   double mass_scale_ = 1.0;
   Eigen::Vector3d inertia_scale_ = Eigen::Vector3d::Ones();
+  ParameterErrors parameter_errors_;
   std::vector<Disturbance> disturbances_;
   SampleOrigin origin_;
 };

@@ -2,6 +2,9 @@
 // What the controller receives (docs/plant.md §5.5): per quantity of the Measurement, the true value
 // delay_ticks ago, sampled at the sensor's rate and held between samples, plus bias and white noise
 // (sim/scenario.hpp, Sensor). Before delay_ticks ticks have passed the oldest true value stands in.
+// A walking bias adds, at every sample n >= 1, its step Sensor::walk_step(n, i) to the bias: when a
+// tick skips samples (a sensor faster than the control rate), the skipped samples' steps are added too,
+// so the bias's variance after t seconds is random_walk^2 t whatever the rates.
 #include <algorithm>
 #include <deque>
 #include <vector>
@@ -18,6 +21,7 @@ class SensedMeasurement {
     for (const Sensor* s : sensors_) max_delay_ = std::max(max_delay_, static_cast<std::size_t>(s->spec.delay_ticks));
     held_.resize(sensors_.size());
     last_sample_.assign(sensors_.size(), -1);
+    walk_.assign(sensors_.size(), Eigen::Vector3d::Zero());
   }
   bool active() const { return !sensors_.empty(); }
 
@@ -30,10 +34,16 @@ class SensedMeasurement {
       const Sensor& s = *sensors_[i];
       const long n = s.sample_index(k, dt_);
       if (n != last_sample_[i]) {
+        if (s.walks())
+          for (long m = std::max(last_sample_[i] + 1, 1L); m <= n; ++m)
+            for (int c = 0; c < 3; ++c) walk_[i](c) += s.walk_step(m, c);
         last_sample_[i] = n;
         const std::size_t back = std::min(static_cast<std::size_t>(s.spec.delay_ticks), history_.size() - 1);
         Eigen::Matrix<T, 3, 1> v = field(history_[history_.size() - 1 - back], s.spec.quantity);
-        for (int c = 0; c < 3; ++c) v(c) += T(s.spec.bias(c) + s.spec.noise_std(c) * s.noise(n, c));
+        for (int c = 0; c < 3; ++c) {
+          const double bias = s.walks() ? s.spec.bias(c) + walk_[i](c) : s.spec.bias(c);
+          v(c) += T(bias + s.spec.noise_std(c) * s.noise(n, c));
+        }
         held_[i] = v;
       }
       field(y, s.spec.quantity) = held_[i];
@@ -63,6 +73,7 @@ class SensedMeasurement {
   std::deque<Measurement<T>> history_;
   std::vector<Eigen::Matrix<T, 3, 1>> held_;
   std::vector<long> last_sample_;
+  std::vector<Eigen::Vector3d> walk_;  // bias_n - bias_0 of each sensor
 };
 
 }  // namespace quadtune

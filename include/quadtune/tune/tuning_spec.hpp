@@ -1,6 +1,7 @@
 #pragma once
 // A problem's "tuning" section: what to search, what it costs, on which training scenarios, and
 // the optimizer pipeline (io/tuning_json.hpp reads it; docs/formats.md).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,14 +43,28 @@ struct StageSpec {
   RuleCheck validate() const;
 };
 
+// Training scenarios taken from a disturbance set (docs/formats.md §2.5): its scenarios
+// 0..count-1, drawn when the problem is read (io/tuning_json.cc), so that tuning flies the very
+// scenarios validation flies under those indices.
+struct TrainingSet {
+  std::string file;    // resolved against the problem file
+  std::string sha256;  // of the set file's bytes
+  std::string name;
+  std::vector<Scenario> scenarios;
+};
+
 struct TuningSpec {
   SearchSpace space;
   CostWeights weights;
-  ScenarioSpec training;  // sample i: Scenario::realise_sample(training, i)
+  ScenarioSpec training;  // sample i: Scenario::realise_sample(training, i); unused with training_set
   int training_count = 1;
+  std::optional<TrainingSet> training_set;  // "training_scenarios": {"set": ..., "count": ...}
   std::uint64_t seed = 1;
   int threads = 1;
   std::vector<StageSpec> stages;
+
+  // The training_count training scenarios: the set's, or the samples of `training`.
+  std::vector<Scenario> training_scenarios() const;
 };
 
 }  // namespace quadtune
