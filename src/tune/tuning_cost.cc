@@ -71,7 +71,7 @@ class Unpacker {
 
 TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threads, const ProcessGroup* group)
     : problem_(problem), spec_(spec), threads_(std::max(1, threads)), group_(group ? group : &kThisProcessAlone) {
-  for (int i = 0; i < spec.training_count; ++i) scenarios_.push_back(Scenario::realise_sample(spec.training, i));
+  scenarios_ = spec.training_scenarios();  // a scenario spec's samples or a disturbance set's scenarios
   context_.problem = &problem_;
   context_.base = &problem_.gain_set;
   context_.weights = spec.weights;
