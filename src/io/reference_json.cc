@@ -66,10 +66,19 @@ FormatPtr make_path_format() {
                                           .number("angular_rate_radps", kAngularRate, "rad/s.")},
                      {"waypoints", ObjectFormat("A smooth spline through waypoints.")
                                        .objects("points", point, "At least 2 waypoints.")
-                                       .at_least(2, "needs at least 2 waypoints, got {got}")},
+                                       .at_least(2, "needs at least 2 waypoints, got {got}")
+                                       .choice("segments", {"rest_to_rest", "minimum_snap"},
+                                               "rest_to_rest (default): quintic segments at rest at every "
+                                               "waypoint; minimum_snap: degree-7 segments minimising the snap "
+                                               "integral, continuous to snap, flat (docs/controller.md §7.3).")
+                                       .optional()},
                      {"csv", ObjectFormat("A spline through a CSV trajectory (time_s,x_m,y_m,z_m).")
                                  .string("file", "The CSV file, relative to the JSON file's directory.")
-                                 .at_least(1, "must name a CSV file")}}));
+                                 .at_least(1, "must name a CSV file")
+                                 .choice("interpolation", {"cubic", "quintic"},
+                                         "cubic (default): natural cubic spline, C2; quintic: natural quintic "
+                                         "spline, C4, with analytic jerk and snap, flat (docs/controller.md §7.3).")
+                                 .optional()}}));
 }
 
 const FormatPtr& signal_format() {
@@ -157,7 +166,7 @@ Signal read_signal(JsonReader& reader) {
 
 namespace {
 
-WaypointPath read_waypoints(JsonReader& r) {
+Path read_waypoints(JsonReader& r) {
   WaypointPath w;
   for (JsonReader point : r.objects("points")) {
     Waypoint p;
@@ -170,10 +179,12 @@ WaypointPath read_waypoints(JsonReader& r) {
     point.finish();
     w.points.push_back(p);
   }
+  // "segments": rest_to_rest (index 0, the default) or minimum_snap (1).
+  if (r.has("segments") && r.choice("segments") == 1) return MinimumSnapPath(std::move(w.points));
   return w;
 }
 
-SplinePath read_csv_path(JsonReader& r) {
+Path read_csv_path(JsonReader& r) {
   const std::string file = r.string("file");
   // Relative names resolve against the directory of the JSON file that names them.
   std::filesystem::path resolved(file);
@@ -183,6 +194,8 @@ SplinePath read_csv_path(JsonReader& r) {
   if (!std::filesystem::is_regular_file(resolved, ec))
     r.fail("file", "cannot open \"" + resolved.string() + "\": " +
                        (std::filesystem::exists(resolved, ec) ? "not a regular file" : "no such file"));
+  // "interpolation": cubic (index 0, the default) or quintic (1).
+  if (r.has("interpolation") && r.choice("interpolation") == 1) return load_path_csv_quintic(resolved.string());
   return load_path_csv(resolved.string());
 }
 
@@ -253,13 +266,27 @@ std::unique_ptr<Reference> read_reference(JsonReader& reader, FlightMode mode) {
   return std::make_unique<ChannelReference>(std::move(signals));
 }
 
-SplinePath load_path_csv(const std::string& path) {
+namespace {
+
+std::pair<std::vector<double>, std::vector<Eigen::Vector3d>> read_path_samples(const std::string& path) {
   const TimeSeriesCsv table = read_time_series_csv(path, {"time_s", "x_m", "y_m", "z_m"});
   if (table.time_s.size() < 2)
     throw InputError(path + ": needs at least 2 rows after the header, got " + std::to_string(table.time_s.size()));
   std::vector<Eigen::Vector3d> p_W_m;
   for (const auto& r : table.rows) p_W_m.emplace_back(r[0], r[1], r[2]);
-  return SplinePath(table.time_s, std::move(p_W_m));
+  return {table.time_s, std::move(p_W_m)};
+}
+
+}  // namespace
+
+SplinePath load_path_csv(const std::string& path) {
+  auto [time_s, p_W_m] = read_path_samples(path);
+  return SplinePath(std::move(time_s), std::move(p_W_m));
+}
+
+QuinticSplinePath load_path_csv_quintic(const std::string& path) {
+  auto [time_s, p_W_m] = read_path_samples(path);
+  return QuinticSplinePath(std::move(time_s), std::move(p_W_m));
 }
 
 }  // namespace quadtune

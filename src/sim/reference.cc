@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+
+#include <Eigen/Sparse>
 
 namespace quadtune {
 
@@ -154,12 +157,259 @@ PathSample SplinePath::at(double t) const {
   return out;
 }
 
+// ---- Minimum-snap segments (docs/controller.md §7.3) -------------------------------------------
+
+namespace {
+
+// n! / (n - k)!: the factor of tau^(n - k) in d^k/dtau^k tau^n (0 for k > n).
+double falling_factorial(int n, int k) {
+  if (k > n) return 0.0;
+  double f = 1.0;
+  for (int i = 0; i < k; ++i) f *= static_cast<double>(n - i);
+  return f;
+}
+
+void check_times(const std::vector<double>& t, const char* who) {
+  if (t.size() < 2) throw std::invalid_argument(std::string(who) + ": needs at least 2 points");
+  for (std::size_t k = 1; k < t.size(); ++k)
+    if (!(t[k] > t[k - 1])) throw std::invalid_argument(std::string(who) + ": times must increase strictly");
+}
+
+// The index k of the interval [t_k, t_k+1) holding t (the last interval from the last time on).
+std::size_t interval_of(const std::vector<double>& times, double t) {
+  const auto next = std::upper_bound(times.begin(), times.end(), t);
+  const std::size_t k = static_cast<std::size_t>(next - times.begin());
+  return std::min(k == 0 ? 0 : k - 1, times.size() - 2);
+}
+
+}  // namespace
+
+MinimumSnapPath::MinimumSnapPath(std::vector<Waypoint> points) : points_(std::move(points)) {
+  for (const Waypoint& w : points_) times_.push_back(w.time_s);
+  check_times(times_, "MinimumSnapPath");
+  const int N = static_cast<int>(points_.size()) - 1;  // segments
+  std::vector<double> T(static_cast<std::size_t>(N));
+  double T_ref = 0.0;
+  for (int s = 0; s < N; ++s) {
+    T[static_cast<std::size_t>(s)] = times_[static_cast<std::size_t>(s) + 1] - times_[static_cast<std::size_t>(s)];
+    T_ref += T[static_cast<std::size_t>(s)] / N;
+  }
+
+  // Unknowns: c_s,i (segment s, power i of tau) at column 8 s + i. The cost
+  //   J = sum_s T_s^-7 c_s' H c_s,  H_ij = i!/(i-4)! j!/(j-4)! / (i + j - 7)  (i, j >= 4)
+  // (d^4/dt^4 = T^-4 d^4/dtau^4 and dt = T dtau), here scaled by T_ref^7; the constraints A c = b
+  // below, derivative rows in units of T_ref. KKT system: [H A'; A 0] [c; lambda] = [0; b].
+  const int n_c = 8 * N;
+  std::vector<Eigen::Triplet<double>> kkt;
+  for (int s = 0; s < N; ++s) {
+    const double w = std::pow(T_ref / T[static_cast<std::size_t>(s)], 7);
+    for (int i = 4; i < 8; ++i)
+      for (int j = 4; j < 8; ++j)
+        kkt.emplace_back(8 * s + i, 8 * s + j,
+                         w * falling_factorial(i, 4) * falling_factorial(j, 4) / static_cast<double>(i + j - 7));
+  }
+  std::vector<Eigen::RowVector3d> b;
+  int row = 0;
+  // Row r gets sign (T_ref / T_s)^k d^k q_s / dtau^k at tau = 0 or 1 (and its transpose column).
+  auto add_derivative = [&](int r, int s, int k, bool at_end, double sign) {
+    const double scale = sign * std::pow(T_ref / T[static_cast<std::size_t>(s)], k);
+    for (int i = k; i < 8; ++i) {
+      if (!at_end && i != k) continue;  // tau^(i-k) = 0 at tau = 0 unless i = k
+      const double v = scale * falling_factorial(i, k);
+      kkt.emplace_back(n_c + r, 8 * s + i, v);
+      kkt.emplace_back(8 * s + i, n_c + r, v);
+    }
+  };
+  for (int s = 0; s < N; ++s) {  // every waypoint hit, at both ends of each segment
+    add_derivative(row++, s, 0, false, 1.0);
+    b.push_back(points_[static_cast<std::size_t>(s)].p_W_m.transpose());
+    add_derivative(row++, s, 0, true, 1.0);
+    b.push_back(points_[static_cast<std::size_t>(s) + 1].p_W_m.transpose());
+  }
+  for (int k = 1; k <= 3; ++k) {  // at rest at both ends
+    add_derivative(row++, 0, k, false, 1.0);
+    b.push_back(Eigen::RowVector3d::Zero());
+    add_derivative(row++, N - 1, k, true, 1.0);
+    b.push_back(Eigen::RowVector3d::Zero());
+  }
+  for (int s = 0; s + 1 < N; ++s)  // velocity .. snap continuous at interior waypoints
+    for (int k = 1; k <= 4; ++k) {
+      add_derivative(row, s, k, true, 1.0);
+      add_derivative(row++, s + 1, k, false, -1.0);
+      b.push_back(Eigen::RowVector3d::Zero());
+    }
+  const int n = n_c + row;
+  Eigen::SparseMatrix<double> K(n, n);
+  K.setFromTriplets(kkt.begin(), kkt.end());
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
+  for (int r = 0; r < row; ++r) rhs.row(n_c + r) = b[static_cast<std::size_t>(r)];
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  lu.compute(K);
+  if (lu.info() != Eigen::Success) throw std::invalid_argument("MinimumSnapPath: singular KKT system");
+  Eigen::MatrixXd x = lu.solve(rhs);
+  x += lu.solve(rhs - K * x);  // one step of iterative refinement
+  coefficients_.resize(static_cast<std::size_t>(N));
+  for (int s = 0; s < N; ++s) coefficients_[static_cast<std::size_t>(s)] = x.block<8, 3>(8 * s, 0);
+}
+
+Eigen::Vector3d MinimumSnapPath::derivative(double t, int order, bool from_left) const {
+  // d^k p / dt^k = T^-k sum_i i!/(i-k)! c_i tau^(i-k), by Horner's rule in tau
+  std::size_t s = interval_of(times_, t);
+  if (from_left && s > 0 && t == times_[s]) --s;
+  const double T = times_[s + 1] - times_[s], tau = (t - times_[s]) / T;
+  const Eigen::Matrix<double, 8, 3>& c = coefficients_[s];
+  Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+  for (int i = 7; i >= order; --i) sum = sum * tau + falling_factorial(i, order) * c.row(i);
+  return sum.transpose() / std::pow(T, order);
+}
+
+PathSample MinimumSnapPath::at(double t) const {
+  PathSample out;
+  if (t <= times_.front()) {
+    out.p_W_m = points_.front().p_W_m;
+    return out;
+  }
+  if (t >= times_.back()) {
+    out.p_W_m = points_.back().p_W_m;
+    return out;
+  }
+  out.p_W_m = derivative(t, 0);
+  out.v_W_mps = derivative(t, 1);
+  out.a_W_mps2 = derivative(t, 2);
+  out.j_W_mps3 = derivative(t, 3);
+  out.s_W_mps4 = derivative(t, 4);
+  return out;
+}
+
+double MinimumSnapPath::snap_cost() const {
+  double J = 0.0;
+  for (std::size_t s = 0; s < coefficients_.size(); ++s) {
+    const double T = times_[s + 1] - times_[s];
+    for (int i = 4; i < 8; ++i)
+      for (int j = 4; j < 8; ++j)
+        J += coefficients_[s].row(i).dot(coefficients_[s].row(j)) * falling_factorial(i, 4) *
+             falling_factorial(j, 4) / static_cast<double>(i + j - 7) / std::pow(T, 7);
+  }
+  return J;
+}
+
+// ---- Quintic interpolating spline (docs/controller.md §7.3) ------------------------------------
+
+namespace {
+
+// On an interval of length h with y_1 - y_0 = D, the quintic Hermite polynomial in tau = (t - t_0)/h
+//   q = y_0 + h v_0 tau + (h^2 a_0 / 2) tau^2 + a3 tau^3 + a4 tau^4 + a5 tau^5
+// has (with d_i = h v_i, s_i = h^2 a_i)
+//   a3 =  10 D - 6 d_0 - 4 d_1 - 1.5 s_0 + 0.5 s_1
+//   a4 = -15 D + 8 d_0 + 7 d_1 + 1.5 s_0 -     s_1
+//   a5 =   6 D - 3 d_0 - 3 d_1 - 0.5 s_0 + 0.5 s_1
+// HermiteForm is scale (w3 a3 + w4 a4 + w5 a5) as coefficients of v_0, a_0, v_1, a_1 and D.
+struct HermiteForm {
+  double v0, a0, v1, a1, D;
+};
+
+HermiteForm hermite_form(double w3, double w4, double w5, double h, double scale) {
+  const double h2 = h * h;
+  return {scale * h * (-6.0 * w3 + 8.0 * w4 - 3.0 * w5), scale * h2 * (-1.5 * w3 + 1.5 * w4 - 0.5 * w5),
+          scale * h * (-4.0 * w3 + 7.0 * w4 - 3.0 * w5), scale * h2 * (0.5 * w3 - w4 + 0.5 * w5),
+          scale * (10.0 * w3 - 15.0 * w4 + 6.0 * w5)};
+}
+
+// jerk = q3 / h^3 with q3 = 6 a3 + 24 a4 tau + 60 a5 tau^2, snap = q4 / h^4 with
+// q4 = 24 a4 + 120 a5 tau, at tau = 0 (start) or 1 (end), times unit^3 (unit^4), a row scale.
+HermiteForm jerk_form(double h, bool at_end, double unit) {
+  const double scale = std::pow(unit / h, 3);
+  return at_end ? hermite_form(6.0, 24.0, 60.0, h, scale) : hermite_form(6.0, 0.0, 0.0, h, scale);
+}
+HermiteForm snap_form(double h, bool at_end, double unit) {
+  const double scale = std::pow(unit / h, 4);
+  return at_end ? hermite_form(0.0, 24.0, 120.0, h, scale) : hermite_form(0.0, 24.0, 0.0, h, scale);
+}
+
+}  // namespace
+
+QuinticSplinePath::QuinticSplinePath(std::vector<double> time_s, std::vector<Eigen::Vector3d> p_W_m)
+    : time_s_(std::move(time_s)), p_W_m_(std::move(p_W_m)) {
+  if (p_W_m_.size() != time_s_.size()) throw std::invalid_argument("QuinticSplinePath: one position per time");
+  check_times(time_s_, "QuinticSplinePath");
+  const int n = static_cast<int>(time_s_.size());
+  // Unknowns v_k at column 2 k, a_k at 2 k + 1. Rows: jerk and snap zero at the first sample; for each
+  // interior sample k, jerk and snap of interval k-1 at its end equal those of interval k at its
+  // start; jerk and snap zero at the last sample: 2 n rows, each scaled by the local spacing.
+  std::vector<Eigen::Triplet<double>> a;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(2 * n, 3);
+  auto h = [&](int interval) {
+    return time_s_[static_cast<std::size_t>(interval) + 1] - time_s_[static_cast<std::size_t>(interval)];
+  };
+  auto add = [&](int r, int interval, const HermiteForm& f, double sign) {
+    const int c = 2 * interval;
+    a.emplace_back(r, c, sign * f.v0);
+    a.emplace_back(r, c + 1, sign * f.a0);
+    a.emplace_back(r, c + 2, sign * f.v1);
+    a.emplace_back(r, c + 3, sign * f.a1);
+    const Eigen::Vector3d D =
+        p_W_m_[static_cast<std::size_t>(interval) + 1] - p_W_m_[static_cast<std::size_t>(interval)];
+    rhs.row(r) -= sign * f.D * D.transpose();
+  };
+  add(0, 0, jerk_form(h(0), false, h(0)), 1.0);
+  add(1, 0, snap_form(h(0), false, h(0)), 1.0);
+  for (int k = 1; k + 1 < n; ++k) {
+    const double unit = 0.5 * (h(k - 1) + h(k));
+    add(2 * k, k - 1, jerk_form(h(k - 1), true, unit), 1.0);
+    add(2 * k, k, jerk_form(h(k), false, unit), -1.0);
+    add(2 * k + 1, k - 1, snap_form(h(k - 1), true, unit), 1.0);
+    add(2 * k + 1, k, snap_form(h(k), false, unit), -1.0);
+  }
+  add(2 * n - 2, n - 2, jerk_form(h(n - 2), true, h(n - 2)), 1.0);
+  add(2 * n - 1, n - 2, snap_form(h(n - 2), true, h(n - 2)), 1.0);
+  Eigen::SparseMatrix<double> A(2 * n, 2 * n);
+  A.setFromTriplets(a.begin(), a.end());  // entries at the same place are summed
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  lu.compute(A);
+  if (lu.info() != Eigen::Success) throw std::invalid_argument("QuinticSplinePath: singular spline system");
+  Eigen::MatrixXd x = lu.solve(rhs);
+  x += lu.solve(rhs - A * x);  // one step of iterative refinement
+  rate_.resize(static_cast<std::size_t>(n));
+  accel_.resize(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    rate_[static_cast<std::size_t>(k)] = x.row(2 * k).transpose();
+    accel_[static_cast<std::size_t>(k)] = x.row(2 * k + 1).transpose();
+  }
+}
+
+PathSample QuinticSplinePath::at(double t) const {
+  PathSample out;
+  if (t <= time_s_.front()) {
+    out.p_W_m = p_W_m_.front();
+    return out;
+  }
+  if (t >= time_s_.back()) {
+    out.p_W_m = p_W_m_.back();
+    return out;
+  }
+  const std::size_t k = interval_of(time_s_, t);
+  const double h = time_s_[k + 1] - time_s_[k], tau = (t - time_s_[k]) / h;
+  const Eigen::Vector3d D = p_W_m_[k + 1] - p_W_m_[k];
+  const Eigen::Vector3d d0 = h * rate_[k], d1 = h * rate_[k + 1];
+  const Eigen::Vector3d s0 = h * h * accel_[k], s1 = h * h * accel_[k + 1];
+  const Eigen::Vector3d a3 = 10.0 * D - 6.0 * d0 - 4.0 * d1 - 1.5 * s0 + 0.5 * s1;
+  const Eigen::Vector3d a4 = -15.0 * D + 8.0 * d0 + 7.0 * d1 + 1.5 * s0 - s1;
+  const Eigen::Vector3d a5 = 6.0 * D - 3.0 * d0 - 3.0 * d1 - 0.5 * s0 + 0.5 * s1;
+  // q and its tau-derivatives (Horner); d^k/dt^k = h^-k d^k/dtau^k
+  out.p_W_m = p_W_m_[k] + tau * (d0 + tau * (0.5 * s0 + tau * (a3 + tau * (a4 + tau * a5))));
+  out.v_W_mps = (d0 + tau * (s0 + tau * (3.0 * a3 + tau * (4.0 * a4 + tau * 5.0 * a5)))) / h;
+  out.a_W_mps2 = (s0 + tau * (6.0 * a3 + tau * (12.0 * a4 + tau * 20.0 * a5))) / (h * h);
+  out.j_W_mps3 = (6.0 * a3 + tau * (24.0 * a4 + tau * 60.0 * a5)) / (h * h * h);
+  out.s_W_mps4 = (24.0 * a4 + tau * 120.0 * a5) / (h * h * h * h);
+  return out;
+}
+
 PathSample evaluate(const Path& path, double t) {
   return std::visit([t](const auto& p) { return p.at(t); }, path);
 }
 
 bool is_flat(const Path& path) {
-  return std::holds_alternative<CirclePath>(path) || std::holds_alternative<FigureEightPath>(path);
+  return !std::holds_alternative<WaypointPath>(path) && !std::holds_alternative<SplinePath>(path);
 }
 
 ChannelReference::ChannelReference(std::array<Signal, 4> channels) : channels_(std::move(channels)), flat_(true) {

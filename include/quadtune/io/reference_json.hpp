@@ -9,8 +9,10 @@
 //         {"type": "sines", "offset": c, "terms": [{"amplitude": A, "frequency_radps": w, "phase_rad": p}, ...]}
 // PATH    {"type": "circle", "center_m": [x, y, z], "radius_m": r, "angular_rate_radps": w, "phase_rad": p}
 //         {"type": "figure_eight", "center_m": [x, y, z], "size_m": a, "angular_rate_radps": w}
-//         {"type": "waypoints", "points": [{"time_s": t, "position_m": [x, y, z]}, ...]}
-//         {"type": "csv", "file": "trajectory.csv"}   (relative to the JSON file's directory)
+//         {"type": "waypoints", "points": [{"time_s": t, "position_m": [x, y, z]}, ...],
+//          "segments": "rest_to_rest" (default) | "minimum_snap"}
+//         {"type": "csv", "file": "trajectory.csv",   (relative to the JSON file's directory)
+//          "interpolation": "cubic" (default) | "quintic"}
 // The equations are in sim/reference.hpp.
 #include <memory>
 #include <string>
@@ -34,5 +36,6 @@ Path read_path(JsonReader& reader);
 // A sampled trajectory: header "time_s,x_m,y_m,z_m", '#' comment lines, times from 0 strictly
 // increasing, at least 2 rows, finite numbers; any violation is an InputError naming file and line.
 SplinePath load_path_csv(const std::string& path);
+QuinticSplinePath load_path_csv_quintic(const std::string& path);  // the same file, a quintic spline
 
 }  // namespace quadtune

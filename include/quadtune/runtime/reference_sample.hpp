@@ -3,7 +3,8 @@
 // Channels as in flight_mode.hpp: [z, roll, pitch, yaw] (attitude mode) or [x, y, z, yaw] (position).
 // value, rate and accel are always given. jerk and snap (the third and fourth derivatives) are
 // given when `flat` is true: the reference is smooth to snap and these are its analytic derivatives
-// (circle, figure-eight, holds and sums of sines). Position mode then feeds the attitude channels
+// (circle, figure-eight, holds, sums of sines, minimum-snap waypoints, quintic CSV splines;
+// docs/controller.md §7.3). Position mode then feeds the attitude channels
 // from the flat outputs (docs/controller.md §7.2); otherwise jerk and snap are zero and a command
 // filter supplies the attitude references' derivatives (§7.1).
 #include <Eigen/Core>

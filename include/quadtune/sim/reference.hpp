@@ -1,8 +1,10 @@
 #pragma once
 // Reference trajectories with analytic derivatives (docs/formats.md §2.2): value, rate and
-// acceleration always; jerk and snap too for the smooth kinds (hold, sines, circle, figure-eight),
-// whose samples are marked `flat` (reference_sample.hpp). Steps, waypoint segments and CSV splines
-// are not smooth to snap (their jerk jumps); position mode flies them through the command filter.
+// acceleration always; jerk and snap too for the smooth kinds (hold, sines, circle, figure-eight,
+// minimum-snap waypoint segments, quintic CSV splines), whose samples are marked `flat`
+// (reference_sample.hpp; docs/controller.md §7.2). Steps, rest-to-rest waypoint segments and cubic
+// CSV splines are not smooth to snap (their jerk jumps); position mode flies them through the
+// command filter (docs/controller.md §7.1).
 // A Reference gives the four channels of flight_mode.hpp:
 // [z, roll, pitch, yaw] in attitude mode, [x, y, z, yaw] in position mode.
 //
@@ -112,6 +114,34 @@ struct WaypointPath {
   PathSample at(double t) const;
 };
 
+// Minimum-snap segments through the same waypoints (Mellinger & Kumar 2011; docs/controller.md §7.3):
+// per axis, one polynomial of degree 7 per segment,
+//   p(t) = sum_i c_i tau^i,  tau = (t - t_k) / T_k,  T_k = t_k+1 - t_k,
+// minimising J = sum_k integral over the segment of |p''''(t)|^2 dt subject to: every waypoint hit,
+// velocity, acceleration and jerk zero at the first and the last waypoint (at rest, as the holds
+// around them), and position, velocity, acceleration, jerk and snap continuous at every interior
+// waypoint. For fixed segment times this is an equality-constrained QP, solved once through its KKT
+// system (Eigen, sparse LU). Its minimiser is C6 at interior waypoints (the Euler-Lagrange
+// condition p^(8) = 0 with free interior derivatives). The first point is held before t_0 and the
+// last one after t_n (snap jumps there, jerk does not). Needs at least 2 points with strictly
+// increasing times (std::invalid_argument otherwise).
+class MinimumSnapPath {
+ public:
+  explicit MinimumSnapPath(std::vector<Waypoint> points);
+  PathSample at(double t) const;
+  // d^order p / dt^order at t (order 0..7) of the segment polynomials, inside [t_0, t_n]; at a
+  // waypoint, of the segment starting there (the last one at t_n), or, with from_left, of the one
+  // ending there (the first one at t_0).
+  Eigen::Vector3d derivative(double t, int order, bool from_left = false) const;
+  double snap_cost() const;  // J, summed over x, y and z [m^2/s^7]
+  const std::vector<Waypoint>& points() const { return points_; }
+
+ private:
+  std::vector<Waypoint> points_;
+  std::vector<double> times_;
+  std::vector<Eigen::Matrix<double, 8, 3>> coefficients_;  // per segment, columns x, y, z, in tau
+};
+
 // A natural cubic spline through sampled positions (the CSV path): C2, so the acceleration is
 // continuous; zero second derivative at both ends. The first sample is held before the first
 // time and the last after the last time (velocity and acceleration then jump to zero).
@@ -128,9 +158,33 @@ class SplinePath {
   std::vector<Eigen::Vector3d> second_derivative_;  // the spline's M_k at each knot
 };
 
-using Path = std::variant<CirclePath, FigureEightPath, WaypointPath, SplinePath>;
+// A natural quintic interpolating spline through sampled positions (the CSV path with
+// "interpolation": "quintic"; docs/controller.md §7.3, docs/formats.md §2.2): one quintic per
+// interval, through the samples, with velocity, acceleration, jerk and snap continuous at every
+// interior sample (C4), and the natural end conditions jerk = snap = 0 at both ends (the minimiser
+// of the integral of |p'''|^2 among interpolants). Jerk and snap are the spline's own analytic
+// derivatives, so the samples are flat. The unknowns are the velocity and acceleration at every
+// sample (each interval a quintic Hermite polynomial of its end values, rates and accelerations);
+// jerk and snap continuity give a banded linear system, solved by sparse LU. On smooth data with
+// spacing h the error of derivative k is O(h^(6-k)) away from the ends (value h^6 ... snap h^2).
+// Held before the first and after the last sample, as SplinePath.
+class QuinticSplinePath {
+ public:
+  // At least 2 samples, strictly increasing times; otherwise std::invalid_argument.
+  QuinticSplinePath(std::vector<double> time_s, std::vector<Eigen::Vector3d> p_W_m);
+  PathSample at(double t) const;
+  const std::vector<double>& time_s() const { return time_s_; }
+
+ private:
+  std::vector<double> time_s_;
+  std::vector<Eigen::Vector3d> p_W_m_;
+  std::vector<Eigen::Vector3d> rate_, accel_;  // the spline's velocity and acceleration at each sample
+};
+
+using Path = std::variant<CirclePath, FigureEightPath, WaypointPath, SplinePath, MinimumSnapPath, QuinticSplinePath>;
 PathSample evaluate(const Path& path, double t);
-bool is_flat(const Path& path);  // analytic derivatives up to snap: circle, figure-eight
+// Analytic derivatives up to snap: circle, figure-eight, minimum-snap segments, quintic splines.
+bool is_flat(const Path& path);
 
 // ---- the two reference forms -------------------------------------------------------------------
 
