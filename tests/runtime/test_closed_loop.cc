@@ -285,13 +285,13 @@ TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
       feedforward_effect("crazyflie2_circle", without_drag(shipped_airframe("crazyflie2")), Scenario::nominal());
   const FeedforwardEffect eight =
       feedforward_effect("x500_figure_eight", without_drag(shipped_airframe("x500")), Scenario::nominal());
-  // Measured: circle 25.41 mm with the flat outputs against 26.02 mm with the command filter;
-  // figure-eight 8.38 mm against 12.02 mm.
-  EXPECT_NEAR(circle.with_rms, 0.02541, 0.0002);
-  EXPECT_NEAR(circle.without_rms, 0.02602, 0.0002);
+  // Measured (gains re-tuned with the widened outer-loop bounds, README): circle 0.71 mm with the flat
+  // outputs against 3.20 mm with the command filter; figure-eight 11.65 mm against 21.59 mm.
+  EXPECT_NEAR(circle.with_rms, 0.000709, 0.0002);
+  EXPECT_NEAR(circle.without_rms, 0.003198, 0.0002);
   EXPECT_LT(circle.with_rms, circle.without_rms - 0.0004);
-  EXPECT_NEAR(eight.with_rms, 0.00838, 0.0002);
-  EXPECT_NEAR(eight.without_rms, 0.01202, 0.0002);
+  EXPECT_NEAR(eight.with_rms, 0.011646, 0.0002);
+  EXPECT_NEAR(eight.without_rms, 0.021586, 0.0002);
   EXPECT_LT(eight.with_rms, 0.75 * eight.without_rms);
 }
 
@@ -299,9 +299,9 @@ TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
   // With the airframes' drag the along-track drag force dominates the error, and the command filter's
   // lag happens to help: it turns the centripetal thrust slightly forward, against the drag (README,
   // "NN-TSMC against a geometric SE(3) controller"). Recorded as measured, 1 % tolerance:
-  //   crazyflie2_circle nominal 17.73 mm (flat) / 15.33 mm (filter), own scenario 18.04 / 15.84 mm;
-  //   x500_figure_eight nominal 24.58 / 19.37 mm, own scenario 77.70 / 76.57 mm.
-  const double expected[2][4] = {{0.017733, 0.015331, 0.018036, 0.015840}, {0.024578, 0.019371, 0.077698, 0.076568}};
+  //   crazyflie2_circle nominal 10.75 mm (flat) / 7.81 mm (filter), own scenario 10.73 / 7.80 mm;
+  //   x500_figure_eight nominal 20.09 / 13.31 mm, own scenario 61.74 / 60.98 mm.
+  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.020088, 0.013309, 0.061741, 0.060981}};
   int p = 0;
   for (const char* name : {"crazyflie2_circle", "x500_figure_eight"}) {
     const Problem problem = load_problem(test::source_path(std::string("problems/") + name + ".json"));
