@@ -55,6 +55,7 @@ quadtune_layer(tune
   tune/tuning_cost.cc
   tune/tuner.cc
   tune/tuning_record.cc
+  tune/sensitivity.cc
   tune/nlopt_stage.cc
   tune/worst_case.cc
   tune/ceres_stage.cc

@@ -3,6 +3,8 @@
 // (every evaluation), report.json, convergence.png and before/ and after/ flights with figures.
 // Under `mpirun -n K` every rank runs the pipeline in lockstep on its share of the training
 // scenarios (tune/process_group.hpp); rank 0 alone talks and writes, the same bytes as one process.
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -46,6 +48,35 @@ std::string option_for(const std::string& field) {
   return "the problem's stage field " + field;
 }
 
+// The sensitivity at the tuned gains (tune/sensitivity.hpp), one line per gain, then the
+// combinations of gains the data pins down least.
+void print_sensitivity(const Sensitivity& s, const SearchSpace& space) {
+  auto percent = [](bool valid, double change, const std::string& why) {
+    char text[32];
+    if (!valid) return why.rfind("outside", 0) == 0 ? std::string("out of range") : std::string("breaks a rule");
+    std::snprintf(text, sizeof text, "%+.3g %%", 100.0 * change);
+    return std::string(text);
+  };
+  std::fprintf(stderr, "sensitivity at the tuned gains (cost %.6g; relative cost change, flown [quadratic model]):\n", s.cost);
+  std::fprintf(stderr, "  %-24s %12s %12s %26s %26s\n", "gain", "value", "dJ/dln g", "-10 %", "+10 %");
+  for (const GainSensitivity& g : s.gains) {
+    char minus[64], plus[64];
+    std::snprintf(minus, sizeof minus, "%s [%+.3g %%]", percent(g.flown_minus_valid, g.flown_minus, g.why_minus).c_str(),
+                  100.0 * g.predicted_minus);
+    std::snprintf(plus, sizeof plus, "%s [%+.3g %%]", percent(g.flown_plus_valid, g.flown_plus, g.why_plus).c_str(),
+                  100.0 * g.predicted_plus);
+    std::fprintf(stderr, "  %-24s %12.5g %12.4g %26s %26s\n", g.label.c_str(), g.value, g.gradient, minus, plus);
+  }
+  for (const WeakDirection& w : s.weak) {
+    std::fprintf(stderr, "  %s direction (eigenvalue %.3g of the largest):",
+                 w.relative_eigenvalue < Sensitivity::kWeak ? "undetermined" : "least determined", w.relative_eigenvalue);
+    for (std::size_t k = 0; k < w.combination.size(); ++k)
+      if (std::abs(w.combination[k]) >= 0.1)
+        std::fprintf(stderr, " %+.2f ln %s", w.combination[k], space.parameters[k].label().c_str());
+    std::fprintf(stderr, "\n");
+  }
+}
+
 int run_tune(const TuneOptions& o) {
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
@@ -74,10 +105,11 @@ int run_tune(const TuneOptions& o) {
               << (world.size() > 1 ? " on each of " + std::to_string(world.size()) + " MPI ranks" : "") << ", seed "
               << spec.seed << "\n";
   const TuningResult result = run_pipeline(cost, spec.stages, spec.seed, &progress);
+  const Sensitivity sensitivity = sensitivity_at(cost, problem.gain_set, result.best_theta);  // every rank
   if (world.rank() != 0) return 0;  // rank 0 writes what every rank found
 
   const GainSet tuned = tuned_gain_set(problem, spec, cost, result, {"quadtune " QUADTUNE_VERSION, QUADTUNE_GIT_COMMIT});
-  const nlohmann::ordered_json report = tuning_report(problem, spec, cost, result);
+  const nlohmann::ordered_json report = tuning_report(problem, spec, cost, result, &sensitivity);
 
   // What we write must load: the runtime reads it with the same strict loader.
   const std::string tuned_text = gain_set_to_string(tuned);
@@ -101,6 +133,7 @@ int run_tune(const TuneOptions& o) {
   for (const GainAtBound& b : gains_at_bounds(cost.space(), result.best_theta))
     std::cerr << "quadtune tune: warning: " << b.label << " ended on its " << (b.upper ? "upper" : "lower")
               << " bound " << b.bound << ": widen the search space in " << problem.file << "\n";
+  if (!o.quiet) print_sensitivity(sensitivity, cost.space());
   if (!o.quiet)
     std::cerr << "quadtune tune: cost " << result.start.cost << " -> " << result.best.cost << " in "
               << result.history.size() << " evaluations, " << result.wall_s << " s; wrote " << out << "/gains.json\n";

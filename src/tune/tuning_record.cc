@@ -1,4 +1,5 @@
 #include "quadtune/tune/tuning_record.hpp"
+#include <cmath>
 
 namespace quadtune {
 
@@ -49,8 +50,39 @@ GainSet tuned_gain_set(const Problem& problem, const TuningSpec& spec, const Tun
   return tuned;
 }
 
+nlohmann::ordered_json sensitivity_json(const Sensitivity& s, const SearchSpace& space) {
+  nlohmann::ordered_json j;
+  j["cost"] = s.cost;
+  j["definition"] = "docs/cost.md §7: u = ln(gain); gradient dJ/du and Gauss-Newton curvature H = J_u^T J_u from "
+                    "the exact residual Jacobian; relative cost change J(gain (1 +- 0.1))/J - 1, flown and predicted "
+                    "by the quadratic model";
+  auto change = [](bool valid, double flown, const std::string& why) {
+    return valid ? nlohmann::ordered_json(flown) : nlohmann::ordered_json(why);
+  };
+  nlohmann::ordered_json gains = nlohmann::ordered_json::array();
+  for (const GainSensitivity& g : s.gains)
+    gains.push_back({{"gain", g.label}, {"value", g.value}, {"dJ_dln_gain", g.gradient}, {"curvature", g.curvature},
+                     {"minus_10_percent", {{"flown", change(g.flown_minus_valid, g.flown_minus, g.why_minus)},
+                                           {"predicted", g.predicted_minus}}},
+                     {"plus_10_percent", {{"flown", change(g.flown_plus_valid, g.flown_plus, g.why_plus)},
+                                          {"predicted", g.predicted_plus}}}});
+  j["gains"] = gains;
+  j["relative_eigenvalues"] = s.relative_eigenvalues;
+  nlohmann::ordered_json weak = nlohmann::ordered_json::array();
+  for (const WeakDirection& w : s.weak) {
+    nlohmann::ordered_json combination = nlohmann::ordered_json::object();
+    for (std::size_t k = 0; k < w.combination.size(); ++k)
+      if (std::abs(w.combination[k]) >= 0.1) combination[space.parameters[k].label()] = w.combination[k];
+    weak.push_back({{"relative_eigenvalue", w.relative_eigenvalue},
+                    {"pinned_down", w.relative_eigenvalue >= Sensitivity::kWeak},
+                    {"combination_dln_gain", combination}});
+  }
+  j["least_determined_directions"] = weak;
+  return j;
+}
+
 nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& spec, const TuningCost& cost,
-                                     const TuningResult& result) {
+                                     const TuningResult& result, const Sensitivity* sensitivity) {
   nlohmann::ordered_json report;
   report["problem"] = problem.name;
   report["problem_file"] = problem.file;
@@ -84,6 +116,7 @@ nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& s
   report["normalisers"] = {{"track", {n.track(0), n.track(1), n.track(2), n.track(3)}},
                            {"effort", {n.effort(0), n.effort(1), n.effort(2), n.effort(3)}},
                            {"chatter", n.chatter}};
+  if (sensitivity) report["sensitivity"] = sensitivity_json(*sensitivity, cost.space());
   return report;
 }
 

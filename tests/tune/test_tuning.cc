@@ -20,6 +20,7 @@
 
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/tune/sensitivity.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "test_support.hpp"
 
@@ -427,6 +428,57 @@ TEST(TuningSpec, RejectsBadSearchSpacesAndAlgorithmsWithTheRule) {
   expect_rejected("unknown_algorithm", [](json& t) { t["optimizer"]["stages"][0]["algorithm"] = "GN_CRS3"; },
                   "/tuning/optimizer/stages/0/algorithm: \"GN_CRS3\" is not an NLopt algorithm name (for example "
                   "GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
+}
+
+}  // namespace
+}  // namespace quadtune
+
+namespace quadtune {
+namespace {
+
+// ---- sensitivity at the optimum (tune/sensitivity.hpp) --------------------------------------------
+// The gradient in ln(gain) from the Jet Jacobian against central differences of flown costs, the
+// +-10 % changes against flights of their own, the quadratic model against its definition, and the
+// least-determined direction as an eigenvector of H = J_u^T J_u.
+TEST(Sensitivity, GradientInLogGainMatchesCentralDifferencesOfTheFlownCost) {
+  const json space = json::array({gain("beta", {"z"}, 0.5, 20, true), gain("exponent", {"z", "roll", "pitch", "yaw"}, 0.55, 0.95, false),
+                                   gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true)});
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 2), "sensitivity"));
+  const TuningCost cost(tunable.problem, tunable.tuning, 1);
+  const std::vector<double> theta = {0.6, 0.4, 0.5};
+  const Sensitivity s = sensitivity_at(cost, tunable.problem.gain_set, theta);
+  const GainSet at = cost.space().apply(tunable.problem.gain_set, theta);
+  ASSERT_EQ(s.gains.size(), 3u);
+  EXPECT_EQ(s.cost, cost.evaluate_gains(at.gains).cost);
+  const double h = 1e-6;  // in ln(gain), as the theta test above
+  for (std::size_t j = 0; j < 3; ++j) {
+    const SearchParameter& p = cost.space().parameters[j];
+    auto flown = [&](double factor) {
+      GainSet moved = at;
+      for (int c : p.channel_indices) moved.gains.channel[static_cast<std::size_t>(c)](p.gain_index) *= factor;
+      return cost.evaluate_gains(moved.gains).cost;
+    };
+    const double fd = (flown(std::exp(h)) - flown(std::exp(-h))) / (2.0 * h);
+    // Measured: 3.6e-8 (beta), 2.0e-5 (the exponent: sig(e)^a is rough in a near e = 0), 4.2e-8 (Gamma).
+    const double tolerance[3] = {1e-7, 5e-5, 1e-7};
+    EXPECT_NEAR(s.gains[j].gradient, fd, tolerance[j] * std::abs(fd)) << p.label();
+    EXPECT_DOUBLE_EQ(s.gains[j].flown_plus, flown(1.1) / s.cost - 1.0) << p.label();
+    EXPECT_DOUBLE_EQ(s.gains[j].flown_minus, flown(0.9) / s.cost - 1.0) << p.label();
+    const double du = std::log(1.1);
+    EXPECT_DOUBLE_EQ(s.gains[j].predicted_plus,
+                     (s.gains[j].gradient * du + 0.5 * s.gains[j].curvature * du * du) / s.cost);
+  }
+  // exponent 0.5 * 1.1 + ... stays inside (0.5, 1) here; at 0.95 the +10 % move is refused.
+  const Sensitivity edge = sensitivity_at(cost, tunable.problem.gain_set, {0.6, 1.0, 0.5});
+  EXPECT_FALSE(edge.gains[1].flown_plus_valid);
+  EXPECT_NE(edge.gains[1].why_plus.find("outside the gain's range"), std::string::npos);
+  // The least-determined direction is a unit eigenvector with the smallest relative eigenvalue.
+  ASSERT_FALSE(s.weak.empty());
+  double norm = 0.0;
+  for (double v : s.weak.front().combination) norm += v * v;
+  EXPECT_NEAR(norm, 1.0, 1e-12);
+  EXPECT_EQ(s.weak.front().relative_eigenvalue, s.relative_eigenvalues.front());
+  EXPECT_DOUBLE_EQ(s.relative_eigenvalues.back(), 1.0);
 }
 
 }  // namespace

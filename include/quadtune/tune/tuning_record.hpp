@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtune/tune/sensitivity.hpp"
 #include "quadtune/tune/tuner.hpp"
 
 namespace quadtune {
@@ -29,8 +30,10 @@ std::vector<GainAtBound> gains_at_bounds(const SearchSpace& space, const std::ve
 GainSet tuned_gain_set(const Problem& problem, const TuningSpec& spec, const TuningCost& cost,
                        const TuningResult& result, const ToolIdentity& identity);
 
+// sensitivity: at the tuned gains (report.json "sensitivity"), or null to leave it out.
 nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& spec, const TuningCost& cost,
-                                     const TuningResult& result);
+                                     const TuningResult& result, const Sensitivity* sensitivity = nullptr);
+nlohmann::ordered_json sensitivity_json(const Sensitivity& s, const SearchSpace& space);
 
 // The history's column names and one row of values per evaluation (gains in their own units).
 std::vector<std::string> history_columns(const SearchSpace& space);
