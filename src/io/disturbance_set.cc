@@ -280,14 +280,9 @@ ReplaySet DisturbanceSet::replay_set_with(int k, const std::vector<double>& valu
 DisturbanceSet load_disturbance_set(const std::string& path) {
   DisturbanceSet set;
   set.file = path;
-  const std::string bytes = read_file_bytes(path);
+  const std::string bytes = read_input_file(path);  // a regular file of at most 16 MiB
   set.sha256 = sha256_hex(bytes);
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(bytes);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path + ": not valid JSON: " + e.what());
-  }
+  const nlohmann::json json = parse_json_text(bytes, path);  // strict: duplicate keys, depth, overflow
   if (!json.is_object()) throw InputError(path + ": must be a JSON object");
   JsonReader r(json, path, "", &disturbance_set_format());
   r.string("format");

@@ -446,3 +446,29 @@ TEST(Sensors, DelayShiftsByExactlyKTicksAndTheRateHoldsSamples) {
 
 }  // namespace
 }  // namespace quadtune
+
+namespace quadtune {
+namespace {
+
+// The set loader parses strictly like every other loader (core/strict_json.hpp): a key given twice
+// is refused with its pointer, where nlohmann's own parser would keep the last value silently.
+TEST(DisturbanceSet, AKeyGivenTwiceIsRefusedWithItsPointer) {
+  std::string text = set_json().dump(2);
+  const std::size_t at = text.find("\"name\"");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at, "\"name\": \"first\",\n  ");
+  const auto path = std::filesystem::temp_directory_path() / "quadtune_test_duplicate_key.json";
+  std::ofstream(path) << text;
+  try {
+    load_disturbance_set(path.string());
+    ADD_FAILURE() << "a duplicate key was accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(path.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("/name"), std::string::npos) << m;
+    EXPECT_NE(m.find("duplicate key \"name\""), std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace quadtune
