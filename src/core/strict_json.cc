@@ -405,7 +405,18 @@ bool JsonReader::has(const std::string& key) const { return object_->contains(ke
 
 const nlohmann::json& JsonReader::require(const std::string& key) {
   auto it = object_->find(key);
-  if (it == object_->end()) fail(key, "missing required key");
+  if (it == object_->end()) {
+    // A key of the object the table does not know, spelt like this one, is probably it.
+    std::vector<std::string> unknown;
+    for (auto k = object_->begin(); k != object_->end(); ++k) {
+      bool known = false;
+      if (format_ != nullptr)
+        for (const FieldFormat& f : format_->fields) known = known || f.key == k.key();
+      if (!known) unknown.push_back(k.key());
+    }
+    const std::string near = nearest_spelling(key, unknown);
+    fail(key, near.empty() ? "missing required key" : "missing required key (is \"" + near + "\" a misspelling of it?)");
+  }
   read_.insert(key);
   return *it;
 }
@@ -586,7 +597,9 @@ std::size_t JsonReader::read_choice(const std::string& key, const std::vector<st
     if (allowed[i] == s) return i;
   std::string list;
   for (const auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
-  fail(key, "value \"" + s + "\" is not allowed: must be one of " + list);
+  const std::string near = nearest_spelling(s, allowed);
+  fail(key, "value \"" + s + "\" is not allowed: " + (near.empty() ? "" : "did you mean \"" + near + "\"? ") +
+                "must be one of " + list);
 }
 
 std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size, const Range& range) {
@@ -663,8 +676,49 @@ const nlohmann::json& JsonReader::raw(const std::string& key) {
 }
 
 void JsonReader::finish() const {
-  for (auto it = object_->begin(); it != object_->end(); ++it)
-    if (read_.count(it.key()) == 0) fail(it.key(), "unknown key (check its spelling against the format's schema)");
+  for (auto it = object_->begin(); it != object_->end(); ++it) {
+    if (read_.count(it.key()) != 0) continue;
+    // The keys this object may hold and does not: the table's (its cases' too) and those read.
+    std::vector<std::string> absent;
+    auto consider = [&](const std::string& k) {
+      if (!object_->contains(k)) absent.push_back(k);
+    };
+    if (format_ != nullptr) {
+      for (const FieldFormat& f : format_->fields) consider(f.key);
+      for (const FormatCase& c : format_->cases)
+        for (const FieldFormat& f : c.then.fields) consider(f.key);
+    }
+    for (const std::string& k : read_) consider(k);
+    const std::string near = nearest_spelling(it.key(), absent);
+    fail(it.key(), near.empty() ? "unknown key (check its spelling against the format's schema)"
+                                : "unknown key (did you mean \"" + near + "\"? check its spelling against the format's schema)");
+  }
+}
+
+std::string nearest_spelling(const std::string& word, const std::vector<std::string>& candidates) {
+  // Levenshtein distance, one row at a time.
+  auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diagonal = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        diagonal = up;
+      }
+    }
+    return row[b.size()];
+  };
+  const std::size_t allowed = word.size() <= 4 ? 1 : word.size() <= 8 ? 2 : 3;
+  std::string best;
+  std::size_t best_distance = allowed + 1;
+  for (const std::string& c : candidates) {
+    const std::size_t d = distance(word, c);
+    if (d < best_distance) best = c, best_distance = d;
+  }
+  return best;
 }
 
 }  // namespace quadtune

@@ -57,7 +57,8 @@ TEST(ProblemFile, RejectsBadValidationSections) {
             ": /validation/requirements/0/metric: \"rms_error.x\" is not a metric of attitude mode (x and y are position "
             "mode's)");
   EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"][0]["metric"] = "rms_error.w"; }).rfind(
-                ": /validation/requirements/0/metric: value \"rms_error.w\" is not allowed: must be one of \"rms_error.z\"", 0),
+                ": /validation/requirements/0/metric: value \"rms_error.w\" is not allowed: did you mean \"rms_error.z\"? "
+                "must be one of \"rms_error.z\"", 0),
             0u);
   EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"][0]["max"] = -0.1; }),
             ": /validation/requirements/0/max: value -0.1 is out of range: must be in [0, 1000000000]");

@@ -243,3 +243,31 @@ TEST(StrictJson, TheGainSetAndAirframeLoadersRefuseDuplicatesAndDepth) {
 
 }  // namespace
 }  // namespace quadtune
+
+namespace quadtune {
+namespace {
+
+// "Did you mean": the nearest spelling within a few edits, and the loaders' messages that use it.
+TEST(StrictJson, NearestSpellingAllowsAFewEditsByLength) {
+  const std::vector<std::string> keys = {"mass_kg", "inertia_kgm2", "gravity_mps2", "rotors"};
+  EXPECT_EQ(nearest_spelling("mas_kg", keys), "mass_kg");          // one deletion
+  EXPECT_EQ(nearest_spelling("intertia_kgm", keys), "inertia_kgm2"); // two edits in 12 characters
+  EXPECT_EQ(nearest_spelling("rotrs", keys), "rotors");
+  EXPECT_EQ(nearest_spelling("rtr", keys), "");                    // three edits in 3 characters: no guess
+  EXPECT_EQ(nearest_spelling("colour", keys), "");
+  EXPECT_EQ(nearest_spelling("sinsu", {"sines", "hold", "step"}), "sines");
+}
+
+TEST(StrictJson, AMisspeltKeyIsNamedWithTheKeyItProbablyMeans) {
+  nlohmann::json j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  j["structure"]["tilt_cos_flor"] = j["structure"]["tilt_cos_floor"];
+  j["structure"].erase("tilt_cos_floor");
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); },
+                              "edited.json: /structure/tilt_cos_floor: missing required key (is \"tilt_cos_flor\" a misspelling of it?)");
+  j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  j["structure"]["switching"] = "satt";
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); }, "did you mean \"sat\"?");
+}
+
+}  // namespace
+}  // namespace quadtune

@@ -40,6 +40,10 @@ void require_regular_file(const std::string& path);
 // cut of the input. Every file quadtune reads goes through this (JsonReader::parse_file).
 nlohmann::json parse_json_text(const std::string& text, const std::string& file);
 
+// The candidate nearest to `word` in edit distance (Levenshtein), if it is within 1 edit for words
+// of up to 4 characters, 2 up to 8, 3 beyond; else empty. For "did you mean" in messages.
+std::string nearest_spelling(const std::string& word, const std::vector<std::string>& candidates);
+
 // An interval of allowed real values, each end open or closed.
 struct Range {
   double lo = -std::numeric_limits<double>::infinity();
