@@ -87,7 +87,7 @@ quadtune_layer(io
 )
 target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx)
 
-quadtune_layer(report report/figures.cc report/validation_report.cc)
+quadtune_layer(report report/figures.cc report/validation_report.cc report/comparison.cc)
 target_link_libraries(quadtune_report PUBLIC quadtune::io)
 
 add_executable(quadtune
@@ -96,6 +96,7 @@ add_executable(quadtune
   cli/init_gains_command.cc
   cli/tune_command.cc
   cli/validate_command.cc
+  cli/compare_command.cc
   cli/mpi_world.cc
   cli/export_command.cc
   cli/schema_command.cc

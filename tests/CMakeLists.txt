@@ -29,6 +29,7 @@ quadtune_test(test_scenario sim/test_scenario.cc)
 quadtune_test(test_disturbances sim/test_disturbances.cc)
 quadtune_test(test_world sim/test_world.cc)
 quadtune_test(test_requirements sim/test_requirements.cc LAYER sim)
+quadtune_test(test_window_metrics sim/test_window_metrics.cc)
 quadtune_test(test_validation_files io/test_validation_files.cc LAYER io)
 quadtune_test(test_figures report/test_figures.cc)
 
@@ -38,6 +39,8 @@ add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate
 # validate and merge: the same bytes on any thread count and from merged shards; exit 1 on a failed
 # requirement, 2 on bad input.
 add_test(NAME cli_validate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_validate_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
+add_test(NAME cli_compare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_compare_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_tune COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tune_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})

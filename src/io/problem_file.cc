@@ -2,6 +2,7 @@
 
 #include "quadtune/io/requirements_file.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <tuple>
 
@@ -59,6 +60,23 @@ FormatPtr validation_format(FlightMode mode) {
                    .at_least(1, "must hold at least one requirement"));
 }
 
+FormatPtr comparison_format() {
+  const FormatPtr entry = share(
+      ObjectFormat("One controller of the comparison. Rules the loader also checks: the gain set is for the problem's "
+                   "mode and rate, its controller differs from the problem's and from the other entries', and the "
+                   "search space obeys the tuning section's rules for that gain set.")
+          .string("gain_set", "The controller's starting gain-set file, relative to this file.")
+          .objects("search_space", tuning_format()->fields.front().format, "The gains searched, as in tuning.search_space.")
+          .at_least(1, "must list at least one gain to search"));
+  return share(ObjectFormat("quadtune compare (docs/formats.md §2.8): the controllers tuned beside the problem's own, with "
+                            "the tuning section's cost, training scenarios and optimizer budget. Rule the loader also "
+                            "checks: the problem has a tuning section, and window_start_s < flight.duration_s.")
+                   .number("window_start_s", Range::closed(0.0, 1e5),
+                           "Metrics are reported over t >= this as well as over the whole flight, s.")
+                   .objects("controllers", entry, "The other controllers.")
+                   .at_least(1, "must list at least one controller"));
+}
+
 FormatPtr make_problem_format() {
   ObjectFormat f(
       "A tuning problem: vehicle, starting gains, reference, flight, scenario, validation and tuning "
@@ -74,6 +92,8 @@ FormatPtr make_problem_format() {
       .object("flight", make_flight_format(), "")
       .object("scenario", scenario_format(), "The scenario `quadtune simulate` flies.")
       .object("tuning", tuning_format(), "What `quadtune tune` does.")
+      .optional()
+      .object("comparison", comparison_format(), "What `quadtune compare` tunes beside the problem's own controller.")
       .optional();
   for (FlightMode mode : {FlightMode::attitude, FlightMode::position})
     f.when("mode", to_string(mode),
@@ -118,7 +138,39 @@ ValidationSpec read_validation(JsonReader r, FlightMode mode) {
 struct ProblemSections {
   Problem problem;
   std::optional<TuningSpec> tuning;
+  std::optional<ComparisonSpec> comparison;
 };
+
+ComparisonSpec read_comparison(JsonReader r, const Problem& p) {
+  ComparisonSpec c;
+  c.window_start_s = r.number("window_start_s");
+  if (!(c.window_start_s < p.timing.duration_s))
+    r.fail("window_start_s", "value " + describe_value(c.window_start_s) + " must be below flight.duration_s " +
+                                 describe_value(p.timing.duration_s));
+  std::vector<ControllerType> seen{p.gain_set.type};
+  for (JsonReader e : r.objects("controllers")) {
+    ComparedController cc;
+    cc.gain_set_file = resolve_path(p.file, e.string("gain_set"));
+    cc.gain_set = load_gain_set(cc.gain_set_file);
+    const GainSet& g = cc.gain_set;
+    if (g.mode != p.mode)
+      e.fail("gain_set", "the gain set " + cc.gain_set_file + " is for " + to_string(g.mode) + " mode, the problem flies " +
+                             to_string(p.mode) + " mode");
+    if (g.control_rate_hz != p.timing.control_rate_hz)
+      e.fail("gain_set", "the gain set " + cc.gain_set_file + " runs at " + describe_value(g.control_rate_hz) +
+                             " Hz, the problem at " + describe_value(p.timing.control_rate_hz) + " Hz");
+    if (std::find(seen.begin(), seen.end(), g.type) != seen.end())
+      e.fail("gain_set", "controller " + std::string(to_string(g.type)) + " (" + cc.gain_set_file +
+                             ") is already in the comparison: each controller once");
+    seen.push_back(g.type);
+    cc.space = read_search_space(e, "search_space", g);
+    if (cc.space.size() > 32) e.fail("search_space", "at most 32 gains can be searched at once");
+    e.finish();
+    c.controllers.push_back(std::move(cc));
+  }
+  r.finish();
+  return c;
+}
 
 ProblemSections read_problem_file(const std::string& path) {
   ProblemSections sections;
@@ -172,6 +224,10 @@ ProblemSections read_problem_file(const std::string& path) {
     JsonReader tuning = r.object("tuning");
     sections.tuning = read_tuning_spec(tuning, p.gain_set);
   }
+  if (r.has("comparison")) {
+    if (!sections.tuning) r.fail("comparison", "needs a tuning section: the comparison tunes with its cost and budget");
+    sections.comparison = read_comparison(r.object("comparison"), p);
+  }
   r.finish();
   return sections;
 }
@@ -183,7 +239,7 @@ Problem load_problem(const std::string& path) { return read_problem_file(path).p
 TunableProblem load_tunable_problem(const std::string& path) {
   ProblemSections sections = read_problem_file(path);
   if (!sections.tuning) throw InputError(path + ": /tuning: missing: this problem has no tuning section");
-  return {std::move(sections.problem), std::move(*sections.tuning)};
+  return {std::move(sections.problem), std::move(*sections.tuning), std::move(sections.comparison)};
 }
 
 }  // namespace quadtune

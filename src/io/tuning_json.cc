@@ -96,11 +96,22 @@ FormatPtr make_tuning_format() {
                                       .number("chatter", W::kWeight, "Rotor command increments.")
                                       .number("saturation", W::kWeight, "Fraction of saturated ticks.")
                                       .number("crash", W::kCrashWeight, "Crash penalty."));
+  const FormatPtr normalisers = share(
+      ObjectFormat("Shared physical normalisers of the cost's terms (docs/cost.md §3): when present every controller "
+                   "tuned on the problem divides by these instead of by its own starting flight's means, so equal "
+                   "weights mean the same trade-off for every controller (quadtune compare). Absent: each tuning "
+                   "normalises by its own starting gains.")
+          .numbers("track", 4, Range::positive(1e12),
+                   "N_c per reference channel (z, roll, pitch, yaw or x, y, z, yaw), m^2 or rad^2 (ise), m s or rad s (itae).")
+          .numbers("effort", 4, Range::positive(1e12), "E_c per virtual input (u_z, u_roll, u_pitch, u_yaw), N^2 or (N m)^2.")
+          .number("chatter", Range::positive(1e12), "C, (rad/s)^2 of rotor-command increment."));
   const FormatPtr cost = share(ObjectFormat("The cost J (docs/cost.md).")
                                    .choice("tracking", {"ise", "itae"}, "Tracking integral.")
                                    .object("weights", weights, "")
                                    .integer("window_ticks", W::kWindowTicks.lo, W::kWindowTicks.hi,
-                                            "Ticks per residual window."));
+                                            "Ticks per residual window.")
+                                   .object("normalisers", normalisers, "")
+                                   .optional());
   const FormatPtr optimizer = share(ObjectFormat("The optimizer pipeline.")
                                         .integer("seed", 0, kMaxScenarioSeed, "Seed of the optimizers.")
                                         .integer("threads", 1, 256, "Threads evaluating training scenarios.")
@@ -259,6 +270,18 @@ TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
   t.weights.window_ticks = static_cast<int>(cost.integer("window_ticks"));
   if (const RuleCheck broken = t.weights.validate())
     (broken->field == "window_ticks" ? cost : weights).fail(broken->field, broken->message);
+  if (cost.has("normalisers")) {
+    JsonReader n = cost.object("normalisers");
+    CostNormalisers shared;
+    const std::vector<double> track = n.numbers("track"), effort = n.numbers("effort");
+    for (int c = 0; c < 4; ++c) {
+      shared.track(c) = track[static_cast<std::size_t>(c)];
+      shared.effort(c) = effort[static_cast<std::size_t>(c)];
+    }
+    shared.chatter = n.number("chatter");
+    n.finish();
+    t.normalisers = shared;
+  }
   weights.finish();
   cost.finish();
 

@@ -1,5 +1,8 @@
 #include "quadtune/sim/flight_record.hpp"
 
+#include <algorithm>
+#include <limits>
+
 #include <cmath>
 
 
@@ -98,9 +101,14 @@ void MetricSeries::record(const Tick<double>& tick) {
 }
 
 FlightMetrics compute_metrics(const FlightRecord& r, double hover_thrust_N) {
+  return compute_metrics_from(r, hover_thrust_N, -std::numeric_limits<double>::infinity());
+}
+
+FlightMetrics compute_metrics_from(const FlightRecord& r, double hover_thrust_N, double from_s) {
   MetricSeries s(r.mode, static_cast<long>(r.size()));
   s.outcome = r.outcome;
   for (std::size_t k = 0; k < r.size(); ++k) {
+    if (r.time_s[k] < from_s) continue;
     s.time_s.push_back(r.time_s[k]);
     for (std::size_t c = 0; c < 4; ++c) {
       const double e = r.channel[k][c].error;
@@ -163,6 +171,26 @@ FlightMetrics compute_metrics(const MetricSeries& r, double hover_thrust_N) {
   m.chattering_total_variation = tv / m.duration_s;
   m.chattering_mean_squared_increment = n > 1 ? msi / (4.0 * static_cast<double>(n - 1)) : 0.0;
   return m;
+}
+
+Eigen::Vector4d effort_above_feedforward_rms(const FlightRecord& r, const Eigen::Vector4d& nominal_c,
+                                             double gravity_mps2, double from_s) {
+  const std::size_t n = r.size();
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  long count = 0;
+  if (n < 3) return sum;
+  const double dt = r.time_s[1] - r.time_s[0];
+  const Eigen::Vector4d f_nom(-gravity_mps2, 0.0, 0.0, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (r.time_s[k] < from_s) continue;
+    const std::size_t mid = std::clamp<std::size_t>(k, 1, n - 2);  // one-sided at the ends
+    const Eigen::Vector4d ddr =
+        (r.inner_reference[mid + 1] - 2.0 * r.inner_reference[mid] + r.inner_reference[mid - 1]) / (dt * dt);
+    const Eigen::Vector4d u_ff = nominal_c.cwiseProduct(ddr - f_nom);
+    sum += (r.virtual_input[k] - u_ff).cwiseAbs2();
+    ++count;
+  }
+  return count > 0 ? Eigen::Vector4d((sum / static_cast<double>(count)).cwiseSqrt()) : sum;
 }
 
 double position_rms_error_after(const FlightRecord& r, double from_s) {

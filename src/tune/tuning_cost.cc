@@ -76,6 +76,10 @@ TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threa
   context_.base = &problem_.gain_set;
   context_.weights = spec.weights;
   start_ = spec.space.theta_of(problem.gain_set);
+  if (spec.normalisers) {  // shared physical normalisers stated in the problem (docs/cost.md §3)
+    context_.normalisers = *spec.normalisers;
+    return;
+  }
   // Normalisers: the starting gains' own means, so every term starts at 1 (flight_cost.hpp).
   const ControllerGains<double> start_gains = spec_.space.gains<double>(problem_.gain_set.gains, start_.data());
   std::vector<FlightCost<double>> starts(scenarios_.size());

@@ -103,6 +103,7 @@ CROSS_RULES = [
     "a second time",                                 # a requirement stated twice
     "is not a crash count",                          # crashed_scenarios: a whole number of scenarios
     "must be at most the number of scenarios",       # training from a set: count within the set
+    "must be below flight.duration_s",               # comparison.window_start_s within the flight
 ]
 
 

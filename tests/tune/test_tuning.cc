@@ -12,6 +12,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <tuple>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -176,6 +178,62 @@ TEST(TuningCost, EachTermStartsAtItsWeight) {
               start.terms.effort, spec.weights.effort);
   EXPECT_NEAR(start.terms.track, spec.weights.track, 1e-9 * spec.weights.track);
   EXPECT_NEAR(start.terms.effort, spec.weights.effort, 1e-9 * spec.weights.effort);
+}
+
+TEST(TuningCost, SharedNormalisersEqualToTheOwnGiveTheSameBits) {
+  // docs/cost.md §3: cost.normalisers replaces the starting flights' means. Stated equal to them,
+  // the cost and its gradient are the same bits; stated from a file, they are read key by key.
+  const json space = json::array({gain("beta", {"z"}, 0.5, 20, true), gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000, true)});
+  TunableProblem own = load_tunable_problem(write_problem(short_problem(space, 1.0, 2), "own_normalisers"));
+  const TuningCost by_own(own.problem, own.tuning, 2);
+  const CostNormalisers n = by_own.context().normalisers;
+  json stated = short_problem(space, 1.0, 2);
+  stated["tuning"]["cost"]["normalisers"] = {{"track", {n.track(0), n.track(1), n.track(2), n.track(3)}},
+                                             {"effort", {n.effort(0), n.effort(1), n.effort(2), n.effort(3)}},
+                                             {"chatter", n.chatter}};
+  TunableProblem shared = load_tunable_problem(write_problem(stated, "shared_normalisers"));
+  ASSERT_TRUE(shared.tuning.normalisers.has_value());
+  const TuningCost by_shared(shared.problem, shared.tuning, 1);
+  for (int c = 0; c < 4; ++c) {
+    EXPECT_EQ(by_shared.context().normalisers.track(c), n.track(c)) << c;
+    EXPECT_EQ(by_shared.context().normalisers.effort(c), n.effort(c)) << c;
+  }
+  EXPECT_EQ(by_shared.context().normalisers.chatter, n.chatter);
+  for (const std::vector<double>& theta : {by_own.start(), std::vector<double>{0.3, 0.7}, std::vector<double>{0.8, 0.2}}) {
+    const Evaluation a = by_own.evaluate(theta, true), b = by_shared.evaluate(theta, true);
+    EXPECT_EQ(std::memcmp(&a.cost, &b.cost, sizeof a.cost), 0) << a.cost << " vs " << b.cost;
+    ASSERT_EQ(a.gradient.size(), b.gradient.size());
+    for (std::size_t j = 0; j < a.gradient.size(); ++j) EXPECT_EQ(a.gradient[j], b.gradient[j]) << j;
+    EXPECT_EQ(a.terms.track, b.terms.track);
+    EXPECT_EQ(a.terms.effort, b.terms.effort);
+    EXPECT_EQ(a.terms.chatter, b.terms.chatter);
+  }
+  // Twice the own tracking normaliser in every channel halves the tracking term, nothing else.
+  json doubled = stated;
+  for (int c = 0; c < 4; ++c) doubled["tuning"]["cost"]["normalisers"]["track"][static_cast<std::size_t>(c)] = 2.0 * n.track(c);
+  TunableProblem twice = load_tunable_problem(write_problem(doubled, "doubled_normalisers"));
+  const TuningCost by_twice(twice.problem, twice.tuning, 1);
+  const Evaluation a = by_own.evaluate(by_own.start(), false), b = by_twice.evaluate(by_own.start(), false);
+  EXPECT_NEAR(b.terms.track, 0.5 * a.terms.track, 1e-12 * a.terms.track);
+  EXPECT_EQ(b.terms.effort, a.terms.effort);
+  EXPECT_EQ(b.terms.chatter, a.terms.chatter);
+  // Rules: positive, four per vector, no unknown key; the message names the file and the field.
+  for (const auto& [key, value, words] :
+       std::vector<std::tuple<std::string, json, std::string>>{{"chatter", 0.0, "/tuning/cost/normalisers/chatter"},
+                                                               {"track", json::array({1, 1, 1}), "/tuning/cost/normalisers/track"},
+                                                               {"effort", json::array({1, -1, 1, 1}), "/tuning/cost/normalisers/effort"},
+                                                               {"speed", 1.0, "/tuning/cost/normalisers/speed"}}) {
+    json bad = stated;
+    bad["tuning"]["cost"]["normalisers"][key] = value;
+    const std::string path = write_problem(bad, "bad_normalisers_" + key);
+    try {
+      load_tunable_problem(path);
+      ADD_FAILURE() << key << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  }
 }
 
 // ---- 2. the Jet gradient ------------------------------------------------------------------------

@@ -18,6 +18,7 @@ inline constexpr int kProblemFormatVersion = 1;
 struct TunableProblem {
   Problem problem;
   TuningSpec tuning;
+  std::optional<ComparisonSpec> comparison;  // the "comparison" section, if the problem has one
 };
 
 // The format of a problem file: the loader's rules, and its schema (`quadtune schema --format problem`).

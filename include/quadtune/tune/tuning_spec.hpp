@@ -56,6 +56,8 @@ struct TrainingSet {
 struct TuningSpec {
   SearchSpace space;
   CostWeights weights;
+  // cost.normalisers: shared physical normalisers (docs/cost.md §3); absent: the starting flights' own.
+  std::optional<CostNormalisers> normalisers;
   ScenarioSpec training;  // sample i: Scenario::realise_sample(training, i); unused with training_set
   int training_count = 1;
   std::optional<TrainingSet> training_set;  // "training_scenarios": {"set": ..., "count": ...}
@@ -65,6 +67,21 @@ struct TuningSpec {
 
   // The training_count training scenarios: the set's, or the samples of `training`.
   std::vector<Scenario> training_scenarios() const;
+};
+
+// A problem's optional "comparison" section (quadtune compare, docs/formats.md §2.8): the other
+// controllers tuned on the same problem, each from its documented starting gains and search space
+// (the problem's own controller uses its gain_set and tuning section), and the window over which
+// the metrics are reported beside the whole flight.
+struct ComparedController {
+  std::string gain_set_file;  // resolved against the problem file
+  GainSet gain_set;
+  SearchSpace space;
+};
+
+struct ComparisonSpec {
+  double window_start_s = 1.0;  // metrics are also reported over t >= this
+  std::vector<ComparedController> controllers;
 };
 
 }  // namespace quadtune
