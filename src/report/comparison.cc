@@ -222,7 +222,7 @@ std::string comparison_markdown(const ComparisonRun& run) {
        "Metrics as defined in README.md \"Comparison\"; each in two readings: the whole flight | t >= " +
        num(run.window_start_s) + " s. Normalisers: " + run.normalisers + ".\n\n";
   s += "| controller | tracking error (mean) | p95 | worst | effort above ff u_z (N) | torque above ff (N m) | "
-       "chattering ((rad/s)^2) | saturation (s) | pass rate | paper: tracking | paper: effort | paper: robustness |\n";
+       "chattering ((rad/s)^2) | saturation (s) | pass rate | Table 1 (paper's problem): tracking | effort | robustness |\n";
   s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const ControllerComparison& c : run.controllers) {
     const PaperRow* p = paper_row(c.controller);

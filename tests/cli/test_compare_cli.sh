@@ -122,11 +122,11 @@ exec(sys.argv[3])
 json.dump(p, open(sys.argv[2], "w"), indent=2)
 PY
 }
-bad twice 'p["comparison"]["controllers"][1]["gain_set"] = p["comparison"]["controllers"][0]["gain_set"]'
+bad twice 'p["comparison"]["controllers"][1] = p["comparison"]["controllers"][0]'
 expect_exit_2 "$work/twice.json: /comparison/controllers/1/gain_set:" "$rejected" compare --problem "$work/twice.json" --out "$rejected"
 grep -qF "is already in the comparison: each controller once" "$work/stderr" || fail "no rule for a controller twice: $(cat "$work/stderr")"
-bad own 'p["comparison"]["controllers"][0]["gain_set"] = p["gain_set"]'
-expect_exit_2 "$work/own.json: /comparison/controllers/0/gain_set:" "$rejected" compare --problem "$work/own.json" --out "$rejected"
+bad own 'p["comparison"]["controllers"][0] = {"gain_set": p["gain_set"], "search_space": p["tuning"]["search_space"]}'
+expect_exit_2 "$work/own.json: /comparison/controllers/0/gain_set: controller nntsmc" "$rejected" compare --problem "$work/own.json" --out "$rejected"
 bad window 'p["comparison"]["window_start_s"] = 2.0'
 expect_exit_2 "$work/window.json: /comparison/window_start_s: value 2 must be below flight.duration_s 2" "$rejected" \
   compare --problem "$work/window.json" --out "$rejected"
