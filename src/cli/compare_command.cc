@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "cli/commands.hpp"
+#include "cli/tool_identity.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/csv.hpp"
@@ -26,10 +27,6 @@
 #include "quadtune/sim/simulation.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "quadtune/tune/tuning_record.hpp"
-
-#ifndef QUADTUNE_GIT_COMMIT
-#define QUADTUNE_GIT_COMMIT "unknown"
-#endif
 
 namespace quadtune::cli {
 namespace {
@@ -129,7 +126,7 @@ int run_compare(const CompareOptions& o) {
                  "equal weights mean different trade-offs (docs/cost.md §3)\n";
 
   ComparisonRun run;
-  run.tool = "quadtune " QUADTUNE_VERSION " (" QUADTUNE_GIT_COMMIT ")";
+  run.tool = tool_description();
   run.problem_file = problem.file;
   run.problem_sha256 = problem.sha256;
   run.problem_name = problem.name;
@@ -167,7 +164,7 @@ int run_compare(const CompareOptions& o) {
     c.cost_start = result.start.cost;
     c.cost_best = result.best.cost;
     c.at_bounds = gains_at_bounds(cost.space(), result.best_theta);
-    const GainSet tuned_in_memory = tuned_gain_set(p, s, cost, result, {"quadtune " QUADTUNE_VERSION, QUADTUNE_GIT_COMMIT});
+    const GainSet tuned_in_memory = tuned_gain_set(p, s, cost, result, tool_identity());
     const std::string dir = out + "/" + name;
     ensure_directory(dir);
     const std::string text = gain_set_to_string(tuned_in_memory);

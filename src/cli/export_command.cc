@@ -9,6 +9,7 @@
 #include <map>
 
 #include "cli/commands.hpp"
+#include "cli/tool_identity.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/gain_export.hpp"
 #include "quadtune/io/output_files.hpp"
@@ -18,14 +19,10 @@
 #include "quadtune/tune/odd_ratios.hpp"
 #include "quadtune/tune/tuning_cost.hpp"
 
-#ifndef QUADTUNE_GIT_COMMIT
-#define QUADTUNE_GIT_COMMIT "unknown"
-#endif
-
 namespace quadtune::cli {
 namespace {
 
-const std::string kTool = "quadtune " QUADTUNE_VERSION " (" QUADTUNE_GIT_COMMIT ")";
+const std::string kTool = tool_description();
 const char* const kChannelNames[4] = {"z", "roll", "pitch", "yaw"};
 
 struct ExportOptions {

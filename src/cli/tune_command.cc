@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/tool_identity.hpp"
 #include "cli/mpi_world.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
@@ -22,10 +23,6 @@
 #include "quadtune/sim/simulation.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "quadtune/tune/tuning_record.hpp"
-
-#ifndef QUADTUNE_GIT_COMMIT
-#define QUADTUNE_GIT_COMMIT "unknown"
-#endif
 
 namespace quadtune::cli {
 namespace {
@@ -108,7 +105,7 @@ int run_tune(const TuneOptions& o) {
   const Sensitivity sensitivity = sensitivity_at(cost, problem.gain_set, result.best_theta);  // every rank
   if (world.rank() != 0) return 0;  // rank 0 writes what every rank found
 
-  const GainSet tuned = tuned_gain_set(problem, spec, cost, result, {"quadtune " QUADTUNE_VERSION, QUADTUNE_GIT_COMMIT});
+  const GainSet tuned = tuned_gain_set(problem, spec, cost, result, tool_identity());
   const nlohmann::ordered_json report = tuning_report(problem, spec, cost, result, &sensitivity);
 
   // What we write must load: the runtime reads it with the same strict loader.

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/tool_identity.hpp"
 #include "cli/flight_inputs.hpp"
 #include "cli/mpi_world.hpp"
 #include "cli/progress.hpp"
@@ -33,14 +34,10 @@
 #include "quadtune/sim/simulation.hpp"
 #include "quadtune/tune/worst_case.hpp"
 
-#ifndef QUADTUNE_GIT_COMMIT
-#define QUADTUNE_GIT_COMMIT "unknown"
-#endif
-
 namespace quadtune::cli {
 namespace {
 
-const std::string kTool = "quadtune " QUADTUNE_VERSION " (" QUADTUNE_GIT_COMMIT ")";
+const std::string kTool = tool_description();
 
 struct ValidateOptions {
   std::string problem_file, gains_file, set_file, requirements_file, out_dir, shard;
