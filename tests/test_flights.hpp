@@ -40,10 +40,11 @@ struct TestFlight {
 };
 
 inline TestFlight fly(const Airframe& airframe, const GainSet& gains, const Reference& reference, const Scenario& scenario,
-                      double duration_s, int substeps = 1) {
+                      double duration_s, int substeps = 1, FlightStart start = FlightStart::at_rest) {
   const PlantModel nominal = PlantModel::from_airframe(airframe);
   const PlantModel plant = scenario.true_plant(nominal);
-  ClosedLoopSetup setup{&plant, &scenario, &reference, gains.mode, FlightTiming{gains.control_rate_hz, duration_s}, {}};
+  ClosedLoopSetup setup{&plant, &scenario, &reference, gains.mode, FlightTiming{gains.control_rate_hz, duration_s}, {},
+                        start};
   QuadrotorController<double> controller(gains);
   TestFlight f;
   f.record.mode = gains.mode;

@@ -49,7 +49,11 @@ FormatPtr make_flight_format() {
                    .number("duration_s", FlightTiming::kDuration, "Flight duration, s.")
                    .number("control_rate_hz", kControlRateRangeHz, "Control rate, Hz.")
                    .object("integrator", integrator, "")
-                   .object("crash_limits", crash, ""));
+                   .object("crash_limits", crash, "")
+                   .choice("start", {"at_rest", "on_reference"},
+                           "Where the flight starts (docs/plant.md §7): at rest below the reference's first sample, or "
+                           "on the reference, moving with it. Absent: at_rest.")
+                   .optional());
 }
 
 FormatPtr validation_format(FlightMode mode) {
@@ -214,11 +218,13 @@ ProblemSections read_problem_file(const std::string& path) {
   if (crash.has("ground_z_m")) p.limits.ground_z_m = crash.number("ground_z_m");
   enforce(p.limits.validate(), crash);
   crash.finish();
+  if (flight.has("start") && flight.choice("start") == 1) p.start = FlightStart::on_reference;
   flight.finish();
   {
     JsonReader sc = r.object("scenario");
     p.scenario = read_scenario_spec(sc);
   }
+  for (std::string& w : switching_gain_shortfalls(p, p.gain_set, p.gain_set_file)) p.warnings.push_back(std::move(w));
   if (r.has("validation")) p.validation = read_validation(r.object("validation"), p.mode);
   if (r.has("tuning")) {
     JsonReader tuning = r.object("tuning");

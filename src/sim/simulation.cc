@@ -9,7 +9,8 @@ template <typename Observer>
 FlightOutcome fly(const Problem& problem, const GainSet& gains, const Scenario& scenario, Observer&& observe,
                   IntegratorStats* stats) {
   const PlantModel plant = scenario.true_plant(PlantModel::from_airframe(problem.airframe));
-  ClosedLoopSetup setup{&plant, &scenario, problem.reference.get(), gains.mode, problem.timing, problem.limits};
+  ClosedLoopSetup setup{&plant, &scenario, problem.reference.get(), gains.mode, problem.timing, problem.limits,
+                        problem.start};
   auto integrator = make_integrator(plant, problem.integrator);
   QuadrotorController<double> controller(gains);
   const FlightOutcome outcome = fly_closed_loop<double>(

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/scenario_json.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "test_support.hpp"
@@ -67,6 +68,58 @@ TEST(ProblemFile, RejectsBadValidationSections) {
   // The requirements object of earlier versions is refused, not half-read.
   EXPECT_EQ(rejection([](json& j) { j["validation"]["requirements"] = {{"max_crashed_scenarios", 0}}; }),
             ": /validation/requirements: must be an array of objects, got object");
+}
+
+TEST(ProblemFile, ReadsTheFlightStart) {
+  const auto start_of = [](const char* value) {
+    json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
+    if (value) j["flight"]["start"] = value;
+    const std::string path = testing::TempDir() + "/start_" + (value ? value : "absent") + ".json";
+    j["airframe"] = test::source_path("problems/airframes/paper.json");
+    j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
+    std::ofstream(path) << j.dump(2);
+    return load_problem(path).start;
+  };
+  EXPECT_EQ(start_of(nullptr), FlightStart::at_rest);
+  EXPECT_EQ(start_of("at_rest"), FlightStart::at_rest);
+  EXPECT_EQ(start_of("on_reference"), FlightStart::on_reference);
+  EXPECT_EQ(rejection([](json& j) { j["flight"]["start"] = "on_referenc"; }).rfind(
+                ": /flight/start: value \"on_referenc\" is not allowed: did you mean \"on_reference\"?", 0),
+            0u);
+}
+
+// docs/controller.md §8.2 on the paper problem (mass 1 kg, Ix = Iy = 0.0075, Iz = 0.013 kg m^2, errors 10 %,
+// |d_i| <= 0.5, every channel sin t, g = 9.8): by hand, z: 1 * 1.1 * 0.5 + 1 * 0.1 * (9.8 + 1) = 1.63 N;
+// roll: 0.0075 * 1.1 * 0.5 + 0.0075 * 0.1 * 1 = 0.004875 N m; yaw: 0.013 * 0.6 = 0.00845 N m.
+TEST(ProblemFile, SwitchingGainsBelowTheWorstCaseMismatchAreNamed) {
+  const Problem problem = load_problem(test::source_path("problems/paper.json"));
+  EXPECT_TRUE(problem.warnings.empty());
+  GainSet smc = load_gain_set(test::source_path("problems/gainsets/paper_smc.json"));
+  EXPECT_TRUE(switching_gain_shortfalls(problem, smc, "smc.json").empty());  // K = 2, 0.0075, 0.0075, 0.013
+  smc.gains.channel[0](smc_gain::K) = 1.6299;
+  smc.gains.channel[1](smc_gain::K) = 0.004876;
+  smc.gains.channel[3](smc_gain::K) = 0.00844;
+  const std::vector<std::string> shortfalls = switching_gain_shortfalls(problem, smc, "smc.json");
+  ASSERT_EQ(shortfalls.size(), 2u) << (shortfalls.empty() ? "" : shortfalls[0]);
+  EXPECT_EQ(shortfalls[0].rfind("smc.json: /channels/z/K: the switching gain 1.6299 is not above 1.63 = 1 (1 + 0.1) 0.5 + "
+                                "1 0.1 10.8 = c_nom (1 + e) delta",
+                                0),
+            0u)
+      << shortfalls[0];
+  EXPECT_EQ(shortfalls[1].rfind("smc.json: /channels/yaw/K: the switching gain 0.00844 is not above 0.00845 ", 0), 0u)
+      << shortfalls[1];
+  smc.gains.channel[0](smc_gain::K) = 1.6301;
+  smc.gains.channel[1](smc_gain::K) = 0.004874;
+  const std::vector<std::string> roll = switching_gain_shortfalls(problem, smc, "smc.json");
+  ASSERT_EQ(roll.size(), 2u);
+  EXPECT_EQ(roll[0].rfind("smc.json: /channels/roll/K: the switching gain 0.004874 is not above 0.004875 ", 0), 0u) << roll[0];
+  // nntsmc: the condition is on the ceiling L_max (20 N in z); ANNC has no switching term.
+  GainSet nntsmc = problem.gain_set;
+  EXPECT_TRUE(switching_gain_shortfalls(problem, nntsmc, "g").empty());
+  nntsmc.gains.channel[0](nntsmc_gain::L_max) = 1.5;
+  EXPECT_EQ(switching_gain_shortfalls(problem, nntsmc, "g").size(), 1u);
+  EXPECT_TRUE(
+      switching_gain_shortfalls(problem, load_gain_set(test::source_path("problems/gainsets/paper_annc.json")), "g").empty());
 }
 
 TEST(ProblemFile, ReadsTheWindDisturbanceStrictly) {

@@ -253,18 +253,18 @@ struct FeedforwardEffect {
   double with_rms, without_rms;  // position RMS after the first 2 s [m]
 };
 
-// The problem's reference flown with its tuned gains (results/<name>/gains.json) on `airframe`, with
-// the flat outputs and without them.
+// The problem's reference flown with its tuned gains (results/<name>/gains.json) on `airframe`, from
+// the problem's start (docs/plant.md §7), with the flat outputs and without them.
 FeedforwardEffect feedforward_effect(const std::string& name, const Airframe& airframe, const Scenario& scenario) {
   const Problem problem = load_problem(test::source_path("problems/" + name + ".json"));
   const GainSet gains = load_gain_set(test::source_path("results/" + name + "/gains.json"));
   const double duration = problem.timing.duration_s;
-  const auto with = fly(airframe, gains, *problem.reference, scenario, duration);
-  const auto without = fly(airframe, gains, WithoutFlatOutputs(*problem.reference), scenario, duration);
+  const auto with = fly(airframe, gains, *problem.reference, scenario, duration, 1, problem.start);
+  const auto without = fly(airframe, gains, WithoutFlatOutputs(*problem.reference), scenario, duration, 1, problem.start);
   EXPECT_FALSE(with.metrics.crashed);
   EXPECT_FALSE(without.metrics.crashed);
   const FeedforwardEffect e{position_rms_error_after(with.record, 2.0), position_rms_error_after(without.record, 2.0)};
-  std::printf("%s (%s, %s): position RMS after 2 s with the flat feedforward %.6f m, with the command filter %.6f m\n",
+  std::printf("%s (%s, %s): position RMS after 2 s with the flat feedforward %.6g m, with the command filter %.6g m\n",
               name.c_str(), airframe.name.c_str(), scenario.name().c_str(), e.with_rms, e.without_rms);
   return e;
 }
@@ -286,13 +286,14 @@ TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
   const FeedforwardEffect eight =
       feedforward_effect("x500_figure_eight", without_drag(shipped_airframe("x500")), Scenario::nominal());
   // Measured (gains re-tuned with the widened outer-loop bounds, README): circle 0.71 mm with the flat
-  // outputs against 3.20 mm with the command filter; figure-eight 11.65 mm against 21.59 mm.
+  // outputs against 3.20 mm with the command filter (started at rest). The figure-eight starts on the
+  // reference (docs/plant.md §7): with the flat outputs the drag-free nominal x500 then has almost nothing
+  // to correct, 0.16 um, against 1.67 mm with the command filter's lag.
   EXPECT_NEAR(circle.with_rms, 0.000709, 0.0002);
   EXPECT_NEAR(circle.without_rms, 0.003198, 0.0002);
   EXPECT_LT(circle.with_rms, circle.without_rms - 0.0004);
-  EXPECT_NEAR(eight.with_rms, 0.011646, 0.0002);
-  EXPECT_NEAR(eight.without_rms, 0.021586, 0.0002);
-  EXPECT_LT(eight.with_rms, 0.75 * eight.without_rms);
+  EXPECT_LT(eight.with_rms, 3e-7);
+  EXPECT_NEAR(eight.without_rms, 0.001668, 0.0001);
 }
 
 TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
@@ -300,8 +301,8 @@ TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
   // lag happens to help: it turns the centripetal thrust slightly forward, against the drag (README,
   // "NN-TSMC against a geometric SE(3) controller"). Recorded as measured, 1 % tolerance:
   //   crazyflie2_circle nominal 10.75 mm (flat) / 7.81 mm (filter), own scenario 10.73 / 7.80 mm;
-  //   x500_figure_eight nominal 20.09 / 13.31 mm, own scenario 61.74 / 60.98 mm.
-  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.020088, 0.013309, 0.061741, 0.060981}};
+  //   x500_figure_eight (on the reference) nominal 5.93 / 4.57 mm, own scenario 19.44 / 19.13 mm.
+  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.005927, 0.004568, 0.019435, 0.019127}};
   int p = 0;
   for (const char* name : {"crazyflie2_circle", "x500_figure_eight"}) {
     const Problem problem = load_problem(test::source_path(std::string("problems/") + name + ".json"));

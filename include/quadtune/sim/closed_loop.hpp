@@ -68,6 +68,10 @@ struct FlightOutcome {
   long ticks = 0;  // control ticks flown
 };
 
+// Where a flight starts (docs/plant.md §7): at rest below the reference's first sample, or on the
+// reference itself, moving with it.
+enum class FlightStart { at_rest, on_reference };
+
 struct ClosedLoopSetup {
   const PlantModel* true_plant;
   const Scenario* scenario;
@@ -75,10 +79,19 @@ struct ClosedLoopSetup {
   FlightMode mode;
   FlightTiming timing;
   CrashLimits limits;
+  FlightStart start = FlightStart::at_rest;
 };
 
-// The starting state: at the reference's initial position (altitude in attitude mode), level at
-// the reference yaw, at rest, the rotors at the true plant's hover speed.
+// The starting state (docs/plant.md §7).
+//   at_rest: at the reference's initial position (altitude in attitude mode), level at the
+//     reference yaw, at rest, the rotors at the true plant's hover speed.
+//   on_reference: the state the reference's derivatives at t = 0 define. Position mode: the
+//     position and velocity of the reference, the attitude and body rates of its flat outputs
+//     (flat_attitude of a = p_ddot + g e3 with jerk, snap and the yaw's derivatives). Attitude
+//     mode: the reference altitude and climb rate, its Euler angles, and the body rates of its
+//     Euler rates (Omega = W(eta) eta_dot); no horizontal velocity. In both, four equal rotor speeds
+//     give the true plant the thrust m |a| (attitude mode: m (g + z_ddot) / (cos phi cos theta)); the
+//     torque of the reference's angular acceleration is left to the controller's first tick.
 PlantState<double> initial_state(const ClosedLoopSetup& setup);
 
 template <typename T>

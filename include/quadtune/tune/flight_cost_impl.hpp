@@ -166,7 +166,8 @@ FlightCost<T> flight_cost(const CostContext& ctx, const Scenario& scenario, cons
   using namespace flight_cost_detail;
   const Problem& problem = *ctx.problem;
   const PlantModel plant = scenario.true_plant(PlantModel::from_airframe(problem.airframe));
-  ClosedLoopSetup setup{&plant, &scenario, problem.reference.get(), ctx.base->mode, problem.timing, problem.limits};
+  ClosedLoopSetup setup{&plant, &scenario, problem.reference.get(), ctx.base->mode, problem.timing, problem.limits,
+                        problem.start};
   QuadrotorController<T> controller(*ctx.base, gains);
   const int substeps = problem.integrator.rk4_substeps;
   const ResidualCoefficients k = residual_coefficients(ctx);
