@@ -13,10 +13,21 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(QUADTUNE_BUILD_TESTS "Build the test suite" ON)
 option(QUADTUNE_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(QUADTUNE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUADTUNE_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only: CMAKE_CXX_COMPILER=clang++-14)" OFF)
 
 add_compile_options(-Wall -Wextra)
-if(QUADTUNE_SANITIZE)  # before any target: add_compile_options reaches only targets created after it
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+# Sanitizers (README.md, "Hardening"). Before any target: add_compile_options reaches only targets
+# created after it. -fno-sanitize-recover=all: an UndefinedBehaviorSanitizer report aborts the
+# process, so it fails the test (or is a fuzzer finding) instead of scrolling past.
+if(QUADTUNE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(QUADTUNE_FUZZ)  # README.md, "Fuzzing": every library is instrumented for coverage and ASan+UBSan
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "QUADTUNE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -45,6 +56,9 @@ if(QUADTUNE_BUILD_TESTS)
   quadtune_require(GTest libgtest-dev CONFIG)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(QUADTUNE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(QUADTUNE_BUILD_BENCHMARKS)
   quadtune_require(benchmark libbenchmark-dev CONFIG)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs every Debian package quadtune needs to build, test, benchmark and plot.
+# Installs every Debian package quadtune needs to build, test, fuzz, benchmark and plot.
 # Non-interactive and idempotent: when everything is present it returns in about a second.
 set -euo pipefail
 
@@ -17,6 +17,7 @@ packages=(
   python3-jsonschema     # the schema test (tests/schemas/check_schemas.py)
   python3-yaml           # the export test parses the ROS 2 parameter file (tests/cli/test_export_cli.sh)
   libopenmpi-dev openmpi-bin   # Open MPI: mpirun -n K quadtune validate
+  clang-14 libclang-rt-14-dev  # libFuzzer and its sanitizer runtimes: the harnesses of tests/fuzz (scripts/fuzz.sh)
 )
 
 if dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | grep -vq '^install ok installed$' \

@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
-# The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer, in its own build
-# directory (build-sanitize, RelWithDebInfo, -DQUADTUNE_SANITIZE=ON). Any sanitizer report fails the
-# test that triggered it. Not yet part of scripts/test.sh (and so of CI): a full sanitized build
-# on this 2-core machine has not yet been run to completion and measured.
+# The test suite under AddressSanitizer and UndefinedBehaviorSanitizer (README.md, "Hardening"), in
+# its own build directory (build-sanitize: RelWithDebInfo, -DQUADTUNE_SANITIZE=ON, no benchmarks).
+# Any sanitizer report fails the test that triggered it: UBSan is built with
+# -fno-sanitize-recover=all, ASan stops at its first report, LeakSanitizer checks every process at
+# exit (the tests that start mpirun turn it off: tests/CMakeLists.txt). Extra arguments go to ctest,
+# e.g. `scripts/test-sanitize.sh -E '^cli_tune$'` (scripts/test.sh runs it so in CI).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADTUNE_SANITIZE=ON -DQUADTUNE_BUILD_BENCHMARKS=OFF
+launcher=()
+if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADTUNE_SANITIZE=ON -DQUADTUNE_BUILD_BENCHMARKS=OFF \
+  "${launcher[@]}"
+start=$(date +%s)
 cmake --build build-sanitize -j"$(nproc)"
+built=$(date +%s)
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=0:detect_leaks=1}
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)"
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" "$@"
+echo "test-sanitize: build $((built - start)) s, tests $(($(date +%s) - built)) s"

@@ -61,7 +61,7 @@ quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::t
 # Deployment: the installed runtime package serves a project of its own.
 set(QUADTUNE_CONSUMER_FLAGS "")
 if(QUADTUNE_SANITIZE)  # the installed runtime is instrumented: so must the consumer be
-  set(QUADTUNE_CONSUMER_FLAGS "-fsanitize=address,undefined -fno-omit-frame-pointer")
+  set(QUADTUNE_CONSUMER_FLAGS "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer")
 endif()
 add_test(NAME deploy_runtime_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/test_install.sh ${CMAKE_BINARY_DIR}
          ${QUADTUNE_SOURCE_DIR} "${QUADTUNE_CONSUMER_FLAGS}")
@@ -124,3 +124,10 @@ target_include_directories(test_exported_headers PRIVATE ${EXPORTED_DIR})
 quadtune_test(test_odd_ratios tune/test_odd_ratios.cc LAYER tune)
 add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
+
+# Sanitized build (README.md, "Hardening"): the tests that start `mpirun` run with LeakSanitizer off,
+# because Open MPI's MPI_Init keeps allocations of its own to the end of the process (reported as
+# leaks that are not quadtune's). Address and UB checks stay on for them.
+if(QUADTUNE_SANITIZE)
+  set_tests_properties(cli_validate cli_tune PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()

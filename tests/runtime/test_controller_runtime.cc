@@ -21,7 +21,9 @@
 //
 // AddressSanitizer replaces malloc and operator new itself: a second replacement forwarding to glibc
 // mixes two heaps and crashes (already when gtest lists the tests). Under ASan the replacement is
-// left out and the tests that count skip only the count (the flights still run, instrumented).
+// left out and the sanitizer's own allocator counts instead: a hook installed with
+// __sanitizer_install_malloc_and_free_hooks sees every malloc, calloc, realloc, aligned_alloc and
+// operator new, so the test checks the same promise (one count for both, which ASan cannot tell apart).
 #if defined(__SANITIZE_ADDRESS__)
 #define QUADTUNE_ASAN 1
 #elif defined(__has_feature)
@@ -29,20 +31,28 @@
 #define QUADTUNE_ASAN 1
 #endif
 #endif
-#ifdef QUADTUNE_ASAN
-constexpr bool kCountingAllocations = false;
-constexpr const char* kNoCountReason =
-    "allocation counting replaces malloc and operator new, which AddressSanitizer owns; the flights ran, the count "
-    "is checked in the non-sanitized build";
-#else
-constexpr bool kCountingAllocations = true;
-#endif
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_new_calls{0};
 std::atomic<long> g_malloc_calls{0};
 
-#ifndef QUADTUNE_ASAN
+#ifdef QUADTUNE_ASAN
+}  // namespace
+// The sanitizer allocator's hook interface (sanitizer/allocator_interface.h: clang ships the header,
+// GCC's libasan only the symbol).
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+namespace {
+// Every allocation is counted in g_new_calls (g_malloc_calls stays 0).
+void count_sanitizer_allocation(const volatile void*, std::size_t) {
+  if (g_counting.load(std::memory_order_relaxed)) g_new_calls.fetch_add(1, std::memory_order_relaxed);
+}
+void ignore_sanitizer_free(const volatile void*) {}
+// Installed before main (the hooks must be in place before the tests start any thread).
+const bool g_hooks_installed =
+    __sanitizer_install_malloc_and_free_hooks(&count_sanitizer_allocation, &ignore_sanitizer_free) != 0;
+}  // namespace
+#else
 void* counted_new(std::size_t size) {
   if (g_counting.load(std::memory_order_relaxed)) g_new_calls.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
@@ -154,17 +164,16 @@ void expect_no_allocation(const GainSet& set) {
     checksum += controller.step(y, r).sum() + controller.telemetry().channel[0].u;
   }
   g_counting = false;
-  if (kCountingAllocations) {
-    EXPECT_EQ(g_new_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
-    EXPECT_EQ(g_malloc_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
-  }
+  EXPECT_EQ(g_new_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
+  EXPECT_EQ(g_malloc_calls.load(), 0) << to_string(set.type) << " " << to_string(set.mode);
   EXPECT_TRUE(std::isfinite(static_cast<double>(checksum)));
 }
 
 TEST(ControllerRuntime, CountingAllocatorSeesAllocations) {
-  // The counters work: a vector's growth is seen, by operator new and by malloc.
+  // The counters work: a vector's growth is seen, by operator new and by malloc (under ASan, by the
+  // sanitizer allocator's hook, which sees both).
 #ifdef QUADTUNE_ASAN
-  GTEST_SKIP() << kNoCountReason;
+  ASSERT_TRUE(g_hooks_installed);
 #endif
   g_new_calls = 0;
   g_malloc_calls = 0;
@@ -173,7 +182,9 @@ TEST(ControllerRuntime, CountingAllocatorSeesAllocations) {
   g_counting = false;
   delete v;
   EXPECT_GE(g_new_calls.load(), 2);
+#ifndef QUADTUNE_ASAN
   EXPECT_GE(g_malloc_calls.load(), 2);
+#endif
 }
 
 TEST(ControllerRuntime, StepAllocatesNothingAfterConstruction) {
@@ -193,9 +204,6 @@ TEST(ControllerRuntime, StepAllocatesNothingAfterConstruction) {
         expect_no_allocation<float>(set);
       }
   }
-#ifdef QUADTUNE_ASAN
-  GTEST_SKIP() << kNoCountReason;
-#endif
 }
 
 // ---- 2. every controller type flies the nominal plant -------------------------------------------

@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# libFuzzer on every input loader (README.md, "Fuzzing"): builds the harnesses of tests/fuzz with
+# clang-14 in their own build directory (build-fuzz: -DQUADTUNE_FUZZ=ON, ASan+UBSan, RelWithDebInfo)
+# and runs each for a bounded time on a corpus seeded with the shipped files, one after the other.
+#   scripts/fuzz.sh [seconds-per-loader] [loader...]     (default 30 s, every loader)
+# The growing corpus stays in build-fuzz/corpus/<loader> (a later run starts from it); a finding
+# (crash, sanitizer report, leak, exception other than InputError, a timeout over 10 s, a broken
+# FUZZ_REQUIRE) is written to build-fuzz/artifacts/<loader>/ and makes the script exit 1; reproduce
+# it with build-fuzz/fuzz/fuzz_<loader> <artifact>.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-30}
+shift || true
+loaders=("$@")
+[ ${#loaders[@]} -gt 0 ] || loaders=(airframe problem gain_set disturbance_set requirements rotor_commands_csv reference_csv)
+bash scripts/setup.sh
+build=build-fuzz
+launcher=()
+if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 -DQUADTUNE_FUZZ=ON \
+  -DQUADTUNE_BUILD_TESTS=OFF -DQUADTUNE_BUILD_BENCHMARKS=OFF "${launcher[@]}" > /dev/null
+cmake --build "$build" -j2 --target fuzzers
+
+# Seeds: the shipped files of each format.
+seeds() {
+  case $1 in
+    airframe) ls problems/airframes/*.json ;;
+    problem) ls problems/*.json ;;
+    gain_set) ls problems/gainsets/*.json results/*/gains.json ;;
+    disturbance_set) ls problems/disturbances/*.json ;;
+    requirements) ls problems/requirements/*.json ;;
+    rotor_commands_csv) ls problems/replays/*.csv ;;
+    reference_csv) ls tests/fuzz/seeds/reference_csv/*.csv ;;
+    *) echo "unknown loader '$1'" >&2; exit 2 ;;
+  esac
+}
+# Dictionary: JSON syntax plus the keys and string values of the format's schema; CSV tokens for the CSV loaders.
+dictionary() {
+  local schema
+  case $1 in
+    airframe) schema=airframe ;; problem) schema=problem ;; gain_set) schema=gainset ;;
+    disturbance_set) schema=disturbance_set ;; requirements) schema=requirements ;;
+    *) cp tests/fuzz/csv.dict "$2"; return ;;
+  esac
+  cp tests/fuzz/json.dict "$2"
+  python3 - "schemas/$schema.schema.json" >> "$2" <<'PY'
+import json, sys
+words = set()
+def walk(node):
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if key == "properties" and isinstance(value, dict):
+                words.update(value)
+            if key in ("enum", "const"):
+                words.update(v for v in (value if isinstance(value, list) else [value]) if isinstance(v, str))
+            walk(value)
+    elif isinstance(node, list):
+        for value in node:
+            walk(value)
+walk(json.load(open(sys.argv[1])))
+for w in sorted(words):
+    print('"\\x22' + w.replace("\\", "\\\\").replace('"', '\\"') + '\\x22"')
+PY
+}
+
+failed=()
+summary=()
+for loader in "${loaders[@]}"; do
+  seed_dir=$build/seeds/$loader corpus=$build/corpus/$loader artifacts=$build/artifacts/$loader/
+  rm -rf "$seed_dir" && mkdir -p "$seed_dir" "$corpus" "$artifacts"
+  for f in $(seeds "$loader"); do cp "$f" "$seed_dir/${f//\//_}"; done  # results/*/gains.json share a name
+  dictionary "$loader" "$build/$loader.dict"
+  log=$build/fuzz_$loader.log
+  echo "fuzz_$loader: $seconds s (log $log)"
+  status=0
+  "$build/fuzz/fuzz_$loader" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    -dict="$build/$loader.dict" -artifact_prefix="$artifacts" "$corpus" "$seed_dir" > "$log" 2>&1 || status=$?
+  runs=$(grep -Eo '^#[0-9]+[[:space:]]+DONE' "$log" | grep -Eo '[0-9]+' || true)
+  if [ $status -ne 0 ] || [ -z "$runs" ]; then
+    failed+=("$loader")
+    summary+=("fuzz_$loader: FINDING (exit $status), see $log and $artifacts")
+    tail -40 "$log" >&2
+  else
+    summary+=("fuzz_$loader: #$runs DONE in $seconds s, clean (corpus $(ls "$corpus" | wc -l) inputs)")
+  fi
+done
+printf '%s\n' "${summary[@]}"
+[ ${#failed[@]} -eq 0 ] || { echo "fuzz: findings in: ${failed[*]}" >&2; exit 1; }
