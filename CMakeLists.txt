@@ -51,6 +51,17 @@ find_package(Threads REQUIRED)
 
 set(QUADTUNE_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_subdirectory(src)
+if(QUADTUNE_FUZZ)
+  # No loader reaches the tuner's cost, optimizer stages or their ceres::Jet instantiations (io uses
+  # only tune/tuning_spec and search_space): they are compiled plain at -O0, which takes minutes off
+  # the fuzz build and loses no coverage that matters.
+  set(unreached)
+  foreach(f flight_cost jet_cost jet_cost_4 jet_cost_8 jet_cost_12 jet_cost_16 jet_cost_32 tuning_cost tuner
+            tuning_record sensitivity nlopt_stage worst_case ceres_stage)
+    list(APPEND unreached src/tune/${f}.cc)
+  endforeach()
+  set_source_files_properties(${unreached} DIRECTORY src PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all")
+endif()
 
 if(QUADTUNE_BUILD_TESTS)
   quadtune_require(GTest libgtest-dev CONFIG)
