@@ -78,6 +78,7 @@ quadtune_layer(io
   io/requirements_file.cc
   io/flight_files.cc
   io/output_files.cc
+  io/tuning_journal.cc
   io/problem_file.cc
   io/reference_json.cc
   io/scenario_json.cc

@@ -44,6 +44,11 @@ add_test(NAME cli_compare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_compare_c
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_tune COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tune_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
+# Output directories checked before any work and replaced whole; Ctrl-C, SIGTERM and --resume.
+add_test(NAME cli_output_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_output_dir_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
+add_test(NAME cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupt_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_schema_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 quadtune_test(test_closed_loop runtime/test_closed_loop.cc)

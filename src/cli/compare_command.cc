@@ -5,7 +5,8 @@
 // (sim/monte_carlo, sim/requirements) and writes, under --out: comparison.json, comparison.md,
 // comparison.csv, error_distributions.png, flights.png and <controller>/{gains.json, report.json,
 // history.csv}. Every input is loaded and checked before anything is tuned or written: bad input
-// exits 2 and writes nothing.
+// exits 2 and writes nothing. The output directory is checked first and replaced whole
+// (io/output_files.hpp); SIGINT/SIGTERM stops the run, writes nothing and exits 130/143.
 #include <chrono>
 #include <iostream>
 #include <sstream>
@@ -14,6 +15,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/tool_identity.hpp"
+#include "cli/interrupt.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/csv.hpp"
@@ -35,7 +37,7 @@ struct CompareOptions {
   std::string problem_file, controllers, set_file, out_dir;
   long count = -1;
   int threads = 0;
-  bool figures = true, quiet = false;
+  bool figures = true, quiet = false, force = false;
 };
 
 // One controller to tune: its starting gain set and search space.
@@ -119,6 +121,7 @@ int run_compare(const CompareOptions& o) {
   }
   scenarios["count"] = count;
   const std::string out = o.out_dir.empty() ? "results/compare_" + problem.name : o.out_dir;
+  OutputDirectory::check(out, o.force, "--out");
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (!spec.normalisers && !o.quiet)
     std::cerr << "quadtune compare: warning: " << problem.file
@@ -138,7 +141,9 @@ int run_compare(const CompareOptions& o) {
   run.stages = stages_json(spec.stages);
   run.requirements = problem.validation->requirements;
 
-  ensure_directory(out);
+  OutputDirectory staging(out, o.force, "--out");
+  const std::string target = out;
+  const std::string& dir_out = staging.path();
   std::vector<ErrorTrace> traces;
   const Scenario own_scenario = Scenario::realise(problem.scenario);
   for (const auto& [name, entrant] : chosen) {
@@ -157,7 +162,10 @@ int run_compare(const CompareOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
     TuningCost cost(p, s, s.threads);
     StderrProgress progress(o.quiet);
-    const TuningResult result = run_pipeline(cost, s.stages, s.seed, &progress);
+    PipelineControl control;
+    control.interrupt = &g_interrupt;
+    const TuningResult result = run_pipeline(cost, s.stages, s.seed, &progress, control);
+    if (result.interrupted) throw Interrupted(result.interrupted);
     c.tune_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     c.evaluations = static_cast<long>(result.history.size());
     for (const StageResult& st : result.stages) c.stage_evaluations.push_back(st.evaluations);
@@ -165,7 +173,7 @@ int run_compare(const CompareOptions& o) {
     c.cost_best = result.best.cost;
     c.at_bounds = gains_at_bounds(cost.space(), result.best_theta);
     const GainSet tuned_in_memory = tuned_gain_set(p, s, cost, result, tool_identity());
-    const std::string dir = out + "/" + name;
+    const std::string dir = dir_out + "/" + name;
     ensure_directory(dir);
     const std::string text = gain_set_to_string(tuned_in_memory);
     write_file_atomically(dir + "/gains.json", text);
@@ -215,12 +223,27 @@ int run_compare(const CompareOptions& o) {
                 << " s), pass rate " << c.pass_rate << "\n";
     run.controllers.push_back(std::move(c));
   }
-  write_file_atomically(out + "/comparison.csv", comparison_csv(run));
-  write_file_atomically(out + "/comparison.md", comparison_markdown(run));
-  if (o.figures) write_comparison_figures(run, traces, out, problem.name);
-  write_file_atomically(out + "/comparison.json", comparison_json(run));  // last: present means complete
-  if (!o.quiet) std::cout << comparison_markdown(run) << "wrote " << out << "\n";
+  write_file_atomically(dir_out + "/comparison.csv", comparison_csv(run));
+  write_file_atomically(dir_out + "/comparison.md", comparison_markdown(run));
+  if (o.figures) write_comparison_figures(run, traces, dir_out, problem.name);
+  throw_if_interrupted();
+  write_file_atomically(dir_out + "/comparison.json", comparison_json(run));  // last: present means complete
+  staging.commit();
+  if (!o.quiet) std::cout << comparison_markdown(run) << "wrote " << target << "\n";
   return 0;
+}
+
+// run_compare with the signal handler: a signal stops it, nothing is committed, 128 + signal.
+int run_compare_interruptible(const CompareOptions& o) {
+  InterruptHandler handler;
+  try {
+    return run_compare(o);
+  } catch (const std::exception&) {
+    const int signal = g_interrupt.load();
+    if (signal == 0) throw;
+    std::cerr << "quadtune compare: interrupted by signal " << signal << "; nothing written\n";
+    return interrupted_status(signal);
+  }
 }
 
 }  // namespace
@@ -235,9 +258,10 @@ void add_compare_command(CLI::App& app, Action& run) {
   cmd->add_option("--count", o->count, "Validate on the first N scenarios only");
   cmd->add_option("--threads", o->threads, "Threads (tuning and validation)")->check(CLI::Range(1, 256));
   cmd->add_option("--out", o->out_dir, "Output directory (default results/compare_<problem>)");
+  cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
-  cmd->callback([&run, o] { run = [o] { return run_compare(*o); }; });
+  cmd->callback([&run, o] { run = [o] { return run_compare_interruptible(*o); }; });
 }
 
 }  // namespace quadtune::cli

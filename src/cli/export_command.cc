@@ -166,6 +166,12 @@ int run_export(const ExportOptions& o) {
   if (o.snap && set.type != ControllerType::nntsmc)
     throw InputError("--snap: a " + std::string(to_string(set.type)) + " gain set has no exponent h/n to snap");
 
+  // A tune stopped by a signal wrote its best gains so far, marked incomplete (docs/formats.md §1.9).
+  if (!set.provenance.tuning_json.empty() && !o.force &&
+      nlohmann::json::parse(set.provenance.tuning_json).value("incomplete", false))
+    throw InputError(o.gains_file + ": /provenance/tuning/incomplete: the tuning was interrupted before its end: "
+                     "finish it with quadtune tune --resume DIR, or give --force");
+
   ExportRecord record;
   record.tool = kTool;
   record.gain_set_file = o.gains_file;

@@ -3,14 +3,22 @@
 // (every evaluation), report.json, convergence.png and before/ and after/ flights with figures.
 // Under `mpirun -n K` every rank runs the pipeline in lockstep on its share of the training
 // scenarios (tune/process_group.hpp); rank 0 alone talks and writes, the same bytes as one process.
+// The output directory is checked before any work and replaced whole (io/output_files.hpp);
+// every evaluation goes to tuning_journal.bin (io/tuning_journal.hpp) as it is made. Ctrl-C or
+// SIGTERM stops the search after the evaluation in flight: the best gain set so far is written,
+// marked incomplete, and the exit status is 130 (143); --resume DIR replays the journal and goes on.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "cli/tool_identity.hpp"
 #include "cli/mpi_world.hpp"
+#include "cli/interrupt.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/csv.hpp"
@@ -18,6 +26,8 @@
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/io/sha256.hpp"
+#include "quadtune/io/tuning_journal.hpp"
 #include "quadtune/core/rules.hpp"
 #include "quadtune/report/figures.hpp"
 #include "quadtune/sim/simulation.hpp"
@@ -28,11 +38,11 @@ namespace quadtune::cli {
 namespace {
 
 struct TuneOptions {
-  std::string problem_file, out_dir, algorithm;
+  std::string problem_file, out_dir, algorithm, resume_dir;
   long seed = -1, max_evaluations = -1;
   int threads = 0;
   double max_time_s = -1.0;
-  bool figures = true, quiet = false;
+  bool figures = true, quiet = false, force = false;
   // Which overrides were given (a value the user gave is never mistaken for "not given").
   bool has_algorithm = false, has_max_evaluations = false, has_max_time = false;
 };
@@ -74,6 +84,43 @@ void print_sensitivity(const Sensitivity& s, const SearchSpace& space) {
   }
 }
 
+// A number exactly (hex float): the fingerprint changes with any bit of an option.
+std::string exact(double v) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%a", v);
+  return text;
+}
+
+// What a journal must have been written for to be replayed (docs/formats.md §9): the bytes of
+// the problem, its starting gain set, airframe and training set, the effective options (seed and
+// every stage; not the thread count, which changes no byte) and the build.
+nlohmann::json journal_fingerprint(const Problem& problem, const TuningSpec& spec) {
+  nlohmann::json options;
+  options["seed"] = spec.seed;
+  for (const StageSpec& s : spec.stages)
+    options["stages"].push_back({s.describe(), s.max_evaluations, s.multistart, exact(s.ftol_rel), exact(s.xtol_rel),
+                                 s.max_iterations, exact(s.function_tolerance), exact(s.max_time_s)});
+  nlohmann::json f;
+  f["problem_sha256"] = problem.sha256;
+  f["gain_set_sha256"] = sha256_hex(read_file_bytes(problem.gain_set_file));
+  f["airframe_sha256"] = sha256_hex(read_file_bytes(problem.airframe_file));
+  f["training_set_sha256"] = spec.training_set ? spec.training_set->sha256 : std::string("none");
+  f["options_sha256"] = sha256_hex(options.dump());
+  f["tool"] = tool_description();
+  return f;
+}
+
+// What each fingerprint field stands for, in an error message.
+std::string fingerprint_meaning(const std::string& field) {
+  if (field == "problem_sha256") return "the problem file";
+  if (field == "gain_set_sha256") return "the starting gain set file";
+  if (field == "airframe_sha256") return "the airframe file";
+  if (field == "training_set_sha256") return "the training set file";
+  if (field == "options_sha256") return "the options (--seed, --algorithm, --max-evaluations, --max-time or the stages)";
+  if (field == "tool") return "the quadtune build";
+  return field;
+}
+
 int run_tune(const TuneOptions& o) {
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
@@ -91,46 +138,102 @@ int run_tune(const TuneOptions& o) {
   // The overridden stages obey the file's own rules (StageSpec::validate).
   for (const StageSpec& s : spec.stages)
     if (const RuleCheck broken = s.validate()) throw InputError(option_for(broken->field) + ": " + broken->message);
-  const std::string out = o.out_dir.empty() ? "results/" + problem.name : o.out_dir;
+  // The output directory and the journal to resume, checked before any work (docs/formats.md §0.1).
+  if (!o.resume_dir.empty() && world.size() > 1)
+    throw InputError("--resume: not under mpirun: resume the run in one process (it replays alone)");
+  const std::string out = !o.out_dir.empty() ? o.out_dir : !o.resume_dir.empty() ? o.resume_dir : "results/" + problem.name;
+  const bool resuming_in_place = !o.resume_dir.empty() && o.out_dir.empty();
+  OutputDirectory::check(out, o.force, "--out", resuming_in_place);
+  const nlohmann::json fingerprint = journal_fingerprint(problem, spec);
+  JournalRecord earlier;
+  if (!o.resume_dir.empty()) {
+    const std::string path = o.resume_dir + "/" + kJournalFile;
+    earlier = read_journal(path);
+    if (const std::string field = fingerprint_difference(earlier.fingerprint, fingerprint); !field.empty())
+      throw InputError("--resume: " + path + ": the journal was written for another run: " + fingerprint_meaning(field) +
+                       " differs (" + field + " " + earlier.fingerprint.value(field, nlohmann::json()).dump() +
+                       ", now " + fingerprint[field].dump() + "); start afresh without --resume");
+  }
+  std::unique_ptr<OutputDirectory> staging;  // rank 0 writes
+  if (world.rank() == 0) staging = std::make_unique<OutputDirectory>(out, o.force, "--out", resuming_in_place);
+  const std::string dir = world.rank() == 0 ? staging->path() : std::string();
+  const long replayable = static_cast<long>(earlier.entries.size());
+  std::unique_ptr<JournalFile> journal;
+  if (world.rank() == 0) journal = std::make_unique<JournalFile>(dir + "/" + kJournalFile, fingerprint, std::move(earlier.entries));
 
   const bool quiet = o.quiet || world.rank() != 0;
+  InterruptHandler handler;
   TuningCost cost(problem, spec, spec.threads, &world);
   StderrProgress progress(quiet);
+  if (!quiet && !o.resume_dir.empty())
+    std::cerr << "quadtune tune: resuming from " << o.resume_dir << "/" << kJournalFile << ": " << replayable
+              << " evaluations to replay" << (earlier.cut_short ? " (its last record was cut short and is flown again)" : "")
+              << "\n";
   if (!quiet)
     std::cerr << "quadtune tune: " << problem.name << ": " << cost.dimension() << " gains, " << cost.scenario_count()
               << " training scenarios, " << spec.threads << " thread(s)"
               << (world.size() > 1 ? " on each of " + std::to_string(world.size()) + " MPI ranks" : "") << ", seed "
               << spec.seed << "\n";
-  const TuningResult result = run_pipeline(cost, spec.stages, spec.seed, &progress);
-  const Sensitivity sensitivity = sensitivity_at(cost, problem.gain_set, result.best_theta);  // every rank
-  if (world.rank() != 0) return 0;  // rank 0 writes what every rank found
+  PipelineControl control;
+  control.interrupt = &g_interrupt;
+  control.journal = journal.get();
+  const TuningResult result = run_pipeline(cost, spec.stages, spec.seed, &progress, control);
+  journal.reset();  // closed: complete on disk
+  // The sensitivity flies a few dozen flights more: not for a run a signal stopped.
+  const std::optional<Sensitivity> sensitivity =
+      result.interrupted ? std::nullopt : std::optional(sensitivity_at(cost, problem.gain_set, result.best_theta));
+  if (world.rank() != 0) return result.interrupted ? interrupted_status(result.interrupted) : 0;
 
   const GainSet tuned = tuned_gain_set(problem, spec, cost, result, tool_identity());
-  const nlohmann::ordered_json report = tuning_report(problem, spec, cost, result, &sensitivity);
+  nlohmann::ordered_json report = tuning_report(problem, spec, cost, result, sensitivity ? &*sensitivity : nullptr);
 
   // What we write must load: the runtime reads it with the same strict loader.
   const std::string tuned_text = gain_set_to_string(tuned);
   read_gain_set(parse_json_text(tuned_text, out + "/gains.json"), out + "/gains.json");
-  ensure_directory(out);
-  write_file_atomically(out + "/gains.json", tuned_text);
-  write_file_atomically(out + "/history.csv",
+  write_file_atomically(dir + "/gains.json", tuned_text);
+  write_file_atomically(dir + "/history.csv",
                         csv_text(history_columns(cost.space()), history_rows(result, cost.space())));
-  write_file_atomically(out + "/report.json", report.dump(2) + "\n");
-  if (o.figures) {
-    write_convergence_figure(out + "/history.csv", out + "/convergence.png", problem.name + ": tuning convergence");
-    const Scenario scenario = Scenario::realise(problem.scenario);
-    for (const auto& [dir, set] : {std::pair{std::string("before"), problem.gain_set}, std::pair{std::string("after"), tuned}}) {
-      const SimulationResult flight = simulate_flight(problem, set, scenario);
-      ensure_directory(out + "/" + dir);
-      write_file_atomically(out + "/" + dir + "/trace.csv", flight_trace_csv(flight.record, set.type));
-      write_file_atomically(out + "/" + dir + "/metrics.json", metrics_to_json(flight.metrics).dump(2) + "\n");
-      write_flight_figures(out + "/" + dir + "/trace.csv", out + "/" + dir, problem.name + ", " + dir + " tuning");
+  write_file_atomically(dir + "/report.json", report.dump(2) + "\n");
+  int stopped = result.interrupted;
+  if (o.figures && !stopped) {
+    try {
+      throw_if_interrupted();
+      write_convergence_figure(dir + "/history.csv", dir + "/convergence.png", problem.name + ": tuning convergence");
+      const Scenario scenario = Scenario::realise(problem.scenario);
+      for (const auto& [sub, set] : {std::pair{std::string("before"), problem.gain_set}, std::pair{std::string("after"), tuned}}) {
+        throw_if_interrupted();
+        const SimulationResult flight = simulate_flight(problem, set, scenario);
+        ensure_directory(dir + "/" + sub);
+        write_file_atomically(dir + "/" + sub + "/trace.csv", flight_trace_csv(flight.record, set.type));
+        write_file_atomically(dir + "/" + sub + "/metrics.json", metrics_to_json(flight.metrics).dump(2) + "\n");
+        write_flight_figures(dir + "/" + sub + "/trace.csv", dir + "/" + sub, problem.name + ", " + sub + " tuning");
+        throw_if_interrupted();
+      }
+    } catch (const std::exception&) {
+      // A signal during the figures (gnuplot may have died of the same Ctrl-C): the search is
+      // complete and written; the figures, half drawn, go.
+      if (g_interrupt.load() == 0) throw;
+      stopped = g_interrupt.load();
+      std::error_code ec;
+      for (const char* f : {"convergence.png", "before", "after"}) std::filesystem::remove_all(dir + "/" + f, ec);
+      report["interrupted"] = {{"signal", stopped}, {"incomplete", false}, {"figures", "not drawn"}};
+      write_file_atomically(dir + "/report.json", report.dump(2) + "\n");
     }
+  }
+  staging->commit();
+  if (stopped) {
+    std::cerr << "quadtune tune: interrupted by signal " << stopped << " after " << result.history.size()
+              << " evaluations; wrote " << out << "/gains.json"
+              << (result.interrupted ? " (the best so far, marked incomplete); continue with quadtune tune --problem " +
+                                           problem.file + " --resume " + out
+                                     : " (complete; the figures were not drawn)")
+              << "\n";
+    return interrupted_status(stopped);
   }
   for (const GainAtBound& b : gains_at_bounds(cost.space(), result.best_theta))
     std::cerr << "quadtune tune: warning: " << b.label << " ended on its " << (b.upper ? "upper" : "lower")
               << " bound " << b.bound << ": widen the search space in " << problem.file << "\n";
-  if (!o.quiet) print_sensitivity(sensitivity, cost.space());
+  if (!o.quiet) print_sensitivity(*sensitivity, cost.space());
   if (!o.quiet)
     std::cerr << "quadtune tune: cost " << result.start.cost << " -> " << result.best.cost << " in "
               << result.history.size() << " evaluations, " << result.wall_s << " s; wrote " << out << "/gains.json\n";
@@ -143,7 +246,10 @@ void add_tune_command(CLI::App& app, Action& run) {
   auto o = std::make_shared<TuneOptions>();
   CLI::App* cmd = app.add_subcommand("tune", "Search a problem's gains with its optimizer pipeline");
   cmd->add_option("--problem", o->problem_file, "Problem file (problems/*.json) with a tuning section")->required();
-  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>)");
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>, or DIR of --resume)");
+  cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
+  cmd->add_option("--resume", o->resume_dir,
+                  "Continue the interrupted run in DIR: replay DIR/tuning_journal.bin, then fly on (same result bytes)");
   cmd->add_option("--seed", o->seed, "Seed of the optimizers instead of the problem's")->check(CLI::Range(0L, 1L << 53));
   cmd->add_option("--threads", o->threads, "Threads evaluating training scenarios")->check(CLI::Range(1, 256));
   // Checked by StageSpec::validate, the rules of the problem file's own stages.

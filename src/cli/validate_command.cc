@@ -6,10 +6,13 @@
 //   error_distributions.png, requirement_margins.png, worst_scenario/ (trace and figures), report.html
 // --shard I/N flies one slice and writes shard-I-of-N.json instead; quadtune merge combines the
 // slices into the same files a single run writes. Exit status: 0 every requirement holds, 1 one
-// fails, 2 bad input (docs/formats.md §7).
+// fails, 2 bad input (docs/formats.md §7), 130/143 stopped by SIGINT/SIGTERM (cli/interrupt.hpp:
+// nothing is written then; an existing output directory stays as it was). The output directory is
+// checked before anything is flown and replaced whole (io/output_files.hpp, docs/formats.md §0.1).
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -18,6 +21,7 @@
 #include "cli/commands.hpp"
 #include "cli/tool_identity.hpp"
 #include "cli/flight_inputs.hpp"
+#include "cli/interrupt.hpp"
 #include "cli/mpi_world.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
@@ -43,7 +47,7 @@ struct ValidateOptions {
   std::string problem_file, gains_file, set_file, requirements_file, out_dir, shard;
   long count = -1;
   int threads = 0;
-  bool figures = true, quiet = false;
+  bool figures = true, quiet = false, force = false;
   bool worst_case = false;
   WorstCaseOptions worst;
 };
@@ -140,9 +144,13 @@ class ScenarioProgress {
 
 std::vector<ScenarioOutcome> fly(const ValidationJob& job, int first, int last, int threads, bool quiet) {
   ScenarioProgress progress(quiet);
+  // A signal stops the flying after the flights in the air (fly_scenarios stops on an exception).
   return fly_scenarios(job.problem, job.gains, *job.source, first, last, threads,
                        [](const Scenario& s) { return scenario_to_json(s); },
-                       [&progress](int flown, int total) { progress(flown, total); });
+                       [&progress](int flown, int total) {
+                         progress(flown, total);
+                         throw_if_interrupted();
+                       });
 }
 
 // The worst scenario flown again, with its trace and flight figures.
@@ -158,7 +166,7 @@ void write_worst_scenario(const ValidationJob& job, int k, const std::string& di
 // (worst_case.json, worst_case_set.json for simulate, and the flight's trace and figures); returns
 // the summary that validation.json carries.
 nlohmann::ordered_json write_worst_case(const ValidationJob& job, const ValidateOptions& o, int start,
-                                        const std::string& out, const std::string& title) {
+                                        const std::string& out, const std::string& title, const std::string& shown) {
   const WorstCase w = search_worst_case(job.problem, job.gains, *job.source, start, job.requirements, o.worst);
   const std::string dir = out + "/worst_case";
   ensure_directory(dir);
@@ -201,16 +209,18 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
     std::cout << "worst case: severity score " << w.search.best_value << " after " << w.search.evaluations
               << " flights (scenario " << start << ", the worst flown, scored " << w.start_margin << "); requirements "
               << (holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --problem " << job.problem.file
-              << " --gains " << job.inputs["gain_set"]["file"].get<std::string>() << " --set " << dir
-              << "/worst_case_set.json --scenario " << replay.index << "\n";
+              << " --gains " << job.inputs["gain_set"]["file"].get<std::string>() << " --set " << shown
+              << "/worst_case/worst_case_set.json --scenario " << replay.index << "\n";
   s.erase("metrics");
   s.erase("history");
   return s;
 }
 
-// The outputs of a whole validation (a single run or merged shards); returns the exit status.
-int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& outcomes, const std::string& out,
+// The outputs of a whole validation (a single run or merged shards) into the staging directory,
+// then swapped in; returns the exit status.
+int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& outcomes, OutputDirectory& staging,
                   const ValidateOptions& o) {
+  const std::string& out = staging.path();
   const ValidationVerdict verdict = judge(outcomes, job.requirements, job.problem.mode, job.problem.timing.duration_s);
   const std::string title = job.problem.name + ", " + to_string(job.gains.type) + ", " + std::to_string(job.count) +
                             " scenarios";
@@ -219,16 +229,20 @@ int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& 
   write_file_atomically(out + "/aggregates.csv", aggregates_csv(verdict));
   if (o.figures) {
     std::vector<std::string> pngs = write_validation_figures(outcomes, verdict, job.problem.mode, out, title);
+    throw_if_interrupted();
     write_worst_scenario(job, verdict.worst_scenario, out + "/worst_scenario", title);
+    throw_if_interrupted();
     pngs.push_back(out + "/worst_scenario/tracking_error.png");
     write_file_atomically(out + "/report.html", validation_html(job.inputs, verdict, job.problem.mode, title, kTool, pngs));
   }
   if (!o.quiet) std::cout << validation_summary(verdict, job.problem.mode, job.count);
   const nlohmann::ordered_json worst_case =
-      o.worst_case ? write_worst_case(job, o, verdict.worst_scenario, out, title) : nlohmann::ordered_json();
+      o.worst_case ? write_worst_case(job, o, verdict.worst_scenario, out, title, staging.target()) : nlohmann::ordered_json();
+  throw_if_interrupted();
   // The verdict last: a validation.json present means every other file is complete.
   write_file_atomically(out + "/validation.json", validation_json(job.inputs, verdict, kTool, worst_case));
-  if (!o.quiet) std::cout << "wrote " << out << "\n";
+  staging.commit();
+  if (!o.quiet) std::cout << "wrote " << staging.target() << "\n";
   return verdict.passed() ? 0 : 1;
 }
 
@@ -240,7 +254,9 @@ int run_validate_ranks(const ValidationJob& job, const ValidateOptions& o, const
   const MpiWorld& world = mpi_world();
   if (!o.shard.empty()) throw InputError("--shard: under mpirun the ranks share the scenarios already; give one of them");
   const auto [first, last] = shard_range(world.rank() + 1, world.size(), job.count);
-  if (world.rank() == 0) ensure_directory(out);
+  OutputDirectory::check(out, o.force, "--out");
+  std::unique_ptr<OutputDirectory> staging;
+  if (world.rank() == 0) staging = std::make_unique<OutputDirectory>(out, o.force, "--out");
   const auto mine = fly(job, first, last, threads, o.quiet || world.rank() > 0);
   const std::vector<std::string> parts =
       world.gather_to_root(shard_json(job.inputs, world.rank() + 1, world.size(), mine));
@@ -251,9 +267,53 @@ int run_validate_ranks(const ValidationJob& job, const ValidateOptions& o, const
     if (!o.quiet)
       std::cerr << "quadtune validate: " << job.count << " scenarios of " << job.problem.name << " flown on "
                 << world.size() << " MPI ranks\n";
-    status = write_outputs(job, merge_shards(shards), out, o);
+    status = write_outputs(job, merge_shards(shards), *staging, o);
   }
   return world.broadcast_from_root(status);
+}
+
+// Runs `body` with the signal handler installed: a signal stops it at the next look at the flag,
+// nothing is committed (the staging directory goes) and the exit status is 128 + the signal.
+template <typename Body>
+int interruptible(const char* command, Body body) {
+  InterruptHandler handler;
+  try {
+    return body();
+  } catch (const std::exception&) {
+    // Stopped by a signal (a gnuplot killed by the same Ctrl-C fails too).
+    const int signal = g_interrupt.load();
+    if (signal == 0) throw;
+    std::cerr << "quadtune " << command << ": interrupted by signal " << signal << "; nothing written\n";
+    return interrupted_status(signal);
+  }
+}
+
+int run_validate_alone(const ValidationJob& job, const ValidateOptions& o, const std::string& out, int threads) {
+  if (!o.shard.empty()) {
+    // A shard is one file in a directory the shards share: that file is never overwritten
+    // without --force (docs/formats.md §0.1).
+    const auto [i, n] = parse_shard(o.shard);
+    const auto [first, last] = shard_range(i, n, job.count);
+    const std::string file = out + "/shard-" + std::to_string(i) + "-of-" + std::to_string(n) + ".json";
+    check_output_file(file, o.force, "--out");
+    const std::filesystem::path parent(out);
+    if (std::filesystem::exists(parent) && !std::filesystem::is_directory(parent))
+      throw InputError("--out: " + out + " is not a directory");
+    const auto outcomes = fly(job, first, last, threads, o.quiet);
+    ensure_directory(out);
+    write_file_atomically(file, shard_json(job.inputs, i, n, outcomes));
+    if (!o.quiet) std::cerr << "quadtune validate: shard " << i << "/" << n << ": scenarios " << first << ".." << last - 1
+                            << " flown; wrote " << file << "\n";
+    return 0;
+  }
+  OutputDirectory staging(out, o.force, "--out");
+  const auto start = std::chrono::steady_clock::now();
+  const auto outcomes = fly(job, 0, job.count, threads, o.quiet);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!o.quiet)
+    std::cerr << "quadtune validate: " << job.count << " scenarios of " << job.problem.name << " flown in " << wall_s
+              << " s on " << threads << " thread(s)\n";
+  return write_outputs(job, outcomes, staging, o);
 }
 
 int run_validate(const ValidateOptions& given) {
@@ -262,26 +322,8 @@ int run_validate(const ValidateOptions& given) {
   const ValidationJob job = load_job(o);
   const std::string out = o.out_dir.empty() ? "results/" + job.problem.name + "/validate" : o.out_dir;
   const int threads = o.threads > 0 ? o.threads : default_threads();
-  if (mpi_world().size() > 1) return run_validate_ranks(job, o, out, threads);
-  if (!o.shard.empty()) {
-    const auto [i, n] = parse_shard(o.shard);
-    const auto [first, last] = shard_range(i, n, job.count);
-    ensure_directory(out);
-    const auto outcomes = fly(job, first, last, threads, o.quiet);
-    const std::string file = out + "/shard-" + std::to_string(i) + "-of-" + std::to_string(n) + ".json";
-    write_file_atomically(file, shard_json(job.inputs, i, n, outcomes));
-    if (!o.quiet) std::cerr << "quadtune validate: shard " << i << "/" << n << ": scenarios " << first << ".." << last - 1
-                            << " flown; wrote " << file << "\n";
-    return 0;
-  }
-  ensure_directory(out);
-  const auto start = std::chrono::steady_clock::now();
-  const auto outcomes = fly(job, 0, job.count, threads, o.quiet);
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!o.quiet)
-    std::cerr << "quadtune validate: " << job.count << " scenarios of " << job.problem.name << " flown in " << wall_s
-              << " s on " << threads << " thread(s)\n";
-  return write_outputs(job, outcomes, out, o);
+  if (mpi_world().size() > 1) return run_validate_ranks(job, o, out, threads);  // mpirun handles signals
+  return interruptible("validate", [&] { return run_validate_alone(job, o, out, threads); });
 }
 
 // merge: the shards name their inputs; they are loaded again and must still have the SHA-256
@@ -310,8 +352,10 @@ int run_merge(const std::vector<std::string>& files, const ValidateOptions& merg
                      "or content differs): validate again");
   const std::string out =
       merge_options.out_dir.empty() ? "results/" + job.problem.name + "/validate" : merge_options.out_dir;
-  ensure_directory(out);
-  return write_outputs(job, outcomes, out, o);
+  return interruptible("merge", [&] {
+    OutputDirectory staging(out, merge_options.force, "--out");
+    return write_outputs(job, outcomes, staging, o);
+  });
 }
 
 }  // namespace
@@ -340,6 +384,7 @@ void add_validate_command(CLI::App& app, Action& run) {
                   "First step of the search, as a fraction of each parameter's box, (0, 0.5] [0.02]")
       ->check(CLI::Range(1e-6, 0.5));
   cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)");
+  cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (or shard file)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
   cmd->callback([&run, o] { run = [o] { return run_validate(*o); }; });
@@ -349,6 +394,7 @@ void add_validate_command(CLI::App& app, Action& run) {
   CLI::App* m = app.add_subcommand("merge", "Combine the shards of quadtune validate --shard into the outputs of one run");
   m->add_option("shards", *files, "shard-I-of-N.json files, all N of them")->required();
   m->add_option("--out", merge->out_dir, "Output directory (default results/<problem>/validate)");
+  m->add_flag("--force", merge->force, "Replace an existing, non-empty output directory");
   m->add_flag("!--no-figures", merge->figures, "Do not draw figures or report.html");
   m->add_flag("--quiet", merge->quiet, "Print nothing but errors");
   m->callback([&run, files, merge] {

@@ -1,21 +1,109 @@
 #include "quadtune/io/output_files.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
-#include <unistd.h>
+#include <system_error>
+
+#include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string pid_suffix() { return ".tmp." + std::to_string(::getpid()); }
+
+// What lstat/stat say a path is.
+enum class Kind { missing, directory, regular, symlink, special };
+Kind kind_of(const std::string& path, bool follow) {
+  struct stat st {};
+  if ((follow ? ::stat(path.c_str(), &st) : ::lstat(path.c_str(), &st)) != 0) return Kind::missing;
+  if (S_ISLNK(st.st_mode)) return Kind::symlink;
+  if (S_ISDIR(st.st_mode)) return Kind::directory;
+  if (S_ISREG(st.st_mode)) return Kind::regular;
+  return Kind::special;
+}
+
+// The target without trailing slashes or "." components; "", ".", ".." and "/" are refused.
+fs::path normalised_target(const std::string& target, const std::string& option) {
+  if (target.empty()) throw InputError(option + ": an empty path: give the output directory");
+  std::string raw = target;
+  while (raw.size() > 1 && raw.back() == '/') raw.pop_back();
+  const std::string leaf = fs::path(raw).filename().string();  // as given: "a/.." is not "a"'s parent
+  if (leaf.empty() || leaf == "." || leaf == ".." || raw == "/")
+    throw InputError(option + ": \"" + target + "\" must name a directory of its own, not \".\", \"..\" or \"/\" "
+                     "(docs/formats.md §0.1)");
+  return fs::path(raw).lexically_normal();
+}
+
+// The directory the target resolves to (a symbolic link to a directory is followed), after the
+// rules of docs/formats.md §0.1. Returns "" when it does not exist.
+fs::path checked_target(const std::string& target, bool force, const std::string& option, bool replaceable) {
+  fs::path t = normalised_target(target, option);
+  Kind k = kind_of(t.string(), false);
+  if (k == Kind::symlink) {
+    k = kind_of(t.string(), true);
+    if (k == Kind::missing)
+      throw InputError(option + ": " + target + " is a symbolic link to nothing: give a directory");
+    if (k == Kind::directory) {
+      std::error_code ec;
+      t = fs::canonical(t, ec);
+      if (ec) throw InputError(option + ": " + target + ": cannot resolve the symbolic link: " + ec.message());
+    }
+  }
+  switch (k) {
+    case Kind::missing:
+      return {};
+    case Kind::special:
+      throw InputError(option + ": " + target + " is a special file (FIFO, device or socket) or a link to one: give a "
+                       "directory (docs/formats.md §0.1)");
+    case Kind::regular:
+      throw InputError(option + ": " + target + " is a file (or a link to one), not a directory: give a directory "
+                       "(docs/formats.md §0.1)");
+    default:
+      break;
+  }
+  std::error_code ec;
+  const bool empty = fs::is_empty(t, ec);
+  if (ec) throw InputError(option + ": " + target + ": cannot read the directory: " + ec.message());
+  if (!empty && !force && !replaceable)
+    throw InputError(option + ": " + target + " exists and is not empty: give --force to replace it (the whole "
+                     "directory is replaced by the new run's; docs/formats.md §0.1)");
+  return t;
+}
+
+// Removes every regular file under dir whose name ends in this process's ".tmp.<pid>".
+void remove_own_temporaries(const fs::path& dir) {
+  const std::string suffix = pid_suffix();
+  std::error_code ec;
+  std::vector<fs::path> stray;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+      stray.push_back(it->path());
+  }
+  for (const fs::path& p : stray) fs::remove(p, ec);
+}
+
+}  // namespace
 
 void write_file_atomically(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const std::string tmp = path + pid_suffix();
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + tmp);
     out << content;
     out.flush();
     if (!out) {
+      out.close();
       std::remove(tmp.c_str());
       throw std::runtime_error("cannot write " + tmp);
     }
@@ -32,6 +120,93 @@ void ensure_directory(const std::string& path) {
   std::error_code ec;
   std::filesystem::create_directories(path, ec);
   if (ec) throw std::runtime_error("cannot create directory " + path + ": " + ec.message());
+}
+
+void check_output_file(const std::string& path, bool force, const std::string& option) {
+  const Kind k = kind_of(path, true);
+  if (k == Kind::missing) {
+    if (kind_of(path, false) == Kind::symlink)
+      throw InputError(option + ": " + path + " is a symbolic link to nothing: remove it or give another path");
+    return;
+  }
+  if (k == Kind::special)
+    throw InputError(option + ": " + path + " is a special file (FIFO, device or socket) or a link to one: give a "
+                     "regular file's path (docs/formats.md §0.1)");
+  if (k == Kind::directory) throw InputError(option + ": " + path + " is a directory, not a file");
+  if (!force) throw InputError(option + ": " + path + " exists; give --force to overwrite it (docs/formats.md §0.1)");
+}
+
+void OutputDirectory::check(const std::string& target, bool force, const std::string& option, bool replaceable) {
+  checked_target(target, force, option, replaceable);
+}
+
+OutputDirectory::OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable)
+    : target_(target) {
+  const fs::path real = checked_target(target, force, option, replaceable);
+  const fs::path t = real.empty() ? normalised_target(target, option) : real;
+  real_target_ = t.string();
+  fs::path parent = t.parent_path();
+  if (parent.empty()) parent = ".";
+  // The parents that do not exist yet are made (and removed again if the run writes nothing).
+  std::vector<fs::path> missing;
+  for (fs::path p = parent; !p.empty() && kind_of(p.string(), true) == Kind::missing; p = p.parent_path()) {
+    missing.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+    if (::mkdir(it->c_str(), 0777) != 0 && errno != EEXIST)
+      throw InputError(option + ": " + target + ": cannot create the directory " + it->string() + ": " +
+                       std::strerror(errno) + " (the output directory's place must be writable)");
+    created_parents_.push_back(it->string());
+  }
+  if (kind_of(parent.string(), true) != Kind::directory)
+    throw InputError(option + ": " + target + ": " + parent.string() + " is not a directory");
+  staging_ = (parent / ("." + t.filename().string() + pid_suffix())).string();
+  std::error_code ec;
+  fs::remove_all(staging_, ec);  // a leftover of a killed process that had our pid
+  if (::mkdir(staging_.c_str(), 0777) != 0) {
+    const std::string why = std::strerror(errno);
+    for (auto it = created_parents_.rbegin(); it != created_parents_.rend(); ++it) fs::remove(*it, ec);
+    throw InputError(option + ": " + target + ": cannot write in " + parent.string() + ": " + why +
+                     " (the output directory's place must be writable)");
+  }
+}
+
+OutputDirectory::~OutputDirectory() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  for (auto it = created_parents_.rbegin(); it != created_parents_.rend(); ++it) fs::remove(*it, ec);  // if empty
+}
+
+void OutputDirectory::commit() {
+  if (committed_) return;
+  remove_own_temporaries(staging_);
+  if (kind_of(real_target_, false) == Kind::directory) {
+    // An atomic exchange where the file system offers it (Linux renameat2), else two renames.
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, real_target_.c_str(), RENAME_EXCHANGE) != 0) {
+      const fs::path t(real_target_);
+      const std::string old = (t.parent_path() / ("." + t.filename().string() + ".old" + pid_suffix())).string();
+      if (::rename(real_target_.c_str(), old.c_str()) != 0)
+        throw std::runtime_error("cannot move " + target_ + " aside to " + old + ": " + std::strerror(errno));
+      if (::rename(staging_.c_str(), real_target_.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        ::rename(old.c_str(), real_target_.c_str());
+        throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + why);
+      }
+      committed_ = true;
+      std::error_code ec;
+      fs::remove_all(old, ec);
+      return;
+    }
+    committed_ = true;
+    std::error_code ec;
+    fs::remove_all(staging_, ec);  // now the old run's directory
+    return;
+  }
+  if (::rename(staging_.c_str(), real_target_.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + std::strerror(errno));
+  committed_ = true;
 }
 
 }  // namespace quadtune

@@ -183,8 +183,8 @@ ProblemSections read_problem_file(const std::string& path) {
   r.string("format");
   r.integer("version");
   p.name = r.string("name");
-  if (p.name.find_first_of("/\\ ") != std::string::npos)
-    r.fail("name", "must be a non-empty name without spaces or slashes (it names the results directory)");
+  if (p.name.find_first_of("/\\ ") != std::string::npos || p.name == "." || p.name == "..")
+    r.fail("name", "must be a non-empty name without spaces or slashes, not \".\" or \"..\" (it names the results directory)");
   p.description = r.string("description");
   p.airframe_file = resolve_path(path, r.string("airframe"));
   p.airframe = load_airframe(p.airframe_file);

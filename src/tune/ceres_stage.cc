@@ -18,18 +18,13 @@ class FlightResiduals final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const TuningCost& cost = run_.cost();
-    const int n = cost.dimension();
+    if (run_.interrupted()) return false;  // a signal: fly no more (StopWhenOutOfTime ends the solve)
+    const int n = run_.cost().dimension();
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
-    std::vector<std::vector<double>> J;
-    const auto results = cost.all_residuals(parameters[0], want_jacobian ? &J : nullptr);
-    const std::size_t m = static_cast<std::size_t>(cost.residuals_per_scenario());
-    for (std::size_t s = 0; s < results.size(); ++s) {
-      std::copy(results[s].residuals.begin(), results[s].residuals.end(), residuals + s * m);
-      if (want_jacobian) std::copy(J[s].begin(), J[s].end(), jacobians[0] + s * m * static_cast<std::size_t>(n));
-    }
-    run_.record(std::vector<double>(parameters[0], parameters[0] + n), cost.combine(results, want_jacobian ? &J : nullptr),
-                want_jacobian);
+    std::vector<double> r, J;
+    run_.residuals(std::vector<double>(parameters[0], parameters[0] + n), want_jacobian, r, J);
+    std::copy(r.begin(), r.end(), residuals);
+    if (want_jacobian) std::copy(J.begin(), J.end(), jacobians[0]);
     return true;
   }
 
@@ -41,23 +36,21 @@ class FlightResiduals final : public ceres::CostFunction {
 struct NumericResiduals {
   TuningRun* run;
   bool operator()(double const* const* parameters, double* residuals) const {
-    const TuningCost& cost = run->cost();
-    const auto results = cost.all_residuals(parameters[0], nullptr);
-    const std::size_t m = static_cast<std::size_t>(cost.residuals_per_scenario());
-    for (std::size_t s = 0; s < results.size(); ++s)
-      std::copy(results[s].residuals.begin(), results[s].residuals.end(), residuals + s * m);
-    run->record(std::vector<double>(parameters[0], parameters[0] + cost.dimension()), cost.combine(results, nullptr), false);
+    if (run->interrupted()) return false;
+    std::vector<double> r, J;
+    run->residuals(std::vector<double>(parameters[0], parameters[0] + run->cost().dimension()), false, r, J);
+    std::copy(r.begin(), r.end(), residuals);
     return true;
   }
 };
 
 // The stage's time budget, decided by TuningRun::time_up (the same on every process of a job)
-// rather than by Ceres' own clock.
+// rather than by Ceres' own clock, and a signal's request to stop (TuningRun::interrupted).
 class StopWhenOutOfTime final : public ceres::IterationCallback {
  public:
   explicit StopWhenOutOfTime(const TuningRun& run) : run_(run) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
-    if (!run_.time_up()) return ceres::SOLVER_CONTINUE;
+    if (!run_.time_up() && !run_.interrupted()) return ceres::SOLVER_CONTINUE;
     stopped_ = true;
     return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
   }
@@ -103,9 +96,9 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   ceres::Solve(options, &problem, &summary);
   StageResult result;
   result.optimizer = spec.describe();
-  result.stop_reason = out_of_time.stopped()
-                           ? "MAXTIME_REACHED: the stage's max_time_s"
-                           : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
+  result.stop_reason = run.interrupted()        ? kInterrupted
+                       : out_of_time.stopped() ? "MAXTIME_REACHED: the stage's max_time_s"
+                                               : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
   return result;
 }
 

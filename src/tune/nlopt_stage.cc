@@ -26,6 +26,7 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
     t.out_of_time = true;
     t.opt->force_stop();
   }
+  if (t.run->interrupted()) t.opt->force_stop();  // a signal (TuningRun::interrupted)
   return e.cost;
 }
 
@@ -41,7 +42,7 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
   Trampoline trampoline{&run};
   for (int start = 0; start < spec.multistart; ++start) {
     const long budget = spec.max_evaluations - run.stage_evaluations();
-    if (budget <= 0 || run.time_up()) break;
+    if (budget <= 0 || run.time_up() || run.interrupted()) break;
     nlopt::opt opt(static_cast<nlopt::algorithm>(algorithm), static_cast<unsigned>(n));
     trampoline.opt = &opt;
     opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(n), 0.0));
@@ -60,7 +61,7 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
     } catch (const nlopt::roundoff_limited&) {
       result.stop_reason = "ROUNDOFF_LIMITED";
     } catch (const nlopt::forced_stop&) {
-      result.stop_reason = trampoline.out_of_time ? "MAXTIME_REACHED" : "FORCED_STOP";
+      result.stop_reason = run.interrupted() ? kInterrupted : trampoline.out_of_time ? "MAXTIME_REACHED" : "FORCED_STOP";
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("NLopt " + spec.algorithm + " refused the problem: " + e.what() +
                                   " (algorithms that need a local optimizer or constraints are not supported)");

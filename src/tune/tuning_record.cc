@@ -42,10 +42,19 @@ GainSet tuned_gain_set(const Problem& problem, const TuningSpec& spec, const Tun
   record["cost_after"] = terms_json(result.best.terms);
   record["searched"] = nlohmann::json::array();
   for (const SearchParameter& p : cost.space().parameters) record["searched"].push_back(p.label());
+  // A run a signal stopped: its best point so far, marked (docs/formats.md §1.9); only then, so
+  // that a finished run's bytes do not change.
+  if (result.interrupted) {
+    record["incomplete"] = true;
+    record["stop_reason"] = kInterrupted;
+  }
   tuned.provenance.tool = identity.tool;
   tuned.provenance.problem = problem.name;
   tuned.provenance.problem_sha256 = problem.sha256;
   tuned.provenance.note = "tuned by quadtune tune from " + problem.gain_set_file;
+  if (result.interrupted)
+    tuned.provenance.note = "INCOMPLETE (interrupted after " + std::to_string(result.history.size()) +
+                            " evaluations; quadtune tune --resume continues it): " + tuned.provenance.note;
   tuned.provenance.tuning_json = record.dump();
   return tuned;
 }
@@ -92,6 +101,8 @@ nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& s
   report["wall_s"] = result.wall_s;
   report["evaluations"] = result.history.size();
   report["evaluations_per_s"] = static_cast<double>(result.history.size()) / result.wall_s;
+  if (result.interrupted) report["interrupted"] = {{"signal", result.interrupted}, {"incomplete", true}};
+  if (result.replayed > 0) report["replayed_evaluations"] = result.replayed;
   report["stages"] = nlohmann::ordered_json::array();
   for (const StageResult& s : result.stages)
     report["stages"].push_back({{"optimizer", s.optimizer}, {"evaluations", s.evaluations}, {"best_cost", s.best_cost},

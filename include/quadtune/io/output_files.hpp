@@ -1,12 +1,52 @@
 #pragma once
 // Result files appear whole or not at all: each is written to a temporary beside its target and
 // renamed into place, so an interrupted or failed run never leaves a half-written file.
+//
+// A command's output directory (--out of tune, validate, merge and compare) follows the rules of
+// docs/formats.md §0.1, checked before any work is done: it must name a directory, not ".", ".."
+// or "/"; an existing one that is not empty is replaced only with --force; a special file (FIFO,
+// device, socket), a regular file or a symbolic link to one of them is refused. The run writes
+// into a staging directory beside the target (".<name>.tmp.<pid>") and commit() swaps it in whole,
+// so nothing of an older run survives beside the new files and an interrupted run leaves the old
+// directory as it was.
 #include <string>
+#include <vector>
 
 namespace quadtune {
 
 void write_file_atomically(const std::string& path, const std::string& content);
 // Creates the directory (and parents) if needed; an error names it.
 void ensure_directory(const std::string& path);
+
+// The target of an output file that must not be overwritten without --force (a shard file):
+// refused (InputError, naming `option` and the path) when it exists and force is false, or when
+// it is a directory or a special file.
+void check_output_file(const std::string& path, bool force, const std::string& option);
+
+class OutputDirectory {
+ public:
+  // Checks `target` (the rules above; InputError naming `option`, the path and the rule) and
+  // creates the staging directory beside it, which also proves the place writable. replaceable:
+  // the target may be replaced without --force (tune --resume DIR continues the run in DIR).
+  OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable = false);
+  // Checks only, creating nothing: every process of an MPI job agrees before rank 0 creates.
+  static void check(const std::string& target, bool force, const std::string& option, bool replaceable = false);
+  ~OutputDirectory();  // an uncommitted staging directory is removed with everything in it
+  OutputDirectory(const OutputDirectory&) = delete;
+  OutputDirectory& operator=(const OutputDirectory&) = delete;
+
+  // Where the run writes its files now (the staging directory).
+  const std::string& path() const { return staging_; }
+  // Where they will be: the target as given, for messages.
+  const std::string& target() const { return target_; }
+  // Removes stray temporaries of this process (*.tmp.<pid>), then puts the staging directory in
+  // the target's place (an existing target is exchanged atomically and then removed).
+  void commit();
+
+ private:
+  std::string target_, real_target_, staging_;
+  std::vector<std::string> created_parents_;
+  bool committed_ = false;
+};
 
 }  // namespace quadtune

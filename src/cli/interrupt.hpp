@@ -1,0 +1,58 @@
+#pragma once
+// Ctrl-C (SIGINT) and SIGTERM during tune and validate (README "Interrupting a run"): the handler
+// only sets a flag; the run looks at it between evaluations or flights, stops, writes what it
+// keeps and exits with 128 + the signal's number (130 for SIGINT, 143 for SIGTERM). A second
+// signal ends the process at once (the default action is restored by the first).
+#include <atomic>
+#include <csignal>
+#include <stdexcept>
+#include <string>
+
+namespace quadtune::cli {
+
+// The signal that asked the run to stop, 0 while none has.
+inline std::atomic<int> g_interrupt{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free flag");
+
+extern "C" inline void quadtune_on_interrupt(int signal) {
+  g_interrupt.store(signal);
+  std::signal(signal, SIG_DFL);  // async-signal-safe: the next one stops the process
+}
+
+// The exit status of a run a signal stopped.
+inline int interrupted_status(int signal) { return 128 + signal; }
+
+// Thrown where a run stops for a signal; the command catches it and returns interrupted_status.
+struct Interrupted : std::runtime_error {
+  explicit Interrupted(int s) : std::runtime_error("interrupted by signal " + std::to_string(s)), signal(s) {}
+  int signal;
+};
+
+inline void throw_if_interrupted() {
+  if (const int s = g_interrupt.load()) throw Interrupted(s);
+}
+
+// Installs the handler for SIGINT and SIGTERM while in scope, and restores what was there.
+class InterruptHandler {
+ public:
+  InterruptHandler() {
+    g_interrupt.store(0);
+    struct sigaction action {};
+    action.sa_handler = quadtune_on_interrupt;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;  // reads from gnuplot and the like go on
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~InterruptHandler() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  InterruptHandler(const InterruptHandler&) = delete;
+  InterruptHandler& operator=(const InterruptHandler&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+}  // namespace quadtune::cli

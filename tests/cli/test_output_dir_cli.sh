@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The output directory of tune, validate, merge and compare (docs/formats.md §0.1), from the
+# outside: checked before any work (exit 2, the message names the path and the rule, nothing
+# written); an existing non-empty directory is replaced only with --force, and then whole (no file
+# of the old run survives); a FIFO, a device, a regular file or a symbolic link to one is refused;
+# a problem name "." or ".." (used as a path component of results/<name>) is refused by the loader.
+source "$(dirname "$0")/cli_support.sh"
+
+problem="$work/problem.json"
+/usr/bin/python3 - "$src/problems/paper.json" "$problem" <<'PY' || fail "could not write the test problem"
+import json, os, sys
+source, target = sys.argv[1:]
+p = json.load(open(source))
+here = os.path.dirname(os.path.abspath(source))
+for key in ("airframe", "gain_set"):
+    p[key] = os.path.join(here, p[key])
+p["flight"]["duration_s"] = 2.0
+p["tuning"]["training_scenarios"]["count"] = 1
+p["tuning"]["optimizer"]["stages"][-1]["max_iterations"] = 2
+json.dump(p, open(target, "w"), indent=2)
+PY
+tune=(tune --problem "$problem" --max-evaluations 3 --no-figures --threads 1)
+
+# expect_refused <fragment> <arguments...>: exit 2, <fragment> on stderr, and no work done first
+# (tune's banner "training scenarios" is printed when the search starts).
+expect_refused() {
+  local fragment=$1
+  shift
+  "$quadtune" "$@" > "$work/stdout" 2> "$work/stderr"
+  local status=$?
+  [ "$status" -eq 2 ] || fail "expected exit status 2, got $status for: $* ($(cat "$work/stderr"))"
+  grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
+  ! grep -q "training scenarios" "$work/stderr" || fail "work was done before the refusal of: $*"
+  ! ls -a "$work" | grep -q '\.tmp\.' || fail "a refused run left a temporary: $(ls -a "$work")"
+}
+
+# Not writable: a path under a regular file.
+echo x > "$work/plain"
+expect_refused "$work/plain/sub: $work/plain is not a directory" "${tune[@]}" --out "$work/plain/sub"
+expect_refused "is a file (or a link to one), not a directory" "${tune[@]}" --out "$work/plain"
+# Special files, and links to them.
+expect_refused "/dev/null is a special file" "${tune[@]}" --out /dev/null
+mkfifo "$work/fifo"
+expect_refused "$work/fifo is a special file" "${tune[@]}" --out "$work/fifo"
+ln -s "$work/fifo" "$work/fifo_link"
+expect_refused "$work/fifo_link is a special file (FIFO, device or socket) or a link to one" "${tune[@]}" --out "$work/fifo_link"
+ln -s "$work/nowhere" "$work/dangling"
+expect_refused "is a symbolic link to nothing" "${tune[@]}" --out "$work/dangling"
+expect_refused "must name a directory of its own" "${tune[@]}" --out .
+expect_refused "must name a directory of its own" "${tune[@]}" --out "$work/.."
+
+# A non-empty directory: refused without --force, untouched.
+mkdir "$work/old"
+echo stale > "$work/old/stale.txt"
+expect_refused "$work/old exists and is not empty: give --force to replace it" "${tune[@]}" --out "$work/old"
+[ "$(ls "$work/old")" = stale.txt ] || fail "a refused run changed $work/old: $(ls "$work/old")"
+expect_refused "exists and is not empty: give --force" validate --problem "$problem" --count 1 --no-figures --out "$work/old"
+# An empty one is used as it is; --force replaces the whole of a non-empty one.
+mkdir "$work/empty"
+"$quadtune" "${tune[@]}" --quiet --out "$work/empty" || fail "tune into an empty directory failed"
+[ -s "$work/empty/gains.json" ] || fail "tune into an empty directory wrote no gains.json"
+"$quadtune" "${tune[@]}" --quiet --force --out "$work/old" || fail "tune --force failed"
+[ -s "$work/old/gains.json" ] || fail "tune --force wrote no gains.json"
+[ ! -e "$work/old/stale.txt" ] || fail "a file of the old run survived tune --force"
+cmp -s "$work/old/gains.json" "$work/empty/gains.json" || fail "tune --force wrote other gains"
+# Through a symbolic link to a directory: the directory is replaced, the link stays.
+ln -s "$work/old" "$work/old_link"
+"$quadtune" validate --problem "$problem" --count 1 --no-figures --quiet --force --out "$work/old_link"
+[ $? -le 1 ] || fail "validate --force through a link failed"
+[ -L "$work/old_link" ] || fail "the link was replaced"
+[ -s "$work/old/validation.json" ] && [ ! -e "$work/old/gains.json" ] || fail "validate --force did not replace the linked directory whole"
+! ls -a "$work" | grep -q '\.tmp\.\|\.old\.' || fail "a temporary survived: $(ls -a "$work")"
+
+# A shard file is not overwritten without --force; the directory of shards may hold others.
+"$quadtune" validate --problem "$problem" --count 2 --no-figures --quiet --shard 1/2 --out "$work/shards"
+expect_refused "shard-1-of-2.json exists; give --force" validate --problem "$problem" --count 2 --shard 1/2 --out "$work/shards"
+"$quadtune" validate --problem "$problem" --count 2 --no-figures --quiet --shard 2/2 --out "$work/shards" ||
+  fail "a second shard into the shards' directory failed"
+"$quadtune" validate --problem "$problem" --count 2 --no-figures --quiet --shard 1/2 --force --out "$work/shards" ||
+  fail "validate --shard --force failed"
+"$quadtune" merge "$work"/shards/shard-*-of-2.json --no-figures --quiet --out "$work/merged"
+[ $? -le 1 ] || fail "merge failed"
+expect_refused "$work/merged exists and is not empty: give --force" merge "$work"/shards/shard-*-of-2.json --out "$work/merged"
+
+# compare checks its --out before it tunes anything.
+expect_refused "$work/old exists and is not empty: give --force" compare --problem "$src/problems/paper_compare.json" --out "$work/old"
+
+# A problem's name is a path component (results/<name>): "." and ".." are refused by the loader.
+for name in . ..; do
+  /usr/bin/python3 - "$problem" "$work/named.json" "$name" <<'PY' || fail "could not write the named problem"
+import json, sys
+p = json.load(open(sys.argv[1]))
+p["name"] = sys.argv[3]
+json.dump(p, open(sys.argv[2], "w"))
+PY
+  expect_refused "$work/named.json: /name: must be a non-empty name without spaces or slashes, not \".\" or \"..\"" \
+    tune --problem "$work/named.json" --no-figures
+done
+echo "cli_output_dir: ok"
