@@ -16,8 +16,8 @@ declare -A AIRFRAME=([crazyflie2_circle]=crazyflie2 [x500_figure_eight]=x500)
 PROBLEMS=(crazyflie2_circle x500_figure_eight)
 if [[ "${1:-}" == "--tune" ]]; then
   for p in "${PROBLEMS[@]}"; do
-    "$BUILD/quadtune" tune --problem "problems/$p.json" --quiet
-    "$BUILD/quadtune" tune --problem "problems/${p}_se3.json" --quiet
+    "$BUILD/quadtune" tune --problem "problems/$p.json" --force --quiet
+    "$BUILD/quadtune" tune --problem "problems/${p}_se3.json" --force --quiet
   done
 fi
 echo "| problem | controller | position RMS after 2 s, nominal plant [m] | position RMS after 2 s, problem's scenario [m] |"

@@ -6,4 +6,4 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j"$(nproc)" --target quadtune
-./build/quadtune tune --problem problems/paper.json "$@"
+./build/quadtune tune --problem problems/paper.json --force "$@"   # replaces results/paper/ whole

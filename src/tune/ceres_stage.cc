@@ -3,6 +3,9 @@
 // (one forward-mode pass over the whole flight per scenario), or from Ceres' central differences.
 #include <ceres/ceres.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "quadtune/tune/tuner.hpp"
 
 namespace quadtune {
@@ -23,10 +26,30 @@ class FlightResiduals final : public ceres::CostFunction {
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
     std::vector<double> r, J;
     run_.residuals(std::vector<double>(parameters[0], parameters[0] + n), want_jacobian, r, J);
+    auto finite = [](const std::vector<double>& v) {
+      return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+    };
+    if (!finite(r)) {  // no cost to compare: a failed step, after which Ceres shrinks its region
+      ++nonfinite_residuals;
+      return false;
+    }
     std::copy(r.begin(), r.end(), residuals);
-    if (want_jacobian) std::copy(J.begin(), J.end(), jacobians[0]);
+    if (want_jacobian) {
+      // A Jet Jacobian that overflowed (a flight that stays up while its derivatives diverge: they
+      // pass 1e300, then become inf or NaN) gives no direction. Handed to Ceres, it would log the
+      // whole block and end the solve with "Residual and Jacobian evaluation failed"; handed over
+      // as zero, the gradient is zero and the stage ends at this point, which is recorded
+      // (docs/formats.md §9: stop reason NONFINITE_JACOBIAN, count nonfinite_jacobians).
+      if (!finite(J)) {
+        ++nonfinite_jacobians;
+        std::fill(J.begin(), J.end(), 0.0);
+      }
+      std::copy(J.begin(), J.end(), jacobians[0]);
+    }
     return true;
   }
+
+  mutable long nonfinite_jacobians = 0, nonfinite_residuals = 0;
 
  private:
   TuningRun& run_;
@@ -69,8 +92,10 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   std::vector<double> x = run.best_theta();
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);
+  FlightResiduals* jet = nullptr;  // owned by the problem
   if (spec.jacobian == CeresJacobian::jet) {
-    problem.AddResidualBlock(new FlightResiduals(run), nullptr, x.data());
+    jet = new FlightResiduals(run);
+    problem.AddResidualBlock(jet, nullptr, x.data());
   } else {
     auto* f = new ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL>(new NumericResiduals{&run});
     f->AddParameterBlock(n);
@@ -96,9 +121,14 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   ceres::Solve(options, &problem, &summary);
   StageResult result;
   result.optimizer = spec.describe();
-  result.stop_reason = run.interrupted()        ? kInterrupted
-                       : out_of_time.stopped() ? "MAXTIME_REACHED: the stage's max_time_s"
-                                               : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
+  result.nonfinite_jacobians = jet ? jet->nonfinite_jacobians : 0;
+  result.failed_steps = jet ? jet->nonfinite_residuals : 0;
+  result.stop_reason =
+      run.interrupted()          ? kInterrupted
+      : out_of_time.stopped()    ? "MAXTIME_REACHED: the stage's max_time_s"
+      : result.nonfinite_jacobians ? "NONFINITE_JACOBIAN: the Jet Jacobian at the last accepted point was not finite "
+                                     "(its flight's derivatives overflowed); the stage ended there"
+                                   : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
   return result;
 }
 

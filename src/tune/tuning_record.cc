@@ -104,9 +104,12 @@ nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& s
   if (result.interrupted) report["interrupted"] = {{"signal", result.interrupted}, {"incomplete", true}};
   if (result.replayed > 0) report["replayed_evaluations"] = result.replayed;
   report["stages"] = nlohmann::ordered_json::array();
-  for (const StageResult& s : result.stages)
+  for (const StageResult& s : result.stages) {
     report["stages"].push_back({{"optimizer", s.optimizer}, {"evaluations", s.evaluations}, {"best_cost", s.best_cost},
                                 {"stop_reason", s.stop_reason}, {"wall_s", s.wall_s}});
+    if (s.nonfinite_jacobians > 0) report["stages"].back()["nonfinite_jacobians"] = s.nonfinite_jacobians;
+    if (s.failed_steps > 0) report["stages"].back()["failed_steps_nonfinite_residuals"] = s.failed_steps;
+  }
   report["cost_before"] = terms_json(result.start.terms);
   report["cost_after"] = terms_json(result.best.terms);
   report["crashed_scenarios_after"] = result.best.crashed;

@@ -2,7 +2,9 @@
 # quadtune tune from the outside: the tuned gains and the whole evaluation history are the same
 # bytes on 1 or 2 threads and on 1, 2 or 3 MPI ranks (with 3 training scenarios: shares of 2 and 1,
 # and of 1 each), a stage's time budget stops every rank at the same evaluation, and bad input under
-# mpirun exits 2 and writes nothing.
+# mpirun exits 2 and writes nothing. A Ceres stage whose Jet Jacobian overflows (the SMC of
+# paper_compare.json on 2 s flights: its derivatives pass 1e300 and become NaN) ends that stage
+# deliberately, counted in report.json, without Ceres' log of the block.
 source "$(dirname "$0")/cli_support.sh"
 
 # The paper's problem, shortened to 3 s and 3 training scenarios (paths made absolute).
@@ -50,4 +52,29 @@ timeout 300 mpirun -n 2 "$quadtune" tune --problem "$problem" --max-evaluations 
 status=$?
 [ "$status" -eq 2 ] || fail "bad input under mpirun exited with $status, not 2"
 [ ! -e "$work/rejected" ] || fail "bad input under mpirun wrote $work/rejected"
+# The SMC gain set and search space of paper_compare.json, 2 s flights, one training scenario.
+/usr/bin/python3 - "$src/problems/paper_compare.json" "$work/smc.json" <<'PY' || fail "could not write the SMC problem"
+import json, os, sys
+source, target = sys.argv[1:]
+p = json.load(open(source))
+here = os.path.dirname(os.path.abspath(source))
+smc = next(c for c in p["comparison"]["controllers"] if c["gain_set"].endswith("paper_smc.json"))
+p["airframe"] = os.path.join(here, p["airframe"])
+p["gain_set"] = os.path.join(here, smc["gain_set"])
+p["tuning"]["search_space"] = smc["search_space"]
+del p["comparison"]
+p["flight"]["duration_s"] = 2.0
+p["tuning"]["training_scenarios"]["count"] = 1
+stages = p["tuning"]["optimizer"]["stages"]
+stages[0]["max_evaluations"] = 10
+stages[1]["max_evaluations"] = 4
+stages[2]["max_iterations"] = 2
+json.dump(p, open(target, "w"), indent=2)
+PY
+"$quadtune" tune --problem "$work/smc.json" --no-figures --quiet --threads 1 --out "$work/smc" 2> "$work/smc.log" ||
+  fail "the SMC tune failed: $(tail -3 "$work/smc.log")"
+! grep -q "Error in evaluating the ResidualBlock\|Residual and Jacobian evaluation failed" "$work/smc.log" ||
+  fail "Ceres logged a non-finite Jacobian: $(grep -m1 -A3 Error "$work/smc.log")"
+grep -q '"stop_reason": "NONFINITE_JACOBIAN' "$work/smc/report.json" || fail "the Ceres stage does not say its Jacobian was not finite"
+grep -q '"nonfinite_jacobians": [1-9]' "$work/smc/report.json" || fail "report.json does not count the non-finite Jacobians"
 echo "cli_tune: ok"

@@ -28,6 +28,9 @@ struct StageResult {
   double best_cost = 0.0;
   std::string stop_reason;
   double wall_s = 0.0;
+  // Ceres with the Jet Jacobian: evaluations whose Jacobian was not finite (given to Ceres as zero)
+  // and whose residuals were not finite (failed steps). report.json lists them when not zero.
+  long nonfinite_jacobians = 0, failed_steps = 0;
 };
 
 // Told after every evaluation: the row, the best cost so far, the stage's budget.
