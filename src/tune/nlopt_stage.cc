@@ -2,6 +2,7 @@
 // tolerances, an explicit seed and multistart. LD_* algorithms get the exact Jet gradient.
 #include <nlopt.hpp>
 
+#include <exception>
 #include <random>
 
 #include "quadtune/tune/tuner.hpp"
@@ -13,12 +14,22 @@ struct Trampoline {
   TuningRun* run;
   nlopt::opt* opt = nullptr;
   bool out_of_time = false;
+  // An exception of our own from an evaluation (a journal that does not match, a failed flight):
+  // NLopt is stopped and it is thrown again after optimize, never taken for the optimizer's verdict.
+  std::exception_ptr error;
 };
 
 double objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   Trampoline& t = *static_cast<Trampoline*>(data);
   const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (NLopt's C++ API)
-  const Evaluation e = t.run->evaluate(x, gradient);
+  Evaluation e;
+  try {
+    e = t.run->evaluate(x, gradient);
+  } catch (...) {
+    t.error = std::current_exception();
+    t.opt->force_stop();
+    return 0.0;
+  }
   if (gradient) grad = e.gradient;
   // The time budget is ours, not NLopt's maxtime: every process of a job must stop at the same
   // evaluation (TuningRun::time_up).
@@ -66,12 +77,14 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
       throw std::invalid_argument("NLopt " + spec.algorithm + " refused the problem: " + e.what() +
                                   " (algorithms that need a local optimizer or constraints are not supported)");
     } catch (const std::runtime_error&) {
+      if (trampoline.error) std::rethrow_exception(trampoline.error);
       // NLOPT_FAILURE: the algorithm gave up (LD_LBFGS when its line search finds no descent at the
       // roundoff level of a flight's cost). The best point so far is recorded; the pipeline goes on.
       // Anything else (an exception of our own from the objective) is not the optimizer's verdict.
       if (opt.last_optimize_result() != nlopt::FAILURE) throw;
       result.stop_reason = "FAILURE (the algorithm gave up; best point kept)";
     }
+    if (trampoline.error) std::rethrow_exception(trampoline.error);
   }
   return result;
 }
