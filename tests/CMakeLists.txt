@@ -32,6 +32,7 @@ quadtune_test(test_initial_state sim/test_initial_state.cc)
 quadtune_test(test_requirements sim/test_requirements.cc LAYER sim)
 quadtune_test(test_window_metrics sim/test_window_metrics.cc)
 quadtune_test(test_validation_files io/test_validation_files.cc LAYER io)
+quadtune_test(test_output_files io/test_output_files.cc LAYER io)
 quadtune_test(test_figures report/test_figures.cc)
 
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.
@@ -44,6 +45,11 @@ add_test(NAME cli_validate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_validate
 add_test(NAME cli_compare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_compare_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_tune COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tune_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
+# Output directories checked before any work and replaced whole; Ctrl-C, SIGTERM and --resume.
+add_test(NAME cli_output_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_output_dir_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
+add_test(NAME cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupt_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_schema_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})

@@ -3,6 +3,9 @@
 // (one forward-mode pass over the whole flight per scenario), or from Ceres' central differences.
 #include <ceres/ceres.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "quadtune/tune/tuner.hpp"
 
 namespace quadtune {
@@ -18,20 +21,35 @@ class FlightResiduals final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const TuningCost& cost = run_.cost();
-    const int n = cost.dimension();
+    if (run_.interrupted()) return false;  // a signal: fly no more (StopWhenOutOfTime ends the solve)
+    const int n = run_.cost().dimension();
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
-    std::vector<std::vector<double>> J;
-    const auto results = cost.all_residuals(parameters[0], want_jacobian ? &J : nullptr);
-    const std::size_t m = static_cast<std::size_t>(cost.residuals_per_scenario());
-    for (std::size_t s = 0; s < results.size(); ++s) {
-      std::copy(results[s].residuals.begin(), results[s].residuals.end(), residuals + s * m);
-      if (want_jacobian) std::copy(J[s].begin(), J[s].end(), jacobians[0] + s * m * static_cast<std::size_t>(n));
+    std::vector<double> r, J;
+    run_.residuals(std::vector<double>(parameters[0], parameters[0] + n), want_jacobian, r, J);
+    auto finite = [](const std::vector<double>& v) {
+      return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+    };
+    if (!finite(r)) {  // no cost to compare: a failed step, after which Ceres shrinks its region
+      ++nonfinite_residuals;
+      return false;
     }
-    run_.record(std::vector<double>(parameters[0], parameters[0] + n), cost.combine(results, want_jacobian ? &J : nullptr),
-                want_jacobian);
+    std::copy(r.begin(), r.end(), residuals);
+    if (want_jacobian) {
+      // A Jet Jacobian that overflowed (a flight that stays up while its derivatives diverge: they
+      // pass 1e300, then become inf or NaN) gives no direction. Handed to Ceres, it would log the
+      // whole block and end the solve with "Residual and Jacobian evaluation failed"; handed over
+      // as zero, the gradient is zero and the stage ends at this point, which is recorded
+      // (docs/formats.md §9: stop reason NONFINITE_JACOBIAN, count nonfinite_jacobians).
+      if (!finite(J)) {
+        ++nonfinite_jacobians;
+        std::fill(J.begin(), J.end(), 0.0);
+      }
+      std::copy(J.begin(), J.end(), jacobians[0]);
+    }
     return true;
   }
+
+  mutable long nonfinite_jacobians = 0, nonfinite_residuals = 0;
 
  private:
   TuningRun& run_;
@@ -41,23 +59,21 @@ class FlightResiduals final : public ceres::CostFunction {
 struct NumericResiduals {
   TuningRun* run;
   bool operator()(double const* const* parameters, double* residuals) const {
-    const TuningCost& cost = run->cost();
-    const auto results = cost.all_residuals(parameters[0], nullptr);
-    const std::size_t m = static_cast<std::size_t>(cost.residuals_per_scenario());
-    for (std::size_t s = 0; s < results.size(); ++s)
-      std::copy(results[s].residuals.begin(), results[s].residuals.end(), residuals + s * m);
-    run->record(std::vector<double>(parameters[0], parameters[0] + cost.dimension()), cost.combine(results, nullptr), false);
+    if (run->interrupted()) return false;
+    std::vector<double> r, J;
+    run->residuals(std::vector<double>(parameters[0], parameters[0] + run->cost().dimension()), false, r, J);
+    std::copy(r.begin(), r.end(), residuals);
     return true;
   }
 };
 
 // The stage's time budget, decided by TuningRun::time_up (the same on every process of a job)
-// rather than by Ceres' own clock.
+// rather than by Ceres' own clock, and a signal's request to stop (TuningRun::interrupted).
 class StopWhenOutOfTime final : public ceres::IterationCallback {
  public:
   explicit StopWhenOutOfTime(const TuningRun& run) : run_(run) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
-    if (!run_.time_up()) return ceres::SOLVER_CONTINUE;
+    if (!run_.time_up() && !run_.interrupted()) return ceres::SOLVER_CONTINUE;
     stopped_ = true;
     return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
   }
@@ -76,8 +92,10 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   std::vector<double> x = run.best_theta();
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);
+  FlightResiduals* jet = nullptr;  // owned by the problem
   if (spec.jacobian == CeresJacobian::jet) {
-    problem.AddResidualBlock(new FlightResiduals(run), nullptr, x.data());
+    jet = new FlightResiduals(run);
+    problem.AddResidualBlock(jet, nullptr, x.data());
   } else {
     auto* f = new ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL>(new NumericResiduals{&run});
     f->AddParameterBlock(n);
@@ -103,9 +121,14 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   ceres::Solve(options, &problem, &summary);
   StageResult result;
   result.optimizer = spec.describe();
-  result.stop_reason = out_of_time.stopped()
-                           ? "MAXTIME_REACHED: the stage's max_time_s"
-                           : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
+  result.nonfinite_jacobians = jet ? jet->nonfinite_jacobians : 0;
+  result.failed_steps = jet ? jet->nonfinite_residuals : 0;
+  result.stop_reason =
+      run.interrupted()          ? kInterrupted
+      : out_of_time.stopped()    ? "MAXTIME_REACHED: the stage's max_time_s"
+      : result.nonfinite_jacobians ? "NONFINITE_JACOBIAN: the Jet Jacobian at the last accepted point was not finite "
+                                     "(its flight's derivatives overflowed); the stage ended there"
+                                   : ceres::TerminationTypeToString(summary.termination_type) + std::string(": ") + summary.message;
   return result;
 }
 
