@@ -152,6 +152,8 @@ ComparisonSpec read_comparison(JsonReader r, const Problem& p) {
     r.fail("window_start_s", "value " + describe_value(c.window_start_s) + " must be below flight.duration_s " +
                                  describe_value(p.timing.duration_s));
   std::vector<ControllerType> seen{p.gain_set.type};
+  if (const auto shortfalls = switching_gain_shortfalls(p, p.gain_set, p.gain_set_file); !shortfalls.empty())
+    throw InputError(p.file + ": /gain_set: " + shortfalls.front() + "; a comparison must start every controller above it");
   for (JsonReader e : r.objects("controllers")) {
     ComparedController cc;
     cc.gain_set_file = resolve_path(p.file, e.string("gain_set"));
@@ -167,6 +169,9 @@ ComparisonSpec read_comparison(JsonReader r, const Problem& p) {
       e.fail("gain_set", "controller " + std::string(to_string(g.type)) + " (" + cc.gain_set_file +
                              ") is already in the comparison: each controller once");
     seen.push_back(g.type);
+    // A comparison started below a law's sufficient condition measures the broken start (docs/controller.md §8.2).
+    if (const auto shortfalls = switching_gain_shortfalls(p, g, cc.gain_set_file); !shortfalls.empty())
+      e.fail("gain_set", shortfalls.front() + "; a comparison must start every controller above it");
     cc.space = read_search_space(e, "search_space", g);
     if (cc.space.size() > 32) e.fail("search_space", "at most 32 gains can be searched at once");
     e.finish();

@@ -133,6 +133,16 @@ expect_exit_2 "$work/window.json: /comparison/window_start_s: value 2 must be be
 bad space 'p["comparison"]["controllers"][0]["search_space"][0]["gain"] = "beta"'
 expect_exit_2 "$work/space.json: /comparison/controllers/0/search_space/0/gain: \"beta\" is not a gain of smc" "$rejected" \
   compare --problem "$work/space.json" --out "$rejected"
+# An SMC start below its own sufficient condition (docs/controller.md §8.2: K_z > 1.63 N here).
+/usr/bin/python3 - "$src/problems/gainsets/paper_smc.json" "$work/weak_smc.json" <<'PY'
+import json, sys
+g = json.load(open(sys.argv[1]))
+g["channels"]["z"]["K"] = 1.0
+json.dump(g, open(sys.argv[2], "w"), indent=2)
+PY
+bad weak 'p["comparison"]["controllers"][0]["gain_set"] = "'"$work/weak_smc.json"'"'
+expect_exit_2 "$work/weak.json: /comparison/controllers/0/gain_set: $work/weak_smc.json: /channels/z/K: the switching gain 1 is not above 1.63" \
+  "$rejected" compare --problem "$work/weak.json" --out "$rejected"
 bad norm 'p["tuning"]["cost"]["normalisers"]["chatter"] = -1'
 expect_exit_2 "$work/norm.json: /tuning/cost/normalisers/chatter:" "$rejected" compare --problem "$work/norm.json" --out "$rejected"
 bad nocmp 'del p["comparison"]'
