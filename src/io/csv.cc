@@ -1,44 +1,246 @@
 #include "quadtune/io/csv.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include "quadtune/core/strict_json.hpp"
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <system_error>
+#include <unistd.h>
 
 namespace quadtune {
 
 namespace {
+
 const std::vector<std::string> kCommandColumns = {"time_s", "omega1_radps", "omega2_radps", "omega3_radps",
                                                   "omega4_radps"};
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  std::istringstream s(line);
-  while (std::getline(s, cell, ',')) {
-    const auto b = cell.find_first_not_of(" \t\r");
-    const auto e = cell.find_last_not_of(" \t\r");
-    cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
-  }
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
+std::string_view trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t");
+  return s.substr(b, e - b + 1);
 }
+
+void split(std::string_view line, std::vector<std::string_view>& cells) {
+  cells.clear();
+  std::size_t start = 0;
+  for (;;) {
+    const auto comma = line.find(',', start);
+    cells.push_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+}
+
+// A cell as the messages show it: at most kEchoedCellBytes bytes (not cutting a UTF-8 sequence),
+// then "…".
+std::string cut(std::string_view cell) {
+  if (cell.size() <= kEchoedCellBytes) return std::string(cell);
+  std::size_t n = kEchoedCellBytes;
+  while (n > 0 && (static_cast<unsigned char>(cell[n]) & 0xC0) == 0x80) --n;
+  return std::string(cell.substr(0, n)) + "…";
+}
+// The cell quoted, and its length when cut: "0.0000…" (10485760 bytes).
+std::string quoted(std::string_view cell) {
+  std::string q = "\"";
+  q += cut(cell);
+  q += '"';
+  if (cell.size() > kEchoedCellBytes) q += " (" + std::to_string(cell.size()) + " bytes)";
+  return q;
+}
+
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+
+// Decimal notation only (docs/formats.md §9.1): [+-] digits [. digits] [(e|E) [+-] digits], at
+// least one digit before the exponent. What else std::strtod takes (hexadecimal "0x2F5", hex
+// floats, "inf", "infinity", "nan") is refused.
+bool is_decimal(std::string_view s) {
+  std::size_t i = 0, digits = 0;
+  if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+  for (; i < s.size() && is_digit(s[i]); ++i) ++digits;
+  if (i < s.size() && s[i] == '.')
+    for (++i; i < s.size() && is_digit(s[i]); ++i) ++digits;
+  if (digits == 0) return false;
+  if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+    std::size_t exponent_digits = 0;
+    for (; i < s.size() && is_digit(s[i]); ++i) ++exponent_digits;
+    if (exponent_digits == 0) return false;
+  }
+  return i == s.size();
+}
+
+// The cell's value, or nullopt when it is not a finite decimal number (an overflow included; an
+// underflow reads as the nearest double, 0 or subnormal).
+std::optional<double> parse_decimal(std::string_view s) {
+  if (!is_decimal(s)) return std::nullopt;
+  const char* first = s.data() + (s[0] == '+' ? 1 : 0);
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(first, s.data() + s.size(), v);
+  if (ec == std::errc::result_out_of_range) {
+    v = std::strtod(std::string(s).c_str(), nullptr);  // +-HUGE_VAL on overflow, the rounded value on underflow
+  } else if (ec != std::errc() || end != s.data() + s.size()) {
+    return std::nullopt;
+  }
+  if (!std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+std::string column_names(const std::vector<CsvColumn>& columns) {
+  std::string out;
+  for (std::size_t i = 0; i < columns.size(); ++i) out += (i ? "," : "") + columns[i].name;
+  return out;
+}
+
+// Reads `path` row by row (docs/formats.md §9.1) and hands each data row's values to on_row(line,
+// values, fail). Every rule of the format is checked here; on_row adds the caller's own.
+template <typename OnRow>
+void parse_time_series(const std::string& path, const std::vector<CsvColumn>& columns, OnRow&& on_row) {
+  require_regular_file(path);  // a directory or FIFO: a message, never a block
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the file");
+  std::string line;
+  long line_number = 0, rows = 0;
+  bool header_seen = false;
+  double previous_time = 0.0;
+  auto fail = [&](const std::string& message) {
+    throw InputError(path + ": line " + std::to_string(line_number) + ": " + message);
+  };
+  const std::size_t n = columns.size();
+  std::vector<std::string_view> cells;
+  std::vector<double> values(n);
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
+      fail("UTF-8 byte-order mark at the start of the file: save it without BOM (plain UTF-8 or ASCII)");
+    if (!line.empty() && line.back() == '\r') line.pop_back();  // CRLF line endings
+    if (line.find('\r') != std::string::npos)
+      fail("a carriage return inside the line: line endings must be LF or CRLF");
+    std::string_view text = line;
+    if (trim(text).empty() || text[0] == '#') continue;
+    split(text, cells);
+    if (!header_seen) {
+      bool same = cells.size() == n;
+      for (std::size_t c = 0; same && c < n; ++c) same = cells[c] == columns[c].name;
+      if (!same) fail("the header must be exactly \"" + column_names(columns) + "\"");
+      header_seen = true;
+      continue;
+    }
+    if (++rows > kMaxCsvRows)
+      fail("more than " + std::to_string(kMaxCsvRows) + " data rows, the limit of a CSV input (docs/formats.md §9.1)");
+    if (cells.size() != n) fail("expected " + std::to_string(n) + " columns, got " + std::to_string(cells.size()));
+    for (std::size_t c = 0; c < n; ++c) {
+      const std::string& name = columns[c].name;
+      const std::optional<double> v = parse_decimal(cells[c]);
+      if (!v) {
+        std::string message = "column " + name + ": " + quoted(cells[c]) + " is not a finite number";
+        std::string_view unsigned_cell = cells[c];
+        if (!unsigned_cell.empty() && (unsigned_cell[0] == '+' || unsigned_cell[0] == '-')) unsigned_cell.remove_prefix(1);
+        if (unsigned_cell.size() > 1 && unsigned_cell[0] == '0' && (unsigned_cell[1] == 'x' || unsigned_cell[1] == 'X'))
+          message += ": hexadecimal is not accepted, write it in decimal (e.g. 757.5 or 7.575e2)";
+        fail(message);
+      }
+      if (!columns[c].range.contains(*v))
+        fail("column " + name + ": value " + cut(cells[c]) + " is out of range: " + columns[c].range.describe() +
+             (columns[c].note.empty() ? "" : " " + columns[c].note));
+      values[c] = *v;
+    }
+    if (rows == 1 && values[0] != 0.0) fail("column time_s: the first row must be at time 0");
+    if (rows > 1 && values[0] <= previous_time)
+      fail("column time_s: times must increase strictly (" + cut(cells[0]) + " follows " + format_number(previous_time) +
+           ")");
+    previous_time = values[0];
+    on_row(line_number, values, fail);
+  }
+  if (in.bad()) throw InputError(path + ": read error");
+  if (!header_seen) throw InputError(path + ": no header line: the file is empty");
+}
+
 }  // namespace
 
+TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<CsvColumn>& columns) {
+  TimeSeriesCsv table;
+  parse_time_series(path, columns, [&](long, const std::vector<double>& values, auto&&) {
+    table.time_s.push_back(values[0]);
+    table.rows.emplace_back(values.begin() + 1, values.end());
+  });
+  return table;
+}
+
+TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& names) {
+  std::vector<CsvColumn> columns;
+  for (std::size_t c = 0; c < names.size(); ++c)
+    columns.push_back({names[c], c == 0 ? Range::closed(0.0, 1e6) : Range::closed(-1e4, 1e4), ""});
+  return read_time_series_csv(path, columns);
+}
+
+RotorCommandSchedule load_rotor_commands_csv(const std::string& path, const RotorCommandLimits& limits) {
+  if (!(limits.control_rate_hz > 0.0) || !std::isfinite(limits.control_rate_hz))
+    throw std::logic_error("load_rotor_commands_csv: the control rate must be positive");
+  std::vector<CsvColumn> columns = {{kCommandColumns[0], Range::closed(0.0, FlightTiming::kDuration.hi),
+                                     "(a row after the longest flight never takes effect)"}};
+  const std::string note = "(the rotor speed limits speed_min_radps, speed_max_radps of " +
+                           (limits.airframe_file.empty() ? std::string("the airframe") : limits.airframe_file) + ")";
+  for (std::size_t c = 1; c < kCommandColumns.size(); ++c)
+    columns.push_back({kCommandColumns[c], Range::closed(limits.speed_min_radps, limits.speed_max_radps),
+                       std::isfinite(limits.speed_max_radps) ? note : ""});
+  RotorCommandSchedule schedule;
+  long previous_line = 0, previous_tick = -1;
+  parse_time_series(path, columns, [&](long line, const std::vector<double>& v, auto&& fail) {
+    // The row → tick mapping of docs/formats.md §9.2: the nearest tick, if the time is on the grid.
+    const double ticks = v[0] * limits.control_rate_hz;
+    if (!on_control_grid(v[0], limits.control_rate_hz))
+      fail("column time_s: " + format_number(v[0]) + " s is " + format_number(ticks - std::floor(ticks)) +
+           " of a control period after tick " + format_number(std::floor(ticks)) + " at " +
+           format_number(limits.control_rate_hz) + " Hz: each row's time must be a whole number of periods k / rate (within " +
+           format_number(kTickTolerance) + " of a period); resample the file or choose --rate");
+    const long tick = first_tick(v[0], limits.control_rate_hz);
+    if (tick == previous_tick)
+      fail("column time_s: " + format_number(v[0]) + " s falls on control tick " + std::to_string(tick) +
+           " as line " + std::to_string(previous_line) + " does: one row per tick at " +
+           format_number(limits.control_rate_hz) + " Hz");
+    previous_line = line;
+    previous_tick = tick;
+    schedule.time_s.push_back(v[0]);
+    schedule.speed_radps.emplace_back(v[1], v[2], v[3], v[4]);
+  });
+  if (schedule.time_s.empty()) throw InputError(path + ": no command rows after the header");
+  return schedule;
+}
+
+// ---- Writing ---------------------------------------------------------------------------------
+
+NumberFormat parse_number_format(const std::string& text) {
+  if (text == "10") return NumberFormat::ten_digits;
+  if (text == "full") return NumberFormat::full;
+  throw std::invalid_argument("the number format is \"10\" or \"full\"");
+}
+
+void append_number(std::string& out, double x, NumberFormat format) {
+  if (x == 0.0) x = 0.0;  // no "-0"
+  char buf[40];
+  const std::to_chars_result r = format == NumberFormat::ten_digits
+                                     ? std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 10)
+                                     : std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+
 std::string format_number(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", x == 0.0 ? 0.0 : x);  // no "-0"
-  return buf;
+  std::string out;
+  append_number(out, x);
+  return out;
 }
 
 std::string csv_line(const std::vector<double>& row) {
   std::string out;
   for (std::size_t i = 0; i < row.size(); ++i) {
     if (i) out += ',';
-    out += format_number(row[i]);
+    append_number(out, row[i]);
   }
   out += '\n';
   return out;
@@ -54,61 +256,69 @@ std::string csv_header(const std::vector<std::string>& columns) {
   return out;
 }
 
-TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& columns, double min_value) {
-  require_regular_file(path);  // a directory or FIFO: a message, never a block
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the file");
-  TimeSeriesCsv table;
-  std::string line;
-  long line_number = 0;
-  bool header_seen = false;
-  auto fail = [&](const std::string& message) {
-    throw InputError(path + ": line " + std::to_string(line_number) + ": " + message);
-  };
-  const std::size_t n = columns.size();
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    const auto cells = split(line);
-    if (!header_seen) {
-      if (cells != columns) {
-        std::string expected = csv_header(columns);
-        expected.pop_back();
-        fail("the header must be exactly \"" + expected + "\"");
-      }
-      header_seen = true;
-      continue;
-    }
-    if (cells.size() != n) fail("expected " + std::to_string(n) + " columns, got " + std::to_string(cells.size()));
-    std::vector<double> values(n);
-    for (std::size_t c = 0; c < n; ++c) {
-      char* end = nullptr;
-      values[c] = std::strtod(cells[c].c_str(), &end);
-      if (cells[c].empty() || end != cells[c].c_str() + cells[c].size() || !std::isfinite(values[c]))
-        fail("column " + columns[c] + ": \"" + cells[c] + "\" is not a finite number");
-      if (c > 0 && values[c] < min_value)
-        fail("column " + columns[c] + ": value " + cells[c] + " must be >= " + format_number(min_value));
-    }
-    if (table.time_s.empty() && values[0] != 0.0) fail("column time_s: the first row must be at time 0");
-    if (!table.time_s.empty() && values[0] <= table.time_s.back())
-      fail("column time_s: times must increase strictly (" + cells[0] + " follows " + format_number(table.time_s.back()) +
-           ")");
-    table.time_s.push_back(values[0]);
-    table.rows.emplace_back(values.begin() + 1, values.end());
-  }
-  if (!header_seen) throw InputError(path + ": no header line: the file is empty");
-  return table;
+std::string csv_text(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows) {
+  CsvWriter w;
+  w.header(columns);
+  for (const std::vector<double>& row : rows) w.row(row);
+  return w.text();
 }
 
-RotorCommandSchedule load_rotor_commands_csv(const std::string& path) {
-  const TimeSeriesCsv table = read_time_series_csv(path, kCommandColumns, 0.0);
-  if (table.time_s.empty()) throw InputError(path + ": no command rows after the header");
-  RotorCommandSchedule schedule;
-  schedule.time_s = table.time_s;
-  for (const auto& r : table.rows) schedule.speed_radps.emplace_back(r[0], r[1], r[2], r[3]);
-  return schedule;
+namespace {
+constexpr std::size_t kFlushBytes = 1 << 20;
 }
+
+CsvWriter::CsvWriter(NumberFormat format) : format_(format) {}
+
+CsvWriter::CsvWriter(const std::string& path, NumberFormat format)
+    : format_(format), path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
+  file_ = std::fopen(tmp_.c_str(), "wb");
+  if (!file_) throw std::runtime_error("cannot write " + tmp_);
+  buffer_.reserve(kFlushBytes + 4096);
+}
+
+CsvWriter::~CsvWriter() {
+  if (file_) {
+    std::fclose(file_);
+    std::remove(tmp_.c_str());
+  }
+}
+
+void CsvWriter::flush() {
+  if (!file_ || buffer_.empty()) return;
+  if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
+    throw std::runtime_error("cannot write " + tmp_);
+  buffer_.clear();
+}
+
+void CsvWriter::header(const std::vector<std::string>& columns) { buffer_ += csv_header(columns); }
+
+void CsvWriter::row(const double* values, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i) buffer_ += ',';
+    append_number(buffer_, values[i], format_);
+  }
+  buffer_ += '\n';
+  if (file_ && buffer_.size() >= kFlushBytes) flush();
+}
+
+void CsvWriter::commit() {
+  if (!file_) throw std::logic_error("CsvWriter::commit: not writing a file");
+  flush();
+  const bool closed = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (!closed) {
+    std::remove(tmp_.c_str());
+    throw std::runtime_error("cannot write " + tmp_);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec) {
+    std::remove(tmp_.c_str());
+    throw std::runtime_error("cannot rename " + tmp_ + " to " + path_ + ": " + ec.message());
+  }
+}
+
+// ---- Open-loop traces ------------------------------------------------------------------------
 
 std::vector<std::string> state_trace_columns() {
   return {"x_m",       "y_m",       "z_m",       "vx_mps",    "vy_mps",    "vz_mps",    "qw",
@@ -123,26 +333,29 @@ void append_state_columns(const PlantState<double>& x, std::vector<double>& row)
   for (int i = 10; i < kStateSize; ++i) row.push_back(x(i));
 }
 
-std::string open_loop_trace_csv(const OpenLoopTrace& trace) {
+std::vector<std::string> open_loop_trace_columns() {
   std::vector<std::string> columns = {"time_s"};
   for (const auto& c : state_trace_columns()) columns.push_back(c);
   for (int i = 1; i <= 4; ++i) columns.push_back("cmd" + std::to_string(i) + "_radps");
-  std::string out = csv_header(columns);
-  std::vector<double> row;
-  for (std::size_t k = 0; k < trace.time_s.size(); ++k) {
-    row.clear();
-    row.push_back(trace.time_s[k]);
-    append_state_columns(trace.state[k], row);
-    for (int i = 0; i < 4; ++i) row.push_back(trace.command_radps[k](i));
-    out += csv_line(row);
-  }
-  return out;
+  return columns;
 }
 
-std::string csv_text(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows) {
-  std::string out = csv_header(columns);
-  for (const std::vector<double>& row : rows) out += csv_line(row);
-  return out;
+void open_loop_trace_row(double t, const PlantState<double>& x, const Eigen::Vector4d& cmd, std::vector<double>& row) {
+  row.clear();
+  row.push_back(t);
+  append_state_columns(x, row);
+  for (int i = 0; i < 4; ++i) row.push_back(cmd(i));
+}
+
+std::string open_loop_trace_csv(const OpenLoopTrace& trace) {
+  CsvWriter w;
+  w.header(open_loop_trace_columns());
+  std::vector<double> row;
+  for (std::size_t k = 0; k < trace.time_s.size(); ++k) {
+    open_loop_trace_row(trace.time_s[k], trace.state[k], trace.command_radps[k], row);
+    w.row(row);
+  }
+  return w.text();
 }
 
 }  // namespace quadtune

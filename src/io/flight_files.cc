@@ -37,7 +37,10 @@ nlohmann::ordered_json metrics_to_json(const FlightMetrics& m) {
   return j;
 }
 
-std::string flight_trace_csv(const FlightRecord& r, ControllerType type) {
+namespace {
+
+// Every row of the record's trace, header first, into w (README.md "Closed-loop trace CSV").
+void write_flight_trace(const FlightRecord& r, ControllerType type, CsvWriter& w) {
   const auto inner = inner_channel_names();
   std::vector<std::string> columns = {"time_s"};
   for (const auto& c : state_trace_columns()) columns.push_back(c);
@@ -61,7 +64,7 @@ std::string flight_trace_csv(const FlightRecord& r, ControllerType type) {
     if (switching_gain) columns.push_back("L_hat_" + c);
     columns.push_back("s_" + c);
   }
-  std::string out = csv_header(columns);
+  w.header(columns);
   std::vector<double> row;
   for (std::size_t k = 0; k < r.size(); ++k) {
     row.clear();
@@ -87,9 +90,22 @@ std::string flight_trace_csv(const FlightRecord& r, ControllerType type) {
       if (switching_gain) row.push_back(t.L_hat);
       row.push_back(t.sliding);
     }
-    out += csv_line(row);
+    w.row(row);
   }
-  return out;
+}
+
+}  // namespace
+
+std::string flight_trace_csv(const FlightRecord& r, ControllerType type) {
+  CsvWriter w;
+  write_flight_trace(r, type, w);
+  return w.text();
+}
+
+void write_flight_trace_csv(const std::string& path, const FlightRecord& r, ControllerType type, NumberFormat format) {
+  CsvWriter w(path, format);
+  write_flight_trace(r, type, w);
+  w.commit();
 }
 
 }  // namespace quadtune

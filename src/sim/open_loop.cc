@@ -6,12 +6,18 @@
 
 namespace quadtune {
 
-const Eigen::Vector4d& RotorCommandSchedule::at(double t) const {
-  if (time_s.empty()) throw std::logic_error("empty rotor command schedule");
-  // Small tolerance so a row at t = k / rate is in force at tick k despite rounding of k * period.
-  const auto it = std::upper_bound(time_s.begin(), time_s.end(), t + 1e-9);
-  const auto index = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - time_s.begin()) - 1));
-  return speed_radps[index];
+bool on_control_grid(double time_s, double rate_hz) {
+  const double ticks = time_s * rate_hz;
+  return std::abs(ticks - std::nearbyint(ticks)) <= kTickTolerance;
+}
+
+long first_tick(double time_s, double rate_hz) { return std::lround(std::ceil(time_s * rate_hz - kTickTolerance)); }
+
+const Eigen::Vector4d& RotorCommandSchedule::at_tick(long k, double rate_hz) const {
+  if (time_s.empty() || time_s.size() != speed_radps.size()) throw std::logic_error("empty rotor command schedule");
+  std::size_t row = 0;
+  while (row + 1 < time_s.size() && first_tick(time_s[row + 1], rate_hz) <= k) ++row;
+  return speed_radps[row];
 }
 
 long FlightTiming::ticks() const { return std::lround(duration_s * control_rate_hz); }
@@ -21,27 +27,41 @@ RuleCheck FlightTiming::validate() const {
   return check_number("duration_s", duration_s, kDuration);
 }
 
-OpenLoopTrace fly_open_loop(const PlantState<double>& initial_state,
-                            const RotorCommandSchedule& commands, const FlightTiming& timing,
-                            PlantIntegrator& integrator) {
-  OpenLoopTrace trace;
+PlantState<double> fly_open_loop(const PlantState<double>& initial_state, const RotorCommandSchedule& commands,
+                                 const FlightTiming& timing, PlantIntegrator& integrator,
+                                 const OpenLoopSample& sample) {
+  if (commands.time_s.empty() || commands.time_s.size() != commands.speed_radps.size())
+    throw std::logic_error("fly_open_loop: empty rotor command schedule");
   const long n = timing.ticks();
   const double dt = timing.period_s();
-  trace.time_s.reserve(static_cast<std::size_t>(n) + 1);
-  trace.state.reserve(static_cast<std::size_t>(n) + 1);
-  trace.command_radps.reserve(static_cast<std::size_t>(n) + 1);
   PlantState<double> x = initial_state;
   PlantInput<double> input;
+  std::size_t row = 0;  // the row in force: the last with tick <= k
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * dt;
-    input.rotor_speed_cmd_radps = commands.at(t);
-    trace.time_s.push_back(t);
-    trace.state.push_back(x);
-    trace.command_radps.push_back(input.rotor_speed_cmd_radps);
+    while (row + 1 < commands.time_s.size() && first_tick(commands.time_s[row + 1], timing.control_rate_hz) <= k) ++row;
+    input.rotor_speed_cmd_radps = commands.speed_radps[row];
+    sample(t, x, input.rotor_speed_cmd_radps);
     if (k == n) break;
     integrator.advance(x, input, t, dt);
     if (!x.allFinite()) throw std::runtime_error("the plant state became non-finite at t = " + std::to_string(t));
   }
+  return x;
+}
+
+OpenLoopTrace fly_open_loop(const PlantState<double>& initial_state, const RotorCommandSchedule& commands,
+                            const FlightTiming& timing, PlantIntegrator& integrator) {
+  OpenLoopTrace trace;
+  const auto n = static_cast<std::size_t>(std::max(0L, timing.ticks()) + 1);
+  trace.time_s.reserve(n);
+  trace.state.reserve(n);
+  trace.command_radps.reserve(n);
+  fly_open_loop(initial_state, commands, timing, integrator,
+                [&](double t, const PlantState<double>& x, const Eigen::Vector4d& cmd) {
+                  trace.time_s.push_back(t);
+                  trace.state.push_back(x);
+                  trace.command_radps.push_back(cmd);
+                });
   return trace;
 }
 

@@ -95,4 +95,92 @@ python3 -c 'import json, sys; g = json.load(open(sys.argv[1])); g["mode"] = "att
   "$src/problems/gainsets/crazyflie2_se3.json" "$work/se3_attitude.json"
 expect_rejected "se3_attitude.json: /mode: value \"attitude\": controller \"se3\" flies position mode only" \
   --problem "$src/problems/crazyflie2_circle.json" --gains "$work/se3_attitude.json"
+
+# The trace's numbers are printf's %.10g, cell for cell (std::to_chars, docs/formats.md §9.3).
+python3 - "$work/a/trace.csv" <<'PY' || fail "the trace is not written as %.10g"
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1])))
+for r in rows[1:]:
+    for x in r:
+        assert x == "%.10g" % float(x), x
+PY
+# --trace-precision full: the shortest round-trip text, so other bytes, same rows.
+"$quadtune" simulate "${replay[@]}" --trace-precision full --out "$work/full" --quiet || fail "--trace-precision full failed"
+cmp -s "$work/full/trace.csv" "$work/a/trace.csv" && fail "--trace-precision full wrote the %.10g bytes"
+[ "$(wc -l < "$work/full/trace.csv")" -eq "$(wc -l < "$work/a/trace.csv")" ] || fail "full precision changed the rows"
+python3 - "$work/full/trace.csv" "$work/a/trace.csv" <<'PY' || fail "full precision does not agree with %.10g"
+import csv, sys
+full, ten = (list(csv.reader(open(f))) for f in sys.argv[1:])
+assert full[0] == ten[0]
+for a, b in zip(full[1:], ten[1:]):
+    for x, y in zip(a, b):
+        assert float("%.10g" % float(x)) == float(y) or abs(float(x) - float(y)) <= 1e-9 * abs(float(y)), (x, y)
+assert max(len(x) for r in full[1:] for x in r) > 12
+PY
+expect_rejected "--trace-precision" "${replay[@]}" --trace-precision 17
+
+# Options a flight does not use are refused, never ignored (docs/formats.md §9.2).
+expect_rejected "--rtol: a CVODE tolerance, but the flight integrates with rk4" "${replay[@]}" --rtol 1e-9
+expect_rejected "--atol: a CVODE tolerance" "${replay[@]}" --integrator rk4 --atol 1e-9
+expect_rejected "--substeps: RK4 steps per control period, but the flight integrates with cvode" \
+  "${replay[@]}" --integrator cvode --substeps 4
+for closed_loop_option in "--seed 3" "--nominal" "--validation-sample 0" "--gains $src/problems/gainsets/paper_nntsmc.json" \
+                          "--set $set_file" "--scenario 1"; do
+  # shellcheck disable=SC2086
+  expect_rejected "${closed_loop_option%% *}: an option of a closed-loop flight" "${replay[@]}" $closed_loop_option
+done
+expect_rejected "--position: an option of the open-loop replay" --problem "$src/problems/paper.json" --position 0 0 1
+expect_rejected "--airframe: an option of the open-loop replay" --problem "$src/problems/paper.json" \
+  --airframe "$src/problems/airframes/x500.json"
+expect_rejected "--rtol: a CVODE tolerance" --problem "$src/problems/paper.json" --rtol 1e-9
+
+# The initial state: each value finite and in range, else exit 2 naming the option.
+"$quadtune" simulate "${replay[@]}" --duration 0.01 --velocity 1 -2 0.5 --attitude 0.1 -0.2 0.3 --body-rates 0.5 0 -1 \
+  --rotor-speeds 700 710 720 730 --position 1 2 3 --out "$work/init" --quiet || fail "initial-state options failed"
+python3 - "$work/init/trace.csv" <<'PY' || fail "the trace does not start at the given initial state"
+import csv, math, sys
+r = next(csv.DictReader(open(sys.argv[1])))
+want = {"x_m": 1, "y_m": 2, "z_m": 3, "vx_mps": 1, "vy_mps": -2, "vz_mps": 0.5, "roll_rad": 0.1, "pitch_rad": -0.2,
+        "yaw_rad": 0.3, "p_radps": 0.5, "q_radps": 0, "r_radps": -1, "omega1_radps": 700, "omega2_radps": 710,
+        "omega3_radps": 720, "omega4_radps": 730, "cmd1_radps": 757.5}
+for k, v in want.items():
+    assert abs(float(r[k]) - v) <= 1e-9, (k, r[k], v)
+PY
+head -2 "$work/a/trace.csv" | tail -1 | cut -d, -f18-21 | grep -qx '757.5,757.5,757.5,757.5' \
+  || fail "the rotors do not start at the first row's speeds by default"
+for bad in "--velocity 0 nan 0" "--velocity 101 0 0" "--attitude 0 1.6 0" "--attitude 3.2 0 0" "--attitude 0 0 inf" \
+            "--body-rates 0 0 -101" "--rotor-speeds 700 700 700 1000.5" "--rotor-speeds -1 700 700 700" \
+            "--position 0 0 1e5"; do
+  # shellcheck disable=SC2086
+  expect_rejected "${bad%% *}: value" "${replay[@]}" $bad
+done
+
+# Rotor-command files: each rule refuses with file, line and column (docs/formats.md §9.1).
+header='time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps'
+printf '%s\n0,757.5,757.5,757.5,0x2F5\n1,757.5,757.5,757.5,757.5\n' "$header" > "$work/hex.csv"
+expect_rejected "hex.csv: line 2: column omega4_radps: \"0x2F5\" is not a finite number: hexadecimal" \
+  --airframe "$src/problems/airframes/x500.json" --rotor-commands "$work/hex.csv"
+printf '%s\n0,757.5,757.5,757.5,757.5\n1,1e300,757.5,757.5,757.5\n' "$header" > "$work/fast.csv"
+expect_rejected "fast.csv: line 3: column omega1_radps: value 1e300 is out of range: must be in [0, 1000]" \
+  --airframe "$src/problems/airframes/x500.json" --rotor-commands "$work/fast.csv"
+printf '\xEF\xBB\xBF%s\n0,757.5,757.5,757.5,757.5\n1,757.5,757.5,757.5,757.5\n' "$header" > "$work/bom.csv"
+expect_rejected "bom.csv: line 1: UTF-8 byte-order mark" --airframe "$src/problems/airframes/x500.json" --rotor-commands "$work/bom.csv"
+printf '%s\n0,757.5,757.5,757.5,757.5\n0.0105,767.5,757.5,757.5,757.5\n1,757.5,757.5,757.5,757.5\n' "$header" > "$work/offgrid.csv"
+expect_rejected "offgrid.csv: line 3: column time_s: 0.0105 s is 0.5 of a control period after tick 10 at 1000 Hz" \
+  --airframe "$src/problems/airframes/x500.json" --rotor-commands "$work/offgrid.csv"
+"$quadtune" simulate --airframe "$src/problems/airframes/x500.json" --rotor-commands "$work/offgrid.csv" --rate 2000 \
+  --out "$work/offgrid_2k" --quiet || fail "a row on the 2 kHz grid was refused at 2 kHz"
+printf '%s\n0,757.5,757.5,757.5,757.5\n' "$header" > "$work/one_row.csv"
+expect_rejected "one_row.csv: a single command row: the last row's time is the end of the flight" \
+  --airframe "$src/problems/airframes/x500.json" --rotor-commands "$work/one_row.csv"
+
+# The RK4 step longer than the motor time constant (x500: 0.0125 s) warns on stderr, even --quiet.
+"$quadtune" simulate "${replay[@]}" --rate 50 --out "$work/slow" --quiet 2> "$work/stderr" || fail "a 50 Hz replay failed"
+grep -qF "warning: the RK4 step 1/(rate * substeps) = 0.02 s exceeds the motor time constant tau_m = 0.0125 s" "$work/stderr" \
+  || fail "no RK4 step warning at 50 Hz: $(cat "$work/stderr")"
+grep -qF -- "give --substeps 2 or more" "$work/stderr" || fail "the warning does not say how many substeps"
+"$quadtune" simulate "${replay[@]}" --rate 50 --substeps 2 --out "$work/slow2" --quiet 2> "$work/stderr" || fail "50 Hz x 2 failed"
+[ ! -s "$work/stderr" ] || fail "a warning with h = tau_m / 1.25: $(cat "$work/stderr")"
+"$quadtune" simulate "${replay[@]}" --rate 80 --out "$work/slow3" --quiet 2> "$work/stderr" || fail "80 Hz failed"
+[ ! -s "$work/stderr" ] || fail "a warning with h = tau_m exactly: $(cat "$work/stderr")"
 echo "cli_simulate: all checks passed"

@@ -1,11 +1,16 @@
-// Rotor-command CSV: a good file loads with zero-order-hold lookup; each bad row is rejected with
-// file, line and column.
+// CSV inputs (docs/formats.md §9.1, §9.2): a good file loads; each rule of the list refuses a bad
+// file with file, line and column; what is accepted (CRLF, comments, underflow) is accepted. And the
+// writer (§9.3): %.10g bytes by default, round-trip with "full", a file whole or not at all.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <random>
 
-#include "quadtune/io/csv.hpp"
 #include "quadtune/core/strict_json.hpp"
+#include "quadtune/io/csv.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {
@@ -13,50 +18,256 @@ namespace {
 
 std::string write_temp(const std::string& name, const std::string& content) {
   const std::string path = testing::TempDir() + "/" + name;
-  std::ofstream(path) << content;
+  std::ofstream(path, std::ios::binary) << content;
   return path;
 }
 
 const std::string kHeader = "time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\n";
 
+RotorCommandLimits x500_limits(double rate_hz = 1000.0) {
+  RotorCommandLimits limits;
+  limits.speed_min_radps = 0.0;
+  limits.speed_max_radps = 1000.0;
+  limits.airframe_file = "x500.json";
+  limits.control_rate_hz = rate_hz;
+  return limits;
+}
+
 TEST(RotorCommandCsv, LoadsAndHoldsEachRowUntilTheNext) {
-  const auto path = write_temp("good.csv", "# comment\n" + kHeader + "0,1,2,3,4\n0.5, 5, 6, 7, 8\r\n");
-  const RotorCommandSchedule s = load_rotor_commands_csv(path);
-  ASSERT_EQ(s.time_s.size(), 2u);
-  EXPECT_EQ(s.at(0.0), Eigen::Vector4d(1, 2, 3, 4));
-  EXPECT_EQ(s.at(0.4999), Eigen::Vector4d(1, 2, 3, 4));
-  EXPECT_EQ(s.at(0.5), Eigen::Vector4d(5, 6, 7, 8));
-  EXPECT_EQ(s.at(10.0), Eigen::Vector4d(5, 6, 7, 8));
-  EXPECT_DOUBLE_EQ(s.end_time_s(), 0.5);
+  const auto path = write_temp("good.csv", "# comment\n" + kHeader + "0,1,2,3,4\n\n0.5, 5, 6, 7, 8\r\n+1.5e0,9,10,11,12\r\n");
+  const RotorCommandSchedule s = load_rotor_commands_csv(path, x500_limits());
+  ASSERT_EQ(s.time_s.size(), 3u);
+  EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d(1, 2, 3, 4));
+  EXPECT_EQ(s.at_tick(499, 1000.0), Eigen::Vector4d(1, 2, 3, 4));
+  EXPECT_EQ(s.at_tick(500, 1000.0), Eigen::Vector4d(5, 6, 7, 8));
+  EXPECT_EQ(s.at_tick(1499, 1000.0), Eigen::Vector4d(5, 6, 7, 8));
+  EXPECT_EQ(s.at_tick(1500, 1000.0), Eigen::Vector4d(9, 10, 11, 12));
+  EXPECT_EQ(s.at_tick(100000, 1000.0), Eigen::Vector4d(9, 10, 11, 12));
+  EXPECT_DOUBLE_EQ(s.end_time_s(), 1.5);
 }
 
-TEST(RotorCommandCsv, ShippedReplayLoads) {
-  const RotorCommandSchedule s = load_rotor_commands_csv(test::source_path("problems/replays/x500_manoeuvre.csv"));
+TEST(RotorCommandCsv, ShippedReplaysLoad) {
+  const RotorCommandSchedule s = load_rotor_commands_csv(test::source_path("problems/replays/x500_manoeuvre.csv"), x500_limits());
   EXPECT_DOUBLE_EQ(s.end_time_s(), 5.0);
+  EXPECT_EQ(s.time_s.size(), 12u);
 }
 
-std::string rejection(const std::string& content) {
+std::string rejection(const std::string& content, const RotorCommandLimits& limits = x500_limits()) {
   const auto path = write_temp("bad.csv", content);
   try {
-    load_rotor_commands_csv(path);
+    load_rotor_commands_csv(path, limits);
   } catch (const InputError& e) {
     return std::string(e.what()).substr(path.size());
   }
   return "accepted";
 }
 
-TEST(RotorCommandCsv, RejectsBadRowsWithLineAndColumn) {
+TEST(RotorCommandCsv, RefusesBadFilesWithLineAndColumn) {
+  EXPECT_EQ(rejection(""), ": no header line: the file is empty");
+  EXPECT_EQ(rejection("# only a comment\n\n"), ": no header line: the file is empty");
+  EXPECT_EQ(rejection(kHeader), ": no command rows after the header");
   EXPECT_EQ(rejection("time,w1,w2,w3,w4\n"),
             ": line 1: the header must be exactly \"time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\"");
   EXPECT_EQ(rejection(kHeader + "0,1,2,3\n"), ": line 2: expected 5 columns, got 4");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,4,\n"), ": line 2: expected 5 columns, got 6");
   EXPECT_EQ(rejection(kHeader + "0,1,x,3,4\n"), ": line 2: column omega2_radps: \"x\" is not a finite number");
-  EXPECT_EQ(rejection(kHeader + "0,1,nan,3,4\n"), ": line 2: column omega2_radps: \"nan\" is not a finite number");
-  EXPECT_EQ(rejection(kHeader + "0,1,2,-3,4\n"), ": line 2: column omega3_radps: value -3 must be >= 0");
+  EXPECT_EQ(rejection(kHeader + "0,1,,3,4\n"), ": line 2: column omega2_radps: \"\" is not a finite number");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,-3,4\n"),
+            ": line 2: column omega3_radps: value -3 is out of range: must be in [0, 1000] (the rotor speed limits "
+            "speed_min_radps, speed_max_radps of x500.json)");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,1e300\n"),
+            ": line 2: column omega4_radps: value 1e300 is out of range: must be in [0, 1000] (the rotor speed limits "
+            "speed_min_radps, speed_max_radps of x500.json)");
+  EXPECT_EQ(rejection(kHeader + "0,1000.0001,2,3,4\n").substr(0, 58),
+            ": line 2: column omega1_radps: value 1000.0001 is out of r");
   EXPECT_EQ(rejection(kHeader + "0.1,1,2,3,4\n"), ": line 2: column time_s: the first row must be at time 0");
   EXPECT_EQ(rejection(kHeader + "0,1,2,3,4\n0,1,2,3,4\n"),
             ": line 3: column time_s: times must increase strictly (0 follows 0)");
-  EXPECT_EQ(rejection(kHeader), ": no command rows after the header");
-  EXPECT_EQ(rejection(""), ": no header line: the file is empty");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,4\n0.5,1,2,3,4\n# c\n0.25,1,2,3,4\n"),
+            ": line 5: column time_s: times must increase strictly (0.25 follows 0.5)");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,4\n3601,1,2,3,4\n"),
+            ": line 3: column time_s: value 3601 is out of range: must be in [0, 3600] (a row after the longest flight "
+            "never takes effect)");
+}
+
+TEST(RotorCommandCsv, RefusesEveryNonDecimalFormStrtodTakes) {
+  for (const std::string cell : {"0x2F5", "0X2f5", "-0x1", "0x1p3", "0x1.8p1", "inf", "-inf", "infinity", "INF", "nan",
+                                 "NaN", "nan(0)", "1e400", "-1e400", "1e", "1e+", ".", "-", "+", "1.2.3", "1,5", "1 2",
+                                 "1_000", "١"}) {
+    const std::string row = "0,1," + cell + ",3,4\n";
+    const std::string got = rejection(kHeader + row);
+    EXPECT_EQ(got.rfind(": line 2: ", 0), 0u) << cell << ": " << got;
+    if (cell == "1,5") continue;  // a comma splits the cell: a column count error
+    EXPECT_NE(got.find("is not a finite number"), std::string::npos) << cell << ": " << got;
+  }
+  EXPECT_EQ(rejection(kHeader + "0,1,0x2F5,3,4\n"),
+            ": line 2: column omega2_radps: \"0x2F5\" is not a finite number: hexadecimal is not accepted, write it in "
+            "decimal (e.g. 757.5 or 7.575e2)");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,inf\n"), ": line 2: column omega4_radps: \"inf\" is not a finite number");
+}
+
+TEST(RotorCommandCsv, AcceptsEveryDecimalForm) {
+  const auto path = write_temp("forms.csv", kHeader + "0,1,+2,.5,4.\n0.001,1e2,1E+2,2.5e-1,1e-400\n");
+  const RotorCommandSchedule s = load_rotor_commands_csv(path, x500_limits());
+  EXPECT_EQ(s.speed_radps[0], Eigen::Vector4d(1, 2, 0.5, 4));
+  EXPECT_EQ(s.speed_radps[1], Eigen::Vector4d(100, 100, 0.25, 0));  // an underflow reads as 0
+}
+
+TEST(RotorCommandCsv, ByteOrderMarkAndLineEndings) {
+  EXPECT_EQ(rejection("\xEF\xBB\xBF" + kHeader + "0,1,2,3,4\n"),
+            ": line 1: UTF-8 byte-order mark at the start of the file: save it without BOM (plain UTF-8 or ASCII)");
+  // CRLF is accepted (above); a lone CR (classic Mac line endings) is refused.
+  EXPECT_EQ(rejection("time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r0,1,2,3,4\r"),
+            ": line 1: a carriage return inside the line: line endings must be LF or CRLF");
+  const auto crlf = write_temp("crlf.csv", "# c\r\ntime_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r\n0,1,2,3,4\r\n");
+  EXPECT_EQ(load_rotor_commands_csv(crlf, x500_limits()).speed_radps.at(0), Eigen::Vector4d(1, 2, 3, 4));
+}
+
+TEST(RotorCommandCsv, AHugeCellIsCutInTheMessage) {
+  const std::string cell(10 * 1024 * 1024, '7');
+  const std::string got = rejection(kHeader + "0,1,2,3," + cell + "x\n");
+  EXPECT_EQ(got, ": line 2: column omega4_radps: \"" + std::string(40, '7') + "…\" (10485761 bytes) is not a finite number");
+  // Ten million digits overflow a double; "2000.000…" is a number out of range.
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3," + cell + "\n"),
+            ": line 2: column omega4_radps: \"" + std::string(40, '7') + "…\" (10485760 bytes) is not a finite number");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,2000." + std::string(10 * 1024 * 1024, '0') + "\n"),
+            ": line 2: column omega4_radps: value 2000." + std::string(35, '0') +
+                "… is out of range: must be in [0, 1000] (the rotor speed limits speed_min_radps, speed_max_radps of "
+                "x500.json)");
+}
+
+// The row → tick mapping (§9.2): a row takes effect at the tick nearest its time when within 1e-3 of
+// a period of it; farther off the grid, or two rows on one tick, is refused naming the line.
+TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
+  const auto late = write_temp("late.csv", kHeader + "0,1,1,1,1\n0.0010004,2,2,2,2\n0.002,3,3,3,3\n");
+  const RotorCommandSchedule s = load_rotor_commands_csv(late, x500_limits());
+  EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d::Constant(1));
+  EXPECT_EQ(s.at_tick(1, 1000.0), Eigen::Vector4d::Constant(2));  // 0.4 us late: tick 1, not 2
+  EXPECT_EQ(s.at_tick(2, 1000.0), Eigen::Vector4d::Constant(3));
+  const auto early = write_temp("early.csv", kHeader + "0,1,1,1,1\n0.0009996,2,2,2,2\n");
+  EXPECT_EQ(load_rotor_commands_csv(early, x500_limits()).at_tick(1, 1000.0), Eigen::Vector4d::Constant(2));
+  EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d::Constant(1));
+
+  EXPECT_EQ(rejection(kHeader + "0,1,1,1,1\n0.0015,2,2,2,2\n"),
+            ": line 3: column time_s: 0.0015 s is 0.5 of a control period after tick 1 at 1000 Hz: each row's time "
+            "must be a whole number of periods k / rate (within 0.001 of a period); resample the file or choose --rate");
+  EXPECT_EQ(rejection(kHeader + "0,1,1,1,1\n0.0010011,2,2,2,2\n").substr(0, 42), ": line 3: column time_s: 0.0010011 s is 0.");
+  EXPECT_EQ(rejection(kHeader + "0,1,1,1,1\n0.0015,2,2,2,2\n", x500_limits(2000.0)), "accepted");
+  EXPECT_EQ(rejection(kHeader + "0,1,1,1,1\n# c\n0.001,2,2,2,2\n0.0010005,3,3,3,3\n"),
+            ": line 5: column time_s: 0.0010005 s falls on control tick 1 as line 4 does: one row per tick at 1000 Hz");
+  // 300 Hz: times written with 10 significant digits stay on the grid.
+  const auto thirds = write_temp("thirds.csv", kHeader + "0,1,1,1,1\n0.003333333333,2,2,2,2\n3000.003333,3,3,3,3\n");
+  EXPECT_EQ(load_rotor_commands_csv(thirds, x500_limits(300.0)).time_s.size(), 3u);
+}
+
+TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
+  auto refusal = [](const std::string& content) -> std::string {
+    const auto path = write_temp("path.csv", content);
+    try {
+      read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
+    } catch (const InputError& e) {
+      return std::string(e.what()).substr(path.size());
+    }
+    return "accepted";
+  };
+  const std::string header = "time_s,x_m,y_m,z_m\n";
+  EXPECT_EQ(refusal(header + "0,0,0,0\n1,10000,-10000,1\n"), "accepted");
+  EXPECT_EQ(refusal(header + "0,0,0,0\n1,10000.5,0,1\n"),
+            ": line 3: column x_m: value 10000.5 is out of range: must be in [-10000, 10000]");
+  EXPECT_EQ(refusal(header + "0,0,-1e5,0\n"), ": line 2: column y_m: value -1e5 is out of range: must be in [-10000, 10000]");
+  EXPECT_EQ(refusal(header + "0,0,0,0\n2e6,0,0,0\n"),
+            ": line 3: column time_s: value 2e6 is out of range: must be in [0, 1000000]");
+  EXPECT_EQ(refusal("\xEF\xBB\xBF" + header).substr(0, 40), ": line 1: UTF-8 byte-order mark at the s");
+}
+
+// kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line
+// 1), so memory stays bounded.
+TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
+  const std::string path = testing::TempDir() + "/many.csv";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::fputs("time_s,x_m,y_m,z_m\n", f);
+    for (long i = 0; i <= kMaxCsvRows; ++i) std::fprintf(f, "%ld.%ld,0,0,0\n", i / 10, i % 10);
+    std::fclose(f);
+  }
+  try {
+    read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
+    ADD_FAILURE() << "a file of kMaxCsvRows + 1 rows was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": line " + std::to_string(kMaxCsvRows + 2) + ": more than " +
+                                         std::to_string(kMaxCsvRows) +
+                                         " data rows, the limit of a CSV input (docs/formats.md §9.1)");
+  }
+  std::remove(path.c_str());
+}
+
+// ---- Writing (§9.3) ----
+
+TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mantissa(-10.0, 10.0);
+  std::uniform_int_distribution<int> exponent(-320, 300);
+  for (int i = 0; i < 100000; ++i) {
+    const double x = i < 10 ? std::vector<double>{0.0, -0.0, 1.0, 0.1, 1e-5, 123456789012.0, 5e-324, 1e300, -2.5, 757.5}[i]
+                            : mantissa(rng) * std::pow(10.0, exponent(rng));
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.10g", x == 0.0 ? 0.0 : x);
+    ASSERT_EQ(format_number(x), buf) << x;
+  }
+  EXPECT_EQ(format_number(-0.0), "0");
+}
+
+TEST(CsvWriter, FullPrecisionReadsBackToTheSameDouble) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> mantissa(-10.0, 10.0);
+  std::uniform_int_distribution<int> exponent(-300, 300);
+  bool some_differ = false;
+  for (int i = 0; i < 100000; ++i) {
+    const double x = mantissa(rng) * std::pow(10.0, exponent(rng));
+    std::string full;
+    append_number(full, x, NumberFormat::full);
+    ASSERT_EQ(std::strtod(full.c_str(), nullptr), x) << full;
+    some_differ |= std::strtod(format_number(x).c_str(), nullptr) != x;
+  }
+  EXPECT_TRUE(some_differ);  // %.10g does not round-trip: full is another format
+  EXPECT_EQ(parse_number_format("10"), NumberFormat::ten_digits);
+  EXPECT_EQ(parse_number_format("full"), NumberFormat::full);
+  EXPECT_THROW(parse_number_format("17"), std::invalid_argument);
+}
+
+TEST(CsvWriter, AFileIsWholeOrNotThere) {
+  const std::string path = testing::TempDir() + "/writer.csv";
+  std::remove(path.c_str());
+  CsvWriter text;
+  {
+    CsvWriter file(path);
+    text.header({"a", "b"});
+    file.header({"a", "b"});
+    for (int i = 0; i < 200000; ++i) {  // several MiB: the file is flushed many times
+      const std::vector<double> row = {i * 0.1, -i / 3.0};
+      text.row(row);
+      file.row(row);
+    }
+    EXPECT_FALSE(std::filesystem::exists(path));
+    file.commit();
+  }
+  std::ifstream in(path, std::ios::binary);
+  const std::string written((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_GT(written.size(), 2u << 20);
+  EXPECT_EQ(written, text.text());
+  EXPECT_EQ(text.text(), csv_header({"a", "b"}) + text.text().substr(4));
+
+  const std::string abandoned = testing::TempDir() + "/abandoned.csv";
+  std::remove(abandoned.c_str());
+  {
+    CsvWriter file(abandoned);
+    file.header({"a"});
+    for (int i = 0; i < 200000; ++i) file.row({1.0 * i});
+  }  // no commit: an exception left the flight
+  EXPECT_FALSE(std::filesystem::exists(abandoned));
+  for (const auto& entry : std::filesystem::directory_iterator(testing::TempDir()))
+    EXPECT_EQ(entry.path().filename().string().find("abandoned.csv.tmp"), std::string::npos) << entry.path();
 }
 
 }  // namespace

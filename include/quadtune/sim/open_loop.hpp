@@ -1,7 +1,10 @@
 #pragma once
-// Open-loop replay: fly a schedule of commanded rotor speeds instead of a controller.
-// Each command row is held from its time until the next row's (zero-order hold); the plant is
-// integrated across every control period with the command at the period's start.
+// Open-loop replay: fly a schedule of commanded rotor speeds instead of a controller
+// (docs/formats.md §9.2). Row i takes effect at control tick first_tick(time_s[i], rate) and is
+// held until the next row's tick (zero-order hold); the plant is integrated across every control
+// period with the command in force at the period's start. The flight ends at its last tick: the
+// command in force there is recorded but not flown.
+#include <functional>
 #include <vector>
 
 #include "quadtune/plant/integrator.hpp"
@@ -9,12 +12,21 @@
 
 namespace quadtune {
 
+// A row's time t is on the control grid of `rate` when t * rate is within kTickTolerance periods of
+// a whole number k (decimal times written with 10 significant digits stay on it); the row then
+// takes effect at tick k, whether logged a little early or late. The rotor-command loader refuses
+// rows off the grid (io/csv.hpp); a schedule built in code may have them, and each then takes
+// effect at the first tick after its time.
+inline constexpr double kTickTolerance = 1e-3;
+bool on_control_grid(double time_s, double rate_hz);
+long first_tick(double time_s, double rate_hz);  // ceil(t * rate - kTickTolerance)
+
 struct RotorCommandSchedule {
   std::vector<double> time_s;                 // strictly increasing, first row at 0
   std::vector<Eigen::Vector4d> speed_radps;  // rotors 1..4
 
-  // The row in force at time t (the last row with time <= t).
-  const Eigen::Vector4d& at(double t) const;
+  // The row in force at control tick k of `rate_hz` (the last row whose first_tick is <= k).
+  const Eigen::Vector4d& at_tick(long k, double rate_hz) const;
   double end_time_s() const { return time_s.empty() ? 0.0 : time_s.back(); }
 };
 
@@ -37,6 +49,18 @@ struct OpenLoopTrace {
   std::vector<Eigen::Vector4d> command_radps;
 };
 
+// Called for each sample k = 0 .. ticks(): t_k, the state at t_k and the command held over
+// [t_k, t_k+1) (at the last sample: the command in force at the end, not flown).
+using OpenLoopSample = std::function<void(double t, const PlantState<double>& x, const Eigen::Vector4d& cmd)>;
+
+// Flies the schedule and hands every sample to `sample` as it is
+// reached: nothing of the flight is kept. Returns the final state. A non-finite state is a
+// std::runtime_error.
+PlantState<double> fly_open_loop(const PlantState<double>& initial_state, const RotorCommandSchedule& commands,
+                                 const FlightTiming& timing, PlantIntegrator& integrator,
+                                 const OpenLoopSample& sample);
+
+// The same flight with every sample kept.
 OpenLoopTrace fly_open_loop(const PlantState<double>& initial_state,
                             const RotorCommandSchedule& commands, const FlightTiming& timing,
                             PlantIntegrator& integrator);
