@@ -118,6 +118,20 @@ for a, b in zip(full[1:], ten[1:]):
 assert max(len(x) for r in full[1:] for x in r) > 12
 PY
 expect_rejected "--trace-precision" "${replay[@]}" --trace-precision 17
+# The closed loop's trace too: the same rows, %.10g by default, round-trip text with full.
+for precision in 10 full; do
+  "$quadtune" simulate --problem "$src/problems/paper.json" --duration 0.2 --trace-precision "$precision" --no-figures \
+    --quiet --out "$work/closed_$precision" || fail "closed loop --trace-precision $precision failed"
+done
+python3 - "$work/closed_full/trace.csv" "$work/closed_10/trace.csv" <<'PY' || fail "the closed loop's full trace does not round to its %.10g trace"
+import csv, sys
+full, ten = (list(csv.reader(open(f))) for f in sys.argv[1:])
+assert full[0] == ten[0] and len(full) == len(ten) == 202
+for a, b in zip(full[1:], ten[1:]):
+    for x, y in zip(a, b):
+        assert "%.10g" % float(x) == y, (x, y)
+assert any(x != y for a, b in zip(full[1:], ten[1:]) for x, y in zip(a, b))
+PY
 
 # Options a flight does not use are refused, never ignored (docs/formats.md §9.2).
 expect_rejected "--rtol: a CVODE tolerance, but the flight integrates with rk4" "${replay[@]}" --rtol 1e-9
