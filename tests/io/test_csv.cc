@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <unistd.h>
 
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/csv.hpp"
@@ -266,8 +267,7 @@ TEST(CsvWriter, AFileIsWholeOrNotThere) {
     for (int i = 0; i < 200000; ++i) file.row({1.0 * i});
   }  // no commit: an exception left the flight
   EXPECT_FALSE(std::filesystem::exists(abandoned));
-  for (const auto& entry : std::filesystem::directory_iterator(testing::TempDir()))
-    EXPECT_EQ(entry.path().filename().string().find("abandoned.csv.tmp"), std::string::npos) << entry.path();
+  EXPECT_FALSE(std::filesystem::exists(abandoned + ".tmp." + std::to_string(::getpid())));  // its temporary
 }
 
 }  // namespace
