@@ -35,9 +35,9 @@ namespace {
 
 struct CompareOptions {
   std::string problem_file, controllers, set_file, out_dir;
-  long count = -1;
+  long count = -1, seed = -1, max_evaluations = -1;
   int threads = 0;
-  bool figures = true, quiet = false, force = false;
+  bool figures = true, quiet = false, force = false, has_max_evaluations = false;
 };
 
 // One controller to tune: its starting gain set and search space.
@@ -75,6 +75,15 @@ int run_compare(const CompareOptions& o) {
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
   TuningSpec spec = tunable.tuning;
+  // The same overrides for every controller, so the budget stays equal.
+  if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
+  for (StageSpec& s : spec.stages) {
+    if (o.has_max_evaluations && s.kind == OptimizerKind::nlopt) s.max_evaluations = o.max_evaluations;
+    if (const RuleCheck broken = s.validate()) {
+      if (broken->field == "max_evaluations") throw InputError("--max-evaluations: " + broken->message);
+      throw InputError(problem.file + ": /tuning/optimizer/stages: " + broken->field + ": " + broken->message);
+    }
+  }
   if (!tunable.comparison)
     throw InputError(problem.file + ": /comparison: missing: the problem names no controllers to compare (docs/formats.md §2.8)");
   if (!problem.validation)
@@ -257,11 +266,18 @@ void add_compare_command(CLI::App& app, Action& run) {
   cmd->add_option("--set", o->set_file, "Disturbance set to validate on (default: the problem's validation section)");
   cmd->add_option("--count", o->count, "Validate on the first N scenarios only");
   cmd->add_option("--threads", o->threads, "Threads (tuning and validation)")->check(CLI::Range(1, 256));
+  cmd->add_option("--seed", o->seed, "Seed of every controller's optimizers instead of the problem's")
+      ->check(CLI::Range(0L, 1L << 53));
+  auto* evaluations = cmd->add_option("--max-evaluations", o->max_evaluations,
+                                      "Evaluation budget of each NLopt stage, for every controller [1, 1e7]");
   cmd->add_option("--out", o->out_dir, "Output directory (default results/compare_<problem>)");
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
-  cmd->callback([&run, o] { run = [o] { return run_compare_interruptible(*o); }; });
+  cmd->callback([&run, o, evaluations] {
+    o->has_max_evaluations = evaluations->count() > 0;
+    run = [o] { return run_compare_interruptible(*o); };
+  });
 }
 
 }  // namespace quadtune::cli

@@ -286,7 +286,16 @@ SplinePath load_path_csv(const std::string& path) {
 
 QuinticSplinePath load_path_csv_quintic(const std::string& path) {
   auto [time_s, p_W_m] = read_path_samples(path);
-  return QuinticSplinePath(std::move(time_s), std::move(p_W_m));
+  // Two samples leave the natural quintic undetermined (zero jerk and snap at both ends of one
+  // segment make it any parabola through the two points): its system is singular.
+  if (time_s.size() < 3)
+    throw InputError(path + ": \"interpolation\": \"quintic\" needs at least 3 rows after the header, got " +
+                     std::to_string(time_s.size()));
+  try {
+    return QuinticSplinePath(std::move(time_s), std::move(p_W_m));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path + ": the quintic spline through these samples cannot be solved (" + e.what() + ")");
+  }
 }
 
 }  // namespace quadtune

@@ -35,6 +35,11 @@ struct CvodeIntegrator::Impl {
   void* cvode = nullptr;
   IntegratorStats totals;  // CVodeReInit resets CVODE's counters at every tick: keep running sums
 
+  std::string last_error;  // CVODE's own message for its last failure
+  static void on_error(int, const char*, const char* function, char* message, void* user_data) {
+    static_cast<Impl*>(user_data)->last_error = std::string(function) + ": " + message;
+  }
+
   static int rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data) {
     const auto* self = static_cast<const Impl*>(user_data);
     const Eigen::Map<const PlantState<double>> x(N_VGetArrayPointer(y));
@@ -65,6 +70,7 @@ CvodeIntegrator::CvodeIntegrator(const PlantModel& model, const IntegratorOption
   s.cvode = check_ptr(CVodeCreate(adams ? CV_ADAMS : CV_BDF, s.context), "CVodeCreate");
   check(CVodeInit(s.cvode, &Impl::rhs, 0.0, s.y), "CVodeInit");
   check(CVodeSetUserData(s.cvode, &s), "CVodeSetUserData");
+  check(CVodeSetErrHandlerFn(s.cvode, &Impl::on_error, &s), "CVodeSetErrHandlerFn");  // kept, not printed
   check(CVodeSStolerances(s.cvode, options.cvode_rtol, options.cvode_atol), "CVodeSStolerances");
   check(CVodeSetMaxNumSteps(s.cvode, options.cvode_max_steps_per_tick), "CVodeSetMaxNumSteps");  // default cap: 500 (docs/plant.md §4)
   if (adams) {
@@ -89,7 +95,10 @@ void CvodeIntegrator::advance(PlantState<double>& x, const PlantInput<double>& u
   check(CVodeSetStopTime(s.cvode, t1), "CVodeSetStopTime");
   check(CVodeSetInitStep(s.cvode, dt), "CVodeSetInitStep");  // skips the start-up steps (docs/plant.md §4)
   sunrealtype t_reached = t0;
-  check(CVode(s.cvode, t1, s.y, &t_reached, CV_NORMAL), "CVode");
+  s.last_error.clear();
+  if (const int flag = CVode(s.cvode, t1, s.y, &t_reached, CV_NORMAL); flag < 0)
+    throw IntegratorFailure("CVODE failed with flag " + std::to_string(flag) + " between t = " + std::to_string(t0) +
+                            " and " + std::to_string(t1) + " s" + (s.last_error.empty() ? "" : " (" + s.last_error + ")"));
   long steps = 0, rhs = 0;
   check(CVodeGetNumSteps(s.cvode, &steps), "CVodeGetNumSteps");
   check(CVodeGetNumRhsEvals(s.cvode, &rhs), "CVodeGetNumRhsEvals");

@@ -109,11 +109,28 @@ for c in j["controllers"]:
 print("comparison content: ok")
 PY
 
+# --seed and --max-evaluations override the problem's for every controller alike.
+"$quadtune" compare --problem "$problem" --controllers nntsmc,smc --count 2 --threads 2 --seed 3 --max-evaluations 6 \
+  --no-figures --out "$work/cmp_overrides" --quiet || fail "compare with --seed and --max-evaluations failed"
+/usr/bin/python3 - "$work/cmp_overrides" <<'PY' || fail "the overrides did not reach every controller (above)"
+import json, sys
+j = json.load(open(sys.argv[1] + "/comparison.json"))
+assert [s.get("max_evaluations", s.get("max_iterations")) for s in j["fairness"]["pipeline"]] == [6, 6, 2], j["fairness"]
+for c in j["controllers"]:
+    assert c["budget"] == {"nlopt_evaluations": 12, "ceres_iterations": 2}, c["budget"]
+    g = json.load(open(sys.argv[1] + "/" + c["controller"] + "/gains.json"))
+    assert g["provenance"]["tuning"]["seed"] == 3, g["provenance"]["tuning"]
+print("compare overrides: ok")
+PY
+
 # Bad input: exit 2, the file, the field and the rule named, nothing written.
 rejected="$work/rejected"
 expect_exit_2 "--controllers: \"lqr\" is not in the comparison of $problem: one of nntsmc, smc, annc, pid" "$rejected" \
   compare --problem "$problem" --controllers nntsmc,lqr --out "$rejected"
 expect_exit_2 "--count: value 0 is out of range" "$rejected" compare --problem "$problem" --count 0 --out "$rejected"
+expect_exit_2 "--max-evaluations: value 0 is out of range" "$rejected" compare --problem "$problem" --max-evaluations 0 \
+  --out "$rejected"
+expect_exit_2 "--seed" "$rejected" compare --problem "$problem" --seed -1 --out "$rejected"
 bad() {  # <name> <python statement on p> : writes $work/<name>.json
   /usr/bin/python3 - "$problem" "$work/$1.json" "$2" <<'PY'
 import json, sys
@@ -133,7 +150,8 @@ expect_exit_2 "$work/window.json: /comparison/window_start_s: value 2 must be be
 bad space 'p["comparison"]["controllers"][0]["search_space"][0]["gain"] = "beta"'
 expect_exit_2 "$work/space.json: /comparison/controllers/0/search_space/0/gain: \"beta\" is not a gain of smc" "$rejected" \
   compare --problem "$work/space.json" --out "$rejected"
-# An SMC start below its own sufficient condition (docs/controller.md §8.2: K_z > 1.63 N here).
+# An SMC start below its own sufficient condition (docs/controller.md §8.2): on this 2 s flight z_d_ddot = -sin t
+# stays <= 0, so K_z > 1 * 1.1 * 0.5 + 1 * 0.1 * 9.8 = 1.53 N.
 /usr/bin/python3 - "$src/problems/gainsets/paper_smc.json" "$work/weak_smc.json" <<'PY'
 import json, sys
 g = json.load(open(sys.argv[1]))
@@ -141,7 +159,7 @@ g["channels"]["z"]["K"] = 1.0
 json.dump(g, open(sys.argv[2], "w"), indent=2)
 PY
 bad weak 'p["comparison"]["controllers"][0]["gain_set"] = "'"$work/weak_smc.json"'"'
-expect_exit_2 "$work/weak.json: /comparison/controllers/0/gain_set: $work/weak_smc.json: /channels/z/K: the switching gain 1 is not above 1.63" \
+expect_exit_2 "$work/weak.json: /comparison/controllers/0/gain_set: $work/weak_smc.json: /channels/z/K: the switching gain 1 is not above 1.53 = 1 (1 + 0.1) 0.5 + 1 0.1 9.8 =" \
   "$rejected" compare --problem "$work/weak.json" --out "$rejected"
 bad norm 'p["tuning"]["cost"]["normalisers"]["chatter"] = -1'
 expect_exit_2 "$work/norm.json: /tuning/cost/normalisers/chatter:" "$rejected" compare --problem "$work/norm.json" --out "$rejected"

@@ -259,5 +259,21 @@ TEST(QuinticSpline, CsvWithQuinticInterpolationIsFlat) {
   EXPECT_FALSE(read_reference(r2, FlightMode::position)->at(6.05).flat);
 }
 
+// Two samples leave the natural quintic undetermined (found by the reference-CSV fuzzer as an
+// uncaught std::invalid_argument): refused as bad input naming the file; three are enough.
+TEST(QuinticSpline, TwoRowsAreRefusedThreeLoad) {
+  const std::string path = testing::TempDir() + "/quintic_rows.csv";
+  std::ofstream(path) << "time_s,x_m,y_m,z_m\n0,0,0,1\n1,1,0,1\n";
+  try {
+    load_path_csv_quintic(path);
+    ADD_FAILURE() << "two rows accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": \"interpolation\": \"quintic\" needs at least 3 rows after the header, got 2");
+  }
+  std::ofstream(path) << "time_s,x_m,y_m,z_m\n0,0,0,1\n1,1,0,1\n2,1,1,1\n";
+  const QuinticSplinePath three = load_path_csv_quintic(path);
+  EXPECT_LT((three.at(2.0).p_W_m - Eigen::Vector3d(1.0, 1.0, 1.0)).norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace quadtune

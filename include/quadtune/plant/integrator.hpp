@@ -4,6 +4,7 @@
 //   cvode SUNDIALS CVODE, adaptive, re-initialised at every control tick because the held input
 //         jumps there (sim/cvode_integrator.hpp).
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "quadtune/core/rules.hpp"
@@ -33,6 +34,13 @@ struct IntegratorOptions {
 struct IntegratorStats {
   long steps = 0;
   long rhs_evaluations = 0;
+};
+
+// The integrator could not advance the plant across a control period (CVODE's error test or
+// nonlinear iteration failing, typically on a state that is running away): the flight ends there
+// with this reason (sim/closed_loop.hpp), the run goes on.
+struct IntegratorFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 class PlantIntegrator {

@@ -10,7 +10,8 @@
 //   (docs/plant.md §5.4), passed to advance(x, input, t, dt, tick_plant)
 //   a scenario with a command delay of d ticks (docs/plant.md §5.4) hands the plant the command of
 //   tick k - d (before d ticks have passed, the initial rotor speeds)
-// A crash (non-finite state, the ground, tilt or tracking error beyond the limits) ends the flight early.
+// A crash (non-finite state, the ground, tilt or tracking error beyond the limits, or an integrator
+// failure while advancing: IntegratorFailure) ends the flight early.
 #include <cmath>
 #include <deque>
 #include <optional>
@@ -18,6 +19,7 @@
 #include <string>
 #include <type_traits>
 
+#include "quadtune/plant/integrator.hpp"
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 #include "quadtune/runtime/controller.hpp"
 #include "quadtune/sim/open_loop.hpp"
@@ -169,11 +171,18 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
     input.torque_ext_B_Nm.setZero();
     input.wind_W_mps.setZero();
     setup.scenario->apply(t, *setup.true_plant, x, input);
-    if constexpr (takes_plant) {
-      if (faults) tick_plant.motor_efficiency = setup.scenario->motor_efficiency(t, setup.true_plant->motor_efficiency);
-      advance(x, input, t, dt, static_cast<const PlantModel&>(tick_plant));
-    } else {
-      advance(x, input, t, dt);
+    try {
+      if constexpr (takes_plant) {
+        if (faults) tick_plant.motor_efficiency = setup.scenario->motor_efficiency(t, setup.true_plant->motor_efficiency);
+        advance(x, input, t, dt, static_cast<const PlantModel&>(tick_plant));
+      } else {
+        advance(x, input, t, dt);
+      }
+    } catch (const IntegratorFailure& e) {  // the flight ends here, crashed; the run goes on
+      outcome.crashed = true;
+      outcome.crash_time_s = t;
+      outcome.crash_reason = std::string("integrator failure: ") + e.what();
+      break;
     }
   }
   return outcome;
