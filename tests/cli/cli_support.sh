@@ -19,3 +19,21 @@ expect_exit_2() {
   grep -qF -- "$fragment" "$work/stderr" || fail "stderr lacks '$fragment': $(cat "$work/stderr")"
   [ "$out" = - ] || [ ! -e "$out" ] || fail "a rejected run wrote $out"
 }
+
+# shortened_problem <source problem> <target> <python statements on p>: writes the problem with its
+# paths made absolute (airframe, gain_set, the comparison's gain sets), after the statements have
+# edited p (shorter flights, fewer scenarios, smaller stages) — each test's cheap copy.
+shortened_problem() {
+  /usr/bin/python3 - "$1" "$2" "$3" <<'PY' || fail "could not write the test problem $2"
+import json, os, sys
+source, target, edits = sys.argv[1:]
+p = json.load(open(source))
+here = os.path.dirname(os.path.abspath(source))
+for key in ("airframe", "gain_set"):
+    p[key] = os.path.join(here, p[key])
+for c in p.get("comparison", {}).get("controllers", []):
+    c["gain_set"] = os.path.join(here, c["gain_set"])
+exec(edits)
+json.dump(p, open(target, "w"), indent=2)
+PY
+}

@@ -7,23 +7,13 @@
 source "$(dirname "$0")/cli_support.sh"
 
 problem="$work/problem.json"
-/usr/bin/python3 - "$src/problems/paper_compare.json" "$problem" <<'PY' || fail "could not write the test problem"
-import json, os, sys
-source, target = sys.argv[1:]
-p = json.load(open(source))
-here = os.path.dirname(os.path.abspath(source))
-for key in ("airframe", "gain_set"):
-    p[key] = os.path.join(here, p[key])
-for c in p["comparison"]["controllers"]:
-    c["gain_set"] = os.path.join(here, c["gain_set"])
+shortened_problem "$src/problems/paper_compare.json" "$problem" '
 p["flight"]["duration_s"] = 2.0
 p["tuning"]["training_scenarios"]["count"] = 1
 stages = p["tuning"]["optimizer"]["stages"]
 stages[0]["max_evaluations"] = 10
 stages[1]["max_evaluations"] = 4
-stages[2]["max_iterations"] = 2
-json.dump(p, open(target, "w"), indent=2)
-PY
+stages[2]["max_iterations"] = 2'
 out="$work/cmp"
 "$quadtune" compare --problem "$problem" --count 4 --threads 2 --out "$out" --quiet || fail "compare failed"
 for f in comparison.json comparison.md comparison.csv error_distributions.png flights.png; do

@@ -10,19 +10,11 @@ source "$(dirname "$0")/cli_support.sh"
 
 # The paper's problem, shortened to 3 s and 3 training scenarios, a Ceres stage of 8 iterations.
 problem="$work/problem.json"
-/usr/bin/python3 - "$src/problems/paper.json" "$problem" <<'PY' || fail "could not write the test problem"
-import json, os, sys
-source, target = sys.argv[1:]
-p = json.load(open(source))
-here = os.path.dirname(os.path.abspath(source))
-for key in ("airframe", "gain_set"):
-    p[key] = os.path.join(here, p[key])
+shortened_problem "$src/problems/paper.json" "$problem" '
 p["flight"]["duration_s"] = 3.0
 p["tuning"]["training_scenarios"]["count"] = 3
 p["tuning"]["optimizer"]["stages"][-1]["max_iterations"] = 8
-p["tuning"]["optimizer"]["stages"][-1]["function_tolerance"] = 1e-14
-json.dump(p, open(target, "w"), indent=2)
-PY
+p["tuning"]["optimizer"]["stages"][-1]["function_tolerance"] = 1e-14'
 common=(tune --problem "$problem" --max-evaluations 20 --no-figures --threads 1)
 history() { cut -d, -f1-3,5- "$1/history.csv"; }  # without wall_s, the only field timing changes
 # records <journal> <kind>: how many whole records of that kind (0 NLopt, 1 Ceres, all) it holds.

@@ -7,18 +7,10 @@
 source "$(dirname "$0")/cli_support.sh"
 
 problem="$work/problem.json"
-/usr/bin/python3 - "$src/problems/paper.json" "$problem" <<'PY' || fail "could not write the test problem"
-import json, os, sys
-source, target = sys.argv[1:]
-p = json.load(open(source))
-here = os.path.dirname(os.path.abspath(source))
-for key in ("airframe", "gain_set"):
-    p[key] = os.path.join(here, p[key])
+shortened_problem "$src/problems/paper.json" "$problem" '
 p["flight"]["duration_s"] = 2.0
 p["tuning"]["training_scenarios"]["count"] = 1
-p["tuning"]["optimizer"]["stages"][-1]["max_iterations"] = 2
-json.dump(p, open(target, "w"), indent=2)
-PY
+p["tuning"]["optimizer"]["stages"][-1]["max_iterations"] = 2'
 tune=(tune --problem "$problem" --max-evaluations 3 --no-figures --threads 1)
 
 # expect_refused <fragment> <arguments...>: exit 2, <fragment> on stderr, and no work done first

@@ -9,17 +9,9 @@ source "$(dirname "$0")/cli_support.sh"
 
 # The paper's problem, shortened to 3 s and 3 training scenarios (paths made absolute).
 problem="$work/problem.json"
-/usr/bin/python3 - "$src/problems/paper.json" "$problem" <<'PY' || fail "could not write the test problem"
-import json, os, sys
-source, target = sys.argv[1:]
-p = json.load(open(source))
-here = os.path.dirname(os.path.abspath(source))
-for key in ("airframe", "gain_set"):
-    p[key] = os.path.join(here, p[key])
+shortened_problem "$src/problems/paper.json" "$problem" '
 p["flight"]["duration_s"] = 3.0
-p["tuning"]["training_scenarios"]["count"] = 3
-json.dump(p, open(target, "w"), indent=2)
-PY
+p["tuning"]["training_scenarios"]["count"] = 3'
 common=(tune --problem "$problem" --max-evaluations 8 --no-figures --quiet)
 # history.csv without its wall_s column (the 4th): the only field that depends on timing.
 history() { cut -d, -f1-3,5- "$1/history.csv"; }
@@ -53,14 +45,9 @@ status=$?
 [ "$status" -eq 2 ] || fail "bad input under mpirun exited with $status, not 2"
 [ ! -e "$work/rejected" ] || fail "bad input under mpirun wrote $work/rejected"
 # The SMC gain set and search space of paper_compare.json, 2 s flights, one training scenario.
-/usr/bin/python3 - "$src/problems/paper_compare.json" "$work/smc.json" <<'PY' || fail "could not write the SMC problem"
-import json, os, sys
-source, target = sys.argv[1:]
-p = json.load(open(source))
-here = os.path.dirname(os.path.abspath(source))
+shortened_problem "$src/problems/paper_compare.json" "$work/smc.json" '
 smc = next(c for c in p["comparison"]["controllers"] if c["gain_set"].endswith("paper_smc.json"))
-p["airframe"] = os.path.join(here, p["airframe"])
-p["gain_set"] = os.path.join(here, smc["gain_set"])
+p["gain_set"] = smc["gain_set"]
 p["tuning"]["search_space"] = smc["search_space"]
 del p["comparison"]
 p["flight"]["duration_s"] = 2.0
@@ -68,9 +55,7 @@ p["tuning"]["training_scenarios"]["count"] = 1
 stages = p["tuning"]["optimizer"]["stages"]
 stages[0]["max_evaluations"] = 10
 stages[1]["max_evaluations"] = 4
-stages[2]["max_iterations"] = 2
-json.dump(p, open(target, "w"), indent=2)
-PY
+stages[2]["max_iterations"] = 2'
 "$quadtune" tune --problem "$work/smc.json" --no-figures --quiet --threads 1 --out "$work/smc" 2> "$work/smc.log" ||
   fail "the SMC tune failed: $(tail -3 "$work/smc.log")"
 ! grep -q "Error in evaluating the ResidualBlock\|Residual and Jacobian evaluation failed" "$work/smc.log" ||
