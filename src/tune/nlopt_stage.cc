@@ -2,6 +2,7 @@
 // tolerances, an explicit seed and multistart. LD_* algorithms get the exact Jet gradient.
 #include <nlopt.hpp>
 
+#include <algorithm>
 #include <exception>
 #include <random>
 
@@ -14,6 +15,14 @@ struct Trampoline {
   TuningRun* run;
   nlopt::opt* opt = nullptr;
   bool out_of_time = false;
+  // The stage's evaluation budget is ours too: NLopt's maxeval lets some algorithms overrun it
+  // (CRS2 by up to 10 %, LBFGS by 1-2 in the shipped runs), which would break the equal budget of a
+  // comparison. After the evaluation that reaches it, NLopt is stopped; an algorithm that asks
+  // again before it looks at the stop (LBFGS inside its line search) is not flown: it gets the last
+  // value and a zero gradient, and nothing is recorded.
+  long stage_budget = 0;
+  bool at_budget = false;
+  double last_cost = 0.0;
   // An exception of our own from an evaluation (a journal that does not match, a failed flight):
   // NLopt is stopped and it is thrown again after optimize, never taken for the optimizer's verdict.
   std::exception_ptr error;
@@ -22,6 +31,10 @@ struct Trampoline {
 double objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   Trampoline& t = *static_cast<Trampoline*>(data);
   const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (NLopt's C++ API)
+  if (t.at_budget) {
+    std::fill(grad.begin(), grad.end(), 0.0);
+    return t.last_cost;
+  }
   Evaluation e;
   try {
     e = t.run->evaluate(x, gradient);
@@ -35,6 +48,11 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
   // evaluation (TuningRun::time_up).
   if (t.run->time_up()) {
     t.out_of_time = true;
+    t.opt->force_stop();
+  }
+  t.last_cost = e.cost;
+  if (t.run->stage_evaluations() >= t.stage_budget) {
+    t.at_budget = true;
     t.opt->force_stop();
   }
   if (t.run->interrupted()) t.opt->force_stop();  // a signal (TuningRun::interrupted)
@@ -51,6 +69,7 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
   nlopt::srand(static_cast<unsigned long>(seed));  // process-global in NLopt: stages run one at a time
   std::mt19937_64 rng(seed);
   Trampoline trampoline{&run};
+  trampoline.stage_budget = spec.max_evaluations;
   for (int start = 0; start < spec.multistart; ++start) {
     const long budget = spec.max_evaluations - run.stage_evaluations();
     if (budget <= 0 || run.time_up() || run.interrupted()) break;
@@ -68,16 +87,24 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
     double value = 0.0;
     try {
       const nlopt::result code = opt.optimize(x, value);
-      result.stop_reason = nlopt_result_to_string(static_cast<nlopt_result>(code));
+      result.stop_reason =
+          trampoline.at_budget ? "MAXEVAL_REACHED" : nlopt_result_to_string(static_cast<nlopt_result>(code));
     } catch (const nlopt::roundoff_limited&) {
       result.stop_reason = "ROUNDOFF_LIMITED";
     } catch (const nlopt::forced_stop&) {
-      result.stop_reason = run.interrupted() ? kInterrupted : trampoline.out_of_time ? "MAXTIME_REACHED" : "FORCED_STOP";
+      result.stop_reason = run.interrupted()         ? kInterrupted
+                           : trampoline.out_of_time ? "MAXTIME_REACHED"
+                           : trampoline.at_budget   ? "MAXEVAL_REACHED"
+                                                    : "FORCED_STOP";
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("NLopt " + spec.algorithm + " refused the problem: " + e.what() +
                                   " (algorithms that need a local optimizer or constraints are not supported)");
     } catch (const std::runtime_error&) {
       if (trampoline.error) std::rethrow_exception(trampoline.error);
+      if (trampoline.at_budget && opt.last_optimize_result() == nlopt::FAILURE) {  // stopped by our budget
+        result.stop_reason = "MAXEVAL_REACHED";
+        continue;
+      }
       // NLOPT_FAILURE: the algorithm gave up (LD_LBFGS when its line search finds no descent at the
       // roundoff level of a flight's cost). The best point so far is recorded; the pipeline goes on.
       // Anything else (an exception of our own from the objective) is not the optimizer's verdict.

@@ -288,12 +288,12 @@ TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
   // Measured (gains re-tuned with the widened outer-loop bounds, README): circle 0.71 mm with the flat
   // outputs against 3.20 mm with the command filter (started at rest). The figure-eight starts on the
   // reference (docs/plant.md §7): with the flat outputs the drag-free nominal x500 then has almost nothing
-  // to correct, 0.16 um, against 1.67 mm with the command filter's lag.
+  // to correct, 0.17 um, against 1.00 mm with the command filter's lag.
   EXPECT_NEAR(circle.with_rms, 0.000709, 0.0002);
   EXPECT_NEAR(circle.without_rms, 0.003198, 0.0002);
   EXPECT_LT(circle.with_rms, circle.without_rms - 0.0004);
   EXPECT_LT(eight.with_rms, 3e-7);
-  EXPECT_NEAR(eight.without_rms, 0.001668, 0.0001);
+  EXPECT_NEAR(eight.without_rms, 0.000997, 0.0001);
 }
 
 TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
@@ -301,8 +301,8 @@ TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
   // lag happens to help: it turns the centripetal thrust slightly forward, against the drag (README,
   // "NN-TSMC against a geometric SE(3) controller"). Recorded as measured, 1 % tolerance:
   //   crazyflie2_circle nominal 10.75 mm (flat) / 7.81 mm (filter), own scenario 10.73 / 7.80 mm;
-  //   x500_figure_eight (on the reference) nominal 5.93 / 4.57 mm, own scenario 19.44 / 19.13 mm.
-  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.005927, 0.004568, 0.019435, 0.019127}};
+  //   x500_figure_eight (on the reference) nominal 5.84 / 5.01 mm, own scenario 19.10 / 18.89 mm.
+  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.005840, 0.005009, 0.019098, 0.018891}};
   int p = 0;
   for (const char* name : {"crazyflie2_circle", "x500_figure_eight"}) {
     const Problem problem = load_problem(test::source_path(std::string("problems/") + name + ".json"));

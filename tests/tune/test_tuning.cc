@@ -374,6 +374,26 @@ TEST(Tuner, OptimizersFindTheScannedOptimumOfOneGain) {
   }
 }
 
+// An NLopt stage never flies more than its max_evaluations (NLopt's own maxeval lets some
+// algorithms overrun it: a comparison's equal budget would not be equal). Two gains, 1 s flights.
+TEST(Tuner, NloptStagesStayWithinTheirEvaluationBudget) {
+  json j = short_problem(json::array({gain("beta", {"z"}, 1, 200, true), gain("Gamma", {"z"}, 1, 500, true)}), 1.0, 1);
+  TunableProblem tunable = load_tunable_problem(write_problem(j, "budget"));
+  const TuningCost cost(tunable.problem, tunable.tuning, 1);
+  int at_budget = 0;
+  for (const char* algorithm : {"GN_CRS2_LM", "LD_LBFGS", "LN_BOBYQA", "GN_DIRECT_L", "LN_NELDERMEAD"})
+    for (long budget : {3L, 7L, 25L}) {
+      const TuningResult r = run_pipeline(cost, {nlopt_stage(algorithm, budget)}, 5, nullptr);
+      EXPECT_LE(r.stages[0].evaluations, budget) << algorithm << " " << r.stages[0].stop_reason;
+      EXPECT_EQ(static_cast<long>(r.history.size()), 1 + r.stages[0].evaluations);  // the start, then the stage
+      if (r.stages[0].evaluations == budget) {
+        ++at_budget;
+        EXPECT_EQ(r.stages[0].stop_reason, "MAXEVAL_REACHED") << algorithm << " " << budget;
+      }
+    }
+  EXPECT_GE(at_budget, 10);  // most runs use the whole budget: the check above is exercised
+}
+
 // ---- 4. a diverging candidate -------------------------------------------------------------------
 
 TEST(TuningCost, DivergingCandidateCostsAFiniteCrashPenalty) {
