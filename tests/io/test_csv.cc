@@ -1,6 +1,6 @@
-// CSV inputs (docs/formats.md §10.1, §9.2): a good file loads; each rule of the list refuses a bad
+// CSV inputs (docs/formats.md §10.1, §10.2): a good file loads; each rule of the list refuses a bad
 // file with file, line and column; what is accepted (CRLF, comments, underflow) is accepted. And the
-// writer (§9.3): %.10g bytes by default, round-trip with "full", a file whole or not at all.
+// writer (§10.3): %.10g bytes by default, round-trip with "full", a file whole or not at all.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,8 +17,11 @@
 namespace quadtune {
 namespace {
 
+// One file per test and process: ctest runs this binary's tests in parallel processes, and two
+// checkouts may run it at once.
 std::string write_temp(const std::string& name, const std::string& content) {
-  const std::string path = testing::TempDir() + "/" + name;
+  const std::string path = testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() +
+                           "_" + std::to_string(::getpid()) + "_" + name;
   std::ofstream(path, std::ios::binary) << content;
   return path;
 }
@@ -55,12 +58,14 @@ TEST(RotorCommandCsv, ShippedReplaysLoad) {
 
 std::string rejection(const std::string& content, const RotorCommandLimits& limits = x500_limits()) {
   const auto path = write_temp("bad.csv", content);
+  std::string message = "accepted";
   try {
     load_rotor_commands_csv(path, limits);
   } catch (const InputError& e) {
-    return std::string(e.what()).substr(path.size());
+    message = std::string(e.what()).substr(path.size());
   }
-  return "accepted";
+  std::remove(path.c_str());
+  return message;
 }
 
 TEST(RotorCommandCsv, RefusesBadFilesWithLineAndColumn) {
@@ -137,7 +142,7 @@ TEST(RotorCommandCsv, AHugeCellIsCutInTheMessage) {
                 "x500.json)");
 }
 
-// The row → tick mapping (§9.2): a row takes effect at the tick nearest its time when within 1e-3 of
+// The row → tick mapping (§10.2): a row takes effect at the tick nearest its time when within 1e-3 of
 // a period of it; farther off the grid, or two rows on one tick, is refused naming the line.
 TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
   const auto late = write_temp("late.csv", kHeader + "0,1,1,1,1\n0.0010004,2,2,2,2\n0.002,3,3,3,3\n");
@@ -184,7 +189,7 @@ TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
 // kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line
 // 1), so memory stays bounded.
 TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
-  const std::string path = testing::TempDir() + "/many.csv";
+  const std::string path = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "many.csv";
   {
     std::FILE* f = std::fopen(path.c_str(), "wb");
     ASSERT_NE(f, nullptr);
@@ -203,7 +208,7 @@ TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
   std::remove(path.c_str());
 }
 
-// ---- Writing (§9.3) ----
+// ---- Writing (§10.3) ----
 
 TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
   std::mt19937_64 rng(7);
@@ -238,7 +243,7 @@ TEST(CsvWriter, FullPrecisionReadsBackToTheSameDouble) {
 }
 
 TEST(CsvWriter, AFileIsWholeOrNotThere) {
-  const std::string path = testing::TempDir() + "/writer.csv";
+  const std::string path = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "writer.csv";
   std::remove(path.c_str());
   CsvWriter text;
   {
@@ -259,7 +264,7 @@ TEST(CsvWriter, AFileIsWholeOrNotThere) {
   EXPECT_EQ(written, text.text());
   EXPECT_EQ(text.text(), csv_header({"a", "b"}) + text.text().substr(4));
 
-  const std::string abandoned = testing::TempDir() + "/abandoned.csv";
+  const std::string abandoned = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "abandoned.csv";
   std::remove(abandoned.c_str());
   {
     CsvWriter file(abandoned);

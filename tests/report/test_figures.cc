@@ -1,6 +1,7 @@
 // Flight figures: synthetic closed-loop traces (attitude mode with a sinusoidal reference, position
 // mode on a circle, a baseline without adaptive columns) give the expected PNGs; bad input throws.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -124,8 +125,9 @@ std::string synthetic_trace(const TraceOptions& o) {
   return out.str();
 }
 
+// Per process: two test runs at once (two checkouts on one machine) must not share a directory.
 std::string fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("quadtune_figures_" + name);
+  const fs::path dir = fs::path(testing::TempDir()) / ("quadtune_figures_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();

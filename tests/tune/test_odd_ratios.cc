@@ -55,7 +55,9 @@ TEST(OddRatios, NoAdmissibleRatioLiesStrictlyBetweenTheTwo) {
         // strictly between lo and hi: lo < h/n < hi, compared in integers
         const bool above_lo = static_cast<long>(h) * lo.n > static_cast<long>(lo.h) * n;
         const bool below_hi = static_cast<long>(h) * hi.n < static_cast<long>(hi.h) * n;
-        if (r.size() == 2) EXPECT_FALSE(above_lo && below_hi) << h << "/" << n << " lies between, a = " << a;
+        if (r.size() == 2) {
+          EXPECT_FALSE(above_lo && below_hi) << h << "/" << n << " lies between, a = " << a;
+        }
       }
   }
 }
