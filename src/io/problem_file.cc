@@ -1,5 +1,7 @@
 #include "quadtune/io/problem_file.hpp"
 
+#include <cmath>
+
 #include "quadtune/io/requirements_file.hpp"
 
 #include <algorithm>
@@ -223,7 +225,18 @@ ProblemSections read_problem_file(const std::string& path) {
   if (crash.has("ground_z_m")) p.limits.ground_z_m = crash.number("ground_z_m");
   enforce(p.limits.validate(), crash);
   crash.finish();
-  if (flight.has("start") && flight.choice("start") == 1) p.start = FlightStart::on_reference;
+  if (flight.has("start") && flight.choice("start") == 1) {
+    p.start = FlightStart::on_reference;
+    // The start needs an upward thrust at t = 0 (docs/plant.md §7): z_ddot + g > 0, and in attitude
+    // mode a tilt below 90 degrees.
+    const ReferenceSample<double> r0 = p.reference->at(0.0);
+    const double up = (p.mode == FlightMode::position ? r0.accel(2) : r0.accel(0)) + p.airframe.gravity_mps2;
+    const double tilt_cos = p.mode == FlightMode::position ? 1.0 : std::cos(r0.value(1)) * std::cos(r0.value(2));
+    if (!(up > 0.0) || !(tilt_cos > 0.0))
+      flight.fail("start", "\"on_reference\" needs an upward thrust at t = 0: the reference's vertical acceleration + g is " +
+                               describe_value(up) + " m/s^2 and cos(roll) cos(pitch) " + describe_value(tilt_cos) +
+                               "; both must be positive");
+  }
   flight.finish();
   {
     JsonReader sc = r.object("scenario");

@@ -42,9 +42,9 @@ PlantState<double> initial_state(const ClosedLoopSetup& setup) {
     euler = r.value.tail<3>();
     body_rates = body_rates_from_euler<double>(euler, r.rate.tail<3>());
     thrust_N = m.mass_kg * (m.gravity_mps2 + r.accel(0)) / (std::cos(euler(0)) * std::cos(euler(1)));
-    if (!(thrust_N > 0.0))
-      throw std::invalid_argument("flight.start on_reference: the reference's first sample needs a thrust of " +
-                                  std::to_string(thrust_N) + " N; it must be positive");
+    if (!(thrust_N > 0.0))  // the problem loader refuses such a start (docs/plant.md §7)
+      throw std::invalid_argument("initial_state: on_reference needs a positive thrust at t = 0, got " +
+                                  std::to_string(thrust_N) + " N");
     x = state_at_rest<double>(Eigen::Vector3d(0.0, 0.0, r.value(0)), speeds_for(thrust_N));
     velocity_W(x) = Eigen::Vector3d(0.0, 0.0, r.rate(0));
   }

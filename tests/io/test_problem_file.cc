@@ -86,6 +86,14 @@ TEST(ProblemFile, ReadsTheFlightStart) {
   EXPECT_EQ(rejection([](json& j) { j["flight"]["start"] = "on_referenc"; }).rfind(
                 ": /flight/start: value \"on_referenc\" is not allowed: did you mean \"on_reference\"?", 0),
             0u);
+  // sin t in z has z_ddot(0) = 0, fine; a reference starting in free fall (z_ddot = -g) has no thrust to start on.
+  EXPECT_EQ(rejection([](json& j) {
+              j["flight"]["start"] = "on_reference";
+              j["reference"]["channels"]["z"]["terms"][0]["phase_rad"] = 1.5707963267948966;
+              j["reference"]["channels"]["z"]["terms"][0]["amplitude"] = 9.8;
+            }),
+            ": /flight/start: \"on_reference\" needs an upward thrust at t = 0: the reference's vertical acceleration "
+            "+ g is 0 m/s^2 and cos(roll) cos(pitch) 1; both must be positive");
 }
 
 // docs/controller.md §8.2 on the paper problem (mass 1 kg, Ix = Iy = 0.0075, Iz = 0.013 kg m^2, errors 10 %,
