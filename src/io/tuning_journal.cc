@@ -55,6 +55,7 @@ class In {
 
  private:
   void take(void* out, std::size_t n) {
+    if (n == 0) return;  // an empty vector's data() may be null: memcpy must not see it (UBSan)
     if (n > bytes_.size() - at_) throw std::runtime_error("truncated");
     std::memcpy(out, bytes_.data() + at_, n);
     at_ += n;
