@@ -15,10 +15,9 @@ loaders=("$@")
 [ ${#loaders[@]} -gt 0 ] || loaders=(airframe problem gain_set disturbance_set requirements rotor_commands_csv reference_csv)
 bash scripts/setup.sh
 build=build-fuzz
-launcher=()
-if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+source scripts/build-env.sh
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 -DQUADTUNE_FUZZ=ON \
-  -DQUADTUNE_BUILD_TESTS=OFF -DQUADTUNE_BUILD_BENCHMARKS=OFF "${launcher[@]}" > /dev/null
+  -DQUADTUNE_BUILD_TESTS=OFF -DQUADTUNE_BUILD_BENCHMARKS=OFF "${QUADTUNE_LAUNCHER[@]}" > /dev/null
 cmake --build "$build" -j2 --target fuzzers
 
 # Seeds: the shipped files of each format.

@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake g++ make git python3
+  ccache                 # compiler cache: scripts/build-env.sh (a rebuild, a second clone, the sanitized tree)
   libeigen3-dev          # Eigen 3.4: fixed-size math in the plant and controller
   libceres-dev           # Ceres Solver 2.1: trust-region tuning with ceres::Jet derivatives
   libnlopt-cxx-dev libnlopt-dev   # NLopt 2.7: global and local searches

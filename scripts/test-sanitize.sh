@@ -4,14 +4,14 @@
 # Any sanitizer report fails the test that triggered it: UBSan is built with
 # -fno-sanitize-recover=all, ASan stops at its first report, LeakSanitizer checks every process at
 # exit (the tests that start mpirun turn it off: tests/CMakeLists.txt). Extra arguments go to ctest,
-# e.g. `scripts/test-sanitize.sh -E '^cli_tune$'` (scripts/test.sh runs it so in CI).
+# e.g. `scripts/test-sanitize.sh -E '^cli_tune$'` (scripts/test.sh, as CI runs it, leaves out its three
+# slowest tests so).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-launcher=()
-if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+source scripts/build-env.sh
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADTUNE_SANITIZE=ON -DQUADTUNE_BUILD_BENCHMARKS=OFF \
-  "${launcher[@]}"
+  "${QUADTUNE_LAUNCHER[@]}"
 start=$(date +%s)
 cmake --build build-sanitize -j"$(nproc)"
 built=$(date +%s)

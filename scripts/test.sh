@@ -1,24 +1,27 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh machine: installs the Debian packages, builds everything
-# (Release, -Wall -Wextra) and runs every test with CTest.
-#   scripts/test.sh [--hardening]
-# --hardening then runs the hardening steps (README.md, "Hardening and fuzzing"): the suite again
-# under ASan+UBSan (scripts/test-sanitize.sh, build-sanitize/) and a bounded libFuzzer run of 20 s
-# on every input loader (scripts/fuzz.sh, build-fuzz/). CI (.ci/run) does not pass it yet: the
-# sanitized build has not yet been timed to completion on the CI machine (README.md gives the numbers).
+# (Release, -Wall -Wextra) and runs every test with CTest, then the whole suite again under
+# AddressSanitizer and UndefinedBehaviorSanitizer in build-sanitize/ (scripts/test-sanitize.sh).
+#   scripts/test.sh [--quick | --hardening]
+# --quick stops after the Release suite; --hardening adds a bounded libFuzzer run of 20 s on every
+# input loader (scripts/fuzz.sh, build-fuzz/). CI (.ci/run) runs it with no option.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-hardening=0
+sanitize=1
+fuzz=0
 case "${1:-}" in
   "") ;;
-  --hardening) hardening=1 ;;
-  *) echo "usage: scripts/test.sh [--hardening]" >&2; exit 2 ;;
+  --quick) sanitize=0 ;;
+  --hardening) fuzz=1 ;;
+  *) echo "usage: scripts/test.sh [--quick | --hardening]" >&2; exit 2 ;;
 esac
 bash scripts/setup.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+source scripts/build-env.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${QUADTUNE_LAUNCHER[@]}"
 cmake --build build -j"$(nproc)"
 ctest --test-dir build --output-on-failure -j"$(nproc)"
-if [ $hardening -eq 1 ]; then
-  bash scripts/test-sanitize.sh
-  bash scripts/fuzz.sh 20
-fi
+# Under the sanitizers all but three slow tests (README.md "Sanitizers": cli_tune and cli_interrupt
+# tune over and over, schemas_shipped_files starts the loader 841 times; 6, 20 and 12 min
+# there); `scripts/test-sanitize.sh` alone runs them too.
+if [ $sanitize -eq 1 ]; then bash scripts/test-sanitize.sh -E '^(cli_tune|cli_interrupt|schemas_shipped_files)$'; fi
+if [ $fuzz -eq 1 ]; then bash scripts/fuzz.sh 20; fi

@@ -102,7 +102,7 @@ cmp "$work/full/gains.json" "$work/term_resumed/gains.json" || fail "gains.json 
 # A signal during the figures: the search is complete (the same gains), the figures are not kept.
 "$quadtune" tune --problem "$problem" --max-evaluations 20 --threads 1 --out "$work/fig" > "$work/stdout" 2> "$work/stderr" &
 pid=$!
-for _ in $(seq 1 2400); do
+for _ in $(seq 1 30000); do  # up to 10 min: the search comes first (minutes under the sanitizers)
   [ -e "$work/.fig.tmp.$pid/history.csv" ] && break
   kill -0 "$pid" 2> /dev/null || break
   sleep 0.02

@@ -119,7 +119,7 @@ TEST_F(OutputFiles, TheJournalGivesBackEveryEntryBitForBit) {
     for (const JournalEntry& e : entries) journal.append(e);
   }
   const auto same = [](const std::vector<double>& a, const std::vector<double>& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
   };
   JournalRecord read = read_journal(path);
   EXPECT_EQ(read.fingerprint, fingerprint);
