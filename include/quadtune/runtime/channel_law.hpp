@@ -38,6 +38,8 @@ struct ChannelModel {
   bool has_telemetry_estimates = false;
 };
 
+// reset(gains) starts a flight; compute(gains, y) is then called once per tick with those same
+// gains (the controller holds them), so a law may keep what depends on the gains alone.
 template <typename T>
 class ChannelLaw {
  public:

@@ -42,6 +42,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
 
   void reset(const G& g) override {
     using namespace nntsmc_gain;
+    using std::exp;
     c_hat_ = clamp_value(T(m_.c_nominal), g(c_min), g(c_max));
     w_target_.setZero();
     // c* f contains -m g in z: the constant neuron starts there, so hover needs no learning.
@@ -54,6 +55,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
     u_f_ = T(0.0);
     x_dot_f_ = T(0.0);
     u_applied_ = T(0.0);
+    alpha_ = exp(-T(m_.dt) / g(lambda));  // the filters' pole: fixed with the gains
     first_ = true;
   }
 
@@ -91,9 +93,8 @@ class NntsmcLaw final : public ChannelLaw<T> {
  private:
   void update_estimator(const G& g, const ChannelSignal<T>& y) {
     using namespace nntsmc_gain;
-    using std::exp;
     using std::isfinite;
-    const T alpha = exp(-T(m_.dt) / g(lambda));
+    const T& alpha = alpha_;
     const T beta_f = T(1.0) - alpha;
     const T x_dot_f_last = x_dot_f_;
     x_dot_f_ = alpha * x_dot_f_ + beta_f * y.rate;
@@ -132,6 +133,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
   NeuronVector<T> phi_, phi_f_, w_hat_, w_target_;
   T c_hat_ = T(0.0), c_target_ = T(0.0), L_hat_ = T(0.0);
   T u_f_ = T(0.0), x_dot_f_ = T(0.0), u_applied_ = T(0.0);
+  T alpha_ = T(0.0);  // exp(-dt / lambda), set by reset()
   bool first_ = true;
 };
 

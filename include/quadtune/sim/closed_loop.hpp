@@ -105,14 +105,16 @@ struct Tick {
   const ControllerTelemetry<T>& telemetry;
 };
 
+// Why the flight ends at this tick, or null if it goes on. min_tilt_cos = cos(limits.max_tilt_rad).
 template <typename T>
-std::string crash_reason(const ClosedLoopSetup& setup, const PlantState<T>& x, const ReferenceSample<T>& r) {
+const char* crash_reason(const ClosedLoopSetup& setup, double min_tilt_cos, const PlantState<T>& x,
+                         const ReferenceSample<T>& r) {
   using std::isfinite;
   for (int i = 0; i < kStateSize; ++i)
     if (!isfinite(x(i))) return "non-finite state";
   if (setup.limits.ground_z_m && x(state_index::p + 2) < T(*setup.limits.ground_z_m)) return "ground";
   const Mat3<T> R = rotation_WB<T>(quaternion_WB(x));
-  if (R(2, 2) < T(std::cos(setup.limits.max_tilt_rad))) return "tilt beyond the limit";
+  if (R(2, 2) < T(min_tilt_cos)) return "tilt beyond the limit";
   T error2;
   if (setup.mode == FlightMode::position) {
     const Vec3<T> e = position_W(x) - r.value.template head<3>();
@@ -123,7 +125,7 @@ std::string crash_reason(const ClosedLoopSetup& setup, const PlantState<T>& x, c
   }
   const double limit = setup.limits.max_tracking_error_m;
   if (error2 > T(limit * limit)) return "tracking error beyond the limit";
-  return {};
+  return nullptr;
 }
 
 // advance(x, input, t, dt, const PlantModel& tick_plant) integrates the plant (tick_plant is the
@@ -136,6 +138,7 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
   FlightOutcome outcome;
   const long n = setup.timing.ticks();
   const double dt = setup.timing.period_s();
+  const double min_tilt_cos = std::cos(setup.limits.max_tilt_rad);
   PlantInput<T> input;
   constexpr bool takes_plant =
       std::is_invocable_v<Advance&, PlantState<T>&, const PlantInput<T>&, double, double, const PlantModel&>;
@@ -150,8 +153,7 @@ FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * dt;
     const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
-    const std::string crash = crash_reason(setup, x, r);
-    if (!crash.empty()) {
+    if (const char* crash = crash_reason(setup, min_tilt_cos, x, r)) {
       outcome.crashed = true;
       outcome.crash_time_s = t;
       outcome.crash_reason = crash;
