@@ -35,6 +35,7 @@ quadtune_test(test_requirements sim/test_requirements.cc LAYER sim)
 quadtune_test(test_window_metrics sim/test_window_metrics.cc)
 quadtune_test(test_validation_files io/test_validation_files.cc LAYER io)
 quadtune_test(test_output_files io/test_output_files.cc LAYER io)
+quadtune_test(test_flight_files io/test_flight_files.cc LAYER io)
 quadtune_test(test_figures report/test_figures.cc)
 
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.

@@ -175,8 +175,22 @@ int run_closed_loop(const SimulateOptions& o) {
     set_record = std::move(drawn.record);
   }
 
+  // The trace is written as the flight goes on (memory bounded whatever its length) and appears
+  // under its name only once the flight has ended.
+  const std::string out = o.out_dir.empty() ? "results/" + problem.name + "/simulate" : o.out_dir;
+  const bool out_existed = std::filesystem::exists(out);
+  ensure_directory(out);
   const auto start = std::chrono::steady_clock::now();
-  const SimulationResult result = simulate_flight(problem, gains, scenario);
+  StreamedFlight result;
+  try {
+    FlightTraceStream trace(out + "/trace.csv", gains.mode, gains.type, trace_format);
+    result = simulate_flight_streamed(problem, gains, scenario, [&](const Tick<double>& tick) { trace.write(tick); });
+    trace.commit();
+  } catch (...) {  // the stream has removed its temporary; a directory made for this run goes too
+    std::error_code ignored;
+    if (!out_existed) std::filesystem::remove(out, ignored);
+    throw;
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   nlohmann::ordered_json report;
@@ -193,9 +207,6 @@ int run_closed_loop(const SimulateOptions& o) {
   report["integrator"] = integrator_json(problem.integrator, result.integrator);
   report["metrics"] = metrics_to_json(result.metrics);
 
-  const std::string out = o.out_dir.empty() ? "results/" + problem.name + "/simulate" : o.out_dir;
-  ensure_directory(out);
-  write_flight_trace_csv(out + "/trace.csv", result.record, gains.type, trace_format);
   write_file_atomically(out + "/metrics.json", report.dump(2) + "\n");
   std::vector<std::string> written = {"trace.csv", "metrics.json"};
   if (o.figures) {
@@ -205,7 +216,7 @@ int run_closed_loop(const SimulateOptions& o) {
   }
   if (!o.quiet) {
     std::cerr << "quadtune simulate: " << problem.name << " with " << to_string(gains.type) << " under " << scenario.name()
-              << ": " << (result.metrics.crashed ? "CRASHED (" + result.metrics.crash_reason + ")" : "flown") << " in "
+              << ": " << (result.metrics.crashed ? "CRASHED (" + result.metrics.crash_reason + ")" : "flown") << " and traced in "
               << wall_s * 1e3 << " ms; position RMS error " << result.metrics.position_rms_error_m << " m; wrote";
     for (const auto& w : written) std::cerr << " " << w;
     std::cerr << " to " << out << "\n";

@@ -2,7 +2,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -221,8 +223,108 @@ NumberFormat parse_number_format(const std::string& text) {
   throw std::invalid_argument("the number format is \"10\" or \"full\"");
 }
 
+namespace {
+
+// hi + lo = a b exactly (Dekker's product; a b finite and far from underflow).
+void exact_product(double a, double b, double& hi, double& lo) {
+  hi = a * b;
+#ifdef __FP_FAST_FMA
+  lo = std::fma(a, b, -hi);
+#else
+  constexpr double kSplit = 134217729.0;  // 2^27 + 1
+  const double ca = kSplit * a, a_hi = ca - (ca - a), a_lo = a - a_hi;
+  const double cb = kSplit * b, b_hi = cb - (cb - b), b_lo = b - b_hi;
+  lo = ((a_hi * b_hi - hi) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo;
+#endif
+}
+
+// printf's %.10g of x, the fast way where that is exact (std::to_chars with a precision, exact
+// everywhere, cost most of a trace's writing time). For |x| in [1e-12, 1e10): y = |x| 10^k, with
+// the k that puts y in [1e9, 1e10), is formed exactly as hi + lo (10^k is a double for k <= 22);
+// its integer part and fraction give the ten significant digits, rounded to nearest. Within 1e-12 of
+// a tie (where printf rounds the exact value half to even), and for |x| outside that range (0,
+// subnormal, huge, NaN, infinite), it returns false and to_chars is used. Either way the bytes are
+// printf's (tests/io/test_csv.cc compares them on over two million values).
+bool append_ten_digits_fast(std::string& out, double x) {
+  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const double a = std::fabs(x);
+  if (!(a >= 1e-12 && a < 1e10)) return false;  // then 0 <= k <= 22
+  // a in [2^b, 2^(b+1)): X is floor(b log10 2) or one more (the integer estimate is exact for
+  // these b; were it one too high, the check on `whole` below would send x to to_chars)
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &a, sizeof bits);
+  const int b = static_cast<int>((bits >> 52) & 0x7ff) - 1023;
+  int X = (b * 78913) >> 18;  // 78913 / 2^18 = 0.3010292; >> floors negative values too
+  if (X > 9) return false;
+  std::int64_t whole = 0;
+  double fraction = 0.0;
+  for (int attempt = 0;; ++attempt) {
+    double hi = 0.0, lo = 0.0;
+    exact_product(a, kPow10[9 - X], hi, lo);
+    whole = static_cast<std::int64_t>(hi);
+    fraction = (hi - static_cast<double>(whole)) + lo;  // the subtraction is exact
+    if (fraction < 0.0) {
+      --whole;
+      fraction += 1.0;
+    } else if (fraction >= 1.0) {
+      ++whole;
+      fraction -= 1.0;
+    }
+    if (whole < 10000000000LL) break;
+    if (attempt == 1 || X == 9) return false;
+    ++X;  // the estimate was one decade low
+  }
+  if (whole < 1000000000LL || std::fabs(fraction - 0.5) < 1e-12) return false;
+  std::int64_t n = whole + (fraction > 0.5 ? 1 : 0);
+  if (n == 10000000000LL) {  // rounded up into the next decade
+    n = 1000000000LL;
+    ++X;
+  }
+  char digits[10];
+  auto upper = static_cast<std::uint32_t>(n / 100000), lower = static_cast<std::uint32_t>(n % 100000);
+  for (int i = 9; i >= 5; --i, lower /= 10) digits[i] = static_cast<char>('0' + lower % 10);
+  for (int i = 4; i >= 0; --i, upper /= 10) digits[i] = static_cast<char>('0' + upper % 10);
+  int length = 10;
+  while (length > 1 && digits[length - 1] == '0') --length;
+  char text[24];  // at most "-0.0000ddddddddd" or "-d.ddddddddde-12"
+  char* p = text;
+  if (x < 0.0) *p++ = '-';
+  const auto put = [&p](const char* from, int count) {
+    for (int i = 0; i < count; ++i) *p++ = from[i];
+  };
+  if (X < -4 || X >= 10) {  // d.ddde+XX
+    *p++ = digits[0];
+    if (length > 1) {
+      *p++ = '.';
+      put(digits + 1, length - 1);
+    }
+    *p++ = 'e';
+    *p++ = X < 0 ? '-' : '+';
+    const int e = X < 0 ? -X : X;  // < 20
+    *p++ = static_cast<char>('0' + e / 10);
+    *p++ = static_cast<char>('0' + e % 10);
+  } else if (X >= 0) {  // ddd.ddd
+    put(digits, X + 1);
+    if (length > X + 1) {
+      *p++ = '.';
+      put(digits + X + 1, length - X - 1);
+    }
+  } else {  // 0.000ddd
+    *p++ = '0';
+    *p++ = '.';
+    for (int i = 0; i < -X - 1; ++i) *p++ = '0';
+    put(digits, length);
+  }
+  out.append(text, static_cast<std::size_t>(p - text));
+  return true;
+}
+
+}  // namespace
+
 void append_number(std::string& out, double x, NumberFormat format) {
   if (x == 0.0) x = 0.0;  // no "-0"
+  if (format == NumberFormat::ten_digits && append_ten_digits_fast(out, x)) return;
   char buf[40];
   const std::to_chars_result r = format == NumberFormat::ten_digits
                                      ? std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 10)

@@ -39,57 +39,77 @@ nlohmann::ordered_json metrics_to_json(const FlightMetrics& m) {
 
 namespace {
 
-// Every row of the record's trace, header first, into w (README.md "Closed-loop trace CSV").
-void write_flight_trace(const FlightRecord& r, ControllerType type, CsvWriter& w) {
-  const auto inner = inner_channel_names();
-  std::vector<std::string> columns = {"time_s"};
-  for (const auto& c : state_trace_columns()) columns.push_back(c);
-  for (const auto& c : inner) {
-    columns.push_back("ref_" + c);
-    columns.push_back("err_" + c);
-  }
-  const bool position = r.mode == FlightMode::position;
-  if (position) {
-    for (const char* c : {"ref_x", "ref_y", "err_x", "err_y"}) columns.push_back(c);
-  }
-  for (const char* c : {"u_z_N", "u_roll_Nm", "u_pitch_Nm", "u_yaw_Nm"}) columns.push_back(c);
-  for (int i = 1; i <= 4; ++i) columns.push_back("cmd" + std::to_string(i) + "_radps");
-  columns.push_back("saturated");
-  const bool adaptive_c = type == ControllerType::nntsmc;
-  const bool adaptive_w = type == ControllerType::nntsmc || type == ControllerType::annc;
-  const bool switching_gain = type != ControllerType::pid && type != ControllerType::se3;
-  for (const auto& c : inner) {
-    if (adaptive_c) columns.push_back("c_hat_" + c);
-    if (adaptive_w) columns.push_back("w_norm_" + c);
-    if (switching_gain) columns.push_back("L_hat_" + c);
-    columns.push_back("s_" + c);
-  }
-  w.header(columns);
-  std::vector<double> row;
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    row.clear();
-    row.push_back(r.time_s[k]);
-    append_state_columns(r.state[k], row);
-    for (std::size_t c = 0; c < 4; ++c) {
-      row.push_back(r.inner_reference[k](static_cast<int>(c)));
-      row.push_back(r.channel[k][c].error);
+// Which columns a trace has (README.md "Closed-loop trace CSV"): the mode's and the controller's.
+struct TraceLayout {
+  bool position, adaptive_c, adaptive_w, switching_gain;
+  TraceLayout(FlightMode mode, ControllerType type)
+      : position(mode == FlightMode::position),
+        adaptive_c(type == ControllerType::nntsmc),
+        adaptive_w(type == ControllerType::nntsmc || type == ControllerType::annc),
+        switching_gain(type != ControllerType::pid && type != ControllerType::se3) {}
+
+  std::vector<std::string> columns() const {
+    const auto inner = inner_channel_names();
+    std::vector<std::string> columns = {"time_s"};
+    for (const auto& c : state_trace_columns()) columns.push_back(c);
+    for (const auto& c : inner) {
+      columns.push_back("ref_" + c);
+      columns.push_back("err_" + c);
     }
     if (position) {
-      row.push_back(r.reference[k](0));
-      row.push_back(r.reference[k](1));
-      row.push_back(r.horizontal_error[k](0));
-      row.push_back(r.horizontal_error[k](1));
+      for (const char* c : {"ref_x", "ref_y", "err_x", "err_y"}) columns.push_back(c);
     }
-    for (int i = 0; i < 4; ++i) row.push_back(r.virtual_input[k](i));
-    for (int i = 0; i < 4; ++i) row.push_back(r.rotor_command[k](i));
-    row.push_back(r.saturated_rotors[k] > 0 ? 1.0 : 0.0);
+    for (const char* c : {"u_z_N", "u_roll_Nm", "u_pitch_Nm", "u_yaw_Nm"}) columns.push_back(c);
+    for (int i = 1; i <= 4; ++i) columns.push_back("cmd" + std::to_string(i) + "_radps");
+    columns.push_back("saturated");
+    for (const auto& c : inner) {
+      if (adaptive_c) columns.push_back("c_hat_" + c);
+      if (adaptive_w) columns.push_back("w_norm_" + c);
+      if (switching_gain) columns.push_back("L_hat_" + c);
+      columns.push_back("s_" + c);
+    }
+    return columns;
+  }
+
+  // One tick's row: what FlightRecord::record keeps of it.
+  void row(double t, const PlantState<double>& x, const Eigen::Vector4d& reference, const Eigen::Vector4d& inner_reference,
+           const Eigen::Vector2d& horizontal_error, const Eigen::Vector4d& virtual_input,
+           const Eigen::Vector4d& rotor_command, int saturated_rotors,
+           const std::array<ChannelTelemetry<double>, 4>& channel, std::vector<double>& row) const {
+    row.clear();
+    row.push_back(t);
+    append_state_columns(x, row);
     for (std::size_t c = 0; c < 4; ++c) {
-      const ChannelTelemetry<double>& t = r.channel[k][c];
-      if (adaptive_c) row.push_back(t.c_hat);
-      if (adaptive_w) row.push_back(t.w_norm);
-      if (switching_gain) row.push_back(t.L_hat);
-      row.push_back(t.sliding);
+      row.push_back(inner_reference(static_cast<int>(c)));
+      row.push_back(channel[c].error);
     }
+    if (position) {
+      row.push_back(reference(0));
+      row.push_back(reference(1));
+      row.push_back(horizontal_error(0));
+      row.push_back(horizontal_error(1));
+    }
+    for (int i = 0; i < 4; ++i) row.push_back(virtual_input(i));
+    for (int i = 0; i < 4; ++i) row.push_back(rotor_command(i));
+    row.push_back(saturated_rotors > 0 ? 1.0 : 0.0);
+    for (std::size_t c = 0; c < 4; ++c) {
+      const ChannelTelemetry<double>& tm = channel[c];
+      if (adaptive_c) row.push_back(tm.c_hat);
+      if (adaptive_w) row.push_back(tm.w_norm);
+      if (switching_gain) row.push_back(tm.L_hat);
+      row.push_back(tm.sliding);
+    }
+  }
+};
+
+// Every row of the record's trace, header first, into w.
+void write_flight_trace(const FlightRecord& r, ControllerType type, CsvWriter& w) {
+  const TraceLayout layout(r.mode, type);
+  w.header(layout.columns());
+  std::vector<double> row;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    layout.row(r.time_s[k], r.state[k], r.reference[k], r.inner_reference[k], r.horizontal_error[k], r.virtual_input[k],
+               r.rotor_command[k], r.saturated_rotors[k], r.channel[k], row);
     w.row(row);
   }
 }
@@ -107,5 +127,33 @@ void write_flight_trace_csv(const std::string& path, const FlightRecord& r, Cont
   write_flight_trace(r, type, w);
   w.commit();
 }
+
+}  // namespace quadtune
+
+namespace quadtune {
+
+struct FlightTraceStream::Impl {
+  TraceLayout layout;
+  CsvWriter writer;
+  std::vector<double> row;
+  Impl(const std::string& path, FlightMode mode, ControllerType type, NumberFormat format)
+      : layout(mode, type), writer(path, format) {}
+};
+
+FlightTraceStream::FlightTraceStream(const std::string& path, FlightMode mode, ControllerType type, NumberFormat format)
+    : impl_(std::make_unique<Impl>(path, mode, type, format)) {
+  impl_->writer.header(impl_->layout.columns());
+}
+
+FlightTraceStream::~FlightTraceStream() = default;
+
+void FlightTraceStream::write(const Tick<double>& tick) {
+  const ControllerTelemetry<double>& tm = tick.telemetry;
+  impl_->layout.row(tick.t, tick.state, tick.reference.value, tm.inner_reference, tm.horizontal_error,
+                    tm.virtual_input_applied, tm.rotor_speed_cmd_radps, tm.saturated_rotors, tm.channel, impl_->row);
+  impl_->writer.row(impl_->row);
+}
+
+void FlightTraceStream::commit() { impl_->writer.commit(); }
 
 }  // namespace quadtune

@@ -41,4 +41,19 @@ FlightMetrics simulate_flight_metrics(const Problem& problem, const GainSet& gai
   return compute_metrics(series, gains.nominal.weight_N());
 }
 
+StreamedFlight simulate_flight_streamed(const Problem& problem, const GainSet& gains, const Scenario& scenario,
+                                        const std::function<void(const Tick<double>&)>& observe) {
+  StreamedFlight result;
+  MetricSeries series(gains.mode, problem.timing.ticks());
+  series.outcome = fly(
+      problem, gains, scenario,
+      [&](const Tick<double>& tick) {
+        series.record(tick);
+        observe(tick);
+      },
+      &result.integrator);
+  result.metrics = compute_metrics(series, gains.nominal.weight_N());
+  return result;
+}
+
 }  // namespace quadtune

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -222,6 +223,43 @@ TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
     ASSERT_EQ(format_number(x), buf) << x;
   }
   EXPECT_EQ(format_number(-0.0), "0");
+}
+
+// The fast path of %.10g (|x| in [1e-17, 1e20), src/io/csv.cc) against printf itself, where it is
+// most likely to slip: ties of the tenth digit and their neighbours, decade edges, rounding up into
+// the next decade, the switch between fixed and exponent form, and values of every size in range.
+TEST(CsvWriter, TenDigitsAreThoseOfPrintfAtTiesAndDecadeEdges) {
+  std::vector<double> values;
+  std::mt19937_64 rng(13);
+  const auto around = [&](double x) {
+    values.push_back(x);
+    values.push_back(std::nextafter(x, 0.0));
+    values.push_back(std::nextafter(x, 2.0 * x + 1.0));
+    values.push_back(-x);
+  };
+  for (int X = -18; X <= 21; ++X) {
+    around(std::pow(10.0, X));                      // a decade's edge
+    around(9.9999999995 * std::pow(10.0, X));       // rounds up into the next decade
+    around(9.99999999949999 * std::pow(10.0, X));
+  }
+  std::uniform_int_distribution<std::uint64_t> ten_digits(1000000000ULL, 9999999999ULL);
+  std::uniform_int_distribution<int> exponent(-17, 19);
+  for (int i = 0; i < 200000; ++i) {
+    const double scale = std::pow(10.0, exponent(rng) - 9);
+    around((static_cast<double>(ten_digits(rng)) + 0.5) * scale);  // a tie of the tenth digit, as near as a double gets
+  }
+  std::uniform_real_distribution<double> unit(1.0, 10.0);
+  for (int i = 0; i < 1000000; ++i) values.push_back((i % 2 ? -1.0 : 1.0) * unit(rng) * std::pow(10.0, exponent(rng)));
+  for (int i = 0; i < 100000; ++i) {
+    values.push_back(i / 1000.0);   // decimal steps: short digit strings, trailing zeros
+    values.push_back(i * 0.25);
+    values.push_back(static_cast<double>(i) * 1e5);
+  }
+  for (double x : values) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.10g", x == 0.0 ? 0.0 : x);
+    ASSERT_EQ(format_number(x), buf) << std::hexfloat << x;
+  }
 }
 
 TEST(CsvWriter, FullPrecisionReadsBackToTheSameDouble) {

@@ -1,6 +1,7 @@
 #pragma once
 // The files a closed-loop flight leaves: its metrics as JSON and its per-tick trace as CSV
 // (README.md, "Closed-loop trace CSV").
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -17,5 +18,25 @@ std::string flight_trace_csv(const FlightRecord& record, ControllerType type);
 // buffer only; with NumberFormat::ten_digits the bytes of flight_trace_csv.
 void write_flight_trace_csv(const std::string& path, const FlightRecord& record, ControllerType type,
                             NumberFormat format = NumberFormat::ten_digits);
+
+// The same trace written tick by tick while the flight goes on (quadtune simulate): hand it every
+// tick (write), then commit(); until then `path` is untouched, and a stream destroyed uncommitted
+// leaves nothing behind. The bytes of write_flight_trace_csv of the same flight; memory the 1 MiB
+// buffer only, whatever the flight's length.
+class FlightTraceStream {
+ public:
+  FlightTraceStream(const std::string& path, FlightMode mode, ControllerType type,
+                    NumberFormat format = NumberFormat::ten_digits);
+  ~FlightTraceStream();
+  FlightTraceStream(const FlightTraceStream&) = delete;
+  FlightTraceStream& operator=(const FlightTraceStream&) = delete;
+
+  void write(const Tick<double>& tick);
+  void commit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace quadtune

@@ -1,0 +1,83 @@
+// The closed-loop trace written while the flight goes on (FlightTraceStream, quadtune simulate) is
+// the trace of the recorded flight byte for byte, in both number formats and both flight modes, with
+// the same metrics and integrator statistics; an uncommitted stream leaves no file behind.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "quadtune/io/flight_files.hpp"
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/sim/simulation.hpp"
+
+namespace quadtune {
+namespace {
+
+namespace fs = std::filesystem;
+
+class FlightTraceFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() / ("quadtune_flight_files_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  std::string at(const std::string& name) const { return (root_ / name).string(); }
+  fs::path root_;
+};
+
+void expect_streamed_equals_recorded(const std::string& problem_file, double duration_s, NumberFormat format,
+                                     const std::string& dir) {
+  Problem problem = load_problem(QUADTUNE_SOURCE_DIR "/problems/" + problem_file);
+  problem.timing.duration_s = duration_s;
+  const Scenario scenario = Scenario::realise(problem.scenario);
+  const GainSet& gains = problem.gain_set;
+
+  const SimulationResult recorded = simulate_flight(problem, gains, scenario);
+  write_flight_trace_csv(dir + "/recorded.csv", recorded.record, gains.type, format);
+
+  FlightTraceStream stream(dir + "/streamed.csv", gains.mode, gains.type, format);
+  long ticks = 0;
+  const StreamedFlight streamed = simulate_flight_streamed(problem, gains, scenario, [&](const Tick<double>& tick) {
+    stream.write(tick);
+    ++ticks;
+  });
+  stream.commit();
+
+  EXPECT_EQ(ticks, static_cast<long>(recorded.record.size()));
+  std::ifstream a(dir + "/recorded.csv", std::ios::binary), b(dir + "/streamed.csv", std::ios::binary);
+  std::ostringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  ASSERT_GT(sa.str().size(), 1000u);
+  EXPECT_TRUE(sa.str() == sb.str()) << problem_file << ": the streamed trace differs from the recorded one";
+  EXPECT_EQ(metrics_to_json(streamed.metrics).dump(), metrics_to_json(recorded.metrics).dump());
+  EXPECT_EQ(streamed.integrator.rhs_evaluations, recorded.integrator.rhs_evaluations);
+  EXPECT_EQ(streamed.integrator.steps, recorded.integrator.steps);
+}
+
+TEST_F(FlightTraceFiles, TheStreamedTraceIsTheRecordedOneInAttitudeMode) {
+  expect_streamed_equals_recorded("paper.json", 2.0, NumberFormat::ten_digits, root_.string());
+}
+
+TEST_F(FlightTraceFiles, TheStreamedTraceIsTheRecordedOneInPositionModeAtFullPrecision) {
+  expect_streamed_equals_recorded("crazyflie2_circle.json", 2.0, NumberFormat::full, root_.string());
+}
+
+TEST_F(FlightTraceFiles, TheStreamedTraceIsTheRecordedOneForTheSe3Baseline) {
+  expect_streamed_equals_recorded("crazyflie2_circle_se3.json", 1.0, NumberFormat::ten_digits, root_.string());
+}
+
+TEST_F(FlightTraceFiles, AStreamNeverCommittedLeavesNoFile) {
+  {
+    FlightTraceStream stream(at("trace.csv"), FlightMode::attitude, ControllerType::nntsmc);
+  }
+  EXPECT_TRUE(fs::is_empty(root_)) << "an uncommitted trace left a file in " << root_;
+}
+
+}  // namespace
+}  // namespace quadtune
