@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
       bool crashed = false;
       const double rms_nominal = rms_after_start(problem, gains, nominal, crashed);
       const double rms_own = rms_after_start(problem, gains, own, crashed);
-      std::printf("| %s | %s | %.4f | %.4f |%s\n", problem.name.c_str(), arg.substr(0, eq).c_str(), rms_nominal,
+      std::printf("| %s | %s | %.5f | %.5f |%s\n", problem.name.c_str(), arg.substr(0, eq).c_str(), rms_nominal,
                   rms_own, crashed ? " crashed" : "");
     }
   } catch (const InputError& e) {

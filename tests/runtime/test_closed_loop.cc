@@ -301,8 +301,9 @@ TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
   // lag happens to help: it turns the centripetal thrust slightly forward, against the drag (README,
   // "NN-TSMC against a geometric SE(3) controller"). Recorded as measured, 1 % tolerance:
   //   crazyflie2_circle nominal 10.75 mm (flat) / 7.81 mm (filter), own scenario 10.73 / 7.80 mm;
-  //   x500_figure_eight (on the reference) nominal 5.84 / 5.01 mm, own scenario 19.10 / 18.89 mm.
-  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.005840, 0.005009, 0.019098, 0.018891}};
+  //   x500_figure_eight (on the reference, tuned on the SE(3)'s normalisers) nominal 3.47 / 2.70 mm,
+  //   own scenario 12.21 / 12.05 mm.
+  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.003473, 0.002702, 0.012213, 0.012046}};
   int p = 0;
   for (const char* name : {"crazyflie2_circle", "x500_figure_eight"}) {
     const Problem problem = load_problem(test::source_path(std::string("problems/") + name + ".json"));
