@@ -64,6 +64,8 @@ constexpr GainInfo kOuterGains[] = {
     {"tilt_max", "rad", 0.0, 1.2, false, true, false, "limit of the commanded roll and pitch"},
     {"filter_omega", "rad/s", 0.0, 1e3, false, true, true, "natural frequency of the attitude command filter"},
     {"filter_zeta", "1", 0.0, 5.0, false, true, false, "damping of the attitude command filter"},
+    {"drag_ff", "1/s", 0.0, 100.0, true, true, false,
+     "linear drag over mass k_h/m: the drag of the reference velocity fed forward into the thrust direction"},
 };
 static_assert(std::size(kOuterGains) == outer_gain::count);
 

@@ -136,6 +136,9 @@ GainSet starting_gain_set(const Airframe& airframe, ControllerType type, FlightM
     set.gains.outer(tilt_max) = 0.5;
     set.gains.outer(filter_omega) = 30.0;
     set.gains.outer(filter_zeta) = 0.9;
+    // The airframe's horizontal linear drag over its mass (docs/controller.md §7).
+    set.gains.outer(drag_ff) =
+        0.5 * (airframe.drag_coefficient_B_Nspm(0) + airframe.drag_coefficient_B_Nspm(1)) / airframe.mass_kg;
   }
   set.provenance.tool = "quadtune " QUADTUNE_VERSION;
   set.provenance.problem = "hand-chosen";

@@ -254,10 +254,13 @@ struct FeedforwardEffect {
 };
 
 // The problem's reference flown with its tuned gains (results/<name>/gains.json) on `airframe`, from
-// the problem's start (docs/plant.md §7), with the flat outputs and without them.
+// the problem's start (docs/plant.md §7), with the flat outputs and without them. The gains' drag
+// model (drag_ff, docs/controller.md §7) is that of the airframe flown: k_h / m.
 FeedforwardEffect feedforward_effect(const std::string& name, const Airframe& airframe, const Scenario& scenario) {
   const Problem problem = load_problem(test::source_path("problems/" + name + ".json"));
-  const GainSet gains = load_gain_set(test::source_path("results/" + name + "/gains.json"));
+  GainSet gains = load_gain_set(test::source_path("results/" + name + "/gains.json"));
+  gains.gains.outer(outer_gain::drag_ff) =
+      0.5 * (airframe.drag_coefficient_B_Nspm(0) + airframe.drag_coefficient_B_Nspm(1)) / airframe.mass_kg;
   const double duration = problem.timing.duration_s;
   const auto with = fly(airframe, gains, *problem.reference, scenario, duration, 1, problem.start);
   const auto without = fly(airframe, gains, WithoutFlatOutputs(*problem.reference), scenario, duration, 1, problem.start);
@@ -297,13 +300,15 @@ TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
 }
 
 TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
-  // With the airframes' drag the along-track drag force dominates the error, and the command filter's
-  // lag happens to help: it turns the centripetal thrust slightly forward, against the drag (README,
-  // "NN-TSMC against a geometric SE(3) controller"). Recorded as measured, 1 % tolerance:
+  // With the airframes' drag. The Crazyflie's is in its rotor aerodynamics, which drag_ff does not
+  // model: the along-track drag dominates its error, and the command filter's lag happens to help (it
+  // turns the centripetal thrust slightly forward, against the drag; README, "NN-TSMC against a
+  // geometric SE(3) controller"). The x500's is linear, which drag_ff = k_h / m feeds forward: the flat
+  // outputs then beat the filter. Recorded as measured, 1 % tolerance:
   //   crazyflie2_circle nominal 10.75 mm (flat) / 7.81 mm (filter), own scenario 10.73 / 7.80 mm;
-  //   x500_figure_eight (on the reference, tuned on the SE(3)'s normalisers) nominal 3.47 / 2.70 mm,
-  //   own scenario 12.21 / 12.05 mm.
-  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {0.003473, 0.002702, 0.012213, 0.012046}};
+  //   x500_figure_eight (on the reference, tuned on the SE(3)'s normalisers) nominal 0.078 / 0.955 mm,
+  //   own scenario 11.44 / 11.52 mm.
+  const double expected[2][4] = {{0.010746, 0.007813, 0.010726, 0.007797}, {7.8248e-05, 0.00095480, 0.011438, 0.011521}};
   int p = 0;
   for (const char* name : {"crazyflie2_circle", "x500_figure_eight"}) {
     const Problem problem = load_problem(test::source_path(std::string("problems/") + name + ".json"));
@@ -315,6 +320,25 @@ TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
     EXPECT_NEAR(own.with_rms, e[2], 0.01 * e[2]) << name;
     EXPECT_NEAR(own.without_rms, e[3], 0.01 * e[3]) << name;
   }
+}
+
+TEST(ClosedLoop, DragFeedforwardCancelsTheX500sLinearDrag) {
+  // docs/controller.md §7: with drag_ff = k_h / m the flat outputs give the thrust direction that flies
+  // the reference on the x500 with its linear drag (K = diag(0.244, 0.244, 0) N s/m, m = 2 kg; nominal
+  // plant, on the reference). The same gains with drag_ff = 0 see the drag only through the feedback.
+  const Problem problem = load_problem(test::source_path("problems/x500_figure_eight.json"));
+  GainSet gains = load_gain_set(test::source_path("results/x500_figure_eight/gains.json"));
+  ASSERT_DOUBLE_EQ(gains.gains.outer(outer_gain::drag_ff), 0.244 / 2.0);
+  const double duration = problem.timing.duration_s;
+  const auto with = fly(problem.airframe, gains, *problem.reference, Scenario::nominal(), duration, 1, problem.start);
+  gains.gains.outer(outer_gain::drag_ff) = 0.0;
+  const auto without = fly(problem.airframe, gains, *problem.reference, Scenario::nominal(), duration, 1, problem.start);
+  const double rms_with = position_rms_error_after(with.record, 2.0), rms_without = position_rms_error_after(without.record, 2.0);
+  std::printf("x500 figure-eight, nominal plant with drag: position RMS after 2 s %.6g m with drag_ff, %.6g m without\n",
+              rms_with, rms_without);
+  // Measured: 0.078 mm with drag_ff, 3.40 mm without (43x).
+  EXPECT_NEAR(rms_with, 7.8248e-05, 0.01 * 7.8248e-05);
+  EXPECT_NEAR(rms_without, 0.0034032, 0.01 * 0.0034032);
 }
 
 TEST(ClosedLoop, Se3TextbookGainsTrackTheCircle) {

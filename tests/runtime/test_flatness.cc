@@ -106,10 +106,11 @@ TEST(Flatness, DerivativesAgreeWithFiniteDifferences) {
 
 TEST(Flatness, OuterLoopFlatStepIsTheReferenceAttitudePlusTheFilteredCorrection) {
   // docs/controller.md §7.2: out = (the flatness map of the reference alone) + (the command filter of
-  // the correction delta = cmd - reference attitude), over three ticks.
-  const double kp = 2.0, kd = 1.5, tilt_max = 0.6, w = 8.0, z = 0.7, dt = 0.01;
+  // the correction delta = cmd - reference attitude), over three ticks, with the drag feedforward d.
+  const double kp = 2.0, kd = 1.5, tilt_max = 0.6, w = 8.0, z = 0.7, d = 0.3, dt = 0.01;
   OuterLoopGains<double> k;
-  k << kp, kd, tilt_max, w, z;
+  k << kp, kd, tilt_max, w, z, d;
+  const Eigen::Vector3d vel_d(1.2, -0.7, 0.15);  // the reference velocity
   CommandFilteredOuterLoop<double> loop(dt, kG);
   struct In {
     double ex, ey, vx, vy;
@@ -122,11 +123,13 @@ TEST(Flatness, OuterLoopFlatStepIsTheReferenceAttitudePlusTheFilteredCorrection)
   double d_angle[2] = {0, 0}, d_rate[2] = {0, 0};
   bool first = true;
   for (const In& in : inputs) {
-    // The reference alone: a_ref = accel + g e3, derivatives jerk and snap.
-    const Eigen::Vector3d a_ref = in.accel + kG * Eigen::Vector3d::UnitZ();
-    const FlatAttitude<double> ref = flat_attitude<double>(a_ref, in.jerk, in.snap, in.yaw, in.yaw_rate, in.yaw_accel);
+    // The reference alone: a_ref = accel + d vel + g e3, derivatives jerk + d accel and snap + d jerk.
+    const Eigen::Vector3d a_ref = in.accel + d * vel_d + kG * Eigen::Vector3d::UnitZ();
+    const FlatAttitude<double> ref = flat_attitude<double>(a_ref, in.jerk + d * in.accel, in.snap + d * in.jerk, in.yaw,
+                                                           in.yaw_rate, in.yaw_accel);
     // The command with feedback, by the formulas of §7.
-    const Eigen::Vector3d a(in.accel(0) - kp * in.ex - kd * in.vx, in.accel(1) - kp * in.ey - kd * in.vy, in.accel(2) + kG);
+    const Eigen::Vector3d a(in.accel(0) + d * vel_d(0) - kp * in.ex - kd * in.vx,
+                            in.accel(1) + d * vel_d(1) - kp * in.ey - kd * in.vy, in.accel(2) + d * vel_d(2) + kG);
     const double c = std::cos(in.yaw), s = std::sin(in.yaw);
     const double cmd[2] = {std::asin((a(0) * s - a(1) * c) / a.norm()), std::atan2(a(0) * c + a(1) * s, a(2))};
     double d_accel[2] = {0, 0};
@@ -143,7 +146,7 @@ TEST(Flatness, OuterLoopFlatStepIsTheReferenceAttitudePlusTheFilteredCorrection)
     }
     first = false;
     const AttitudeCommand<double> out = loop.step_flat(k, Eigen::Vector2d(in.ex, in.ey), Eigen::Vector2d(in.vx, in.vy),
-                                                       in.accel, in.jerk, in.snap, in.yaw, in.yaw_rate, in.yaw_accel);
+                                                       vel_d, in.accel, in.jerk, in.snap, in.yaw, in.yaw_rate, in.yaw_accel);
     for (int i = 0; i < 2; ++i) {
       EXPECT_NEAR(out.angle(i), ref.euler(i) + d_angle[i], 1e-14) << i;
       EXPECT_NEAR(out.rate(i), ref.euler_rate(i) + d_rate[i], 1e-12) << i;
@@ -154,10 +157,11 @@ TEST(Flatness, OuterLoopFlatStepIsTheReferenceAttitudePlusTheFilteredCorrection)
   CommandFilteredOuterLoop<double> exact(dt, kG);
   const In& in = inputs[0];
   const FlatAttitude<double> ref =
-      flat_attitude<double>(in.accel + kG * Eigen::Vector3d::UnitZ(), in.jerk, in.snap, in.yaw, in.yaw_rate, in.yaw_accel);
+      flat_attitude<double>(in.accel + d * vel_d + kG * Eigen::Vector3d::UnitZ(), in.jerk + d * in.accel,
+                            in.snap + d * in.jerk, in.yaw, in.yaw_rate, in.yaw_accel);
   for (int tick = 0; tick < 3; ++tick) {
-    const AttitudeCommand<double> out = exact.step_flat(k, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), in.accel,
-                                                        in.jerk, in.snap, in.yaw, in.yaw_rate, in.yaw_accel);
+    const AttitudeCommand<double> out = exact.step_flat(k, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), vel_d,
+                                                        in.accel, in.jerk, in.snap, in.yaw, in.yaw_rate, in.yaw_accel);
     for (int i = 0; i < 2; ++i) {
       EXPECT_NEAR(out.angle(i), ref.euler(i), 1e-15);
       EXPECT_NEAR(out.rate(i), ref.euler_rate(i), 1e-13);
@@ -168,7 +172,7 @@ TEST(Flatness, OuterLoopFlatStepIsTheReferenceAttitudePlusTheFilteredCorrection)
   // Beyond tilt_max: the angle is held on the limit, with no rate or acceleration.
   CommandFilteredOuterLoop<double> far_loop(dt, kG);
   const AttitudeCommand<double> far = far_loop.step_flat(k, Eigen::Vector2d(-9.0, 0.0), Eigen::Vector2d::Zero(),
-                                                         in.accel, in.jerk, in.snap, 0.0, 0.0, 0.0);
+                                                         vel_d, in.accel, in.jerk, in.snap, 0.0, 0.0, 0.0);
   EXPECT_EQ(far.angle(1), tilt_max);
   EXPECT_EQ(far.rate(1), 0.0);
   EXPECT_EQ(far.accel(1), 0.0);

@@ -427,22 +427,22 @@ TEST(LawEquations, OuterLoopThrustDirectionAndCommandFilter) {
   const double dt = 0.01, grav = 9.8;
   CommandFilteredOuterLoop<double> loop(dt, grav);
   OuterLoopGains<double> k;
-  const double kp = 2.0, kd = 1.5, tilt_max = 0.6, w = 8.0, z = 0.7;
-  k << kp, kd, tilt_max, w, z;
+  const double kp = 2.0, kd = 1.5, tilt_max = 0.6, w = 8.0, z = 0.7, d = 0.25;
+  k << kp, kd, tilt_max, w, z, d;
   loop.reset();
   struct In {
-    double ex, ey, vx, vy, axd, ayd, azd, yaw;
+    double ex, ey, vx, vy, vxd, vyd, vzd, axd, ayd, azd, yaw;
   };
-  const In inputs[] = {{0.3, -0.2, 0.1, 0.4, 0.5, -0.3, 0.2, 0.4},
-                       {0.2, -0.1, 0.0, 0.3, 0.4, -0.2, -0.5, 0.5},
-                       {-0.5, 0.6, -0.2, 0.1, -0.1, 0.2, 0.1, -2.0},
-                       {-9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},      // beyond tilt_max
-                       {0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -12.0, 0.3}};   // a_z floored at 0.1 g
+  const In inputs[] = {{0.3, -0.2, 0.1, 0.4, 1.5, -0.5, 0.2, 0.5, -0.3, 0.2, 0.4},
+                       {0.2, -0.1, 0.0, 0.3, 1.4, -0.6, 0.0, 0.4, -0.2, -0.5, 0.5},
+                       {-0.5, 0.6, -0.2, 0.1, -0.8, 2.0, -0.3, -0.1, 0.2, 0.1, -2.0},
+                       {-9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},      // beyond tilt_max
+                       {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0, 1.0, 0.0, -12.0, 0.3}};   // a_z floored at 0.1 g
   double angle[2] = {0, 0}, rate[2] = {0, 0};
   bool first = true;
   for (const In& in : inputs) {
-    const double ax = in.axd - kp * in.ex - kd * in.vx, ay = in.ayd - kp * in.ey - kd * in.vy;
-    const double az = std::max(in.azd + grav, 0.1 * grav);
+    const double ax = in.axd + d * in.vxd - kp * in.ex - kd * in.vx, ay = in.ayd + d * in.vyd - kp * in.ey - kd * in.vy;
+    const double az = std::max(in.azd + grav + d * in.vzd, 0.1 * grav);
     const double n = std::sqrt(ax * ax + ay * ay + az * az);
     const double c = std::cos(in.yaw), s = std::sin(in.yaw);
     double cmd[2] = {std::asin((ax * s - ay * c) / n), std::atan2(ax * c + ay * s, az)};
@@ -467,6 +467,7 @@ TEST(LawEquations, OuterLoopThrustDirectionAndCommandFilter) {
     }
     first = false;
     const AttitudeCommand<double> out = loop.step(k, Eigen::Vector2d(in.ex, in.ey), Eigen::Vector2d(in.vx, in.vy),
+                                                  Eigen::Vector3d(in.vxd, in.vyd, in.vzd),
                                                   Eigen::Vector3d(in.axd, in.ayd, in.azd), in.yaw);
     for (int i = 0; i < 2; ++i) {
       EXPECT_CLOSE(out.angle(i), angle[i], "angle " + std::to_string(i));

@@ -96,13 +96,14 @@ class QuadrotorController {
       // References [x, y, z, yaw]: the outer loop makes the roll and pitch references.
       const Eigen::Matrix<T, 2, 1> e(y.position_W_m(0) - r.value(0), y.position_W_m(1) - r.value(1));
       const Eigen::Matrix<T, 2, 1> e_dot(y.velocity_W_mps(0) - r.rate(0), y.velocity_W_mps(1) - r.rate(1));
+      const Eigen::Matrix<T, 3, 1> vel_d(r.rate(0), r.rate(1), r.rate(2));
       const Eigen::Matrix<T, 3, 1> accel_d(r.accel(0), r.accel(1), r.accel(2));
       // A reference smooth to snap feeds the attitude channels from its flat outputs (§7.2);
       // any other goes through the command filter (§7.1).
       const AttitudeCommand<T> att =
-          r.flat ? outer_.step_flat(gains_.outer, e, e_dot, accel_d, r.jerk.template head<3>(),
+          r.flat ? outer_.step_flat(gains_.outer, e, e_dot, vel_d, accel_d, r.jerk.template head<3>(),
                                     r.snap.template head<3>(), r.value(3), r.rate(3), r.accel(3))
-                 : outer_.step(gains_.outer, e, e_dot, accel_d, r.value(3));
+                 : outer_.step(gains_.outer, e, e_dot, vel_d, accel_d, r.value(3));
       telemetry_.horizontal_error = e;
       channel[0] = {y.position_W_m(2), y.velocity_W_mps(2), r.value(2), r.rate(2), r.accel(2), false};
       for (int i = 0; i < 2; ++i)

@@ -55,7 +55,7 @@ namespace pid_gain {
 enum : int { kp, kp_rate, ki_rate, kd_rate, integral_limit, derivative_filter_s, count };
 }
 namespace outer_gain {
-enum : int { kp, kd, tilt_max, filter_omega, filter_zeta, count };
+enum : int { kp, kd, tilt_max, filter_omega, filter_zeta, drag_ff, count };
 }
 // se3 (docs/controller.md §8.1): in channel z and in the outer loop, the position pair k_x, k_v
 // (vertical, horizontal); in channels roll, pitch, yaw, the attitude pair k_R, k_Omega per body axis.
@@ -66,8 +66,8 @@ enum : int { proportional, derivative, count };
 // The gains of one inner channel (0..3: z, roll, pitch, yaw) of a controller type: the same table
 // for every channel except se3's (position gains in z, attitude gains in the angles).
 std::span<const GainInfo> channel_gain_table(ControllerType type, std::size_t channel);
-// The gains of position mode's outer loop: kp, kd, tilt_max and the command filter; se3's
-// horizontal k_x, k_v.
+// The gains of position mode's outer loop: kp, kd, tilt_max, the command filter and the drag
+// feedforward; se3's horizontal k_x, k_v.
 std::span<const GainInfo> outer_loop_gain_table(ControllerType type);
 // Whether a controller type flies in this mode (se3: position only).
 bool flies_in_mode(ControllerType type, FlightMode mode);

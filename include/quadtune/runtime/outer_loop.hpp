@@ -1,6 +1,8 @@
 #pragma once
-// Position mode's outer loop (docs/controller.md §7): desired accelerations
-//   a_x = x_d_ddot - kp e_x - kd e_x_dot,  a_y likewise,  a_z = max(z_d_ddot + g, 0.1 g)
+// Position mode's outer loop (docs/controller.md §7): desired accelerations, with d = drag_ff the
+// airframe's horizontal linear drag over its mass (the drag of the reference velocity fed forward:
+// Faessler, Franchi & Scaramuzza 2018),
+//   a_x = x_d_ddot + d x_d_dot - kp e_x - kd e_x_dot,  a_y likewise,  a_z = max(z_d_ddot + g + d z_d_dot, 0.1 g)
 // give the thrust direction; with yaw psi_d (Z-Y-X Euler angles, R e3 = a / |a|):
 //   theta_cmd = atan2(a_x cos psi + a_y sin psi, a_z),  phi_cmd = asin((a_x sin psi - a_y cos psi) / |a|)
 // both limited to +-tilt_max. The inner roll and pitch channels get phi_d, theta_d with their first
@@ -35,29 +37,31 @@ class CommandFilteredOuterLoop {
 
   void reset() { first_ = true; }
 
-  // e, e_dot: horizontal position and velocity errors; accel_d: reference accelerations x, y, z.
-  // The command filter's output (§7.1).
+  // e, e_dot: horizontal position and velocity errors; vel_d, accel_d: reference velocities and
+  // accelerations x, y, z. The command filter's output (§7.1).
   AttitudeCommand<T> step(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& e,
-                          const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& accel_d,
-                          const T& yaw) {
-    return filter(k, tilt_command(k, desired_acceleration(k, e, e_dot, accel_d), yaw));
+                          const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& vel_d,
+                          const Eigen::Matrix<T, 3, 1>& accel_d, const T& yaw) {
+    return filter(k, tilt_command(k, desired_acceleration(k, e, e_dot, vel_d, accel_d), yaw));
   }
 
-  // The flat-output feedforward (§7.2): with a_ref = [x_d_ddot, y_d_ddot, max(z_d_ddot + g, 0.1 g)]
-  // (no feedback) and its derivatives jerk_d and snap_d, the flatness map gives the reference attitude
+  // The flat-output feedforward (§7.2): with a_ref = p_d_ddot + d p_d_dot + g e3 (z at least 0.1 g;
+  // no feedback) and its derivatives jerk_d + d p_d_ddot and snap_d + d jerk_d, the flatness map gives the reference attitude
   // (phi_r, theta_r) and its first two derivatives; the correction delta = (phi_cmd, theta_cmd) -
   // (phi_r, theta_r) goes through the command filter; the result is their sum. An angle beyond
   // tilt_max is held on the limit with zero rate and acceleration.
   AttitudeCommand<T> step_flat(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& e,
-                               const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& accel_d,
-                               const Eigen::Matrix<T, 3, 1>& jerk_d, const Eigen::Matrix<T, 3, 1>& snap_d,
-                               const T& yaw, const T& yaw_rate, const T& yaw_accel) {
+                               const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& vel_d,
+                               const Eigen::Matrix<T, 3, 1>& accel_d, const Eigen::Matrix<T, 3, 1>& jerk_d,
+                               const Eigen::Matrix<T, 3, 1>& snap_d, const T& yaw, const T& yaw_rate,
+                               const T& yaw_accel) {
     using namespace outer_gain;
     const Eigen::Matrix<T, 2, 1> zero = Eigen::Matrix<T, 2, 1>::Zero();
-    const Eigen::Matrix<T, 3, 1> a_ref = desired_acceleration(k, zero, zero, accel_d);
-    const FlatAttitude<T> ref = flat_attitude<T>(a_ref, jerk_d, snap_d, yaw, yaw_rate, yaw_accel);
+    const Eigen::Matrix<T, 3, 1> a_ref = desired_acceleration(k, zero, zero, vel_d, accel_d);
+    const Eigen::Matrix<T, 3, 1> a_ref_dot = jerk_d + k(drag_ff) * accel_d, a_ref_ddot = snap_d + k(drag_ff) * jerk_d;
+    const FlatAttitude<T> ref = flat_attitude<T>(a_ref, a_ref_dot, a_ref_ddot, yaw, yaw_rate, yaw_accel);
     const Eigen::Matrix<T, 2, 1> ref_angle = ref.euler.template head<2>();
-    const Eigen::Matrix<T, 2, 1> cmd = tilt_command(k, desired_acceleration(k, e, e_dot, accel_d), yaw);
+    const Eigen::Matrix<T, 2, 1> cmd = tilt_command(k, desired_acceleration(k, e, e_dot, vel_d, accel_d), yaw);
     const AttitudeCommand<T> delta = filter(k, cmd - ref_angle);
     AttitudeCommand<T> out;
     for (int i = 0; i < 2; ++i) {
@@ -73,13 +77,15 @@ class CommandFilteredOuterLoop {
     return out;
   }
 
-  // a = [x_d_ddot - kp e_x - kd e_x_dot, y likewise, max(z_d_ddot + g, 0.1 g)] [m/s^2]
+  // a = [x_d_ddot + d x_d_dot - kp e_x - kd e_x_dot, y likewise, max(z_d_ddot + g + d z_d_dot, 0.1 g)]
+  // [m/s^2], d = drag_ff. With d = 0 (no drag model) the same bits as without the term.
   Eigen::Matrix<T, 3, 1> desired_acceleration(const OuterLoopGains<T>& k, const Eigen::Matrix<T, 2, 1>& e,
-                                              const Eigen::Matrix<T, 2, 1>& e_dot,
+                                              const Eigen::Matrix<T, 2, 1>& e_dot, const Eigen::Matrix<T, 3, 1>& vel_d,
                                               const Eigen::Matrix<T, 3, 1>& accel_d) const {
     using namespace outer_gain;
-    Eigen::Matrix<T, 3, 1> a(accel_d(0) - k(kp) * e(0) - k(kd) * e_dot(0), accel_d(1) - k(kp) * e(1) - k(kd) * e_dot(1),
-                             accel_d(2) + T(g_));
+    const Eigen::Matrix<T, 3, 1> a_d = accel_d + k(drag_ff) * vel_d;
+    Eigen::Matrix<T, 3, 1> a(a_d(0) - k(kp) * e(0) - k(kd) * e_dot(0), a_d(1) - k(kp) * e(1) - k(kd) * e_dot(1),
+                             a_d(2) + T(g_));
     if (a(2) < T(0.1 * g_)) a(2) = T(0.1 * g_);  // never command a thrust pointing down
     return a;
   }
