@@ -13,6 +13,20 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(QUADTUNE_BUILD_TESTS "Build the test suite" ON)
 option(QUADTUNE_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(QUADTUNE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The tuner's Jet translation units (the exact gradient, docs/cost.md §5.1) with 256-bit AVX2 vectors:
+# a Jet<double, 12>'s derivative part is three registers instead of six, and one gradient costs about
+# half as much. On by default where the building CPU has AVX2; the rest of the tool stays baseline
+# x86-64, and tuning on a CPU without AVX2 stops with a message naming this option.
+set(QUADTUNE_JET_AVX2_DEFAULT OFF)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND NOT CMAKE_CROSSCOMPILING)
+  include(CheckCXXSourceRuns)
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }" QUADTUNE_BUILD_CPU_HAS_AVX2)
+  if(QUADTUNE_BUILD_CPU_HAS_AVX2)
+    set(QUADTUNE_JET_AVX2_DEFAULT ON)
+  endif()
+endif()
+option(QUADTUNE_JET_AVX2 "Compile the tuner's Jet gradient with AVX2 (x86-64, GCC)" ${QUADTUNE_JET_AVX2_DEFAULT})
 option(QUADTUNE_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only: CMAKE_CXX_COMPILER=clang++-14)" OFF)
 
 add_compile_options(-Wall -Wextra)

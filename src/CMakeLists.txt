@@ -65,10 +65,21 @@ target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cx
 # limits leave them as calls. Raising them makes one exact gradient 2.5x faster (bench_tune); the
 # results do not change (ISO C++ mode: no floating-point contraction). Not in the sanitizer build,
 # where these limits keep each Jet translation unit compiling for over 7 minutes.
+set(jet_sources tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc tune/jet_cost_16.cc tune/jet_cost_32.cc)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
-  set_source_files_properties(tune/flight_cost.cc tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc
-                              tune/jet_cost_16.cc tune/jet_cost_32.cc
-    PROPERTIES COMPILE_OPTIONS "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
+  set(inlining "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
+  set_source_files_properties(tune/flight_cost.cc PROPERTIES COMPILE_OPTIONS "${inlining}")
+  # QUADTUNE_JET_AVX2 (top-level CMakeLists.txt): only the Jet instantiations get AVX2. Eigen's
+  # alignment stays at the baseline's 16 bytes, so every struct they share with the other translation
+  # units keeps its layout; without FMA and in ISO mode (no contraction) the Jet arithmetic is
+  # element-wise, so the gradient is the same bits as the baseline's. tests/architecture/
+  # check_isa_isolation.py checks that no inline function these units share with the others was
+  # compiled with AVX (the linker keeps one copy of each, and the rest of the tool is baseline x86-64).
+  if(QUADTUNE_JET_AVX2)
+    string(APPEND inlining ";-mavx2;-DEIGEN_MAX_ALIGN_BYTES=16")
+    set_source_files_properties(tune/jet_cost.cc PROPERTIES COMPILE_DEFINITIONS QUADTUNE_JET_AVX2=1)
+  endif()
+  set_source_files_properties(${jet_sources} PROPERTIES COMPILE_OPTIONS "${inlining}")
 endif()
 
 quadtune_layer(io

@@ -88,6 +88,15 @@ add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_S
 add_test(NAME architecture_layers_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py ${QUADTUNE_SOURCE_DIR} --self-test)
 
+set(isa_flags)
+if(QUADTUNE_JET_AVX2 AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
+  set(isa_flags --expect-avx)
+endif()
+add_test(NAME architecture_isa_isolation COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_isa_isolation.py ${CMAKE_BINARY_DIR} ${isa_flags})
+add_test(NAME architecture_isa_isolation_self_test COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_isa_isolation.py ${CMAKE_BINARY_DIR} --self-test)
+
 # Schemas: each checked-in schema is what `quadtune schema` generates from its loader's format
 # table; every shipped file validates against its schema (python3-jsonschema, draft 2020-12); and
 # every range a schema states on a shipped value is probed at and just beyond its bounds against both

@@ -7,6 +7,13 @@ namespace quadtune {
 
 FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
                                              const double* theta, std::vector<double>& jacobian) {
+#if QUADTUNE_JET_AVX2
+  // The Jet units were compiled with AVX2 (src/CMakeLists.txt): refuse before executing any of it.
+  if (!__builtin_cpu_supports("avx2"))
+    throw std::runtime_error(
+        "this quadtune was built with QUADTUNE_JET_AVX2=ON and this CPU has no AVX2: the exact gradient cannot run "
+        "here; rebuild with cmake -DQUADTUNE_JET_AVX2=OFF (the results are the same bits, about 2x slower)");
+#endif
   const int n = space.size();
   if (n <= 4) return jet_flight_cost<4>(ctx, scenario, space, theta, jacobian);
   if (n <= 8) return jet_flight_cost<8>(ctx, scenario, space, theta, jacobian);
