@@ -2,15 +2,18 @@ include(GoogleTest)
 
 # quadtune_test(<name> <source>... [LAYER <layer>] [LIBS <lib>...]): one GoogleTest binary, each TEST a
 # ctest test, linked with quadtune::<layer> (default: report, the top library layer).
+# The checkout's path is compiled into tests/source_dir.cc alone (test::source_dir()).
+add_library(quadtune_test_source_dir STATIC source_dir.cc)
+target_compile_definitions(quadtune_test_source_dir PRIVATE QUADTUNE_SOURCE_DIR="${QUADTUNE_SOURCE_DIR}")
+
 function(quadtune_test name)
   cmake_parse_arguments(ARG "" "LAYER" "LIBS" ${ARGN})
   if(NOT ARG_LAYER)
     set(ARG_LAYER report)
   endif()
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE quadtune::${ARG_LAYER} GTest::gtest_main ${ARG_LIBS})
+  target_link_libraries(${name} PRIVATE quadtune::${ARG_LAYER} GTest::gtest_main quadtune_test_source_dir ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE QUADTUNE_SOURCE_DIR="${QUADTUNE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

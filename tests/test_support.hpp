@@ -11,7 +11,9 @@
 
 namespace quadtune::test {
 
-inline std::string source_path(const std::string& relative) { return std::string(QUADTUNE_SOURCE_DIR) + "/" + relative; }
+// The checkout (tests/source_dir.cc) and a path in it.
+const char* source_dir();
+inline std::string source_path(const std::string& relative) { return std::string(source_dir()) + "/" + relative; }
 
 // A path in the test temporary directory unique to the running test (ctest runs the tests of one
 // binary in parallel processes): <TempDir>/<test name>_<name>.

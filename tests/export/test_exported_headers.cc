@@ -15,11 +15,12 @@
 #include "quadtune/io/gain_export.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/sim/simulation.hpp"
+#include "test_support.hpp"
 
 namespace quadtune {
 namespace {
 
-const std::string kSource = QUADTUNE_SOURCE_DIR;
+const std::string kSource = test::source_dir();
 
 // The gain set's JSON without provenance (the header drops the tuning record and adds the export's).
 std::string without_provenance(GainSet set) {

@@ -11,6 +11,7 @@
 #include "quadtune/io/flight_files.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/sim/simulation.hpp"
+#include "test_support.hpp"
 
 namespace quadtune {
 namespace {
@@ -32,7 +33,7 @@ class FlightTraceFiles : public ::testing::Test {
 
 void expect_streamed_equals_recorded(const std::string& problem_file, double duration_s, NumberFormat format,
                                      const std::string& dir) {
-  Problem problem = load_problem(QUADTUNE_SOURCE_DIR "/problems/" + problem_file);
+  Problem problem = load_problem(test::source_path("problems/" + problem_file));
   problem.timing.duration_s = duration_s;
   const Scenario scenario = Scenario::realise(problem.scenario);
   const GainSet& gains = problem.gain_set;
