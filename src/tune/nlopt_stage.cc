@@ -12,7 +12,7 @@ namespace quadtune {
 namespace {
 
 struct Trampoline {
-  TuningRun* run;
+  TuningRun* run = nullptr;
   nlopt::opt* opt = nullptr;
   bool out_of_time = false;
   // The stage's evaluation budget is ours too: NLopt's maxeval lets some algorithms overrun it
@@ -68,7 +68,8 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
   result.optimizer = spec.describe();
   nlopt::srand(static_cast<unsigned long>(seed));  // process-global in NLopt: stages run one at a time
   std::mt19937_64 rng(seed);
-  Trampoline trampoline{&run};
+  Trampoline trampoline;
+  trampoline.run = &run;
   trampoline.stage_budget = spec.max_evaluations;
   for (int start = 0; start < spec.multistart; ++start) {
     const long budget = spec.max_evaluations - run.stage_evaluations();
