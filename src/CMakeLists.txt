@@ -58,6 +58,7 @@ quadtune_layer(tune
   tune/sensitivity.cc
   tune/nlopt_stage.cc
   tune/worst_case.cc
+  tune/nlopt_names.cc
   tune/ceres_stage.cc
 )
 target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cxx Ceres::ceres Threads::Threads)

@@ -6,6 +6,7 @@
 #include <exception>
 #include <random>
 
+#include "quadtune/tune/nlopt_names.hpp"
 #include "quadtune/tune/tuner.hpp"
 
 namespace quadtune {
@@ -63,7 +64,7 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
 
 StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t seed) {
   const int n = run.cost().dimension();
-  const nlopt_algorithm algorithm = nlopt_algorithm_from_string(spec.algorithm.c_str());
+  const int algorithm = nlopt_algorithm_code(spec.algorithm);  // validated: StageSpec::validate
   StageResult result;
   result.optimizer = spec.describe();
   nlopt::srand(static_cast<unsigned long>(seed));  // process-global in NLopt: stages run one at a time

@@ -1,6 +1,6 @@
 #include "quadtune/tune/tuning_spec.hpp"
 
-#include <nlopt.h>
+#include "quadtune/tune/nlopt_names.hpp"
 
 namespace quadtune {
 
@@ -18,8 +18,7 @@ std::string StageSpec::describe() const {
 RuleCheck StageSpec::validate() const {
   if (auto v = check_number("max_time_s", max_time_s, kMaxTime)) return v;
   if (kind == OptimizerKind::nlopt) {
-    const nlopt_algorithm a = nlopt_algorithm_from_string(algorithm.c_str());
-    if (static_cast<int>(a) < 0 || a >= NLOPT_NUM_ALGORITHMS)
+    if (nlopt_algorithm_code(algorithm) < 0)
       return RuleViolation{"algorithm", "\"" + algorithm +
                                             "\" is not an NLopt algorithm name (for example GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)"};
     if (algorithm.find("AUGLAG") != std::string::npos || algorithm.find("MLSL") != std::string::npos)

@@ -7,6 +7,7 @@
 
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/sim/simulation.hpp"
+#include "quadtune/tune/nlopt_names.hpp"
 
 namespace quadtune {
 namespace {
@@ -33,7 +34,7 @@ double objective(const std::vector<double>& x, std::vector<double>& /*grad: deri
 
 void check_worst_case_algorithm(const std::string& algorithm) {
   const std::string kind = algorithm.substr(0, 3);
-  if (nlopt_algorithm_from_string(algorithm.c_str()) < 0 || (kind != "LN_" && kind != "GN_"))
+  if (nlopt_algorithm_code(algorithm) < 0 || (kind != "LN_" && kind != "GN_"))
     throw InputError("--worst-case-algorithm: \"" + algorithm +
                      "\" is not an NLopt derivative-free algorithm (LN_* or GN_*, e.g. LN_BOBYQA, LN_SBPLX, GN_CRS2_LM)");
 }
@@ -43,7 +44,7 @@ BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vecto
                                      int max_evaluations, double initial_step, std::uint64_t seed) {
   if (x0.empty()) throw std::invalid_argument("minimise_in_unit_box: nothing to search (no parameter)");
   check_worst_case_algorithm(algorithm);
-  const int code = nlopt_algorithm_from_string(algorithm.c_str());
+  const int code = nlopt_algorithm_code(algorithm);
   BoxSearchResult result;
   Search search{&f, &result};
   nlopt::srand(static_cast<unsigned long>(seed));

@@ -1,6 +1,6 @@
 // libFuzzer: reference-path CSV files (io/reference_json.hpp, the "csv" path of a problem's
-// reference; docs/formats.md). The loader takes a path; each input is read as the cubic and as the
-// quintic spline (an input accepted as one and refused as the other is a finding). An accepted path
+// reference; docs/formats.md). The loader takes a path; each input accepted as the cubic spline is
+// read as the quintic too, which needs 3 rows and may refuse it, but only with an InputError. An accepted path
 // is sampled at its knots, between them and beyond the last: every sample finite (no NaN passed on).
 #include "fuzz_support.hpp"
 #include "quadtune/io/reference_json.hpp"
@@ -27,6 +27,8 @@ void sample(const Spline& path) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace quadtune;
   const std::string path = fuzz::write_input(data, size, "path.csv");
-  if (fuzz::accepts([&] { sample(load_path_csv(path)); })) sample(load_path_csv_quintic(path));
+  // The quintic spline needs 3 rows where the cubic needs 2: it may refuse what the cubic takes, but
+  // only with an InputError.
+  if (fuzz::accepts([&] { sample(load_path_csv(path)); })) fuzz::accepts([&] { sample(load_path_csv_quintic(path)); });
   return 0;
 }

@@ -8,6 +8,7 @@
 // Problems are problems/paper.json (paper airframe, ideal motors) with short flights, written to
 // testing::TempDir() with absolute airframe and gain-set paths.
 #include <gtest/gtest.h>
+#include <nlopt.h>
 
 #include <algorithm>
 #include <cmath>
@@ -22,6 +23,7 @@
 
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/tune/nlopt_names.hpp"
 #include "quadtune/tune/sensitivity.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "test_support.hpp"
@@ -557,6 +559,17 @@ TEST(Sensitivity, GradientInLogGainMatchesCentralDifferencesOfTheFlownCost) {
   EXPECT_NEAR(norm, 1.0, 1e-12);
   EXPECT_EQ(s.weak.front().relative_eigenvalue, s.relative_eigenvalues.front());
   EXPECT_DOUBLE_EQ(s.relative_eigenvalues.back(), 1.0);
+}
+
+// Every NLopt name maps to its code, anything else to -1, never to an out-of-range nlopt_algorithm
+// (NLopt's nlopt_algorithm_from_string returns -1 as the enum: the fuzzer's UBSan finding).
+TEST(NloptNames, EveryAlgorithmNameMapsToItsCodeAndNothingElseDoes) {
+  for (int code = 0; code < NLOPT_NUM_ALGORITHMS; ++code)
+    EXPECT_EQ(nlopt_algorithm_code(nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(code))), code);
+  EXPECT_EQ(nlopt_algorithm_code("GN_CRS2_LM"), NLOPT_GN_CRS2_LM);
+  EXPECT_EQ(nlopt_algorithm_code("LD_LBFGS"), NLOPT_LD_LBFGS);
+  for (const char* name : {"GN_CRS1_LM", "", "gn_crs2_lm", "GN_CRS2_LM ", "LD_LBFGS\n"})
+    EXPECT_EQ(nlopt_algorithm_code(name), -1) << name;
 }
 
 }  // namespace
