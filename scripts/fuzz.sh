@@ -3,14 +3,25 @@
 # clang-14 in their own build directory (build-fuzz: -DQUADTUNE_FUZZ=ON, ASan+UBSan, RelWithDebInfo)
 # and runs each for a bounded time on a corpus seeded with the shipped files, one after the other.
 #   scripts/fuzz.sh [seconds-per-loader] [loader...]     (default 30 s, every loader)
-# The growing corpus stays in build-fuzz/corpus/<loader> (a later run starts from it); a finding
+#   scripts/fuzz.sh --runs N [loader...]                  N inputs per loader, the same ones every time
+# The growing corpus stays in build-fuzz/corpus/<loader> (a later run starts from it). --runs (what
+# CI runs: scripts/test.sh) is deterministic instead: libFuzzer's -seed=1 and -runs=N from the seeds
+# alone (a fresh corpus in build-fuzz/corpus-runs/), so a clean clone fuzzes exactly the inputs this
+# checkout was fuzzed with, and a new finding comes from a change, not from chance. A finding
 # (crash, sanitizer report, leak, exception other than InputError, a timeout over 10 s, a broken
 # FUZZ_REQUIRE) is written to build-fuzz/artifacts/<loader>/ and makes the script exit 1; reproduce
 # it with build-fuzz/fuzz/fuzz_<loader> <artifact>.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=${1:-30}
-shift || true
+runs=0
+if [ "${1:-}" = "--runs" ]; then
+  runs=${2:?--runs needs a count}
+  shift 2
+  seconds=0
+else
+  seconds=${1:-30}
+  shift || true
+fi
 loaders=("$@")
 [ ${#loaders[@]} -gt 0 ] || loaders=(airframe problem gain_set disturbance_set requirements rotor_commands_csv reference_csv)
 bash scripts/setup.sh
@@ -66,21 +77,28 @@ failed=()
 summary=()
 for loader in "${loaders[@]}"; do
   seed_dir=$build/seeds/$loader corpus=$build/corpus/$loader artifacts=$build/artifacts/$loader/
+  budget=(-max_total_time="$seconds")
+  if [ "$runs" -gt 0 ]; then
+    corpus=$build/corpus-runs/$loader
+    rm -rf "$corpus"
+    budget=(-runs="$runs" -seed=1)
+  fi
   rm -rf "$seed_dir" && mkdir -p "$seed_dir" "$corpus" "$artifacts"
   for f in $(seeds "$loader"); do cp "$f" "$seed_dir/${f//\//_}"; done  # results/*/gains.json share a name
   dictionary "$loader" "$build/$loader.dict"
   log=$build/fuzz_$loader.log
-  echo "fuzz_$loader: $seconds s (log $log)"
+  echo "fuzz_$loader: ${budget[*]} (log $log)"
   status=0
-  "$build/fuzz/fuzz_$loader" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+  start=$(date +%s)
+  "$build/fuzz/fuzz_$loader" "${budget[@]}" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -dict="$build/$loader.dict" -artifact_prefix="$artifacts" "$corpus" "$seed_dir" > "$log" 2>&1 || status=$?
-  runs=$(grep -Eo '^#[0-9]+[[:space:]]+DONE' "$log" | grep -Eo '[0-9]+' || true)
-  if [ $status -ne 0 ] || [ -z "$runs" ]; then
+  executed=$(grep -Eo '^#[0-9]+[[:space:]]+DONE' "$log" | grep -Eo '[0-9]+' || true)
+  if [ $status -ne 0 ] || [ -z "$executed" ]; then
     failed+=("$loader")
     summary+=("fuzz_$loader: FINDING (exit $status), see $log and $artifacts")
     tail -40 "$log" >&2
   else
-    summary+=("fuzz_$loader: #$runs DONE in $seconds s, clean (corpus $(ls "$corpus" | wc -l) inputs)")
+    summary+=("fuzz_$loader: #$executed DONE in $(( $(date +%s) - start )) s, clean (corpus $(ls "$corpus" | wc -l) inputs)")
   fi
 done
 printf '%s\n' "${summary[@]}"
