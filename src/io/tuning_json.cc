@@ -74,7 +74,12 @@ FormatPtr make_stage_format() {
                                    .choice("jacobian", {"jet", "numeric"}, "Exact (Jet) or numeric Jacobian.")
                                    .integer("max_iterations", S::kMaxIterations.lo, S::kMaxIterations.hi,
                                             "Iteration budget.")
-                                   .number("function_tolerance", S::kTolerance, "Ceres' function tolerance.")}}));
+                                   .number("function_tolerance", S::kTolerance, "Ceres' function tolerance.")
+                                   .choice("line_search", {"cubic", "quadratic", "bisection"},
+                                           "Trial steps of Ceres' projected line search on the bounded problem: "
+                                           "cubic (Ceres' default; a Jacobian per trial), quadratic or bisection "
+                                           "(a plain evaluation per trial). Default cubic.")
+                                   .optional()}}));
 }
 
 FormatPtr make_tuning_format() {
@@ -247,6 +252,7 @@ StageSpec read_stage(JsonReader& reader) {
     s.jacobian = r.choice("jacobian") == 0 ? CeresJacobian::jet : CeresJacobian::numeric;
     s.max_iterations = static_cast<int>(r.integer("max_iterations"));
     s.function_tolerance = r.number("function_tolerance");
+    if (r.has("line_search")) s.line_search = static_cast<CeresLineSearch>(r.choice("line_search"));
   }
   enforce(s.validate(), r);
   r.finish();

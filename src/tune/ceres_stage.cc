@@ -114,6 +114,9 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   StopWhenOutOfTime out_of_time(run);
   options.callbacks.push_back(&out_of_time);
   options.function_tolerance = spec.function_tolerance;
+  // docs/cost.md §5.2: Ceres' Armijo search asks for the slope at its trial points only when cubic.
+  if (spec.line_search == CeresLineSearch::quadratic) options.line_search_interpolation_type = ceres::QUADRATIC;
+  if (spec.line_search == CeresLineSearch::bisection) options.line_search_interpolation_type = ceres::BISECTION;
   options.num_threads = 1;  // scenarios already run on our own threads
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;

@@ -12,7 +12,11 @@ std::vector<Scenario> TuningSpec::training_scenarios() const {
 std::string StageSpec::describe() const {
   if (kind == OptimizerKind::nlopt) return "nlopt " + algorithm;
   return std::string("ceres ") + (method == CeresMethod::levenberg_marquardt ? "levenberg_marquardt" : "dogleg") + " (" +
-         (jacobian == CeresJacobian::jet ? "jet" : "numeric") + " jacobian)";
+         (jacobian == CeresJacobian::jet ? "jet" : "numeric") + " jacobian" +
+         (line_search == CeresLineSearch::quadratic   ? ", quadratic line search"
+          : line_search == CeresLineSearch::bisection ? ", bisection line search"
+                                                      : "") +
+         ")";
 }
 
 RuleCheck StageSpec::validate() const {

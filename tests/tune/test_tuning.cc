@@ -505,6 +505,9 @@ TEST(TuningSpec, RejectsBadSearchSpacesAndAlgorithmsWithTheRule) {
                   "starting sigma at the gain set's rate: must stay < 2");
   expect_rejected("outer_loop_in_attitude", searching(json::array({gain("kp", {"outer_loop"}, 0.1, 10, true)})),
                   "/tuning/search_space/0/channels: the outer loop exists in position mode only");
+  expect_rejected("unknown_line_search", [](json& t) { t["optimizer"]["stages"][2]["line_search"] = "quadratc"; },
+                  "/tuning/optimizer/stages/2/line_search: value \"quadratc\" is not allowed: did you mean "
+                  "\"quadratic\"? must be one of \"cubic\", \"quadratic\", \"bisection\"");
   expect_rejected("unknown_algorithm", [](json& t) { t["optimizer"]["stages"][0]["algorithm"] = "GN_CRS3"; },
                   "/tuning/optimizer/stages/0/algorithm: \"GN_CRS3\" is not an NLopt algorithm name (for example "
                   "GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
@@ -559,6 +562,38 @@ TEST(Sensitivity, GradientInLogGainMatchesCentralDifferencesOfTheFlownCost) {
   EXPECT_NEAR(norm, 1.0, 1e-12);
   EXPECT_EQ(s.weak.front().relative_eigenvalue, s.relative_eigenvalues.front());
   EXPECT_DOUBLE_EQ(s.relative_eigenvalues.back(), 1.0);
+}
+
+// Ceres' projected line search (docs/cost.md §5.2): with cubic interpolation every trial step asks
+// for the Jacobian; with quadratic interpolation or bisection the trials are plain evaluations, so a
+// stage takes one Jacobian at its start and one per accepted step, at most max_iterations + 1.
+TEST(Tuner, CeresLineSearchWithoutSlopesTakesAJacobianOnlyPerAcceptedStep) {
+  const json space = paper_json()["tuning"]["search_space"];
+  json file = short_problem(space, 2.0, 1);
+  file["tuning"]["optimizer"]["stages"][2]["line_search"] = "bisection";
+  TunableProblem tunable = load_tunable_problem(write_problem(file, "line_search"));
+  EXPECT_EQ(tunable.tuning.stages[2].line_search, CeresLineSearch::bisection);  // the file's key
+  EXPECT_EQ(tunable.tuning.stages[1].line_search, CeresLineSearch::cubic);      // NLopt's: the default, unused
+  const TuningCost cost(tunable.problem, tunable.tuning, 1);
+  const int iterations = 3;
+  for (CeresLineSearch line_search : {CeresLineSearch::cubic, CeresLineSearch::quadratic, CeresLineSearch::bisection}) {
+    StageSpec stage = ceres_stage(CeresJacobian::jet, iterations);
+    stage.line_search = line_search;
+    const TuningResult r = run_pipeline(cost, {stage}, 3, nullptr);
+    int jacobians = 0, plain = 0;
+    for (const HistoryRow& row : r.history)
+      if (row.stage == 1) (row.gradient ? jacobians : plain) += 1;
+    std::printf("  %-58s %d Jacobians, %d plain evaluations, J %.9f -> %.9f\n", stage.describe().c_str(), jacobians,
+                plain, r.start.cost, r.best.cost);
+    EXPECT_LT(r.best.cost, r.start.cost) << stage.describe();
+    if (line_search == CeresLineSearch::cubic) {
+      EXPECT_GT(jacobians, iterations + 1) << "the cubic search's trials take Jacobians";
+    } else {
+      EXPECT_GE(jacobians, 1) << stage.describe();
+      EXPECT_LE(jacobians, iterations + 1) << stage.describe();
+      EXPECT_GE(plain, iterations) << stage.describe();  // a line-search trial at least, every step
+    }
+  }
 }
 
 // Every NLopt name maps to its code, anything else to -1, never to an out-of-range nlopt_algorithm

@@ -14,6 +14,11 @@ namespace quadtune {
 enum class OptimizerKind { nlopt, ceres };
 enum class CeresMethod { levenberg_marquardt, dogleg };
 enum class CeresJacobian { jet, numeric };
+// How Ceres' projected line search (run on every trust-region step of a bounded problem) picks its
+// trial steps: cubic interpolation (Ceres' default) needs the slope, so every trial costs a Jacobian;
+// quadratic interpolation and bisection need values only, so every trial is a plain evaluation
+// (docs/cost.md §5.2).
+enum class CeresLineSearch { cubic, quadratic, bisection };
 
 struct StageSpec {
   OptimizerKind kind = OptimizerKind::nlopt;
@@ -28,6 +33,7 @@ struct StageSpec {
   CeresJacobian jacobian = CeresJacobian::jet;
   int max_iterations = 20;
   double function_tolerance = 1e-8;
+  CeresLineSearch line_search = CeresLineSearch::cubic;
   // both
   double max_time_s = 60.0;
 
