@@ -3,8 +3,11 @@
 // problems/paper.json with its own stages and seed on S training scenarios (common random numbers:
 // the same S scenarios at every evaluation) for each S given, then evaluates each tuned theta with
 // the same cost over the problem's validation scenarios (held out: their own name and seed).
-// Usage: robust_tune [threads] [S...]        (default: 2 threads, S = 2 8 32)
+// Usage: robust_tune [--line-search=cubic|quadratic|bisection] [threads] [S...]
+//        (default: the problem's own stages, 2 threads, S = 2 8 32; --line-search sets every Ceres
+//        stage's line_search, docs/cost.md §5.2)
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -14,11 +17,22 @@
 using namespace quadtune;
 
 int main(int argc, char** argv) {
-  const TunableProblem tunable = load_tunable_problem(QUADTUNE_SOURCE_DIR "/problems/paper.json");
+  TunableProblem tunable = load_tunable_problem(QUADTUNE_SOURCE_DIR "/problems/paper.json");
   const Problem& problem = tunable.problem;
-  const int threads = argc > 1 ? std::stoi(argv[1]) : 2;
+  int first = 1;
+  if (argc > 1 && std::string(argv[1]).rfind("--line-search=", 0) == 0) {
+    const std::string choice = std::string(argv[1]).substr(14);
+    const CeresLineSearch line_search = choice == "cubic"       ? CeresLineSearch::cubic
+                                        : choice == "quadratic" ? CeresLineSearch::quadratic
+                                        : choice == "bisection" ? CeresLineSearch::bisection
+                                                                : throw std::invalid_argument("--line-search: " + choice);
+    for (StageSpec& stage : tunable.tuning.stages)
+      if (stage.kind == OptimizerKind::ceres) stage.line_search = line_search;
+    first = 2;
+  }
+  const int threads = argc > first ? std::stoi(argv[first]) : 2;
   std::vector<int> counts;
-  for (int i = 2; i < argc; ++i) counts.push_back(std::stoi(argv[i]));
+  for (int i = first + 1; i < argc; ++i) counts.push_back(std::stoi(argv[i]));
   if (counts.empty()) counts = {2, 8, 32};
   if (!problem.validation) {
     std::fprintf(stderr, "robust_tune: the problem has no validation section\n");

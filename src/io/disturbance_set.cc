@@ -148,6 +148,18 @@ SampleSpec sample_spec(const std::string& file, const DisturbanceSetEntry& e, in
   return s;
 }
 
+
+// Whether the pointer names a value of the template. nlohmann's contains() throws instead of
+// answering false when a token cannot index the array it meets ("", "01", "-" or a name; fuzzing
+// found "/disturbances//7/bias/0").
+bool names_a_value(const nlohmann::json& j, const nlohmann::json::json_pointer& ptr) {
+  try {
+    return j.contains(ptr);
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+}
+
 DisturbanceSetEntry read_generator(JsonReader& r, const std::string& pointer) {
   DisturbanceSetEntry e;
   e.pointer = pointer;
@@ -176,7 +188,7 @@ DisturbanceSetEntry read_generator(JsonReader& r, const std::string& pointer) {
     } catch (const nlohmann::json::exception&) {
       r.fail_at(where, "\"" + param.path + "\" is not a JSON pointer (RFC 6901, e.g. \"/mass_error\")");
     }
-    if (param.path.empty() || !e.template_json.contains(ptr))
+    if (param.path.empty() || !names_a_value(e.template_json, ptr))
       r.fail_at(where, "\"" + param.path + "\" names no value of the template");
     if (param.path == "/name") r.fail_at(where, "the name cannot be drawn");
     if (!paths.insert(param.path).second) r.fail_at(where, "\"" + param.path + "\" is drawn twice");

@@ -153,6 +153,14 @@ TEST(DisturbanceSet, StrictLoadingNamesTheFilePathAndRule) {
   j = set_json();
   j["entries"][1]["parameters"][0]["path"] = "/mass_eror";
   expect_rejected(j, "/entries/1/parameters/0/path", "names no value", "path");
+  // Tokens that cannot index the array they meet (fuzzing: nlohmann's contains() threw on "").
+  int token = 0;
+  for (const char* bad : {"/disturbances//0/bound/0", "/disturbances/00/bound/0", "/disturbances/-/bound/0",
+                          "/disturbances/x/bound/0", "/disturbances/0/bound/"}) {
+    j = set_json();
+    j["entries"][1]["parameters"][1]["path"] = bad;
+    expect_rejected(j, "/entries/1/parameters/1/path", "names no value", "path_token_" + std::to_string(token++));
+  }
   j = set_json();
   j["entries"][1]["parameters"][0]["distribution"]["high"] = -1.0;
   expect_rejected(j, "/entries/1/parameters/0/distribution/high", "must be >= low", "uniform");
