@@ -10,7 +10,7 @@ symbol the AVX units share with the other objects and fails on any VEX-encoded i
 With --expect-avx it also fails when the AVX units hold no 256-bit instruction at all (the flags did
 not reach them).
 
-Usage: check_isa_isolation.py BUILD_SRC_DIR [--expect-avx] [--self-test]
+Usage: check_isa_isolation.py BUILD_DIR [--expect-avx] [--self-test]   (every *.o under BUILD_DIR)
 """
 import pathlib
 import re
@@ -82,13 +82,13 @@ def main(argv):
     if "--self-test" in argv:
         self_test()
         return 0
-    build_src = pathlib.Path(argv[1])
+    build_dir = pathlib.Path(argv[1])
     expect_avx = "--expect-avx" in argv
-    objects = sorted(build_src.rglob("*.o"))
+    objects = sorted(build_dir.rglob("*.o"))
     avx_units = [o for o in objects if AVX_UNIT.search(o.name)]
     others = [o for o in objects if not AVX_UNIT.search(o.name)]
     if not avx_units or not others:
-        print(f"check_isa_isolation: no Jet units or no other objects under {build_src}: build first")
+        print(f"check_isa_isolation: no Jet units or no other objects under {build_dir}: build first")
         return 1
     baseline_weak = set().union(*(weak_symbols(o) for o in others))
     failures, wide = [], 0
