@@ -16,51 +16,28 @@
 namespace quadtune {
 namespace {
 
-std::string shipped(const char* relative) { return std::string(QUADTUNE_SOURCE_DIR) + "/" + relative; }
-
-void Airframe_(benchmark::State& state) {
-  const std::string path = shipped("problems/airframes/x500.json");
-  for (auto _ : state) benchmark::DoNotOptimize(load_airframe(path));
+// Loads the shipped file `relative` with `load` again and again.
+template <typename Load>
+void LoadShipped(benchmark::State& state, Load load, const char* relative) {
+  const std::string path = std::string(QUADTUNE_SOURCE_DIR) + "/" + relative;
+  for (auto _ : state) benchmark::DoNotOptimize(load(path));
 }
-BENCHMARK(Airframe_)->Name("LoadAirframe/x500")->Unit(benchmark::kMicrosecond);
 
-void Problem_(benchmark::State& state, const char* file) {
-  const std::string path = shipped(file);
-  for (auto _ : state) benchmark::DoNotOptimize(load_problem(path));
-}
-BENCHMARK_CAPTURE(Problem_, paper, "problems/paper.json")->Name("LoadProblem/paper")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(Problem_, figure_eight, "problems/x500_figure_eight.json")
-    ->Name("LoadProblem/x500_figure_eight")->Unit(benchmark::kMicrosecond);
+#define QUADTUNE_LOADER_BENCH(name, call, file) \
+  BENCHMARK_CAPTURE(LoadShipped, name, [](const std::string& p) { return call; }, file) \
+      ->Name(#name)                                                                        \
+      ->Unit(benchmark::kMicrosecond)
 
-void GainSet_(benchmark::State& state) {
-  const std::string path = shipped("results/paper/gains.json");
-  for (auto _ : state) benchmark::DoNotOptimize(load_gain_set(path));
-}
-BENCHMARK(GainSet_)->Name("LoadGainSet/results_paper")->Unit(benchmark::kMicrosecond);
-
-void DisturbanceSet_(benchmark::State& state) {
-  const std::string path = shipped("problems/disturbances/moderate.json");
-  for (auto _ : state) benchmark::DoNotOptimize(load_disturbance_set(path));
-}
-BENCHMARK(DisturbanceSet_)->Name("LoadDisturbanceSet/moderate")->Unit(benchmark::kMicrosecond);
-
-void Requirements_(benchmark::State& state) {
-  const std::string path = shipped("problems/requirements/paper_strict.json");
-  for (auto _ : state) benchmark::DoNotOptimize(load_requirements_file(path, FlightMode::attitude));
-}
-BENCHMARK(Requirements_)->Name("LoadRequirements/paper_strict")->Unit(benchmark::kMicrosecond);
-
-void RotorCommands_(benchmark::State& state) {
-  const std::string path = shipped("problems/replays/x500_manoeuvre.csv");
-  for (auto _ : state) benchmark::DoNotOptimize(load_rotor_commands_csv(path));
-}
-BENCHMARK(RotorCommands_)->Name("LoadRotorCommandsCsv/x500_manoeuvre")->Unit(benchmark::kMicrosecond);
-
-void ReferenceCsv_(benchmark::State& state) {
-  const std::string path = shipped("tests/fuzz/seeds/reference_csv/four_points.csv");
-  for (auto _ : state) benchmark::DoNotOptimize(load_path_csv(path));
-}
-BENCHMARK(ReferenceCsv_)->Name("LoadReferenceCsv/four_points")->Unit(benchmark::kMicrosecond);
+QUADTUNE_LOADER_BENCH(LoadAirframe/x500, load_airframe(p), "problems/airframes/x500.json");
+QUADTUNE_LOADER_BENCH(LoadProblem/paper, load_problem(p), "problems/paper.json");
+QUADTUNE_LOADER_BENCH(LoadProblem/x500_figure_eight, load_problem(p), "problems/x500_figure_eight.json");
+QUADTUNE_LOADER_BENCH(LoadGainSet/results_paper, load_gain_set(p), "results/paper/gains.json");
+QUADTUNE_LOADER_BENCH(LoadDisturbanceSet/moderate, load_disturbance_set(p), "problems/disturbances/moderate.json");
+QUADTUNE_LOADER_BENCH(LoadRequirements/paper_strict, load_requirements_file(p, FlightMode::attitude),
+                      "problems/requirements/paper_strict.json");
+QUADTUNE_LOADER_BENCH(LoadRotorCommandsCsv/x500_manoeuvre, load_rotor_commands_csv(p),
+                      "problems/replays/x500_manoeuvre.csv");
+QUADTUNE_LOADER_BENCH(LoadReferenceCsv/four_points, load_path_csv(p), "tests/fuzz/seeds/reference_csv/four_points.csv");
 
 }  // namespace
 }  // namespace quadtune
