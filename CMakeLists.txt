@@ -27,6 +27,13 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND CMAKE_CXX_COMPILER_ID S
   endif()
 endif()
 option(QUADTUNE_JET_AVX2 "Compile the tuner's Jet gradient with AVX2 (x86-64, GCC)" ${QUADTUNE_JET_AVX2_DEFAULT})
+# cmake/StaticSolverLibraries.cmake: Ceres' solver stack from its static archives (faster start-up).
+set(QUADTUNE_STATIC_SOLVERS_DEFAULT OFF)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(QUADTUNE_STATIC_SOLVERS_DEFAULT ON)
+endif()
+option(QUADTUNE_STATIC_SOLVERS "Link Ceres' glog, SuiteSparse, LAPACK and BLAS from their static archives (GCC)"
+       ${QUADTUNE_STATIC_SOLVERS_DEFAULT})
 option(QUADTUNE_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only: CMAKE_CXX_COMPILER=clang++-14)" OFF)
 
 add_compile_options(-Wall -Wextra)
@@ -59,8 +66,11 @@ quadtune_require(nlohmann_json nlohmann-json3-dev 3.11 CONFIG)
 quadtune_require(SUNDIALS libsundials-dev 6.4 CONFIG COMPONENTS cvode)
 quadtune_require(NLopt libnlopt-cxx-dev 2.7 CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
 quadtune_require(Ceres libceres-dev 2.1 CONFIG)
+if(QUADTUNE_STATIC_SOLVERS)
+  include(cmake/StaticSolverLibraries.cmake)
+endif()
 quadtune_require(CLI11 libcli11-dev 2.1 CONFIG)
-quadtune_require(MPI libopenmpi-dev COMPONENTS CXX)  # validate beyond one machine (mpirun)
+quadtune_require(MPI libopenmpi-dev COMPONENTS CXX)  # validate and tune beyond one machine (mpirun)
 find_package(Threads REQUIRED)
 
 set(QUADTUNE_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -115,9 +115,18 @@ add_executable(quadtune
   cli/export_command.cc
   cli/schema_command.cc
 )
-target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11 MPI::MPI_CXX)
+target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11 ${CMAKE_DL_LIBS})
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(quadtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Open MPI in a module of its own, loaded beside the executable only under mpirun (cli/mpi_module.hpp).
+add_library(quadtune_mpi MODULE cli/mpi_module.cc)
+target_link_libraries(quadtune_mpi PRIVATE MPI::MPI_CXX)
+target_compile_features(quadtune_mpi PRIVATE cxx_std_20)
+target_compile_definitions(quadtune_mpi PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)  # the C API only
+target_include_directories(quadtune_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(quadtune_mpi PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                                              CXX_VISIBILITY_PRESET hidden)
+add_dependencies(quadtune quadtune_mpi)
 # The commit of the checkout at configure time, recorded in tuned gain sets.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${QUADTUNE_SOURCE_DIR}
                 OUTPUT_VARIABLE QUADTUNE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

@@ -99,6 +99,8 @@ add_test(NAME architecture_isa_isolation COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_isa_isolation.py ${CMAKE_BINARY_DIR} ${isa_flags})
 add_test(NAME architecture_isa_isolation_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_isa_isolation.py ${CMAKE_BINARY_DIR} --self-test)
+add_test(NAME architecture_startup_libraries COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_startup_libraries.sh
+         $<TARGET_FILE:quadtune> ${QUADTUNE_STATIC_SOLVERS})
 
 # Schemas: each checked-in schema is what `quadtune schema` generates from its loader's format
 # table; every shipped file validates against its schema (python3-jsonschema, draft 2020-12); and

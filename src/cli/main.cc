@@ -1,12 +1,20 @@
 // quadtune: tune, validate and deploy NN-TSMC gains for quadrotors. See README.md.
 #include <iostream>
+#include <optional>
 
 #include "cli/commands.hpp"
 #include "cli/mpi_world.hpp"
 #include "quadtune/core/strict_json.hpp"
 
 int main(int argc, char** argv) {
-  const quadtune::cli::MpiWorld world(argc, argv);  // one rank unless started by mpirun
+  std::optional<quadtune::cli::MpiWorld> started;  // one rank unless started by mpirun
+  try {
+    started.emplace(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "quadtune: failed: " << e.what() << "\n";
+    return 1;
+  }
+  const quadtune::cli::MpiWorld& world = *started;
   quadtune::cli::set_mpi_world(&world);
   CLI::App app{"quadtune: tune, validate and deploy the gains of an NN-TSMC quadrotor controller"};
   app.require_subcommand(1);

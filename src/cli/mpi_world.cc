@@ -1,10 +1,10 @@
 #include "cli/mpi_world.hpp"
 
-#include <mpi.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cstdlib>
-#include <limits>
+#include <filesystem>
 #include <stdexcept>
 
 namespace quadtune::cli {
@@ -20,83 +20,45 @@ int launched_size() {
   return 1;
 }
 
-void check(int code, const char* what) {
-  if (code != MPI_SUCCESS) throw std::runtime_error(std::string("MPI: ") + what + " failed");
+// quadtune_mpi.so's entry point. The module stays loaded to the end of the process (Open MPI
+// must not be unmapped), and globally: Open MPI's own plugins look up libmpi's symbols.
+StartMpiJob load_mpi_module() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("MPI: cannot find the quadtune executable's folder: " + ec.message());
+  const std::string module = (exe.parent_path() / kMpiModuleFile).string();
+  void* handle = dlopen(module.c_str(), RTLD_NOW | RTLD_GLOBAL);
+  if (!handle)
+    throw std::runtime_error("MPI: started by mpirun, but cannot load " + module + " (built beside quadtune): " +
+                             dlerror());
+  auto* start = reinterpret_cast<StartMpiJob>(dlsym(handle, kStartMpiJobSymbol));
+  if (!start) throw std::runtime_error("MPI: " + module + " has no " + kStartMpiJobSymbol);
+  return start;
 }
 
 }  // namespace
 
 MpiWorld::MpiWorld(int& argc, char**& argv) {
   if (launched_size() <= 1) return;
-  check(MPI_Init(&argc, &argv), "MPI_Init");
-  started_ = true;
-  check(MPI_Comm_rank(MPI_COMM_WORLD, &rank_), "MPI_Comm_rank");
-  check(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
+  job_.reset(load_mpi_module()(&argc, &argv));
+  rank_ = job_->rank();
+  size_ = job_->size();
 }
 
-MpiWorld::~MpiWorld() {
-  if (started_) MPI_Finalize();
-}
+MpiWorld::~MpiWorld() = default;
 
 std::vector<std::string> MpiWorld::gather_to_root(const std::string& mine) const {
-  if (!started_) return {mine};
-  if (mine.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
-    throw std::runtime_error("MPI: a rank's share is larger than 2 GiB: use more ranks or --shard");
-  int length = static_cast<int>(mine.size());
-  std::vector<int> lengths(static_cast<std::size_t>(size_));
-  check(MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Gather");
-  std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
-  long long total = 0;
-  for (int r = 0; r < size_; ++r) {
-    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
-    total += lengths[static_cast<std::size_t>(r)];
-  }
-  if (rank_ == 0 && total > std::numeric_limits<int>::max())
-    throw std::runtime_error("MPI: the gathered results exceed 2 GiB: use --shard and quadtune merge");
-  std::string all(rank_ == 0 ? static_cast<std::size_t>(total) : 0, '\0');
-  check(MPI_Gatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR, 0,
-                    MPI_COMM_WORLD),
-        "MPI_Gatherv");
-  std::vector<std::string> parts;
-  if (rank_ == 0)
-    for (int r = 0; r < size_; ++r)
-      parts.push_back(all.substr(static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]),
-                                 static_cast<std::size_t>(lengths[static_cast<std::size_t>(r)])));
-  return parts;
+  return job_ ? job_->gather_to_root(mine) : std::vector<std::string>{mine};
 }
 
 std::vector<std::string> MpiWorld::all_gather(const std::string& mine) const {
-  if (!started_) return {mine};
-  if (mine.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
-    throw std::runtime_error("MPI: a rank's share is larger than 2 GiB");
-  int length = static_cast<int>(mine.size());
-  std::vector<int> lengths(static_cast<std::size_t>(size_));
-  check(MPI_Allgather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Allgather");
-  std::vector<int> offsets(static_cast<std::size_t>(size_), 0);
-  long long total = 0;
-  for (int r = 0; r < size_; ++r) {
-    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
-    total += lengths[static_cast<std::size_t>(r)];
-  }
-  if (total > std::numeric_limits<int>::max()) throw std::runtime_error("MPI: the gathered shares exceed 2 GiB");
-  std::string all(static_cast<std::size_t>(total), '\0');
-  check(MPI_Allgatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR,
-                       MPI_COMM_WORLD),
-        "MPI_Allgatherv");
-  std::vector<std::string> parts;
-  for (int r = 0; r < size_; ++r)
-    parts.push_back(all.substr(static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]),
-                               static_cast<std::size_t>(lengths[static_cast<std::size_t>(r)])));
-  return parts;
+  return job_ ? job_->all_gather(mine) : std::vector<std::string>{mine};
 }
 
-int MpiWorld::broadcast_from_root(int value) const {
-  if (started_) check(MPI_Bcast(&value, 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Bcast");
-  return value;
-}
+int MpiWorld::broadcast_from_root(int value) const { return job_ ? job_->broadcast_from_root(value) : value; }
 
 void MpiWorld::abort(int code) const {
-  if (started_) MPI_Abort(MPI_COMM_WORLD, code);
+  if (job_) job_->abort(code);
   std::exit(code);
 }
 

@@ -1,9 +1,12 @@
 #pragma once
 // Ranks of an MPI job (Open MPI), for `mpirun -n K quadtune validate` and `... tune`. MPI is started only when
 // the process was launched by mpirun (its environment names the job's size); a plain
-// `quadtune ...` is one rank and never touches MPI.
+// `quadtune ...` is one rank and never touches MPI, nor even loads it (cli/mpi_module.hpp).
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "cli/mpi_module.hpp"
 
 #include "quadtune/tune/process_group.hpp"
 
@@ -11,7 +14,9 @@ namespace quadtune::cli {
 
 class MpiWorld final : public ProcessGroup {
  public:
-  // MPI_Init when launched by mpirun with more than one rank; MPI_Finalize in the destructor.
+  // When launched by mpirun with more than one rank: loads quadtune_mpi.so from the executable's
+  // folder and starts the job (MPI_Init); MPI_Finalize in the destructor. Throws
+  // std::runtime_error, naming the module, when it cannot be loaded.
   MpiWorld(int& argc, char**& argv);
   ~MpiWorld();
   MpiWorld(const MpiWorld&) = delete;
@@ -29,7 +34,7 @@ class MpiWorld final : public ProcessGroup {
   [[noreturn]] void abort(int code) const;
 
  private:
-  bool started_ = false;
+  std::unique_ptr<MpiJob> job_;  // null: one rank, no MPI
   int rank_ = 0;
   int size_ = 1;
 };

@@ -23,7 +23,8 @@ BELOW = {
     "cli": ["core", "plant", "runtime", "sim", "tune", "io", "report"],
 }
 # Third-party headers a layer may include (the standard library is allowed everywhere). The runtime
-# is what a vehicle links: Eigen and nlohmann-json only. MPI stays in the command line (cli/mpi_world).
+# is what a vehicle links: Eigen and nlohmann-json only. MPI stays in the command line (cli/mpi_module,
+# loaded with dlopen by cli/mpi_world).
 THIRD_PARTY = {
     "core": ["Eigen", "nlohmann", "sys", "unistd.h", "fcntl.h"],  # POSIX: stat before reading a file
     "plant": ["Eigen", "nlohmann", "cvode", "nvector", "sundials", "sunlinsol", "sunmatrix", "sunnonlinsol"],
@@ -32,7 +33,7 @@ THIRD_PARTY = {
     "tune": ["Eigen", "nlohmann", "ceres", "nlopt.h", "nlopt.hpp"],
     "io": ["Eigen", "nlohmann", "nlopt.h", "sys", "unistd.h", "fcntl.h"],
     "report": ["Eigen", "nlohmann", "sys", "unistd.h"],
-    "cli": ["Eigen", "nlohmann", "CLI", "cli", "csignal", "unistd.h", "sys", "mpi.h"],
+    "cli": ["Eigen", "nlohmann", "CLI", "cli", "csignal", "unistd.h", "sys", "mpi.h", "dlfcn.h"],
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 
