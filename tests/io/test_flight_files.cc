@@ -2,7 +2,11 @@
 // the trace of the recorded flight byte for byte, in both number formats and both flight modes, with
 // the same metrics and integrator statistics; an uncommitted stream leaves no file behind.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <filesystem>
 #include <fstream>
@@ -78,6 +82,56 @@ TEST_F(FlightTraceFiles, AStreamNeverCommittedLeavesNoFile) {
     FlightTraceStream stream(at("trace.csv"), FlightMode::attitude, ControllerType::nntsmc);
   }
   EXPECT_TRUE(fs::is_empty(root_)) << "an uncommitted trace left a file in " << root_;
+}
+
+TEST_F(FlightTraceFiles, AStreamDestroyedMidFlightLeavesNoFile) {
+  Problem problem = load_problem(test::source_path("problems/paper.json"));
+  problem.timing.duration_s = 3.0;  // 12 blocks of rows: more than the writer thread may queue
+  const Scenario scenario = Scenario::realise(problem.scenario);
+  {
+    FlightTraceStream stream(at("trace.csv"), problem.gain_set.mode, problem.gain_set.type);
+    long ticks = 0;
+    EXPECT_THROW(simulate_flight_streamed(problem, problem.gain_set, scenario,
+                                          [&](const Tick<double>& tick) {
+                                            stream.write(tick);
+                                            if (++ticks == 2500) throw std::runtime_error("stop");
+                                          }),
+                 std::runtime_error);
+  }
+  EXPECT_TRUE(fs::is_empty(root_)) << "an abandoned trace left a file in " << root_;
+}
+
+// A full disk, as the file-size limit (RLIMIT_FSIZE) makes one, in a child process: the writer
+// thread's error reaches the flight as "cannot write" from write(), long before the flight's
+// 10 001st tick (commit() would only report it at the end), and nothing is left behind.
+TEST_F(FlightTraceFiles, AWriteErrorOfTheWriterThreadReachesTheCaller) {
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{2u << 20, 2u << 20};  // 2 MiB of the 7 MB trace
+    if (setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(10);
+    long ticks = 0;
+    try {
+      Problem problem = load_problem(test::source_path("problems/paper.json"));
+      const Scenario scenario = Scenario::realise(problem.scenario);
+      FlightTraceStream stream(at("trace.csv"), problem.gain_set.mode, problem.gain_set.type);
+      simulate_flight_streamed(problem, problem.gain_set, scenario, [&](const Tick<double>& tick) {
+        stream.write(tick);
+        ++ticks;
+      });
+      stream.commit();
+    } catch (const std::runtime_error& e) {
+      if (std::string(e.what()).find("cannot write") == std::string::npos || !fs::is_empty(root_)) _exit(11);
+      _exit(ticks < 9000 ? 0 : 13);
+    }
+    _exit(12);  // no error at all
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0)
+      << "10: no limit; 11: wrong message or a file left; 12: no error; 13: reported only at the end";
 }
 
 }  // namespace
