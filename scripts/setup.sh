@@ -8,6 +8,8 @@ packages=(
   ccache                 # compiler cache: scripts/build-env.sh (a rebuild, a second clone, the sanitized tree)
   libeigen3-dev          # Eigen 3.4: fixed-size math in the plant and controller
   libceres-dev           # Ceres Solver 2.1: trust-region tuning with ceres::Jet derivatives
+  libgoogle-glog-dev libgflags-dev libsuitesparse-dev libatlas-base-dev libgfortran-12-dev
+                         # the static archives of Ceres' solver stack (cmake/StaticSolverLibraries.cmake)
   libnlopt-cxx-dev libnlopt-dev   # NLopt 2.7: global and local searches
   libsundials-dev        # SUNDIALS 6.4: CVODE adaptive integrator
   nlohmann-json3-dev     # nlohmann-json 3.11: every file format
