@@ -1,11 +1,5 @@
 #include "quadtune/io/flight_files.hpp"
 
-#include <condition_variable>
-#include <deque>
-#include <exception>
-#include <mutex>
-#include <thread>
-
 #include "quadtune/io/csv.hpp"
 
 namespace quadtune {
@@ -138,111 +132,28 @@ void write_flight_trace_csv(const std::string& path, const FlightRecord& r, Cont
 
 namespace quadtune {
 
-// The flight computes each row; a writer thread of the stream's own formats and writes them, so the
-// text (most of a trace's cost: README.md, "Speed") overlaps the flight instead of following it.
-// Rows travel in blocks of kBlockRows; at most kBlocksInFlight are queued, which bounds the memory.
-// One thread formats every row in order, so the bytes are those of write_flight_trace_csv.
 struct FlightTraceStream::Impl {
-  static constexpr std::size_t kBlockRows = 256;
-  static constexpr std::size_t kBlocksInFlight = 8;
-
   TraceLayout layout;
-  CsvWriter writer;  // the writer thread's alone once it runs
+  CsvWriter writer;
   std::vector<double> row;
-  std::vector<double> filling;  // rows of the block being filled, one after the other
-
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::deque<std::vector<double>> queued;  // full blocks, oldest first
-  std::vector<std::vector<double>> spare;  // written blocks, for reuse
-  bool finished = false;  // no more blocks will come
-  bool abandoned = false;  // destroyed uncommitted: the queued blocks are dropped, not written
-  std::exception_ptr failure;  // the writer thread's, rethrown by write() or commit()
-  std::thread thread;
-
   Impl(const std::string& path, FlightMode mode, ControllerType type, NumberFormat format)
-      : layout(mode, type), writer(path, format) {
-    writer.header(layout.columns());
-    filling.reserve(kBlockRows * layout.columns().size());
-    thread = std::thread([this] { write_blocks(); });
-  }
-
-  ~Impl() { stop(/*write_rest=*/false); }
-
-  void stop(bool write_rest) {
-    if (!thread.joinable()) return;
-    {
-      const std::lock_guard<std::mutex> lock(mutex);
-      finished = true;
-      abandoned = !write_rest;
-    }
-    changed.notify_all();
-    thread.join();
-  }
-
-  void write_blocks() {
-    const std::size_t columns = layout.columns().size();
-    std::unique_lock<std::mutex> lock(mutex);
-    for (;;) {
-      changed.wait(lock, [this] { return finished || !queued.empty(); });
-      if (queued.empty()) return;  // finished, and every block written
-      std::vector<double> block = std::move(queued.front());
-      queued.pop_front();
-      changed.notify_all();
-      if (failure || abandoned) continue;  // drain without writing
-      lock.unlock();
-      try {
-        for (std::size_t at = 0; at < block.size(); at += columns) writer.row(block.data() + at, columns);
-      } catch (...) {
-        lock.lock();
-        failure = std::current_exception();
-        changed.notify_all();
-        continue;
-      }
-      block.clear();
-      lock.lock();
-      spare.push_back(std::move(block));
-    }
-  }
-
-  // Hands the filled block to the writer thread (waiting while kBlocksInFlight are queued).
-  void send_block() {
-    std::unique_lock<std::mutex> lock(mutex);
-    changed.wait(lock, [this] { return queued.size() < kBlocksInFlight || failure; });
-    if (failure) std::rethrow_exception(failure);
-    queued.push_back(std::move(filling));
-    if (!spare.empty()) {
-      filling = std::move(spare.back());
-      spare.pop_back();
-    } else {
-      filling = {};
-      filling.reserve(kBlockRows * layout.columns().size());
-    }
-    lock.unlock();
-    changed.notify_all();
-  }
+      : layout(mode, type), writer(path, format) {}
 };
 
 FlightTraceStream::FlightTraceStream(const std::string& path, FlightMode mode, ControllerType type, NumberFormat format)
-    : impl_(std::make_unique<Impl>(path, mode, type, format)) {}
+    : impl_(std::make_unique<Impl>(path, mode, type, format)) {
+  impl_->writer.header(impl_->layout.columns());
+}
 
 FlightTraceStream::~FlightTraceStream() = default;
 
 void FlightTraceStream::write(const Tick<double>& tick) {
-  Impl& s = *impl_;
   const ControllerTelemetry<double>& tm = tick.telemetry;
-  s.layout.row(tick.t, tick.state, tick.reference.value, tm.inner_reference, tm.horizontal_error,
-               tm.virtual_input_applied, tm.rotor_speed_cmd_radps, tm.saturated_rotors, tm.channel, s.row);
-  s.filling.insert(s.filling.end(), s.row.begin(), s.row.end());
-  if (s.filling.size() >= Impl::kBlockRows * s.row.size()) s.send_block();
+  impl_->layout.row(tick.t, tick.state, tick.reference.value, tm.inner_reference, tm.horizontal_error,
+                    tm.virtual_input_applied, tm.rotor_speed_cmd_radps, tm.saturated_rotors, tm.channel, impl_->row);
+  impl_->writer.row(impl_->row);
 }
 
-void FlightTraceStream::commit() {
-  Impl& s = *impl_;
-  if (!s.filling.empty()) s.send_block();
-  s.stop(/*write_rest=*/true);
-  if (s.failure) std::rethrow_exception(s.failure);
-  s.writer.commit();
-}
+void FlightTraceStream::commit() { impl_->writer.commit(); }
 
 }  // namespace quadtune

@@ -86,7 +86,7 @@ TEST_F(FlightTraceFiles, AStreamNeverCommittedLeavesNoFile) {
 
 TEST_F(FlightTraceFiles, AStreamDestroyedMidFlightLeavesNoFile) {
   Problem problem = load_problem(test::source_path("problems/paper.json"));
-  problem.timing.duration_s = 3.0;  // 12 blocks of rows: more than the writer thread may queue
+  problem.timing.duration_s = 3.0;  // 2.1 MB of trace: two flushes of the 1 MiB buffer before the throw
   const Scenario scenario = Scenario::realise(problem.scenario);
   {
     FlightTraceStream stream(at("trace.csv"), problem.gain_set.mode, problem.gain_set.type);
@@ -101,10 +101,10 @@ TEST_F(FlightTraceFiles, AStreamDestroyedMidFlightLeavesNoFile) {
   EXPECT_TRUE(fs::is_empty(root_)) << "an abandoned trace left a file in " << root_;
 }
 
-// A full disk, as the file-size limit (RLIMIT_FSIZE) makes one, in a child process: the writer
-// thread's error reaches the flight as "cannot write" from write(), long before the flight's
-// 10 001st tick (commit() would only report it at the end), and nothing is left behind.
-TEST_F(FlightTraceFiles, AWriteErrorOfTheWriterThreadReachesTheCaller) {
+// A full disk, as the file-size limit (RLIMIT_FSIZE) makes one, in a child process: the error
+// reaches the flight as "cannot write" from write(), at the first flush beyond the limit and long
+// before the flight's 10 001st tick (not only from commit() at the end), and nothing is left behind.
+TEST_F(FlightTraceFiles, AWriteErrorStopsTheFlightAtOnce) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {

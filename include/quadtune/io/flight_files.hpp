@@ -22,9 +22,7 @@ void write_flight_trace_csv(const std::string& path, const FlightRecord& record,
 // The same trace written tick by tick while the flight goes on (quadtune simulate): hand it every
 // tick (write), then commit(); until then `path` is untouched, and a stream destroyed uncommitted
 // leaves nothing behind. The bytes of write_flight_trace_csv of the same flight; memory the 1 MiB
-// buffer and at most eight blocks of 256 rows, whatever the flight's length. A thread of its own
-// formats and writes the rows while the flight goes on; a write error surfaces from the next
-// write() or from commit().
+// buffer only, whatever the flight's length.
 class FlightTraceStream {
  public:
   FlightTraceStream(const std::string& path, FlightMode mode, ControllerType type,
