@@ -117,6 +117,22 @@ void TraceNumber(benchmark::State& state) {
 }
 BENCHMARK(TraceNumber)->Arg(0)->Arg(1)->ArgName("to_chars");
 
+// The same numbers as rows of a closed-loop trace (52 columns, as `simulate` writes them): through
+// CsvWriter::row to text, separators and line ends included; numbers_per_s counts the numbers.
+void TraceNumberInRow(benchmark::State& state) {
+  constexpr std::size_t kColumns = 52;
+  const std::vector<double> values = trace_like_values();
+  const std::size_t rows = values.size() / kColumns;
+  for (auto _ : state) {
+    CsvWriter w;
+    for (std::size_t r = 0; r < rows; ++r) w.row(values.data() + r * kColumns, kColumns);
+    benchmark::DoNotOptimize(w.text().data());
+  }
+  state.counters["numbers_per_s"] = benchmark::Counter(static_cast<double>(rows * kColumns * state.iterations()),
+                                                       benchmark::Counter::kIsRate);
+}
+BENCHMARK(TraceNumberInRow);
+
 // ---- The lean step: the paper's vehicle (m = 1 kg, b = 0.1, k = 1, arm 0.23 m, plus layout).
 namespace lean {
 
