@@ -117,18 +117,20 @@ void TraceNumber(benchmark::State& state) {
 }
 BENCHMARK(TraceNumber)->Arg(0)->Arg(1)->ArgName("to_chars");
 
-// The same numbers as rows of a closed-loop trace (52 columns, as `simulate` writes them): through
-// CsvWriter::row to text, separators and line ends included; numbers_per_s counts the numbers.
+// The same numbers as rows of a closed-loop trace (52 columns, as `simulate` writes them): 1000
+// rows (about 0.7 MB) through CsvWriter::row into the buffer of a file writer, as the trace's
+// (reserved once; below its 1 MiB flush, so nothing is written to the disk: the writer is dropped
+// without commit), separators and line ends included; numbers_per_s counts the numbers.
 void TraceNumberInRow(benchmark::State& state) {
-  constexpr std::size_t kColumns = 52;
+  constexpr std::size_t kColumns = 52, kRows = 1000;
   const std::vector<double> values = trace_like_values();
-  const std::size_t rows = values.size() / kColumns;
+  const std::string path = "/tmp/quadtune_bench_rows_" + std::to_string(::getpid()) + ".csv";
   for (auto _ : state) {
-    CsvWriter w;
-    for (std::size_t r = 0; r < rows; ++r) w.row(values.data() + r * kColumns, kColumns);
+    CsvWriter w(path);
+    for (std::size_t r = 0; r < kRows; ++r) w.row(values.data() + (r * kColumns) % (values.size() - kColumns), kColumns);
     benchmark::DoNotOptimize(w.text().data());
   }
-  state.counters["numbers_per_s"] = benchmark::Counter(static_cast<double>(rows * kColumns * state.iterations()),
+  state.counters["numbers_per_s"] = benchmark::Counter(static_cast<double>(kRows * kColumns * state.iterations()),
                                                        benchmark::Counter::kIsRate);
 }
 BENCHMARK(TraceNumberInRow);

@@ -1,5 +1,7 @@
 #include "quadtune/io/csv.hpp"
 
+#include <array>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -238,24 +240,24 @@ void exact_product(double a, double b, double& hi, double& lo) {
 #endif
 }
 
-// printf's %.10g of x, the fast way where that is exact (std::to_chars with a precision, exact
-// everywhere, cost most of a trace's writing time). For |x| in [1e-12, 1e10): y = |x| 10^k, with
-// the k that puts y in [1e9, 1e10), is formed exactly as hi + lo (10^k is a double for k <= 22);
-// its integer part and fraction give the ten significant digits, rounded to nearest. Within 1e-12 of
-// a tie (where printf rounds the exact value half to even), and for |x| outside that range (0,
-// subnormal, huge, NaN, infinite), it returns false and to_chars is used. Either way the bytes are
-// printf's (tests/io/test_csv.cc compares them on over two million values).
-bool append_ten_digits_fast(std::string& out, double x) {
+// The ten significant digits of printf's %.10g of a > 0, the fast way where that is exact
+// (std::to_chars with a precision, exact everywhere, cost most of a trace's writing time): a rounds
+// to n 10^(X - 9), n in [1e9, 1e10). For a in [1e-12, 1e10): y = a 10^k, with the k that puts y in
+// [1e9, 1e10), is formed exactly as hi + lo (10^k is a double for k <= 22); its integer part and
+// fraction give the ten significant digits, rounded to nearest. Within 1e-12 of a tie (where printf
+// rounds the exact value half to even), and for a outside that range (subnormal, huge, NaN,
+// infinite), it returns false and to_chars is used. Either way the bytes are printf's
+// (tests/io/test_csv.cc compares them on over two million values).
+bool ten_significant_digits(double a, std::int64_t& n, int& X) {
   static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                         1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-  const double a = std::fabs(x);
   if (!(a >= 1e-12 && a < 1e10)) return false;  // then 0 <= k <= 22
   // a in [2^b, 2^(b+1)): X is floor(b log10 2) or one more (the integer estimate is exact for
   // these b; were it one too high, the check on `whole` below would send x to to_chars)
   std::uint64_t bits = 0;
   std::memcpy(&bits, &a, sizeof bits);
   const int b = static_cast<int>((bits >> 52) & 0x7ff) - 1023;
-  int X = (b * 78913) >> 18;  // 78913 / 2^18 = 0.3010292; >> floors negative values too
+  X = (b * 78913) >> 18;  // 78913 / 2^18 = 0.3010292; >> floors negative values too
   if (X > 9) return false;
   std::int64_t whole = 0;
   double fraction = 0.0;
@@ -276,60 +278,108 @@ bool append_ten_digits_fast(std::string& out, double x) {
     ++X;  // the estimate was one decade low
   }
   if (whole < 1000000000LL || std::fabs(fraction - 0.5) < 1e-12) return false;
-  std::int64_t n = whole + (fraction > 0.5 ? 1 : 0);
+  n = whole + (fraction > 0.5 ? 1 : 0);
   if (n == 10000000000LL) {  // rounded up into the next decade
     n = 1000000000LL;
     ++X;
   }
-  char digits[10];
-  auto upper = static_cast<std::uint32_t>(n / 100000), lower = static_cast<std::uint32_t>(n % 100000);
-  for (int i = 9; i >= 5; --i, lower /= 10) digits[i] = static_cast<char>('0' + lower % 10);
-  for (int i = 4; i >= 0; --i, upper /= 10) digits[i] = static_cast<char>('0' + upper % 10);
-  int length = 10;
-  while (length > 1 && digits[length - 1] == '0') --length;
-  char text[24];  // at most "-0.0000ddddddddd" or "-d.ddddddddde-12"
-  char* p = text;
-  if (x < 0.0) *p++ = '-';
-  const auto put = [&p](const char* from, int count) {
-    for (int i = 0; i < count; ++i) *p++ = from[i];
-  };
-  if (X < -4 || X >= 10) {  // d.ddde+XX
-    *p++ = digits[0];
-    if (length > 1) {
-      *p++ = '.';
-      put(digits + 1, length - 1);
-    }
-    *p++ = 'e';
-    *p++ = X < 0 ? '-' : '+';
-    const int e = X < 0 ? -X : X;  // < 20
-    *p++ = static_cast<char>('0' + e / 10);
-    *p++ = static_cast<char>('0' + e % 10);
-  } else if (X >= 0) {  // ddd.ddd
-    put(digits, X + 1);
-    if (length > X + 1) {
-      *p++ = '.';
-      put(digits + X + 1, length - X - 1);
-    }
-  } else {  // 0.000ddd
-    *p++ = '0';
-    *p++ = '.';
-    for (int i = 0; i < -X - 1; ++i) *p++ = '0';
-    put(digits, length);
-  }
-  out.append(text, static_cast<std::size_t>(p - text));
   return true;
+}
+
+// Up to 16 bytes of text as one integer, the first byte lowest: stored on a little-endian machine
+// (memcpy), its bytes are in reading order. The text is assembled in registers and stored whole,
+// never stored in pieces and read back (a load across two recent stores stalls).
+__extension__ typedef unsigned __int128 Text16;
+static_assert(std::endian::native == std::endian::little, "Text16 is stored little-endian");
+
+Text16 text_byte(char c, int position) { return static_cast<Text16>(static_cast<unsigned char>(c)) << (8 * position); }
+Text16 low_bytes(int count) { return (static_cast<Text16>(1) << (8 * count)) - 1; }  // count <= 15
+
+// "00" to "99": two digits at a time.
+constexpr std::array<char, 200> kDigitPairs = [] {
+  std::array<char, 200> t{};
+  for (int i = 0; i < 100; ++i) {
+    t[2 * i] = static_cast<char>('0' + i / 10);
+    t[2 * i + 1] = static_cast<char>('0' + i % 10);
+  }
+  return t;
+}();
+std::uint64_t pair_text(std::uint32_t v) {  // v < 100
+  std::uint16_t t = 0;
+  std::memcpy(&t, kDigitPairs.data() + 2 * v, 2);
+  return t;
+}
+
+// n in [1e9, 1e10) as its ten digits, and how many are left without the trailing zeros (1 to 10).
+struct TenDigits {
+  Text16 text;
+  int length;
+};
+TenDigits ten_digit_text(std::int64_t n) {
+  const auto top = static_cast<std::uint32_t>(n / 100000000), rest = static_cast<std::uint32_t>(n % 100000000);
+  const std::uint32_t upper = rest / 10000, lower = rest % 10000;
+  // digits 2 to 9; each '0' becomes a zero byte in `zeros`, so its high zero bytes are the trailing
+  // zeros
+  const std::uint64_t last_eight = pair_text(upper / 100) | pair_text(upper % 100) << 16 |
+                                   pair_text(lower / 100) << 32 | pair_text(lower % 100) << 48;
+  const std::uint64_t zeros = last_eight ^ 0x3030303030303030ULL;
+  const int length = zeros != 0 ? 10 - std::countl_zero(zeros) / 8 : top % 10 == 0 ? 1 : 2;
+  return {pair_text(top) | static_cast<Text16>(last_eight) << 16, length};  // top: 10 to 99
+}
+
+// printf's %.10g of x != 0 at p, returning the end, or nullptr where ten_significant_digits
+// refuses x. At most 16 bytes ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so
+// the bytes up to p + 22 may be overwritten.
+char* write_ten_digits(char* p, double x) {
+  std::int64_t n = 0;
+  int X = 0;
+  if (!ten_significant_digits(std::fabs(x), n, X)) return nullptr;
+  const auto [digits, length] = ten_digit_text(n);
+  *p = '-';
+  p += x < 0.0 ? 1 : 0;
+  if (X >= 0 && X < 10) {  // ddd.ddd: the point after X + 1 digits, the fraction's digits moved up one byte
+    const int point = X + 1;
+    const Text16 text = (digits & low_bytes(point)) | text_byte('.', point) | ((digits << 8) & ~low_bytes(point + 1));
+    std::memcpy(p, &text, sizeof text);
+    return p + (length > point ? length + 1 : point);
+  }
+  if (X >= -4 && X < 0) {  // 0.000ddd: -X - 1 zeros after the point
+    std::memcpy(p, "0.000000", 8);
+    p += 1 - X;
+    std::memcpy(p, &digits, sizeof digits);
+    return p + length;
+  }
+  // d.ddde-XX, or d.ddde+10 when rounded up into the next decade (X in [-12, 10])
+  const Text16 text = (digits & 0xff) | text_byte('.', 1) | ((digits << 8) & ~low_bytes(2));
+  std::memcpy(p, &text, sizeof text);
+  p += length > 1 ? length + 1 : 1;
+  const std::uint32_t exponent = static_cast<std::uint32_t>('e') | static_cast<std::uint32_t>(X < 0 ? '-' : '+') << 8 |
+                                 static_cast<std::uint32_t>(pair_text(static_cast<std::uint32_t>(X < 0 ? -X : X))) << 16;
+  std::memcpy(p, &exponent, sizeof exponent);
+  return p + 4;
+}
+
+// The longest number either format writes ("-2.2250738585072014e-308"), and the bytes
+// write_number may use at p (its scratch included).
+constexpr std::size_t kNumberChars = 24;
+constexpr std::size_t kNumberRoom = 32;
+
+// x as append_number writes it, at p (kNumberRoom bytes of room), returning the end.
+char* write_number(char* p, double x, NumberFormat format) {
+  if (x == 0.0) x = 0.0;  // no "-0"
+  if (format == NumberFormat::ten_digits)
+    if (char* end = write_ten_digits(p, x)) return end;
+  const std::to_chars_result r = format == NumberFormat::ten_digits
+                                     ? std::to_chars(p, p + kNumberRoom, x, std::chars_format::general, 10)
+                                     : std::to_chars(p, p + kNumberRoom, x);
+  return r.ptr;
 }
 
 }  // namespace
 
 void append_number(std::string& out, double x, NumberFormat format) {
-  if (x == 0.0) x = 0.0;  // no "-0"
-  if (format == NumberFormat::ten_digits && append_ten_digits_fast(out, x)) return;
-  char buf[40];
-  const std::to_chars_result r = format == NumberFormat::ten_digits
-                                     ? std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 10)
-                                     : std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
+  char buf[kNumberRoom];
+  out.append(buf, write_number(buf, x, format));
 }
 
 std::string format_number(double x) {
@@ -395,11 +445,17 @@ void CsvWriter::flush() {
 void CsvWriter::header(const std::vector<std::string>& columns) { buffer_ += csv_header(columns); }
 
 void CsvWriter::row(const double* values, std::size_t n) {
+  // Room for the whole row at once, the numbers written in place, then cut to what was written:
+  // number i starts within i (kNumberChars + 1) bytes of the row's start.
+  const std::size_t start = buffer_.size();
+  buffer_.resize(start + n * (kNumberChars + 1) + kNumberRoom + 1);
+  char* p = buffer_.data() + start;
   for (std::size_t i = 0; i < n; ++i) {
-    if (i) buffer_ += ',';
-    append_number(buffer_, values[i], format_);
+    if (i) *p++ = ',';
+    p = write_number(p, values[i], format_);
   }
-  buffer_ += '\n';
+  *p++ = '\n';
+  buffer_.resize(static_cast<std::size_t>(p - buffer_.data()));
   if (file_ && buffer_.size() >= kFlushBytes) flush();
 }
 
