@@ -1,5 +1,6 @@
 #include "quadtune/io/csv.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <charconv>
@@ -227,16 +228,24 @@ NumberFormat parse_number_format(const std::string& text) {
 
 namespace {
 
-// hi + lo = a b exactly (Dekker's product; a b finite and far from underflow).
-void exact_product(double a, double b, double& hi, double& lo) {
-  hi = a * b;
+// hi + lo = a b exactly (Dekker's product; a b finite and far from underflow). Without a fused
+// multiply-add, each factor is split into two halves of 26 bits; b_hi, b_lo are b's (split_factor).
+struct SplitFactor {
+  double value, hi, lo;
+};
+constexpr SplitFactor split_factor(double b) {
+  constexpr double kSplit = 134217729.0;  // 2^27 + 1
+  const double cb = kSplit * b, b_hi = cb - (cb - b);
+  return {b, b_hi, b - b_hi};
+}
+[[gnu::always_inline]] inline void exact_product(double a, const SplitFactor& b, double& hi, double& lo) {
+  hi = a * b.value;
 #ifdef __FP_FAST_FMA
-  lo = std::fma(a, b, -hi);
+  lo = std::fma(a, b.value, -hi);
 #else
   constexpr double kSplit = 134217729.0;  // 2^27 + 1
   const double ca = kSplit * a, a_hi = ca - (ca - a), a_lo = a - a_hi;
-  const double cb = kSplit * b, b_hi = cb - (cb - b), b_lo = b - b_hi;
-  lo = ((a_hi * b_hi - hi) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo;
+  lo = ((a_hi * b.hi - hi) + a_hi * b.lo + a_lo * b.hi) + a_lo * b.lo;
 #endif
 }
 
@@ -249,8 +258,12 @@ void exact_product(double a, double b, double& hi, double& lo) {
 // infinite), it returns false and to_chars is used. Either way the bytes are printf's
 // (tests/io/test_csv.cc compares them on over two million values).
 bool ten_significant_digits(double a, std::int64_t& n, int& X) {
-  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  static constexpr SplitFactor kPow10[23] = {
+      split_factor(1e0),  split_factor(1e1),  split_factor(1e2),  split_factor(1e3),  split_factor(1e4),
+      split_factor(1e5),  split_factor(1e6),  split_factor(1e7),  split_factor(1e8),  split_factor(1e9),
+      split_factor(1e10), split_factor(1e11), split_factor(1e12), split_factor(1e13), split_factor(1e14),
+      split_factor(1e15), split_factor(1e16), split_factor(1e17), split_factor(1e18), split_factor(1e19),
+      split_factor(1e20), split_factor(1e21), split_factor(1e22)};
   if (!(a >= 1e-12 && a < 1e10)) return false;  // then 0 <= k <= 22
   // a in [2^b, 2^(b+1)): X is floor(b log10 2) or one more (the integer estimate is exact for
   // these b; were it one too high, the check on `whole` below would send x to to_chars)
@@ -259,23 +272,22 @@ bool ten_significant_digits(double a, std::int64_t& n, int& X) {
   const int b = static_cast<int>((bits >> 52) & 0x7ff) - 1023;
   X = (b * 78913) >> 18;  // 78913 / 2^18 = 0.3010292; >> floors negative values too
   if (X > 9) return false;
-  std::int64_t whole = 0;
-  double fraction = 0.0;
-  for (int attempt = 0;; ++attempt) {
-    double hi = 0.0, lo = 0.0;
+  double hi = 0.0, lo = 0.0;
+  exact_product(a, kPow10[9 - X], hi, lo);
+  if (hi >= 1e10) {  // the estimate was one decade low
+    if (X == 9) return false;
+    ++X;
     exact_product(a, kPow10[9 - X], hi, lo);
-    whole = static_cast<std::int64_t>(hi);
-    fraction = (hi - static_cast<double>(whole)) + lo;  // the subtraction is exact
-    if (fraction < 0.0) {
-      --whole;
-      fraction += 1.0;
-    } else if (fraction >= 1.0) {
-      ++whole;
-      fraction -= 1.0;
-    }
-    if (whole < 10000000000LL) break;
-    if (attempt == 1 || X == 9) return false;
-    ++X;  // the estimate was one decade low
+    if (hi >= 1e10) return false;
+  }
+  std::int64_t whole = static_cast<std::int64_t>(hi);
+  double fraction = (hi - static_cast<double>(whole)) + lo;  // the subtraction is exact
+  if (fraction < 0.0) {
+    --whole;
+    fraction += 1.0;
+  } else if (fraction >= 1.0) {
+    ++whole;
+    fraction -= 1.0;
   }
   if (whole < 1000000000LL || std::fabs(fraction - 0.5) < 1e-12) return false;
   n = whole + (fraction > 0.5 ? 1 : 0);
@@ -315,7 +327,7 @@ struct TenDigits {
   Text16 text;
   int length;
 };
-TenDigits ten_digit_text(std::int64_t n) {
+[[gnu::always_inline]] inline TenDigits ten_digit_text(std::int64_t n) {
   const auto top = static_cast<std::uint32_t>(n / 100000000), rest = static_cast<std::uint32_t>(n % 100000000);
   const std::uint32_t upper = rest / 10000, lower = rest % 10000;
   // digits 2 to 9; each '0' becomes a zero byte in `zeros`, so its high zero bytes are the trailing
@@ -323,14 +335,15 @@ TenDigits ten_digit_text(std::int64_t n) {
   const std::uint64_t last_eight = pair_text(upper / 100) | pair_text(upper % 100) << 16 |
                                    pair_text(lower / 100) << 32 | pair_text(lower % 100) << 48;
   const std::uint64_t zeros = last_eight ^ 0x3030303030303030ULL;
-  const int length = zeros != 0 ? 10 - std::countl_zero(zeros) / 8 : top % 10 == 0 ? 1 : 2;
+  // the last digit that is not '0': digit 2 + (bit_width(zeros) - 1) / 8
+  const int length = zeros != 0 ? static_cast<int>((std::bit_width(zeros) + 23) / 8) : top % 10 == 0 ? 1 : 2;
   return {pair_text(top) | static_cast<Text16>(last_eight) << 16, length};  // top: 10 to 99
 }
 
 // printf's %.10g of x != 0 at p, returning the end, or nullptr where ten_significant_digits
 // refuses x. At most 16 bytes ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so
 // the bytes up to p + 22 may be overwritten.
-char* write_ten_digits(char* p, double x) {
+[[gnu::always_inline]] inline char* write_ten_digits(char* p, double x) {
   std::int64_t n = 0;
   int X = 0;
   if (!ten_significant_digits(std::fabs(x), n, X)) return nullptr;
@@ -366,7 +379,10 @@ constexpr std::size_t kNumberRoom = 32;
 
 // x as append_number writes it, at p (kNumberRoom bytes of room), returning the end.
 char* write_number(char* p, double x, NumberFormat format) {
-  if (x == 0.0) x = 0.0;  // no "-0"
+  if (x == 0.0) {  // "0" in both formats, never "-0"
+    *p = '0';
+    return p + 1;
+  }
   if (format == NumberFormat::ten_digits)
     if (char* end = write_ten_digits(p, x)) return end;
   const std::to_chars_result r = format == NumberFormat::ten_digits
@@ -436,27 +452,32 @@ CsvWriter::~CsvWriter() {
 }
 
 void CsvWriter::flush() {
-  if (!file_ || buffer_.empty()) return;
-  if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
-    throw std::runtime_error("cannot write " + tmp_);
-  buffer_.clear();
+  if (!file_ || size_ == 0) return;
+  if (std::fwrite(buffer_.data(), 1, size_, file_) != size_) throw std::runtime_error("cannot write " + tmp_);
+  size_ = 0;
 }
 
-void CsvWriter::header(const std::vector<std::string>& columns) { buffer_ += csv_header(columns); }
+void CsvWriter::header(const std::vector<std::string>& columns) {
+  buffer_.resize(size_);
+  buffer_ += csv_header(columns);
+  size_ = buffer_.size();
+}
 
 void CsvWriter::row(const double* values, std::size_t n) {
-  // Room for the whole row at once, the numbers written in place, then cut to what was written:
-  // number i starts within i (kNumberChars + 1) bytes of the row's start.
-  const std::size_t start = buffer_.size();
-  buffer_.resize(start + n * (kNumberChars + 1) + kNumberRoom + 1);
-  char* p = buffer_.data() + start;
+  // The numbers are written in place past the text: number i starts within i (kNumberChars + 1)
+  // bytes of the row's start and uses at most kNumberRoom bytes. The buffer keeps that room between
+  // rows (text() cuts it), so it is zero-filled once per growth, not once per row.
+  const std::size_t room = n * (kNumberChars + 1) + kNumberRoom + 1;
+  if (buffer_.size() < size_ + room) buffer_.resize(std::max(size_ + room, buffer_.capacity()));
+  char* const first = buffer_.data();
+  char* p = first + size_;
   for (std::size_t i = 0; i < n; ++i) {
     if (i) *p++ = ',';
     p = write_number(p, values[i], format_);
   }
   *p++ = '\n';
-  buffer_.resize(static_cast<std::size_t>(p - buffer_.data()));
-  if (file_ && buffer_.size() >= kFlushBytes) flush();
+  size_ = static_cast<std::size_t>(p - first);
+  if (file_ && size_ >= kFlushBytes) flush();
 }
 
 void CsvWriter::commit() {

@@ -88,12 +88,16 @@ class CsvWriter {
   void row(const double* values, std::size_t n);
   void row(const std::vector<double>& values) { row(values.data(), values.size()); }
   void commit();  // file mode: flush, close, rename
-  const std::string& text() const { return buffer_; }
+  const std::string& text() const {
+    buffer_.resize(size_);  // without the room row() keeps past the text
+    return buffer_;
+  }
 
  private:
   void flush();
   NumberFormat format_;
-  std::string buffer_;
+  mutable std::string buffer_;  // the text is [0, size_), row() writes past it
+  std::size_t size_ = 0;
   std::string path_, tmp_;
   std::FILE* file_ = nullptr;
 };
