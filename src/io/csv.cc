@@ -228,42 +228,37 @@ NumberFormat parse_number_format(const std::string& text) {
 
 namespace {
 
-// hi + lo = a b exactly (Dekker's product; a b finite and far from underflow). Without a fused
-// multiply-add, each factor is split into two halves of 26 bits; b_hi, b_lo are b's (split_factor).
-struct SplitFactor {
-  double value, hi, lo;
-};
-constexpr SplitFactor split_factor(double b) {
-  constexpr double kSplit = 134217729.0;  // 2^27 + 1
-  const double cb = kSplit * b, b_hi = cb - (cb - b);
-  return {b, b_hi, b - b_hi};
-}
-[[gnu::always_inline]] inline void exact_product(double a, const SplitFactor& b, double& hi, double& lo) {
-  hi = a * b.value;
+// hi + lo = a b exactly (Dekker's product; a b finite and far from underflow).
+void exact_product(double a, double b, double& hi, double& lo) {
+  hi = a * b;
 #ifdef __FP_FAST_FMA
-  lo = std::fma(a, b.value, -hi);
+  lo = std::fma(a, b, -hi);
 #else
   constexpr double kSplit = 134217729.0;  // 2^27 + 1
   const double ca = kSplit * a, a_hi = ca - (ca - a), a_lo = a - a_hi;
-  lo = ((a_hi * b.hi - hi) + a_hi * b.lo + a_lo * b.hi) + a_lo * b.lo;
+  const double cb = kSplit * b, b_hi = cb - (cb - b), b_lo = b - b_hi;
+  lo = ((a_hi * b_hi - hi) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo;
 #endif
 }
 
 // The ten significant digits of printf's %.10g of a > 0, the fast way where that is exact
 // (std::to_chars with a precision, exact everywhere, cost most of a trace's writing time): a rounds
 // to n 10^(X - 9), n in [1e9, 1e10). For a in [1e-12, 1e10): y = a 10^k, with the k that puts y in
-// [1e9, 1e10), is formed exactly as hi + lo (10^k is a double for k <= 22); its integer part and
-// fraction give the ten significant digits, rounded to nearest. Within 1e-12 of a tie (where printf
-// rounds the exact value half to even), and for a outside that range (subnormal, huge, NaN,
-// infinite), it returns false and to_chars is used. Either way the bytes are printf's
-// (tests/io/test_csv.cc compares them on over two million values).
+// [1e9, 1e10), is exactly hi + lo (10^k is a double for k <= 22; hi the rounded product, lo its
+// error, Dekker's product); its integer part and fraction give the ten significant digits, rounded
+// to nearest. Within 1e-12 of a tie (where printf rounds the exact value half to even), and for a
+// outside that range (subnormal, huge, NaN, infinite), it returns false and to_chars is used.
+// Either way the bytes are printf's (tests/io/test_csv.cc compares them on over two million
+// values).
+//
+// lo is small: |lo| <= ulp(hi) / 2 <= 2^-20, hi being below 1e10 < 2^34. So hi alone decides the
+// decade (y >= 1e10 exactly when hi >= 1e10, the rounding being monotonic and 1e10 a double) and
+// the rounding, except within 2^-20 of a half: only there is lo formed. Near a whole number the
+// sign of lo does not matter: y = 1e9 - |lo| gives the digits 1000000000 of 1e9, as printf's rounding
+// of the ten digits 9999999999.99... does.
 bool ten_significant_digits(double a, std::int64_t& n, int& X) {
-  static constexpr SplitFactor kPow10[23] = {
-      split_factor(1e0),  split_factor(1e1),  split_factor(1e2),  split_factor(1e3),  split_factor(1e4),
-      split_factor(1e5),  split_factor(1e6),  split_factor(1e7),  split_factor(1e8),  split_factor(1e9),
-      split_factor(1e10), split_factor(1e11), split_factor(1e12), split_factor(1e13), split_factor(1e14),
-      split_factor(1e15), split_factor(1e16), split_factor(1e17), split_factor(1e18), split_factor(1e19),
-      split_factor(1e20), split_factor(1e21), split_factor(1e22)};
+  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   if (!(a >= 1e-12 && a < 1e10)) return false;  // then 0 <= k <= 22
   // a in [2^b, 2^(b+1)): X is floor(b log10 2) or one more (the integer estimate is exact for
   // these b; were it one too high, the check on `whole` below would send x to to_chars)
@@ -272,25 +267,25 @@ bool ten_significant_digits(double a, std::int64_t& n, int& X) {
   const int b = static_cast<int>((bits >> 52) & 0x7ff) - 1023;
   X = (b * 78913) >> 18;  // 78913 / 2^18 = 0.3010292; >> floors negative values too
   if (X > 9) return false;
-  double hi = 0.0, lo = 0.0;
-  exact_product(a, kPow10[9 - X], hi, lo);
+  double hi = a * kPow10[9 - X];
   if (hi >= 1e10) {  // the estimate was one decade low
     if (X == 9) return false;
     ++X;
-    exact_product(a, kPow10[9 - X], hi, lo);
+    hi = a * kPow10[9 - X];
     if (hi >= 1e10) return false;
   }
-  std::int64_t whole = static_cast<std::int64_t>(hi);
-  double fraction = (hi - static_cast<double>(whole)) + lo;  // the subtraction is exact
-  if (fraction < 0.0) {
-    --whole;
-    fraction += 1.0;
-  } else if (fraction >= 1.0) {
-    ++whole;
-    fraction -= 1.0;
+  const auto whole = static_cast<std::int64_t>(hi);
+  const double fraction = hi - static_cast<double>(whole);  // exact; in [0, 1)
+  if (whole < 1000000000LL) return false;
+  bool up = fraction > 0.5;
+  if (std::fabs(fraction - 0.5) < 1e-5) {  // near a half (|lo| <= 2^-20 < 1e-5): the exact fraction decides
+    double product = 0.0, lo = 0.0;
+    exact_product(a, kPow10[9 - X], product, lo);  // product == hi
+    const double exact_fraction = fraction + lo;
+    if (std::fabs(exact_fraction - 0.5) < 1e-12) return false;
+    up = exact_fraction > 0.5;
   }
-  if (whole < 1000000000LL || std::fabs(fraction - 0.5) < 1e-12) return false;
-  n = whole + (fraction > 0.5 ? 1 : 0);
+  n = whole + (up ? 1 : 0);
   if (n == 10000000000LL) {  // rounded up into the next decade
     n = 1000000000LL;
     ++X;
@@ -303,9 +298,6 @@ bool ten_significant_digits(double a, std::int64_t& n, int& X) {
 // never stored in pieces and read back (a load across two recent stores stalls).
 __extension__ typedef unsigned __int128 Text16;
 static_assert(std::endian::native == std::endian::little, "Text16 is stored little-endian");
-
-Text16 text_byte(char c, int position) { return static_cast<Text16>(static_cast<unsigned char>(c)) << (8 * position); }
-Text16 low_bytes(int count) { return (static_cast<Text16>(1) << (8 * count)) - 1; }  // count <= 15
 
 // "00" to "99": two digits at a time.
 constexpr std::array<char, 200> kDigitPairs = [] {
@@ -342,7 +334,7 @@ struct TenDigits {
 
 // printf's %.10g of x != 0 at p, returning the end, or nullptr where ten_significant_digits
 // refuses x. At most 16 bytes ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so
-// the bytes up to p + 22 may be overwritten.
+// the bytes up to p + 28 may be overwritten.
 [[gnu::always_inline]] inline char* write_ten_digits(char* p, double x) {
   std::int64_t n = 0;
   int X = 0;
@@ -350,10 +342,12 @@ struct TenDigits {
   const auto [digits, length] = ten_digit_text(n);
   *p = '-';
   p += x < 0.0 ? 1 : 0;
-  if (X >= 0 && X < 10) {  // ddd.ddd: the point after X + 1 digits, the fraction's digits moved up one byte
+  if (X >= 0 && X < 10) {  // ddd.ddd: the point after X + 1 digits, then the digits from there
     const int point = X + 1;
-    const Text16 text = (digits & low_bytes(point)) | text_byte('.', point) | ((digits << 8) & ~low_bytes(point + 1));
-    std::memcpy(p, &text, sizeof text);
+    const Text16 fraction = digits >> (8 * point);
+    std::memcpy(p, &digits, sizeof digits);
+    p[point] = '.';
+    std::memcpy(p + point + 1, &fraction, sizeof fraction);
     return p + (length > point ? length + 1 : point);
   }
   if (X >= -4 && X < 0) {  // 0.000ddd: -X - 1 zeros after the point
@@ -363,8 +357,9 @@ struct TenDigits {
     return p + length;
   }
   // d.ddde-XX, or d.ddde+10 when rounded up into the next decade (X in [-12, 10])
-  const Text16 text = (digits & 0xff) | text_byte('.', 1) | ((digits << 8) & ~low_bytes(2));
-  std::memcpy(p, &text, sizeof text);
+  std::memcpy(p + 1, &digits, sizeof digits);  // then the first digit again at p, the point after it
+  p[0] = static_cast<char>(digits & 0xff);
+  p[1] = '.';
   p += length > 1 ? length + 1 : 1;
   const std::uint32_t exponent = static_cast<std::uint32_t>('e') | static_cast<std::uint32_t>(X < 0 ? '-' : '+') << 8 |
                                  static_cast<std::uint32_t>(pair_text(static_cast<std::uint32_t>(X < 0 ? -X : X))) << 16;
