@@ -332,16 +332,21 @@ struct TenDigits {
   return {pair_text(top) | static_cast<Text16>(last_eight) << 16, length};  // top: 10 to 99
 }
 
-// printf's %.10g of x != 0 at p, returning the end, or nullptr where ten_significant_digits
-// refuses x. At most 16 bytes ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so
-// the bytes up to p + 28 may be overwritten.
-[[gnu::always_inline]] inline char* write_ten_digits(char* p, double x) {
-  std::int64_t n = 0;
-  int X = 0;
-  if (!ten_significant_digits(std::fabs(x), n, X)) return nullptr;
-  const auto [digits, length] = ten_digit_text(n);
+// The ten significant digits of a number x != 0 (ten_significant_digits of |x|).
+struct Digits {
+  std::int64_t n;
+  int X;
+  bool negative;
+};
+
+// printf's %.10g of the number of those digits at p, returning the end. At most 16 bytes
+// ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so the bytes up to p + 28 may
+// be overwritten.
+char* write_ten_digits(char* p, const Digits& d) {
+  const int X = d.X;
+  const auto [digits, length] = ten_digit_text(d.n);
   *p = '-';
-  p += x < 0.0 ? 1 : 0;
+  p += d.negative ? 1 : 0;
   if (X >= 0 && X < 10) {  // ddd.ddd: the point after X + 1 digits, then the digits from there
     const int point = X + 1;
     const Text16 fraction = digits >> (8 * point);
@@ -367,6 +372,12 @@ struct TenDigits {
   return p + 4;
 }
 
+// The ten digits of x where the fast way finds them (not for 0: written as "0").
+bool find_ten_digits(double x, Digits& d) {
+  d.negative = x < 0.0;
+  return x != 0.0 && ten_significant_digits(std::fabs(x), d.n, d.X);
+}
+
 // The longest number either format writes ("-2.2250738585072014e-308"), and the bytes
 // write_number may use at p (its scratch included).
 constexpr std::size_t kNumberChars = 24;
@@ -378,8 +389,8 @@ char* write_number(char* p, double x, NumberFormat format) {
     *p = '0';
     return p + 1;
   }
-  if (format == NumberFormat::ten_digits)
-    if (char* end = write_ten_digits(p, x)) return end;
+  Digits d{};
+  if (format == NumberFormat::ten_digits && find_ten_digits(x, d)) return write_ten_digits(p, d);
   const std::to_chars_result r = format == NumberFormat::ten_digits
                                      ? std::to_chars(p, p + kNumberRoom, x, std::chars_format::general, 10)
                                      : std::to_chars(p, p + kNumberRoom, x);
@@ -466,10 +477,28 @@ void CsvWriter::row(const double* values, std::size_t n) {
   if (buffer_.size() < size_ + room) buffer_.resize(std::max(size_ + room, buffer_.capacity()));
   char* const first = buffer_.data();
   char* p = first + size_;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i) *p++ = ',';
-    p = write_number(p, values[i], format_);
+  if (format_ == NumberFormat::ten_digits) {
+    // %.10g in two passes over each block of numbers: first the digits of all (independent of one
+    // another, so the processor works on several at once), then their text. The bytes are those of
+    // write_number, which writes the numbers the fast way refuses.
+    constexpr std::size_t kBlock = 64;
+    Digits digits[kBlock];
+    bool fast[kBlock];
+    for (std::size_t start = 0; start < n; start += kBlock) {
+      const std::size_t count = std::min(kBlock, n - start);
+      for (std::size_t i = 0; i < count; ++i) fast[i] = find_ten_digits(values[start + i], digits[i]);
+      for (std::size_t i = 0; i < count; ++i) {
+        p = fast[i] ? write_ten_digits(p, digits[i]) : write_number(p, values[start + i], format_);
+        *p++ = ',';
+      }
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      p = write_number(p, values[i], format_);
+      *p++ = ',';
+    }
   }
+  if (n > 0) --p;  // the last comma
   *p++ = '\n';
   size_ = static_cast<std::size_t>(p - first);
   if (file_ && size_ >= kFlushBytes) flush();
