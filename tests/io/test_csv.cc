@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <unistd.h>
 
@@ -225,7 +226,7 @@ TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
   EXPECT_EQ(format_number(-0.0), "0");
 }
 
-// The fast path of %.10g (|x| in [1e-17, 1e20), src/io/csv.cc) against printf itself, where it is
+// The fast path of %.10g (|x| in [1e-12, 1e10), src/io/csv.cc) against printf itself, where it is
 // most likely to slip: ties of the tenth digit and their neighbours, decade edges, rounding up into
 // the next decade, the switch between fixed and exponent form, and values of every size in range.
 TEST(CsvWriter, TenDigitsAreThoseOfPrintfAtTiesAndDecadeEdges) {
@@ -262,6 +263,63 @@ TEST(CsvWriter, TenDigitsAreThoseOfPrintfAtTiesAndDecadeEdges) {
   }
 }
 
+// CsvWriter::row writes %.10g its own way (src/io/csv.cc: the digits of a block of 64 numbers
+// first, then their text, the numbers the fast way refuses through write_number): its rows are the
+// numbers of format_number (and printf's), whatever the row's width (blocks, their edges) and the
+// mix of forms, signs and refused values in it; the same for NumberFormat::full.
+TEST(CsvWriter, RowsAreTheNumbersOfFormatNumber) {
+  std::vector<double> pool = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, -1e-5, 1e-4, 9.9999999995e-5, 0.00012345,
+                              123456789.5, 1234567890.5,  // ties: refused by the fast way
+                              9999999999.0, 9999999999.5, 1e10, -1e10, 1e-12, 9.99999999e-13, 5e-324, -1e300,
+                              1e22, 12.5, -757.5, 2.5e-7, -9.99999999951e-8, 4.765080855,
+                              std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                              std::numeric_limits<double>::quiet_NaN()};
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(1.0, 10.0);
+  std::uniform_int_distribution<int> exponent(-14, 12);
+  for (int i = 0; i < 3000; ++i) pool.push_back((i % 3 ? 1.0 : -1.0) * unit(rng) * std::pow(10.0, exponent(rng)));
+  for (const NumberFormat format : {NumberFormat::ten_digits, NumberFormat::full}) {
+    for (const std::size_t width : {1, 2, 3, 53, 54, 63, 64, 65, 127, 128, 129, 200}) {
+      CsvWriter w(format);
+      std::string expected;
+      std::vector<double> row(width);
+      for (std::size_t r = 0; r < 40; ++r) {
+        for (std::size_t c = 0; c < width; ++c) {
+          const double x = pool[(r * width + c * 7) % pool.size()];
+          row[c] = x;
+          if (c) expected += ',';
+          append_number(expected, x, format);
+          if (format == NumberFormat::ten_digits && std::isfinite(x)) {
+            char buf[40];
+            std::snprintf(buf, sizeof buf, "%.10g", x == 0.0 ? 0.0 : x);
+            ASSERT_EQ(format_number(x), buf) << std::hexfloat << x;
+          }
+        }
+        expected += '\n';
+        w.row(row);
+      }
+      ASSERT_EQ(w.text(), expected) << "width " << width;
+    }
+  }
+}
+
+// text() in the middle of the rows is the text so far; the rows after it follow it.
+TEST(CsvWriter, TextBetweenRowsIsTheTextSoFar) {
+  CsvWriter w;
+  w.header({"a", "b", "c"});
+  w.row({1.5, -2.0, 1e-7});
+  const std::string first = w.text();
+  EXPECT_EQ(first, "a,b,c\n1.5,-2,1e-07\n");
+  w.row({0.25, 0.0, 123456.789});
+  EXPECT_EQ(w.text(), first + "0.25,0,123456.789\n");
+  w.row(nullptr, 0);  // a row of no numbers: an empty line
+  EXPECT_EQ(w.text(), first + "0.25,0,123456.789\n\n");
+  w.row({-3.0});
+  w.header({"d"});  // a header after rows follows them
+  w.row({4.0});
+  EXPECT_EQ(w.text(), first + "0.25,0,123456.789\n\n-3\nd\n4\n");
+}
+
 TEST(CsvWriter, FullPrecisionReadsBackToTheSameDouble) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> mantissa(-10.0, 10.0);
@@ -294,12 +352,15 @@ TEST(CsvWriter, AFileIsWholeOrNotThere) {
       file.row(row);
     }
     EXPECT_FALSE(std::filesystem::exists(path));
+    // flushed as the rows come: the temporary holds most of them already (memory: the buffer only)
+    EXPECT_GE(std::filesystem::file_size(path + ".tmp." + std::to_string(::getpid())), 2u << 20);
     file.commit();
   }
   std::ifstream in(path, std::ios::binary);
   const std::string written((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_GT(written.size(), 2u << 20);
-  EXPECT_EQ(written, text.text());
+  EXPECT_EQ(written.size(), text.text().size());
+  EXPECT_TRUE(written == text.text()) << "the file is not the text";  // (no diff of megabytes)
   EXPECT_EQ(text.text(), csv_header({"a", "b"}) + text.text().substr(4));
 
   const std::string abandoned = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "abandoned.csv";
