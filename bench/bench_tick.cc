@@ -117,7 +117,7 @@ void TraceNumber(benchmark::State& state) {
 }
 BENCHMARK(TraceNumber)->Arg(0)->Arg(1)->ArgName("to_chars");
 
-// The same numbers as rows of a closed-loop trace (52 columns, as `simulate` writes them): 1000
+// The same numbers as rows of 52 columns (a closed-loop trace of `simulate` has 54): 1000
 // rows (about 0.7 MB) through CsvWriter::row into the buffer of a file writer, as the trace's
 // (reserved once; below its 1 MiB flush, so nothing is written to the disk: the writer is dropped
 // without commit), separators and line ends included; numbers_per_s counts the numbers.

@@ -253,9 +253,9 @@ void exact_product(double a, double b, double& hi, double& lo) {
 //
 // lo is small: |lo| <= ulp(hi) / 2 <= 2^-20, hi being below 1e10 < 2^34. So hi alone decides the
 // decade (y >= 1e10 exactly when hi >= 1e10, the rounding being monotonic and 1e10 a double) and
-// the rounding, except within 2^-20 of a half: only there is lo formed. Near a whole number the
-// sign of lo does not matter: y = 1e9 - |lo| gives the digits 1000000000 of 1e9, as printf's rounding
-// of the ten digits 9999999999.99... does.
+// the rounding, except within 2^-20 of a half: only there (within 1e-5) is lo formed. Near a whole
+// number lo does not change the rounding; at hi = 1e9 with lo < 0, y is just below the decade and
+// its ten digits 9999999999.99... round up to the 1000000000 that hi gives, as printf's do.
 bool ten_significant_digits(double a, std::int64_t& n, int& X) {
   static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                         1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};

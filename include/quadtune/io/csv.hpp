@@ -1,7 +1,8 @@
 #pragma once
 // CSV files: the rotor-command schedules users replay, the reference paths they fly, and the state
-// traces quadtune writes. The input rules are docs/formats.md §10; numbers are written with
-// std::to_chars, by default as printf's %.10g (the same run gives the same bytes).
+// traces quadtune writes. The input rules are docs/formats.md §10; numbers are written by default
+// as printf's %.10g (an exact fast path, std::to_chars where it refuses), or in full with
+// std::to_chars (the same run gives the same bytes).
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -88,8 +89,8 @@ class CsvWriter {
   void row(const double* values, std::size_t n);
   void row(const std::vector<double>& values) { row(values.data(), values.size()); }
   void commit();  // file mode: flush, close, rename
-  const std::string& text() const {
-    buffer_.resize(size_);  // without the room row() keeps past the text
+  const std::string& text() const {  // cuts the room row() keeps past the text (one caller at a time)
+    buffer_.resize(size_);
     return buffer_;
   }
 
