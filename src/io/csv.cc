@@ -256,7 +256,7 @@ void exact_product(double a, double b, double& hi, double& lo) {
 // the rounding, except within 2^-20 of a half: only there (within 1e-5) is lo formed. Near a whole
 // number lo does not change the rounding; at hi = 1e9 with lo < 0, y is just below the decade and
 // its ten digits 9999999999.99... round up to the 1000000000 that hi gives, as printf's do.
-bool ten_significant_digits(double a, std::int64_t& n, int& X) {
+[[gnu::always_inline]] inline bool ten_significant_digits(double a, std::int64_t& n, int& X) {
   static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                         1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   if (!(a >= 1e-12 && a < 1e10)) return false;  // then 0 <= k <= 22
@@ -342,7 +342,7 @@ struct Digits {
 // printf's %.10g of the number of those digits at p, returning the end. At most 16 bytes
 // ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so the bytes up to p + 28 may
 // be overwritten.
-char* write_ten_digits(char* p, const Digits& d) {
+[[gnu::always_inline]] inline char* write_ten_digits(char* p, const Digits& d) {
   const int X = d.X;
   const auto [digits, length] = ten_digit_text(d.n);
   *p = '-';
