@@ -1,6 +1,6 @@
 # Ceres' solver stack linked from its static archives (README.md, "Performance": start-up). Debian's
 # Ceres::ceres is already libceres.a, but its link interface names the shared glog, gflags,
-# SuiteSparse, CXSparse, LAPACK, BLAS and ATLAS, which with the Fortran runtime are 20 of the 28
+# SuiteSparse, CXSparse, LAPACK, BLAS and ATLAS, which with the Fortran runtime are 16 of the 28
 # shared libraries every quadtune process maps at start, `simulate` as much as `tune`. Their static
 # archives ship in the same -dev packages (libceres-dev depends on them); linked from those, quadtune
 # maps 12 shared objects at start instead of 28 (tests/architecture/check_startup_libraries.sh).
