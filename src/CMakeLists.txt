@@ -123,7 +123,7 @@ add_library(quadtune_mpi MODULE cli/mpi_module.cc)
 target_link_libraries(quadtune_mpi PRIVATE MPI::MPI_CXX)
 target_compile_features(quadtune_mpi PRIVATE cxx_std_20)
 target_compile_definitions(quadtune_mpi PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)  # the C API only
-target_include_directories(quadtune_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(quadtune_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${QUADTUNE_SOURCE_DIR}/include)
 set_target_properties(quadtune_mpi PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
                                               CXX_VISIBILITY_PRESET hidden)
 add_dependencies(quadtune quadtune_mpi)

@@ -6,18 +6,16 @@
 #include <string>
 #include <vector>
 
+#include "quadtune/tune/process_group.hpp"
+
 namespace quadtune::cli {
 
-// One started MPI job (MPI_Init done); the destructor calls MPI_Finalize.
-class MpiJob {
+// One started MPI job (MPI_Init done): the process group of its ranks, plus what the command line
+// needs beyond the tuner's all_gather. The destructor calls MPI_Finalize.
+class MpiJob : public ProcessGroup {
  public:
-  virtual ~MpiJob() = default;
-  virtual int rank() const = 0;
-  virtual int size() const = 0;
   // Every rank's `mine`, in rank order, on rank 0 (empty elsewhere).
   virtual std::vector<std::string> gather_to_root(const std::string& mine) const = 0;
-  // Every rank's `mine`, in rank order, on every rank.
-  virtual std::vector<std::string> all_gather(const std::string& mine) const = 0;
   // Rank 0's value on every rank.
   virtual int broadcast_from_root(int value) const = 0;
   // Ends every rank of the job.
