@@ -105,7 +105,8 @@ std::string column_names(const std::vector<CsvColumn>& columns) {
 // Reads `path` row by row (docs/formats.md §10.1) and hands each data row's values to on_row(line,
 // values, fail). Every rule of the format is checked here; on_row adds the caller's own.
 template <typename OnRow>
-void parse_time_series(const std::string& path, const std::vector<CsvColumn>& columns, OnRow&& on_row) {
+void parse_time_series(const std::string& path, const std::vector<CsvColumn>& columns, double min_time_step_s,
+                       OnRow&& on_row) {
   require_regular_file(path);  // a directory or FIFO: a message, never a block
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the file");
@@ -159,6 +160,9 @@ void parse_time_series(const std::string& path, const std::vector<CsvColumn>& co
     if (rows > 1 && values[0] <= previous_time)
       fail("column time_s: times must increase strictly (" + cut(cells[0]) + " follows " + format_number(previous_time) +
            ")");
+    if (rows > 1 && values[0] - previous_time < min_time_step_s)
+      fail("column time_s: rows must be at least " + format_number(min_time_step_s) + " s apart (" + cut(cells[0]) +
+           " follows " + format_number(previous_time) + ")");
     previous_time = values[0];
     on_row(line_number, values, fail);
   }
@@ -168,9 +172,10 @@ void parse_time_series(const std::string& path, const std::vector<CsvColumn>& co
 
 }  // namespace
 
-TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<CsvColumn>& columns) {
+TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<CsvColumn>& columns,
+                                   double min_time_step_s) {
   TimeSeriesCsv table;
-  parse_time_series(path, columns, [&](long, const std::vector<double>& values, auto&&) {
+  parse_time_series(path, columns, min_time_step_s, [&](long, const std::vector<double>& values, auto&&) {
     table.time_s.push_back(values[0]);
     table.rows.emplace_back(values.begin() + 1, values.end());
   });
@@ -181,7 +186,7 @@ TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<st
   std::vector<CsvColumn> columns;
   for (std::size_t c = 0; c < names.size(); ++c)
     columns.push_back({names[c], c == 0 ? Range::closed(0.0, 1e6) : Range::closed(-1e4, 1e4), ""});
-  return read_time_series_csv(path, columns);
+  return read_time_series_csv(path, columns, kMinPathTimeStep);
 }
 
 RotorCommandSchedule load_rotor_commands_csv(const std::string& path, const RotorCommandLimits& limits) {
@@ -196,7 +201,7 @@ RotorCommandSchedule load_rotor_commands_csv(const std::string& path, const Roto
                        std::isfinite(limits.speed_max_radps) ? note : ""});
   RotorCommandSchedule schedule;
   long previous_line = 0, previous_tick = -1;
-  parse_time_series(path, columns, [&](long line, const std::vector<double>& v, auto&& fail) {
+  parse_time_series(path, columns, 0.0, [&](long line, const std::vector<double>& v, auto&& fail) {
     // The row → tick mapping of docs/formats.md §10.2: the nearest tick, if the time is on the grid.
     const double ticks = v[0] * limits.control_rate_hz;
     if (!on_control_grid(v[0], limits.control_rate_hz))

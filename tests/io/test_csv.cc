@@ -186,6 +186,12 @@ TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
   EXPECT_EQ(refusal(header + "0,0,0,0\n2e6,0,0,0\n"),
             ": line 3: column time_s: value 2e6 is out of range: must be in [0, 1000000]");
   EXPECT_EQ(refusal("\xEF\xBB\xBF" + header).substr(0, 40), ": line 1: UTF-8 byte-order mark at the s");
+  // Rows at least kMinPathTimeStep (1 µs) apart: fuzz_reference_csv's finding, a subnormal spacing.
+  EXPECT_EQ(refusal(header + "0,0,1,0e30\n5e-324,0,0,1\n1,1,0.5,3.25e2\n"),
+            ": line 3: column time_s: rows must be at least 1e-06 s apart (5e-324 follows 0)");
+  EXPECT_EQ(refusal(header + "0,0,0,0\n1,0,0,0\n1.0000009,0,0,0\n"),
+            ": line 4: column time_s: rows must be at least 1e-06 s apart (1.0000009 follows 1)");
+  EXPECT_EQ(refusal(header + "0,0,0,0\n0.000001,1,0,0\n1,0,0,0\n"), "accepted");
 }
 
 // kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line

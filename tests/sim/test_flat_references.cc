@@ -275,5 +275,27 @@ TEST(QuinticSpline, TwoRowsAreRefusedThreeLoad) {
   EXPECT_LT((three.at(2.0).p_W_m - Eigen::Vector3d(1.0, 1.0, 1.0)).norm(), 1e-12);
 }
 
+// The closest rows a path CSV may have (kMinPathTimeStep), with the largest jumps its coordinate
+// range allows, between spacings of a million seconds: both splines stay finite at and between
+// their samples (a subnormal spacing made the cubic's slopes infinite, found by fuzz_reference_csv).
+TEST(PathCsv, TheClosestRowsAllowedGiveFiniteSplines) {
+  const std::string path = testing::TempDir() + "/closest_rows.csv";
+  std::ofstream(path) << "time_s,x_m,y_m,z_m\n0,-10000,10000,-10000\n0.000001,10000,-10000,10000\n"
+                         "0.000002,-10000,10000,-10000\n500000,10000,10000,10000\n500000.000001,-10000,-10000,-10000\n"
+                         "1000000,0,0,0\n";
+  const SplinePath cubic = load_path_csv(path);
+  const QuinticSplinePath quintic = load_path_csv_quintic(path);
+  const std::vector<double>& t = cubic.time_s();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    for (double at : {t[k], k + 1 < t.size() ? 0.5 * (t[k] + t[k + 1]) : t[k] + 1.0}) {
+      for (const PathSample& s : {cubic.at(at), quintic.at(at)}) {
+        EXPECT_TRUE(s.p_W_m.allFinite() && s.v_W_mps.allFinite() && s.a_W_mps2.allFinite()) << "t = " << at;
+      }
+    }
+  }
+  // Extreme but finite: the acceleration between the close rows is of the order of 2e4 m / (1e-6 s)^2.
+  EXPECT_GT(cubic.at(0.0000015).a_W_mps2.norm(), 1e15);
+}
+
 }  // namespace
 }  // namespace quadtune

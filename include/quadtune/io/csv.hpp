@@ -53,9 +53,15 @@ struct TimeSeriesCsv {
   std::vector<double> time_s;
   std::vector<std::vector<double>> rows;  // the columns after time_s
 };
-TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<CsvColumn>& columns);
-// Columns by name: time_s in [0, 1e6], the others in [-1e4, 1e4] (a reference path's coordinates,
-// docs/formats.md §2.2).
+// Consecutive times at least min_time_step_s apart, when it is positive.
+TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<CsvColumn>& columns,
+                                   double min_time_step_s = 0.0);
+// The least spacing of a reference path's rows: a spline's slopes and curvatures go as the rows'
+// distance over their spacing and its square, so a spacing of a subnormal 5e-324 s made them
+// infinite (found by fuzz_reference_csv); at 1 µs apart and 2e4 m they are 2e10 m/s and 1e17 m/s^2.
+inline constexpr double kMinPathTimeStep = 1e-6;
+// Columns by name: time_s in [0, 1e6] with rows at least kMinPathTimeStep apart, the others in
+// [-1e4, 1e4] (a reference path's coordinates, docs/formats.md §2.2).
 TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& columns);
 
 // ---- Writing (docs/formats.md §10.3) -----------------------------------------------------------
