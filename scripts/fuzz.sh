@@ -73,6 +73,9 @@ for w in sorted(words):
 PY
 }
 
+# The harnesses write every input to a scratch file (tests/fuzz/fuzz_support.hpp): on a tmpfs when
+# there is one, since writing it to disk costs more than loading it (README.md, "Fuzzing").
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 failed=()
 summary=()
 for loader in "${loaders[@]}"; do
