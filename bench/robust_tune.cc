@@ -3,9 +3,15 @@
 // problems/paper.json with its own stages and seed on S training scenarios (common random numbers:
 // the same S scenarios at every evaluation) for each S given, then evaluates each tuned theta with
 // the same cost over the problem's validation scenarios (held out: their own name and seed).
-// Usage: robust_tune [--line-search=cubic|quadratic|bisection] [threads] [S...]
+// Usage: robust_tune [--line-search=cubic|quadratic|bisection] [--first-stage-on=K | --warm-start=K]
+//                    [--held-out=N]
+//                    [threads] [S...]
 //        (default: the problem's own stages, 2 threads, S = 2 8 32; --line-search sets every Ceres
-//        stage's line_search, docs/cost.md §5.2)
+//        stage's line_search, docs/cost.md §5.2; --first-stage-on runs the first stage on the first
+//        K training scenarios only and the later stages on all S from its best point; --warm-start
+//        runs every stage on K, then the stages after the first on all S from there; --held-out
+//        evaluates on the first N samples of the validation scenarios instead of the problem's count)
+#include <chrono>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
@@ -28,7 +34,24 @@ int main(int argc, char** argv) {
                                                                 : throw std::invalid_argument("--line-search: " + choice);
     for (StageSpec& stage : tunable.tuning.stages)
       if (stage.kind == OptimizerKind::ceres) stage.line_search = line_search;
-    first = 2;
+    ++first;
+  }
+  // Experiments: stage 1 (--first-stage-on) or every stage (--warm-start) on the first K training
+  // scenarios, then the stages after the first on all S from that best point.
+  int first_on = 0;
+  bool warm_start = false;
+  if (argc > first && std::string(argv[first]).rfind("--first-stage-on=", 0) == 0) {
+    first_on = std::stoi(std::string(argv[first]).substr(17));
+    ++first;
+  } else if (argc > first && std::string(argv[first]).rfind("--warm-start=", 0) == 0) {
+    first_on = std::stoi(std::string(argv[first]).substr(13));
+    warm_start = true;
+    ++first;
+  }
+  int held_out_count = 0;  // 0: the problem's validation count
+  if (argc > first && std::string(argv[first]).rfind("--held-out=", 0) == 0) {
+    held_out_count = std::stoi(std::string(argv[first]).substr(11));
+    ++first;
   }
   const int threads = argc > first ? std::stoi(argv[first]) : 2;
   std::vector<int> counts;
@@ -41,7 +64,7 @@ int main(int argc, char** argv) {
   TuningSpec held_out = tunable.tuning;
   held_out.training_set.reset();
   held_out.training = problem.validation->scenario;
-  held_out.training_count = problem.validation->count;
+  held_out.training_count = held_out_count > 0 ? held_out_count : problem.validation->count;
   const TuningCost validation(problem, held_out, threads);
   std::printf("problem %s, %d threads; held-out cost over %d validation scenarios\n", problem.name.c_str(), threads,
               validation.scenario_count());
@@ -51,6 +74,33 @@ int main(int argc, char** argv) {
     spec.training_set.reset();
     spec.training_count = s;
     const TuningCost cost(problem, spec, threads);
+    if (first_on > 0) {
+      const auto t0 = std::chrono::steady_clock::now();
+      TuningSpec few = spec;
+      few.training_count = first_on;
+      const TuningCost cost_few(problem, few, threads);
+      const TuningResult r1 = warm_start ? run_pipeline(cost_few, spec.stages, spec.seed, nullptr)
+                                         : run_pipeline(cost_few, {spec.stages[0]}, spec.seed, nullptr);
+      TuningRun run(cost, nullptr);
+      StageSpec start_stage;
+      start_stage.algorithm = "start";
+      run.begin_stage(0, start_stage);
+      const double handed_over = run.evaluate(r1.best_theta, false).cost;
+      for (std::size_t i = 1; i < spec.stages.size(); ++i) {
+        run.begin_stage(static_cast<int>(i) + 1, spec.stages[i]);
+        if (spec.stages[i].kind == OptimizerKind::nlopt)
+          run_nlopt_stage(run, spec.stages[i], spec.seed + i);
+        else
+          run_ceres_stage(run, spec.stages[i]);
+      }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const Evaluation v = validation.evaluate(run.best_theta(), false);
+      std::printf("%-10d %12.2f %8zu %14.6g %14.6g  (%s on %d: %zu evals, %.2f s, handing over at %.6g)\n", s,
+                  wall, r1.history.size() + run.history().size(), run.best().cost, v.cost,
+                  warm_start ? "every stage" : "stage 1", first_on, r1.history.size(), r1.wall_s, handed_over);
+      std::fflush(stdout);
+      continue;
+    }
     const TuningResult r = run_pipeline(cost, spec.stages, spec.seed, nullptr);
     const Evaluation v = validation.evaluate(r.best_theta, false);
     std::printf("%-10d %12.2f %8zu %14.6g %14.6g\n", s, r.wall_s, r.history.size(), r.best.cost, v.cost);
