@@ -1,16 +1,18 @@
 // Robust tuning on the default problem (issue 13's goal: 32 training scenarios tuned in under 60 s
-// on 2 cores, to a cost no worse than with 2 scenarios on the held-out validation set). Tunes
-// problems/paper.json with its own stages and seed on S training scenarios (common random numbers:
-// the same S scenarios at every evaluation) for each S given, then evaluates each tuned theta with
-// the same cost over the problem's validation scenarios (held out: their own name and seed).
-// Usage: robust_tune [--line-search=cubic|quadratic|bisection] [--first-stage-on=K | --warm-start=K]
-//                    [--held-out=N]
-//                    [threads] [S...]
-//        (default: the problem's own stages, 2 threads, S = 2 8 32; --line-search sets every Ceres
-//        stage's line_search, docs/cost.md §5.2; --first-stage-on runs the first stage on the first
-//        K training scenarios only and the later stages on all S from its best point; --warm-start
-//        runs every stage on K, then the stages after the first on all S from there; --held-out
-//        evaluates on the first N samples of the validation scenarios instead of the problem's count)
+// on 2 cores, to a cost no worse than with 2 scenarios on the held-out validation set). Tunes a
+// problem with its own stages and seed on S training scenarios (common random numbers: the same S
+// scenarios at every evaluation) for each S given, then evaluates each tuned theta with the same
+// cost over the problem's validation scenarios (held out: their own name and seed).
+//
+// Usage: robust_tune [options] [threads] [S...]      (default: 2 threads, S = 2 8 32)
+//   --problem=FILE          the problem (default problems/paper.json)
+//   --line-search=L         every Ceres stage's line_search: cubic, quadratic or bisection (docs/cost.md §5.2)
+//   --first-stage-on=K      the first stage on the first K training scenarios only, the later stages on
+//                           all S from its best point
+//   --warm-start=K          every stage on K, then the stages after the first on all S from there
+//   --held-out=N            the first N validation samples instead of the problem's count
+//   --shared-normalisers    tune with the held-out starting flights' normalisers (docs/cost.md §3.1)
+// Options in this order.
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
@@ -23,11 +25,16 @@
 using namespace quadtune;
 
 int main(int argc, char** argv) {
-  TunableProblem tunable = load_tunable_problem(QUADTUNE_SOURCE_DIR "/problems/paper.json");
-  const Problem& problem = tunable.problem;
   int first = 1;
-  if (argc > 1 && std::string(argv[1]).rfind("--line-search=", 0) == 0) {
-    const std::string choice = std::string(argv[1]).substr(14);
+  std::string problem_file = QUADTUNE_SOURCE_DIR "/problems/paper.json";
+  if (argc > first && std::string(argv[first]).rfind("--problem=", 0) == 0) {
+    problem_file = std::string(argv[first]).substr(10);
+    ++first;
+  }
+  TunableProblem tunable = load_tunable_problem(problem_file);
+  const Problem& problem = tunable.problem;
+  if (argc > first && std::string(argv[first]).rfind("--line-search=", 0) == 0) {
+    const std::string choice = std::string(argv[first]).substr(14);
     const CeresLineSearch line_search = choice == "cubic"       ? CeresLineSearch::cubic
                                         : choice == "quadratic" ? CeresLineSearch::quadratic
                                         : choice == "bisection" ? CeresLineSearch::bisection
@@ -53,6 +60,11 @@ int main(int argc, char** argv) {
     held_out_count = std::stoi(std::string(argv[first]).substr(11));
     ++first;
   }
+  bool shared_normalisers = false;  // train on the held-out flights' normalisers (docs/cost.md §3.1)
+  if (argc > first && std::string(argv[first]) == "--shared-normalisers") {
+    shared_normalisers = true;
+    ++first;
+  }
   const int threads = argc > first ? std::stoi(argv[first]) : 2;
   std::vector<int> counts;
   for (int i = first + 1; i < argc; ++i) counts.push_back(std::stoi(argv[i]));
@@ -73,6 +85,7 @@ int main(int argc, char** argv) {
     TuningSpec spec = tunable.tuning;
     spec.training_set.reset();
     spec.training_count = s;
+    if (shared_normalisers) spec.normalisers = validation.context().normalisers;
     const TuningCost cost(problem, spec, threads);
     if (first_on > 0) {
       const auto t0 = std::chrono::steady_clock::now();
