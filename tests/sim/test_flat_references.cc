@@ -10,8 +10,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 
 #include "quadtune/core/strict_json.hpp"
+#include "quadtune/io/csv.hpp"
 #include "quadtune/io/reference_json.hpp"
 
 namespace quadtune {
@@ -276,25 +278,31 @@ TEST(QuinticSpline, TwoRowsAreRefusedThreeLoad) {
 }
 
 // The closest rows a path CSV may have (kMinPathTimeStep), with the largest jumps its coordinate
-// range allows, between spacings of a million seconds: both splines stay finite at and between
+// range allows, between spacings of half a million seconds: both splines stay finite at and between
 // their samples (a subnormal spacing made the cubic's slopes infinite, found by fuzz_reference_csv).
+// Fails if the least spacing is made too small for that.
 TEST(PathCsv, TheClosestRowsAllowedGiveFiniteSplines) {
+  const double k = kMinPathTimeStep;
   const std::string path = testing::TempDir() + "/closest_rows.csv";
-  std::ofstream(path) << "time_s,x_m,y_m,z_m\n0,-10000,10000,-10000\n0.000001,10000,-10000,10000\n"
-                         "0.000002,-10000,10000,-10000\n500000,10000,10000,10000\n500000.000001,-10000,-10000,-10000\n"
-                         "1000000,0,0,0\n";
+  {
+    std::ofstream out(path);
+    out << std::setprecision(17) << "time_s,x_m,y_m,z_m\n"
+        << 0.0 << ",-10000,10000,-10000\n" << k << ",10000,-10000,10000\n" << 2 * k << ",-10000,10000,-10000\n"
+        << 5e5 << ",10000,10000,10000\n" << 5e5 + 2 * k << ",-10000,-10000,-10000\n" << 1e6 << ",0,0,0\n";
+  }
   const SplinePath cubic = load_path_csv(path);
   const QuinticSplinePath quintic = load_path_csv_quintic(path);
   const std::vector<double>& t = cubic.time_s();
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    for (double at : {t[k], k + 1 < t.size() ? 0.5 * (t[k] + t[k + 1]) : t[k] + 1.0}) {
+  ASSERT_EQ(t.size(), 6u);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    for (double at : {t[i], i + 1 < t.size() ? 0.5 * (t[i] + t[i + 1]) : t[i] + 1.0}) {
       for (const PathSample& s : {cubic.at(at), quintic.at(at)}) {
         EXPECT_TRUE(s.p_W_m.allFinite() && s.v_W_mps.allFinite() && s.a_W_mps2.allFinite()) << "t = " << at;
       }
     }
   }
-  // Extreme but finite: the acceleration between the close rows is of the order of 2e4 m / (1e-6 s)^2.
-  EXPECT_GT(cubic.at(0.0000015).a_W_mps2.norm(), 1e15);
+  // Extreme but finite: the acceleration between the close rows is of the order of 2e4 m / k^2.
+  EXPECT_GT(cubic.at(1.5 * k).a_W_mps2.norm(), 0.01 * 2e4 / (k * k));
 }
 
 }  // namespace
