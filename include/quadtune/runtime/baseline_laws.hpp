@@ -13,6 +13,7 @@ namespace quadtune {
 template <typename T>
 class SmcLaw final : public ChannelLaw<T> {
  public:
+  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<SmcLaw>(*this); }
   SmcLaw(const ControllerStructure& s, const ChannelModel& m) : s_(s), m_(m) {}
   void reset(const ChannelGains<T>&) override {}
   T compute(const ChannelGains<T>& g, const ChannelSignal<T>& y) override {
@@ -33,6 +34,7 @@ class SmcLaw final : public ChannelLaw<T> {
 template <typename T>
 class AnncLaw final : public ChannelLaw<T> {
  public:
+  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<AnncLaw>(*this); }
   AnncLaw(const ControllerStructure& s, const ChannelModel& m) : s_(s), m_(m), n_(neuron_count(s)) {
     phi_.resize(n_);
     w_hat_.resize(n_);
@@ -65,6 +67,7 @@ class AnncLaw final : public ChannelLaw<T> {
 template <typename T>
 class PidLaw final : public ChannelLaw<T> {
  public:
+  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<PidLaw>(*this); }
   PidLaw(const ControllerStructure&, const ChannelModel& m) : m_(m) {}
   void reset(const ChannelGains<T>&) override {
     integral_ = T(0.0);

@@ -4,6 +4,7 @@
 // A channel law turns the channel's measurement and reference into its virtual input u, and
 // afterwards learns what the mixer actually applied (saturation may have clipped it).
 #include <Eigen/Core>
+#include <memory>
 
 #include "quadtune/runtime/gains.hpp"
 
@@ -47,6 +48,8 @@ class ChannelLaw {
   virtual void reset(const ChannelGains<T>& gains) = 0;
   virtual T compute(const ChannelGains<T>& gains, const ChannelSignal<T>& y) = 0;
   virtual void observe_applied(const T& u_applied) = 0;
+  // A copy in the same state (QuadrotorController's copy).
+  virtual std::unique_ptr<ChannelLaw> clone() const = 0;
   const ChannelTelemetry<T>& telemetry() const { return telemetry_; }
 
  protected:

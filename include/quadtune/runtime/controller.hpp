@@ -66,6 +66,20 @@ class QuadrotorController {
     reset();
   }
   explicit QuadrotorController(const GainSet& set) : QuadrotorController(set, set.gains.template cast<T>()) {}
+  // A copy flies on from the same state (the reverse-mode gradient restarts a flight from copies:
+  // tune/adjoint_cost.hpp).
+  QuadrotorController(const QuadrotorController& other)
+      : set_(other.set_),
+        gains_(other.gains_),
+        mixer_(other.mixer_),
+        outer_(other.outer_),
+        se3_(other.se3_),
+        telemetry_(other.telemetry_),
+        last_command_(other.last_command_) {
+    for (std::size_t i = 0; i < 4; ++i)
+      if (other.laws_[i]) laws_[i] = other.laws_[i]->clone();
+  }
+  QuadrotorController& operator=(const QuadrotorController&) = delete;
 
   void reset() {
     for (std::size_t i = 0; i < 4; ++i)

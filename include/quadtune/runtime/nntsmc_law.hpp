@@ -32,6 +32,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
   using G = ChannelGains<T>;
 
  public:
+  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<NntsmcLaw>(*this); }
   NntsmcLaw(const ControllerStructure& structure, const ChannelModel& model)
       : s_(structure), m_(model), n_(neuron_count(structure)) {
     phi_.resize(n_);

@@ -128,64 +128,86 @@ const char* crash_reason(const ClosedLoopSetup& setup, double min_tilt_cos, cons
   return nullptr;
 }
 
+// What a flight carries from one tick to the next besides the controller: the plant's state, the
+// sensors' state and the commands on their way to the motors (docs/plant.md §5.4: d of them, the
+// initial speeds first). Copyable: the reverse-mode gradient restarts a flight from copies
+// (tune/adjoint_cost.hpp).
+template <typename T>
+struct ClosedLoopState {
+  ClosedLoopState(const ClosedLoopSetup& setup, const PlantState<T>& x0)
+      : x(x0),
+        tick_plant(*setup.true_plant),
+        sensed(*setup.scenario, setup.timing.period_s()),
+        in_flight(static_cast<std::size_t>(setup.scenario->command_delay_ticks()), Vec4<T>(rotor_speeds(x0))),
+        min_tilt_cos(std::cos(setup.limits.max_tilt_rad)),
+        faults(setup.scenario->has_actuator_faults()) {}
+
+  PlantState<T> x;
+  PlantModel tick_plant;  // the true plant with this tick's motor efficiencies
+  SensedMeasurement<T> sensed;
+  std::deque<Vec4<T>> in_flight;
+  double min_tilt_cos;  // cos(limits.max_tilt_rad)
+  bool faults;          // the scenario has actuator faults
+};
+
 // advance(x, input, t, dt, const PlantModel& tick_plant) integrates the plant (tick_plant is the
 // true plant with this tick's motor efficiencies); advance(x, input, t, dt) may be given instead for
 // scenarios without actuator faults. observe(const Tick<T>&) sees every tick.
+//
+// Tick k of the flight: returns false when the flight ends at it (crashed, or the last tick).
+template <typename T, typename Advance, typename Observer>
+bool closed_loop_tick(const ClosedLoopSetup& setup, long k, QuadrotorController<T>& controller, ClosedLoopState<T>& s,
+                      Advance&& advance, Observer&& observe, FlightOutcome& outcome) {
+  constexpr bool takes_plant =
+      std::is_invocable_v<Advance&, PlantState<T>&, const PlantInput<T>&, double, double, const PlantModel&>;
+  const double dt = setup.timing.period_s();
+  const double t = static_cast<double>(k) * dt;
+  const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
+  if (const char* crash = crash_reason(setup, s.min_tilt_cos, s.x, r)) {
+    outcome.crashed = true;
+    outcome.crash_time_s = t;
+    outcome.crash_reason = crash;
+    return false;
+  }
+  PlantInput<T> input;
+  input.rotor_speed_cmd_radps =
+      controller.step(s.sensed.active() ? s.sensed.observe(k, measure<T>(s.x)) : measure<T>(s.x), r);
+  if (!s.in_flight.empty()) {
+    s.in_flight.push_back(input.rotor_speed_cmd_radps);
+    input.rotor_speed_cmd_radps = s.in_flight.front();  // the command of tick k - d
+    s.in_flight.pop_front();
+  }
+  observe(Tick<T>{k, t, s.x, r, controller.telemetry()});
+  outcome.ticks = k;
+  if (k == setup.timing.ticks()) return false;
+  setup.scenario->apply(t, *setup.true_plant, s.x, input);
+  try {
+    if constexpr (takes_plant) {
+      if (s.faults) s.tick_plant.motor_efficiency = setup.scenario->motor_efficiency(t, setup.true_plant->motor_efficiency);
+      advance(s.x, input, t, dt, static_cast<const PlantModel&>(s.tick_plant));
+    } else {
+      advance(s.x, input, t, dt);
+    }
+  } catch (const IntegratorFailure& e) {  // the flight ends here, crashed; the run goes on
+    outcome.crashed = true;
+    outcome.crash_time_s = t;
+    outcome.crash_reason = std::string("integrator failure: ") + e.what();
+    return false;
+  }
+  return true;
+}
+
+// The whole flight from x0, tick by tick.
 template <typename T, typename Advance, typename Observer>
 FlightOutcome fly_closed_loop(const ClosedLoopSetup& setup, QuadrotorController<T>& controller, PlantState<T> x,
                               Advance&& advance, Observer&& observe) {
-  using std::isfinite;
-  FlightOutcome outcome;
-  const long n = setup.timing.ticks();
-  const double dt = setup.timing.period_s();
-  const double min_tilt_cos = std::cos(setup.limits.max_tilt_rad);
-  PlantInput<T> input;
   constexpr bool takes_plant =
       std::is_invocable_v<Advance&, PlantState<T>&, const PlantInput<T>&, double, double, const PlantModel&>;
-  const bool faults = setup.scenario->has_actuator_faults();
-  if (!takes_plant && faults)
+  if (!takes_plant && setup.scenario->has_actuator_faults())
     throw std::logic_error("fly_closed_loop: this scenario has actuator faults; advance must take the tick's plant");
-  PlantModel tick_plant = *setup.true_plant;
-  SensedMeasurement<T> sensed(*setup.scenario, dt);
-  // Commands on their way to the motors (docs/plant.md §5.4): d of them, the initial speeds first.
-  const int delay = setup.scenario->command_delay_ticks();
-  std::deque<Vec4<T>> in_flight(static_cast<std::size_t>(delay), Vec4<T>(rotor_speeds(x)));
-  for (long k = 0; k <= n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    const ReferenceSample<T> r = setup.reference->at(t).template cast<T>();
-    if (const char* crash = crash_reason(setup, min_tilt_cos, x, r)) {
-      outcome.crashed = true;
-      outcome.crash_time_s = t;
-      outcome.crash_reason = crash;
-      break;
-    }
-    input.rotor_speed_cmd_radps =
-        controller.step(sensed.active() ? sensed.observe(k, measure<T>(x)) : measure<T>(x), r);
-    if (delay > 0) {
-      in_flight.push_back(input.rotor_speed_cmd_radps);
-      input.rotor_speed_cmd_radps = in_flight.front();  // the command of tick k - d
-      in_flight.pop_front();
-    }
-    observe(Tick<T>{k, t, x, r, controller.telemetry()});
-    outcome.ticks = k;
-    if (k == n) break;
-    input.force_ext_W_N.setZero();
-    input.torque_ext_B_Nm.setZero();
-    input.wind_W_mps.setZero();
-    setup.scenario->apply(t, *setup.true_plant, x, input);
-    try {
-      if constexpr (takes_plant) {
-        if (faults) tick_plant.motor_efficiency = setup.scenario->motor_efficiency(t, setup.true_plant->motor_efficiency);
-        advance(x, input, t, dt, static_cast<const PlantModel&>(tick_plant));
-      } else {
-        advance(x, input, t, dt);
-      }
-    } catch (const IntegratorFailure& e) {  // the flight ends here, crashed; the run goes on
-      outcome.crashed = true;
-      outcome.crash_time_s = t;
-      outcome.crash_reason = std::string("integrator failure: ") + e.what();
-      break;
-    }
+  FlightOutcome outcome;
+  ClosedLoopState<T> state(setup, x);
+  for (long k = 0; closed_loop_tick(setup, k, controller, state, advance, observe, outcome); ++k) {
   }
   return outcome;
 }
