@@ -1,11 +1,15 @@
 // Speed of the tuning cost on the default problem (problems/paper.json):
 //   CostEvaluation/threads:N   one evaluation of J (all training scenarios), N threads
 //   CostGradient/threads:N     one evaluation of J with its exact Jet gradient
+//   GradientAtGains/gains:n/reverse:m   the exact gradient of both scenarios at n untied gains,
+//                      1 thread, forward Jets (m = 0) or reverse mode (m = 1, tune/adjoint_cost.hpp)
 // The gradient's cost as a multiple of a plain evaluation is the ratio of the two (compare it with
 // the 2n + 1 evaluations of central differences, n = the number of searched gains).
 #include <benchmark/benchmark.h>
 
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/tune/adjoint_cost.hpp"
+#include "quadtune/tune/jet_cost.hpp"
 #include "quadtune/tune/tuning_cost.hpp"
 
 namespace quadtune {
@@ -38,6 +42,58 @@ void CostGradient(benchmark::State& state) {
   state.counters["gains"] = cost.dimension();
 }
 BENCHMARK(CostGradient)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The default problem with n untied gains searched (12 gains x 4 channels at most), each in
+// [value / 2, 2 value] on a log scale: the gradient's cost as the number of gains grows.
+TuningSpec spec_with_gains(const DefaultProblem& d, int n) {
+  static const int kinds[] = {nntsmc_gain::beta, nntsmc_gain::Gamma, nntsmc_gain::sigma, nntsmc_gain::rho,
+                              nntsmc_gain::lambda, nntsmc_gain::boundary_layer, nntsmc_gain::L0, nntsmc_gain::kappa,
+                              nntsmc_gain::Delta, nntsmc_gain::rbf_width, nntsmc_gain::rbf_scale_x,
+                              nntsmc_gain::rbf_scale_v};
+  static const char* names[] = {"beta", "Gamma", "sigma", "rho", "lambda", "boundary_layer", "L0", "kappa", "Delta",
+                                "rbf_width", "rbf_scale_x", "rbf_scale_v"};
+  static const char* channels[] = {"z", "roll", "pitch", "yaw"};
+  TuningSpec spec = d.spec;
+  spec.space.parameters.clear();
+  for (int j = 0; j < n; ++j) {
+    SearchParameter p;
+    const int kind = j / 4, c = j % 4;
+    p.gain = names[kind];
+    p.channels = {channels[c]};
+    p.gain_index = kinds[kind];
+    p.channel_indices = {c};
+    const double v = d.problem.gain_set.gains.channel[static_cast<std::size_t>(c)](kinds[kind]);
+    p.lo = v / 2.0;
+    p.hi = v * 2.0;
+    p.log_scale = true;
+    spec.space.parameters.push_back(p);
+  }
+  return spec;
+}
+
+// One evaluation of J with its exact gradient at n gains, 1 thread (Jets up to 32 gains, reverse
+// mode beyond), and the same with the mode forced (GradientAtGains/n/mode: 0 Jets, 1 reverse).
+void GradientAtGains(benchmark::State& state) {
+  const DefaultProblem& d = default_problem();
+  const TuningSpec spec = spec_with_gains(d, static_cast<int>(state.range(0)));
+  const TuningCost cost(d.problem, spec, 1);
+  std::vector<double> derivative;
+  std::vector<double> theta = cost.start();
+  for (auto _ : state) {
+    for (int s = 0; s < cost.scenario_count(); ++s) {
+      if (state.range(1) == 0)
+        flight_cost_with_jacobian(cost.context(), cost.scenarios()[static_cast<std::size_t>(s)], cost.space(),
+                                  theta.data(), derivative);
+      else
+        flight_cost_with_gradient(cost.context(), cost.scenarios()[static_cast<std::size_t>(s)], cost.space(),
+                                  theta.data(), derivative);
+    }
+  }
+  state.counters["gains"] = cost.dimension();
+}
+BENCHMARK(GradientAtGains)
+    ->Args({12, 0})->Args({12, 1})->Args({16, 0})->Args({16, 1})->Args({24, 0})->Args({24, 1})->Args({32, 0})->Args({32, 1})->Args({48, 1})
+    ->ArgNames({"gains", "reverse"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace quadtune

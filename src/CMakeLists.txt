@@ -52,6 +52,7 @@ quadtune_layer(tune
   tune/jet_cost_12.cc
   tune/jet_cost_16.cc
   tune/jet_cost_32.cc
+  tune/adjoint_cost.cc
   tune/tuning_cost.cc
   tune/tuner.cc
   tune/tuning_record.cc
@@ -69,7 +70,7 @@ target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cx
 set(jet_sources tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc tune/jet_cost_16.cc tune/jet_cost_32.cc)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
   set(inlining "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
-  set_source_files_properties(tune/flight_cost.cc PROPERTIES COMPILE_OPTIONS "${inlining}")
+  set_source_files_properties(tune/flight_cost.cc tune/adjoint_cost.cc PROPERTIES COMPILE_OPTIONS "${inlining}")
   # QUADTUNE_JET_AVX2 (top-level CMakeLists.txt): only the Jet instantiations get AVX2. Eigen's
   # alignment stays at the baseline's 16 bytes, so every struct they share with the other translation
   # units keeps its layout; without FMA and in ISO mode (no contraction) the Jet arithmetic is

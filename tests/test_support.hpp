@@ -21,6 +21,15 @@ inline std::string temp_path(const std::string& name) {
   return testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
 }
 
+// problems/paper.json with its airframe and gain-set paths made absolute, so that an edited copy
+// loads from anywhere.
+inline nlohmann::json paper_problem_json() {
+  nlohmann::json j = JsonReader::parse_file(source_path("problems/paper.json"));
+  j["airframe"] = source_path("problems/airframes/paper.json");
+  j["gain_set"] = source_path("problems/gainsets/paper_nntsmc.json");
+  return j;
+}
+
 // Writes `text` (bytes, as given) to temp_path(name) and returns the path.
 inline std::string write_temp_file(const std::string& name, const std::string& text) {
   const std::string path = temp_path(name);

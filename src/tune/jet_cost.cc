@@ -20,7 +20,7 @@ FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scena
   if (n <= 12) return jet_flight_cost<12>(ctx, scenario, space, theta, jacobian);
   if (n <= 16) return jet_flight_cost<16>(ctx, scenario, space, theta, jacobian);
   if (n <= 32) return jet_flight_cost<32>(ctx, scenario, space, theta, jacobian);
-  throw std::invalid_argument("at most " + std::to_string(kMaxSearchParameters) + " gains can be searched, got " +
+  throw std::invalid_argument("the Jet Jacobian takes at most " + std::to_string(kMaxJetGains) + " gains, got " +
                               std::to_string(n));
 }
 

@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 
 namespace quadtune {
@@ -174,22 +175,31 @@ FlightCost<double> TuningCost::scenario_residuals(int s, const double* theta, st
   return out;
 }
 
+bool TuningCost::breaks_a_gain_rule(const double* theta) const {
+  const GainSet candidate = spec_.space.apply(problem_.gain_set, std::vector<double>(theta, theta + dimension()));
+  return !gain_rule_violation(candidate).empty();
+}
+
+FlightCost<double> TuningCost::rule_penalty() const {
+  const double penalty = 2.0 * context_.weights.crash;
+  FlightCost<double> r;
+  r.residuals.assign(static_cast<std::size_t>(context_.residual_count()), 0.0);
+  r.residuals.back() = std::sqrt(2.0 * penalty / scenario_count());
+  r.terms.crash = penalty / scenario_count();
+  r.crashed = true;
+  return r;
+}
+
 std::vector<FlightCost<double>> TuningCost::all_residuals(const double* theta,
                                                          std::vector<std::vector<double>>* jacobians) const {
   std::vector<FlightCost<double>> results(scenarios_.size());
   if (jacobians) jacobians->assign(scenarios_.size(), {});
   // A candidate that breaks a rule between gains (the loader's rules: Gamma dt (1 + sigma) < 2, ...)
   // is not flown: it costs the largest crash penalty, with a zero gradient.
-  const GainSet candidate = spec_.space.apply(problem_.gain_set, std::vector<double>(theta, theta + dimension()));
-  if (!gain_rule_violation(candidate).empty()) {
-    const double penalty = 2.0 * context_.weights.crash;
+  if (breaks_a_gain_rule(theta)) {
     for (std::size_t s = 0; s < results.size(); ++s) {
-      FlightCost<double>& r = results[s];
-      r.residuals.assign(static_cast<std::size_t>(context_.residual_count()), 0.0);
-      r.residuals.back() = std::sqrt(2.0 * penalty / scenario_count());
-      r.terms.crash = penalty / scenario_count();
-      r.crashed = true;
-      if (jacobians) (*jacobians)[s].assign(r.residuals.size() * static_cast<std::size_t>(dimension()), 0.0);
+      results[s] = rule_penalty();
+      if (jacobians) (*jacobians)[s].assign(results[s].residuals.size() * static_cast<std::size_t>(dimension()), 0.0);
     }
     return results;
   }
@@ -236,7 +246,40 @@ Evaluation TuningCost::evaluate_gains(const ControllerGains<double>& gains) cons
   return combine(results, nullptr);
 }
 
+Evaluation TuningCost::evaluate_in_reverse_mode(const std::vector<double>& theta) const {
+  std::vector<FlightCost<double>> results(scenarios_.size());
+  std::vector<std::vector<double>> gradients(scenarios_.size());
+  const auto n = static_cast<std::size_t>(dimension());
+  if (breaks_a_gain_rule(theta.data())) {
+    for (std::size_t s = 0; s < results.size(); ++s) {
+      results[s] = rule_penalty();
+      gradients[s].assign(n, 0.0);
+    }
+  } else {
+    for_my_scenarios([&](int s) {
+      FlightCost<double>& r = results[static_cast<std::size_t>(s)];
+      std::vector<double>& g = gradients[static_cast<std::size_t>(s)];
+      r = flight_cost_with_gradient(context_, scenarios_[static_cast<std::size_t>(s)], spec_.space, theta.data(), g);
+      // As scenario_residuals: J = 1/S sum_s J_s, and a crashed flight gives no gradient.
+      const double scale = 1.0 / std::sqrt(static_cast<double>(scenario_count()));
+      for (double& v : r.residuals) v *= scale;
+      for (double& v : g) v = r.crashed ? 0.0 : v / scenario_count();
+      r.terms = r.terms.scaled(1.0 / scenario_count());
+    });
+    exchange(results, &gradients);
+  }
+  Evaluation e = combine(results, nullptr);
+  e.gradient.assign(n, 0.0);
+  for (std::size_t s = 0; s < results.size(); ++s)  // in scenario order: the same sum on any thread count
+    for (std::size_t j = 0; j < n; ++j) e.gradient[j] += gradients[s][j];
+  const bool finite = std::isfinite(e.terms.total());  // else combine() gave the cost 1e300
+  for (double& g : e.gradient)
+    if (!finite || !std::isfinite(g)) g = 0.0;
+  return e;
+}
+
 Evaluation TuningCost::evaluate(const std::vector<double>& theta, bool gradient) const {
+  if (gradient && uses_reverse_mode()) return evaluate_in_reverse_mode(theta);
   std::vector<std::vector<double>> jacobians;
   const auto results = all_residuals(theta.data(), gradient ? &jacobians : nullptr);
   return combine(results, gradient ? &jacobians : nullptr);

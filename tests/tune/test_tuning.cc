@@ -34,12 +34,7 @@ namespace {
 using nlohmann::json;
 
 // problems/paper.json with its relative paths made absolute, so that a copy loads from anywhere.
-json paper_json() {
-  json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
-  j["airframe"] = test::source_path("problems/airframes/paper.json");
-  j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
-  return j;
-}
+json paper_json() { return test::paper_problem_json(); }
 
 // Each test writes its own file: ctest may run the tests of this binary in parallel.
 std::string write_problem(const json& j, const std::string& name) {

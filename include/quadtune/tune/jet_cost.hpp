@@ -10,7 +10,7 @@
 namespace quadtune {
 
 inline constexpr int kJetSizes[] = {4, 8, 12, 16, 32};
-inline constexpr int kMaxSearchParameters = 32;
+inline constexpr int kMaxJetGains = 32;  // beyond it the gradient-only stages use reverse mode
 
 // residuals: residual_count(); jacobian: residual_count() x space.size(), row-major.
 FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,

@@ -1,0 +1,23 @@
+#pragma once
+// The exact gradient of a training flight's cost J_s = 1/2 ||r_s||^2 with respect to the search
+// coordinates theta in reverse mode (tune/reverse_mode.hpp): the flight is flown in reverse::Var,
+// its operations recorded segment by segment, and backward sweeps give dJ_s/dtheta for all n
+// gains at once (docs/cost.md §5.3). The gradient-only stages use it beyond kReverseModeAboveGains
+// gains; Ceres, which needs the residuals' whole Jacobian, keeps forward-mode Jets (tune/jet_cost.hpp).
+#include <vector>
+
+#include "quadtune/tune/flight_cost.hpp"
+#include "quadtune/tune/search_space.hpp"
+
+namespace quadtune {
+
+// The gradient-only stages take the Jet gradient up to this many gains and reverse mode beyond: the
+// measured crossover (bench_tune GradientAtGains, one thread, default problem: at 16 gains Jets
+// 165 ms, reverse mode 408 ms; at 24 gains, where the 32-wide Jet is needed, 450 ms and 396 ms).
+inline constexpr int kReverseModeAboveGains = 16;
+
+// gradient: space.size() entries, d(1/2 sum_i r_i^2)/dtheta over this flight's residuals.
+FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
+                                             const double* theta, std::vector<double>& gradient);
+
+}  // namespace quadtune

@@ -1,0 +1,245 @@
+#pragma once
+// Reverse-mode (adjoint) automatic differentiation for the training flight (docs/cost.md §5.3).
+// A reverse::Var is a value and the number of the tape node that made it. Every operation on an
+// active Var appends one node to the thread's tape: its value's partial derivatives with respect
+// to at most two operands. The flight is flown once in Var (the same template code, so the same
+// values bit for bit as in double); one backward sweep over the tape then gives the derivative of
+// one scalar (the cost J) with respect to every input at once, however many gains there are.
+// Number 0 stands for every constant: operations on constants only are not recorded.
+//
+// Values follow double exactly; derivatives follow ceres::Jet's rules, with two differences:
+// isfinite looks at the value only (a Jet also checks its derivative part, which a forward
+// pass does not know yet), and floor/ceil give zero derivative as Jet's do.
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "quadtune/core/passive_scalar.hpp"
+
+namespace quadtune::reverse {
+
+struct Node {
+  double d0, d1;        // partials with respect to the operands
+  std::uint32_t i0, i1;  // the operands' nodes
+};
+
+class Tape;
+
+// Where this thread records (set by ActiveTape): the next free node, the end of the storage, the
+// next node's number. Operations on active Vars need an active tape.
+struct Recorder {
+  Node* next = nullptr;
+  Node* end = nullptr;
+  std::uint32_t count = 0;
+  Tape* tape = nullptr;
+};
+inline constinit thread_local Recorder recorder{};
+
+// The nodes numbered first() .. first() + size() - 1, in order.
+class Tape {
+ public:
+  std::uint32_t first() const { return first_; }
+  std::size_t size() const { return size_; }
+  const Node& operator[](std::size_t local) const { return nodes_[local]; }
+
+  // Called by record() when the storage is full: doubles it (the nodes so far are kept), or, for a
+  // tape that keeps nothing, starts over at its beginning.
+  [[gnu::noinline]] void grow() {
+    if (recorder.count > kMaxNumber)
+      throw std::length_error("reverse-mode gradient: the flight takes more than 4e9 operations (a shorter flight or "
+                              "at most 32 searched gains)");
+    if (!keep_) {
+      recorder.next = nodes_.data();
+      return;
+    }
+    const std::size_t used = static_cast<std::size_t>(recorder.next - nodes_.data());
+    nodes_.resize(std::max<std::size_t>(std::size_t{1} << 16, 2 * nodes_.size()));
+    recorder.next = nodes_.data() + used;
+    recorder.end = nodes_.data() + nodes_.size();
+  }
+
+ private:
+  friend class ActiveTape;
+  static constexpr std::uint32_t kMaxNumber = std::numeric_limits<std::uint32_t>::max() - (1u << 20);
+  std::vector<Node> nodes_;  // the storage: its size is the capacity
+  std::uint32_t first_ = 1;
+  std::size_t size_ = 0;
+  bool keep_ = true;
+};
+
+// Records on `tape` while in scope, numbering its nodes from first_number (0 is reserved for the
+// constants). With keep = false the nodes are numbered but not kept: a flight replayed later from a
+// copy of its state numbers its nodes the same (tune/adjoint_cost.cc).
+class ActiveTape {
+ public:
+  ActiveTape(Tape& tape, std::uint32_t first_number, bool keep = true) : tape_(tape), previous_(recorder) {
+    if (tape.nodes_.empty()) tape.nodes_.resize(std::size_t{1} << 16);
+    tape.first_ = first_number;
+    tape.keep_ = keep;
+    recorder = Recorder{tape.nodes_.data(), tape.nodes_.data() + tape.nodes_.size(), first_number, &tape};
+  }
+  ~ActiveTape() {
+    tape_.size_ = recorder.count - tape_.first_;
+    recorder = previous_;
+  }
+  ActiveTape(const ActiveTape&) = delete;
+  ActiveTape& operator=(const ActiveTape&) = delete;
+
+ private:
+  Tape& tape_;
+  Recorder previous_;
+};
+
+// Appends a node. An operand that is a constant (or absent) points that slot at the node itself:
+// the sweep adds 0 to an adjoint it has already used, and no two nodes' updates wait on one slot.
+[[gnu::always_inline]] inline std::uint32_t record(std::uint32_t i0, double d0, std::uint32_t i1, double d1) {
+  Recorder& r = recorder;
+  if (r.next == r.end) r.tape->grow();
+  const std::uint32_t self = r.count++;
+  *r.next++ = Node{d0, d1, i0 != 0 ? i0 : self, i1 != 0 ? i1 : self};
+  return self;
+}
+
+class Var {
+ public:
+  double a = 0.0;        // the value (named as ceres::Jet's)
+  std::uint32_t i = 0;   // its node; 0 for a constant
+
+  Var() = default;
+  explicit Var(double value) : a(value) {}
+  // A new independent input on the current tape.
+  static Var input(double value) {
+    Var v(value);
+    v.i = record(0, 0.0, 0, 0.0);
+    return v;
+  }
+  [[gnu::always_inline]] static Var unary(double value, const Var& x, double dx) {
+    Var v(value);
+    if (x.i != 0) v.i = record(x.i, dx, 0, 0.0);
+    return v;
+  }
+  [[gnu::always_inline]] static Var binary(double value, const Var& x, double dx, const Var& y, double dy) {
+    Var v(value);
+    if ((x.i | y.i) != 0) v.i = record(x.i, dx, y.i, dy);
+    return v;
+  }
+
+  [[gnu::always_inline]] Var& operator+=(const Var& y) { return *this = *this + y; }
+  [[gnu::always_inline]] Var& operator-=(const Var& y) { return *this = *this - y; }
+  [[gnu::always_inline]] Var& operator*=(const Var& y) { return *this = *this * y; }
+  [[gnu::always_inline]] Var& operator/=(const Var& y) { return *this = *this / y; }
+  [[gnu::always_inline]] Var& operator+=(double y) { return *this = *this + y; }
+  [[gnu::always_inline]] Var& operator-=(double y) { return *this = *this - y; }
+  [[gnu::always_inline]] Var& operator*=(double y) { return *this = *this * y; }
+  [[gnu::always_inline]] Var& operator/=(double y) { return *this = *this / y; }
+
+  [[gnu::always_inline]] friend Var operator+(const Var& x) { return x; }
+  [[gnu::always_inline]] friend Var operator-(const Var& x) { return unary(-x.a, x, -1.0); }
+  [[gnu::always_inline]] friend Var operator+(const Var& x, const Var& y) { return binary(x.a + y.a, x, 1.0, y, 1.0); }
+  [[gnu::always_inline]] friend Var operator-(const Var& x, const Var& y) { return binary(x.a - y.a, x, 1.0, y, -1.0); }
+  [[gnu::always_inline]] friend Var operator*(const Var& x, const Var& y) { return binary(x.a * y.a, x, y.a, y, x.a); }
+  [[gnu::always_inline]] friend Var operator/(const Var& x, const Var& y) {
+    const double q = x.a / y.a, inv = 1.0 / y.a;
+    return binary(q, x, inv, y, -q * inv);
+  }
+  [[gnu::always_inline]] friend Var operator+(const Var& x, double y) { return unary(x.a + y, x, 1.0); }
+  [[gnu::always_inline]] friend Var operator+(double x, const Var& y) { return unary(x + y.a, y, 1.0); }
+  [[gnu::always_inline]] friend Var operator-(const Var& x, double y) { return unary(x.a - y, x, 1.0); }
+  [[gnu::always_inline]] friend Var operator-(double x, const Var& y) { return unary(x - y.a, y, -1.0); }
+  [[gnu::always_inline]] friend Var operator*(const Var& x, double y) { return unary(x.a * y, x, y); }
+  [[gnu::always_inline]] friend Var operator*(double x, const Var& y) { return unary(x * y.a, y, x); }
+  [[gnu::always_inline]] friend Var operator/(const Var& x, double y) { return unary(x.a / y, x, 1.0 / y); }
+  [[gnu::always_inline]] friend Var operator/(double x, const Var& y) {
+    const double q = x / y.a;
+    return unary(q, y, -q / y.a);
+  }
+
+  friend bool operator<(const Var& x, const Var& y) { return x.a < y.a; }
+  friend bool operator>(const Var& x, const Var& y) { return x.a > y.a; }
+  friend bool operator<=(const Var& x, const Var& y) { return x.a <= y.a; }
+  friend bool operator>=(const Var& x, const Var& y) { return x.a >= y.a; }
+  friend bool operator==(const Var& x, const Var& y) { return x.a == y.a; }
+  friend bool operator!=(const Var& x, const Var& y) { return x.a != y.a; }
+  friend bool operator<(const Var& x, double y) { return x.a < y; }
+  friend bool operator>(const Var& x, double y) { return x.a > y; }
+  friend bool operator<=(const Var& x, double y) { return x.a <= y; }
+  friend bool operator>=(const Var& x, double y) { return x.a >= y; }
+  friend bool operator<(double x, const Var& y) { return x < y.a; }
+  friend bool operator>(double x, const Var& y) { return x > y.a; }
+};
+
+// The elementary functions the flight uses, with ceres::Jet's derivatives.
+[[gnu::always_inline]] inline Var sqrt(const Var& x) {
+  const double s = std::sqrt(x.a);
+  return Var::unary(s, x, 0.5 / s);
+}
+[[gnu::always_inline]] inline Var exp(const Var& x) {
+  const double e = std::exp(x.a);
+  return Var::unary(e, x, e);
+}
+[[gnu::always_inline]] inline Var log(const Var& x) { return Var::unary(std::log(x.a), x, 1.0 / x.a); }
+[[gnu::always_inline]] inline Var sin(const Var& x) { return Var::unary(std::sin(x.a), x, std::cos(x.a)); }
+[[gnu::always_inline]] inline Var cos(const Var& x) { return Var::unary(std::cos(x.a), x, -std::sin(x.a)); }
+[[gnu::always_inline]] inline Var tan(const Var& x) {
+  const double t = std::tan(x.a);
+  return Var::unary(t, x, 1.0 + t * t);
+}
+[[gnu::always_inline]] inline Var asin(const Var& x) { return Var::unary(std::asin(x.a), x, 1.0 / std::sqrt(1.0 - x.a * x.a)); }
+[[gnu::always_inline]] inline Var tanh(const Var& x) {
+  const double t = std::tanh(x.a);
+  return Var::unary(t, x, 1.0 - t * t);
+}
+[[gnu::always_inline]] inline Var atan2(const Var& y, const Var& x) {
+  const double r2 = x.a * x.a + y.a * y.a;
+  return Var::binary(std::atan2(y.a, x.a), y, x.a / r2, x, -y.a / r2);
+}
+[[gnu::always_inline]] inline Var abs(const Var& x) { return x.a < 0.0 ? -x : x; }
+[[gnu::always_inline]] inline Var floor(const Var& x) { return Var(std::floor(x.a)); }
+[[gnu::always_inline]] inline Var ceil(const Var& x) { return Var(std::ceil(x.a)); }
+inline bool isfinite(const Var& x) { return std::isfinite(x.a); }
+inline bool isnan(const Var& x) { return std::isnan(x.a); }
+
+}  // namespace quadtune::reverse
+
+namespace quadtune {
+template <>
+struct PassiveScalar<reverse::Var> {  // constants stay double (core/passive_scalar.hpp)
+  using type = double;
+};
+}  // namespace quadtune
+
+namespace Eigen {
+template <>
+struct NumTraits<quadtune::reverse::Var> : NumTraits<double> {
+  using Real = quadtune::reverse::Var;
+  using NonInteger = quadtune::reverse::Var;
+  using Nested = quadtune::reverse::Var;
+  using Literal = quadtune::reverse::Var;
+  static Real dummy_precision() { return Real(1e-12); }
+  static Real epsilon() { return Real(std::numeric_limits<double>::epsilon()); }
+  static Real highest() { return Real(std::numeric_limits<double>::max()); }
+  static Real lowest() { return Real(-std::numeric_limits<double>::max()); }
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    ReadCost = 1,
+    AddCost = 1,
+    MulCost = 3,
+    HasFloatingPoint = 1,
+    RequireInitialization = 1
+  };
+};
+template <typename BinaryOp>
+struct ScalarBinaryOpTraits<quadtune::reverse::Var, double, BinaryOp> {
+  using ReturnType = quadtune::reverse::Var;
+};
+template <typename BinaryOp>
+struct ScalarBinaryOpTraits<double, quadtune::reverse::Var, BinaryOp> {
+  using ReturnType = quadtune::reverse::Var;
+};
+}  // namespace Eigen

@@ -1,0 +1,251 @@
+// The reverse-mode gradient (tune/adjoint_cost.hpp, tune/reverse_mode.hpp) against mathematics:
+//   it equals the forward-mode Jet gradient sum_i r_i dr_i/dtheta (two exact derivatives of the
+//   same flight, summed in different orders), on flights that exercise every piece of state the
+//   segmented replay copies: sensors with delay, noise and a random walk (one sampled at 20 Hz, so
+//   its held value reaches back across segments), a command delay, a motor fault, and flights
+//   whose ticks do not fill their last segment;
+//   at 48 gains, beyond any Jet, it agrees with central differences of the flown cost;
+//   the flight it flies has the double flight's residuals; a crashed flight gives no gradient;
+//   each elementary function's derivative agrees with a central difference;
+//   a problem searching more than 32 gains loads only without a Ceres stage's Jet Jacobian.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadtune/core/strict_json.hpp"
+#include "quadtune/io/problem_file.hpp"
+#include "quadtune/tune/adjoint_cost.hpp"
+#include "quadtune/tune/jet_cost.hpp"
+#include "quadtune/tune/reverse_mode.hpp"
+#include "quadtune/tune/tuning_cost.hpp"
+#include "test_support.hpp"
+
+namespace quadtune {
+namespace {
+
+using nlohmann::json;
+
+json paper_json() { return test::paper_problem_json(); }
+
+std::string write_problem(const json& j, const std::string& name) {
+  const std::string path = testing::TempDir() + "/quadtune_test_adjoint_" + name + ".json";
+  std::ofstream(path) << j.dump(2);
+  return path;
+}
+
+json gain(const std::string& name, const std::vector<std::string>& channels, double lo, double hi) {
+  return {{"gain", name}, {"channels", channels}, {"bounds", {lo, hi}}, {"scale", "log"}};
+}
+
+// Every channel's beta, Gamma, sigma, rho, lambda, boundary layer, L0, kappa, Delta and the RBF
+// width and scales, each searched in its own channel within [v / 2, 2 v] of the gain set's value:
+// 4 x per_channel coordinates.
+json untied_space(const json& gain_set, int per_channel) {
+  static const char* names[] = {"beta", "Gamma", "sigma", "rho", "lambda", "boundary_layer",
+                                "L0", "kappa", "Delta", "rbf_width", "rbf_scale_x", "rbf_scale_v"};
+  json space = json::array();
+  for (int k = 0; k < per_channel; ++k)
+    for (const char* c : {"z", "roll", "pitch", "yaw"}) {
+      const double v = gain_set["channels"][c][names[k]].get<double>();
+      space.push_back(gain(names[k], {c}, v / 2.0, v * 2.0));
+    }
+  return space;
+}
+
+// The paper problem flying `duration_s`, one training scenario with these extra disturbances.
+TunableProblem problem_with(const json& space, double duration_s, const json& disturbances, const std::string& name) {
+  json j = paper_json();
+  j["flight"]["duration_s"] = duration_s;
+  j["tuning"]["training_scenarios"]["count"] = 1;
+  for (const json& d : disturbances) j["tuning"]["training_scenarios"]["scenario"]["disturbances"].push_back(d);
+  j["tuning"]["search_space"] = space;
+  return load_tunable_problem(write_problem(j, name));
+}
+
+const json kFiveGains = json::array({gain("beta", {"z"}, 0.5, 20), gain("beta", {"roll", "pitch"}, 1, 50),
+                                     gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1, 1000),
+                                     gain("boundary_layer", {"z"}, 0.005, 0.5),
+                                     gain("lambda", {"z", "roll", "pitch", "yaw"}, 0.002, 0.1)});
+
+// The worst difference of the reverse-mode gradient from the Jet one, per component relative to
+// max(|g_j|, 1e-3 ||g||). The reverse-mode flight's residuals must be the double flight's: not bit
+// for bit (Eigen vectorises the double flight's sums, not the Var flight's, and an adaptive flight
+// carries the last bits on), but to 1e-8 of the largest residual (measured: 1.7e-9 over the default
+// problem's 10 s).
+double worst_difference_from_jets(const TunableProblem& t, const std::vector<double>& theta) {
+  const TuningCost cost(t.problem, t.tuning, 1);
+  const Scenario& scenario = cost.scenarios()[0];
+  std::vector<double> jacobian, gradient;
+  const FlightCost<double> jet = flight_cost_with_jacobian(cost.context(), scenario, cost.space(), theta.data(), jacobian);
+  const FlightCost<double> reverse = flight_cost_with_gradient(cost.context(), scenario, cost.space(), theta.data(), gradient);
+  const FlightCost<double> plain =
+      flight_cost<double>(cost.context(), scenario, cost.space().gains<double>(t.problem.gain_set.gains, theta.data()));
+  EXPECT_FALSE(plain.crashed);
+  EXPECT_EQ(reverse.residuals.size(), plain.residuals.size());
+  double largest = 0.0, residual_difference = 0.0;
+  for (std::size_t i = 0; i < plain.residuals.size(); ++i) {
+    largest = std::max(largest, std::abs(plain.residuals[i]));
+    residual_difference = std::max(residual_difference, std::abs(reverse.residuals[i] - plain.residuals[i]));
+  }
+  residual_difference /= largest;
+  std::printf("worst difference of a residual from the double flight's, relative to the largest %.2e\n",
+              residual_difference);
+  EXPECT_LT(residual_difference, 1e-8);
+  const std::size_t n = theta.size();
+  std::vector<double> expected(n, 0.0);
+  for (std::size_t i = 0; i < jet.residuals.size(); ++i)
+    for (std::size_t j = 0; j < n; ++j) expected[j] += jet.residuals[i] * jacobian[i * n + j];
+  double norm = 0.0;
+  for (double g : expected) norm += g * g;
+  norm = std::sqrt(norm);
+  EXPECT_GT(norm, 0.0);
+  double worst = 0.0;
+  for (std::size_t j = 0; j < n; ++j)
+    worst = std::max(worst, std::abs(gradient[j] - expected[j]) / std::max(std::abs(expected[j]), 1e-3 * norm));
+  return worst;
+}
+
+TEST(ReverseModeGradient, EqualsTheJetGradientOnTheDefaultProblem) {
+  // problems/paper.json as shipped (12 tied gains, 10 s, 10 001 ticks: the last segment holds one).
+  const TunableProblem t = load_tunable_problem(test::source_path("problems/paper.json"));
+  const TuningCost cost(t.problem, t.tuning, 1);
+  const double worst = worst_difference_from_jets(t, cost.start());
+  std::printf("default problem: worst relative difference from the Jet gradient %.2e\n", worst);
+  EXPECT_LT(worst, 1e-6);  // measured 1.6e-7 (the smallest component, 0.2 % of the largest)
+}
+
+TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysAndFaults) {
+  const json disturbances = json::array(
+      {{{"type", "sensor"}, {"quantity", "attitude"}, {"noise_std", {1e-3, 1e-3, 1e-3}}, {"bias", {1e-3, 0.0, -1e-3}},
+        {"sample_rate_hz", 20.0}, {"delay_ticks", 3}, {"random_walk_per_sqrt_s", {1e-3, 1e-3, 1e-3}}},
+       {{"type", "sensor"}, {"quantity", "velocity"}, {"noise_std", {1e-2, 1e-2, 1e-2}}, {"bias", {0.0, 0.0, 0.0}},
+        {"sample_rate_hz", 1000.0}, {"delay_ticks", 1}},
+       {{"type", "command_delay"}, {"delay_ticks", 2}},
+       {{"type", "motor_fault"}, {"motor", 2}, {"start_s", 0.7}, {"efficiency", 0.8}, {"ramp_s", 0.3}}});
+  const TunableProblem t = problem_with(kFiveGains, 1.5, disturbances, "disturbed");  // 1501 ticks: 13 in the last segment
+  const double worst = worst_difference_from_jets(t, {0.3, 0.6, 0.5, 0.4, 0.45});
+  std::printf("sensors, delays and a fault: worst relative difference from the Jet gradient %.2e\n", worst);
+  EXPECT_LT(worst, 1e-8);  // measured 9.0e-10
+}
+
+TEST(ReverseModeGradient, AtFortyEightGainsMatchesCentralDifferences) {
+  const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  json problem = paper_json();
+  problem["flight"]["duration_s"] = 2.0;
+  problem["tuning"]["training_scenarios"]["count"] = 1;
+  problem["tuning"]["search_space"] = untied_space(gain_set, 12);
+  problem["tuning"]["optimizer"]["stages"] = json::array({problem["tuning"]["optimizer"]["stages"][1]});  // LD_LBFGS
+  TunableProblem t = load_tunable_problem(write_problem(problem, "fortyeight"));
+  t.problem.gain_set.structure.switching = SwitchingFunction::tanh;  // smooth: differences are exact to ~1e-7
+  t.problem.gain_set.structure.power_smoothing = 1e-3;
+  const TuningCost cost(t.problem, t.tuning, 1);
+  ASSERT_EQ(cost.dimension(), 48);
+  ASSERT_TRUE(cost.uses_reverse_mode());
+  std::vector<double> theta = cost.start();
+  for (std::size_t k = 0; k < theta.size(); ++k) theta[k] += 0.1 * std::sin(static_cast<double>(k));  // off the start
+  const Evaluation g = cost.evaluate(theta, true);
+  const Evaluation f = cost.evaluate(theta, false);
+  EXPECT_EQ(f.crashed, 0);
+  EXPECT_NEAR(g.cost, f.cost, 1e-12 * f.cost);
+  double norm = 0.0;
+  for (double v : g.gradient) norm += v * v;
+  norm = std::sqrt(norm);
+  const double h = 1e-6;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < theta.size(); ++k) {
+    std::vector<double> plus = theta, minus = theta;
+    plus[k] += h;
+    minus[k] -= h;
+    const double fd = (cost.evaluate(plus, false).cost - cost.evaluate(minus, false).cost) / (2.0 * h);
+    worst = std::max(worst, std::abs(g.gradient[k] - fd) / std::max(std::abs(g.gradient[k]), 1e-3 * norm));
+  }
+  std::printf("48 gains: worst relative error against central differences %.2e (|g| %.3g)\n", worst, norm);
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(ReverseModeGradient, ACrashedFlightGivesNoGradient) {
+  // A roll torque far beyond the rotors' authority tips the vehicle over within the flight.
+  const json torque = json::array({{{"type", "external_load"}, {"quantity", "torque"}, {"frame", "body"},
+                                    {"amplitude", {5.0, 0.0, 0.0}}, {"profile", "constant"}}});
+  const TunableProblem t = problem_with(kFiveGains, 2.0, torque, "crash");
+  const TuningCost cost(t.problem, t.tuning, 1);
+  std::vector<double> theta = {0.3, 0.6, 0.5, 0.4, 0.45};
+  std::vector<double> gradient;
+  const FlightCost<double> plain =
+      flight_cost<double>(cost.context(), cost.scenarios()[0], cost.space().gains<double>(t.problem.gain_set.gains, theta.data()));
+  const FlightCost<double> reverse =
+      flight_cost_with_gradient(cost.context(), cost.scenarios()[0], cost.space(), theta.data(), gradient);
+  ASSERT_TRUE(plain.crashed) << "pick a theta that crashes";
+  EXPECT_TRUE(reverse.crashed);
+  EXPECT_EQ(reverse.crash_time_s, plain.crash_time_s);
+  EXPECT_EQ(gradient, std::vector<double>(5, 0.0));
+}
+
+// Each elementary function of reverse::Var: the swept derivative against a central difference.
+TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
+  using reverse::Var;
+  struct Case {
+    const char* name;
+    double x;
+    Var (*f)(const Var&);
+    double (*g)(double);
+  };
+  const Case cases[] = {
+      {"sqrt", 1.7, [](const Var& v) { return sqrt(v); }, [](double v) { return std::sqrt(v); }},
+      {"exp", 0.3, [](const Var& v) { return exp(v); }, [](double v) { return std::exp(v); }},
+      {"log", 2.2, [](const Var& v) { return log(v); }, [](double v) { return std::log(v); }},
+      {"sin", 0.9, [](const Var& v) { return sin(v); }, [](double v) { return std::sin(v); }},
+      {"cos", 0.9, [](const Var& v) { return cos(v); }, [](double v) { return std::cos(v); }},
+      {"tan", 0.4, [](const Var& v) { return tan(v); }, [](double v) { return std::tan(v); }},
+      {"asin", 0.35, [](const Var& v) { return asin(v); }, [](double v) { return std::asin(v); }},
+      {"tanh", 0.6, [](const Var& v) { return tanh(v); }, [](double v) { return std::tanh(v); }},
+      {"atan2(x, 0.7)", 0.4, [](const Var& v) { return atan2(v, Var(0.7)); }, [](double v) { return std::atan2(v, 0.7); }},
+      {"atan2(0.7, x)", 0.4, [](const Var& v) { return atan2(Var(0.7), v); }, [](double v) { return std::atan2(0.7, v); }},
+      {"x * x / (1 - x)", 0.3, [](const Var& v) { return v * v / (1.0 - v); }, [](double v) { return v * v / (1.0 - v); }},
+      {"2 / x - x / 3", 0.8, [](const Var& v) { return 2.0 / v - v / 3.0; }, [](double v) { return 2.0 / v - v / 3.0; }},
+      {"-x + (x - 1) * 2", 0.8, [](const Var& v) { return -v + (v - 1.0) * 2.0; }, [](double v) { return -v + (v - 1.0) * 2.0; }},
+  };
+  for (const Case& c : cases) {
+    reverse::Tape tape;
+    Var x, y;
+    {
+      const reverse::ActiveTape recording(tape, 1);
+      x = Var::input(c.x);
+      y = c.f(x);
+    }
+    EXPECT_EQ(y.a, c.g(c.x)) << c.name << ": the value is the double function's";
+    std::vector<double> adjoint(tape.size(), 0.0);
+    adjoint[y.i - 1] = 1.0;
+    for (std::size_t n = tape.size(); n-- > 0;) {  // node n is number n + 1
+      const reverse::Node& node = tape[n];
+      const double w = adjoint[n];
+      adjoint[node.i0 - 1] += node.d0 * w;
+      adjoint[node.i1 - 1] += node.d1 * w;
+    }
+    const double h = 1e-6, fd = (c.g(c.x + h) - c.g(c.x - h)) / (2.0 * h);
+    EXPECT_NEAR(adjoint[x.i - 1], fd, 1e-8 * std::max(1.0, std::abs(fd))) << c.name;
+  }
+}
+
+TEST(ReverseModeGradient, MoreThanThirtyTwoGainsLoadOnlyWithoutAJetJacobian) {
+  const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  json j = paper_json();
+  j["tuning"]["search_space"] = untied_space(gain_set, 12);  // 48 gains; the pipeline ends in Ceres with Jets
+  const std::string with_jets = write_problem(j, "jets48");
+  try {
+    load_tunable_problem(with_jets);
+    ADD_FAILURE() << "48 gains with a Jet Jacobian were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/tuning/optimizer/stages/2/jacobian"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at most 32 searched gains, and 48 are searched"), std::string::npos) << e.what();
+  }
+  j["tuning"]["optimizer"]["stages"][2]["jacobian"] = "numeric";
+  EXPECT_EQ(load_tunable_problem(write_problem(j, "numeric48")).tuning.space.size(), 48);
+}
+
+}  // namespace
+}  // namespace quadtune
