@@ -6,7 +6,6 @@
 #include <tuple>
 
 #include "quadtune/io/requirements_file.hpp"
-#include "quadtune/tune/jet_cost.hpp"
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/reference_json.hpp"
@@ -174,8 +173,6 @@ ComparisonSpec read_comparison(JsonReader r, const Problem& p) {
     if (const auto shortfalls = switching_gain_shortfalls(p, g, cc.gain_set_file); !shortfalls.empty())
       e.fail("gain_set", shortfalls.front() + "; a comparison must start every controller above it");
     cc.space = read_search_space(e, "search_space", g);
-    if (cc.space.size() > kMaxJetGains)  // the problem's pipeline may hold a Ceres stage with a Jet Jacobian
-      e.fail("search_space", "a compared controller searches at most " + std::to_string(kMaxJetGains) + " gains");
     e.finish();
     c.controllers.push_back(std::move(cc));
   }

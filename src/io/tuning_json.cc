@@ -10,7 +10,6 @@
 #include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/io/scenario_json.hpp"
-#include "quadtune/tune/jet_cost.hpp"
 
 namespace quadtune {
 
@@ -124,7 +123,7 @@ FormatPtr make_tuning_format() {
                                         .objects("stages", stage_format(), "Stages run in order.")
                                         .at_least(1, "must list at least one optimizer stage"));
   return share(ObjectFormat("What `quadtune tune` searches and how (docs/formats.md). Rule the loader also "
-                            "checks: at most 96 gains; a Ceres stage's Jet Jacobian at most 32.",
+                            "checks: each gain of each channel searched by one entry at most.",
                             "tuning")
                    .objects("search_space", entry, "The gains searched.")
                    .at_least(1, "must list at least one gain to search")
@@ -260,14 +259,10 @@ StageSpec read_stage(JsonReader& reader) {
   return s;
 }
 
-static_assert(kMaxSearchGains == 96 && kMaxJetGains == 32, "tuning_format() states these numbers");
-
 TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
   JsonReader r = reader.bound_to(*tuning_format());
   TuningSpec t;
   t.space = read_search_space(r, "search_space", start);
-  if (t.space.size() > kMaxSearchGains)
-    r.fail("search_space", "at most " + std::to_string(kMaxSearchGains) + " gains can be searched at once");
 
   JsonReader cost = r.object("cost");
   t.weights.tracking = cost.choice("tracking") == 0 ? TrackingIntegral::ise : TrackingIntegral::itae;
@@ -300,13 +295,7 @@ TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
   JsonReader optimizer = r.object("optimizer");
   t.seed = static_cast<std::uint64_t>(optimizer.integer("seed"));
   t.threads = static_cast<int>(optimizer.integer("threads"));
-  for (JsonReader stage : optimizer.objects("stages")) {
-    t.stages.push_back(read_stage(stage));
-    const StageSpec& s = t.stages.back();
-    if (s.kind == OptimizerKind::ceres && s.jacobian == CeresJacobian::jet && t.space.size() > kMaxJetGains)
-      stage.fail("jacobian", "a Jet Jacobian takes at most " + std::to_string(kMaxJetGains) + " searched gains, and " +
-                                 std::to_string(t.space.size()) + " are searched (use \"numeric\", or search fewer)");
-  }
+  for (JsonReader stage : optimizer.objects("stages")) t.stages.push_back(read_stage(stage));
   optimizer.finish();
   r.finish();
   return t;

@@ -1,7 +1,6 @@
 #include "quadtune/tune/jet_cost.hpp"
 
 #include <stdexcept>
-#include <string>
 
 namespace quadtune {
 
@@ -15,13 +14,14 @@ FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scena
         "here; rebuild with cmake -DQUADTUNE_JET_AVX2=OFF (the results are the same bits, about 2x slower)");
 #endif
   const int n = space.size();
-  if (n <= 4) return jet_flight_cost<4>(ctx, scenario, space, theta, jacobian);
-  if (n <= 8) return jet_flight_cost<8>(ctx, scenario, space, theta, jacobian);
-  if (n <= 12) return jet_flight_cost<12>(ctx, scenario, space, theta, jacobian);
-  if (n <= 16) return jet_flight_cost<16>(ctx, scenario, space, theta, jacobian);
-  if (n <= 32) return jet_flight_cost<32>(ctx, scenario, space, theta, jacobian);
-  throw std::invalid_argument("the Jet Jacobian takes at most " + std::to_string(kMaxJetGains) + " gains, got " +
-                              std::to_string(n));
+  jacobian.clear();
+  if (n <= 4) return jet_flight_cost<4>(ctx, scenario, space, theta, jacobian, 0);
+  if (n <= 8) return jet_flight_cost<8>(ctx, scenario, space, theta, jacobian, 0);
+  if (n <= 12) return jet_flight_cost<12>(ctx, scenario, space, theta, jacobian, 0);
+  if (n <= 16) return jet_flight_cost<16>(ctx, scenario, space, theta, jacobian, 0);
+  FlightCost<double> out;
+  for (int first = 0; first < n; first += kMaxJetGains) out = jet_flight_cost<32>(ctx, scenario, space, theta, jacobian, first);
+  return out;
 }
 
 }  // namespace quadtune

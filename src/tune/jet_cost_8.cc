@@ -3,5 +3,5 @@
 
 namespace quadtune {
 template FlightCost<double> jet_flight_cost<8>(const CostContext&, const Scenario&, const SearchSpace&, const double*,
-                                                std::vector<double>&);
+                                                std::vector<double>&, int);
 }  // namespace quadtune

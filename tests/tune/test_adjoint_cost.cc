@@ -7,7 +7,7 @@
 //   at 48 gains, beyond any Jet, it agrees with central differences of the flown cost;
 //   the flight it flies has the double flight's residuals; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
-//   a problem searching more than 32 gains loads only without a Ceres stage's Jet Jacobian.
+//   beyond 32 gains the Jet Jacobian, taken in 32-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -231,20 +231,30 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
   }
 }
 
-TEST(ReverseModeGradient, MoreThanThirtyTwoGainsLoadOnlyWithoutAJetJacobian) {
+// More than 32 gains: the Jet Jacobian (Ceres, the sensitivity report), taken in 32-column blocks,
+// equals narrower Jets' columns bit for bit.
+TEST(JetJacobian, InThirtyTwoColumnBlocksEqualsOnePass) {
   const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
   json j = paper_json();
-  j["tuning"]["search_space"] = untied_space(gain_set, 12);  // 48 gains; the pipeline ends in Ceres with Jets
-  const std::string with_jets = write_problem(j, "jets48");
-  try {
-    load_tunable_problem(with_jets);
-    ADD_FAILURE() << "48 gains with a Jet Jacobian were accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/tuning/optimizer/stages/2/jacobian"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("at most 32 searched gains, and 48 are searched"), std::string::npos) << e.what();
+  j["flight"]["duration_s"] = 0.5;
+  j["tuning"]["training_scenarios"]["count"] = 1;
+  j["tuning"]["search_space"] = untied_space(gain_set, 12);
+  const TunableProblem all = load_tunable_problem(write_problem(j, "blocks48"));
+  const TuningCost cost(all.problem, all.tuning, 1);
+  ASSERT_EQ(cost.dimension(), 48);
+  std::vector<double> blocks;
+  const FlightCost<double> f = flight_cost_with_jacobian(cost.context(), cost.scenarios()[0], cost.space(),
+                                                         cost.start().data(), blocks);
+  const std::size_t m = f.residuals.size(), n = 48;
+  ASSERT_EQ(blocks.size(), m * n);
+  // Columns 0-7 and 40-47 on their own, each in an 8-wide Jet flight with the other gains fixed.
+  for (const int first : {0, 40}) {
+    std::vector<double> part;
+    jet_flight_cost<8>(cost.context(), cost.scenarios()[0], cost.space(), cost.start().data(), part, first);
+    for (std::size_t i = 0; i < m; ++i)
+      for (int c = first; c < first + 8; ++c)
+        EXPECT_EQ(blocks[i * n + static_cast<std::size_t>(c)], part[i * n + static_cast<std::size_t>(c)]) << i << " " << c;
   }
-  j["tuning"]["optimizer"]["stages"][2]["jacobian"] = "numeric";
-  EXPECT_EQ(load_tunable_problem(write_problem(j, "numeric48")).tuning.space.size(), 48);
 }
 
 }  // namespace

@@ -3,7 +3,8 @@
 // coordinates theta in reverse mode (tune/reverse_mode.hpp): the flight is flown in reverse::Var,
 // its operations recorded segment by segment, and backward sweeps give dJ_s/dtheta for all n
 // gains at once (docs/cost.md §5.3). The gradient-only stages use it beyond kReverseModeAboveGains
-// gains; Ceres, which needs the residuals' whole Jacobian, keeps forward-mode Jets (tune/jet_cost.hpp).
+// gains; Ceres and the sensitivity report, which need the residuals' whole Jacobian, keep
+// forward-mode Jets (tune/jet_cost.hpp).
 #include <vector>
 
 #include "quadtune/tune/flight_cost.hpp"

@@ -10,14 +10,17 @@
 namespace quadtune {
 
 inline constexpr int kJetSizes[] = {4, 8, 12, 16, 32};
-inline constexpr int kMaxJetGains = 32;  // beyond it the gradient-only stages use reverse mode
+inline constexpr int kMaxJetGains = 32;  // the widest Jet: more gains take one flight per 32 columns
 
-// residuals: residual_count(); jacobian: residual_count() x space.size(), row-major.
+// residuals: residual_count(); jacobian: residual_count() x space.size(), row-major. More than
+// kMaxJetGains gains take one 32-wide Jet flight per 32 columns.
 FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
                                              const double* theta, std::vector<double>& jacobian);
 
+// Columns first_column .. first_column + N - 1 (those that exist) of the Jacobian; the others of a
+// jacobian already residual_count() x space.size() are left as they are.
 template <int N>
 FlightCost<double> jet_flight_cost(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
-                                   const double* theta, std::vector<double>& jacobian);
+                                   const double* theta, std::vector<double>& jacobian, int first_column);
 
 }  // namespace quadtune

@@ -38,9 +38,6 @@ struct SearchParameter {
   }
 };
 
-// At most this many coordinates (a Ceres stage's Jet Jacobian: at most kMaxJetGains, tune/jet_cost.hpp).
-inline constexpr int kMaxSearchGains = 96;
-
 struct SearchSpace {
   std::vector<SearchParameter> parameters;
   int size() const { return static_cast<int>(parameters.size()); }
