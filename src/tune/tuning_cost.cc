@@ -194,9 +194,7 @@ std::vector<FlightCost<double>> TuningCost::all_residuals(const double* theta,
                                                          std::vector<std::vector<double>>* jacobians) const {
   std::vector<FlightCost<double>> results(scenarios_.size());
   if (jacobians) jacobians->assign(scenarios_.size(), {});
-  // A candidate that breaks a rule between gains (the loader's rules: Gamma dt (1 + sigma) < 2, ...)
-  // is not flown: it costs the largest crash penalty, with a zero gradient.
-  if (breaks_a_gain_rule(theta)) {
+  if (breaks_a_gain_rule(theta)) {  // not flown: the largest crash penalty, a zero Jacobian
     for (std::size_t s = 0; s < results.size(); ++s) {
       results[s] = rule_penalty();
       if (jacobians) (*jacobians)[s].assign(results[s].residuals.size() * static_cast<std::size_t>(dimension()), 0.0);
