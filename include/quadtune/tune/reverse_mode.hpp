@@ -2,18 +2,18 @@
 // Reverse-mode (adjoint) automatic differentiation for the training flight (docs/cost.md §5.3).
 // A reverse::Var is a value and the number of the tape node that made it. Every operation on an
 // active Var appends one node to the thread's tape: its value's partial derivatives with respect
-// to at most two operands. The flight is flown once in Var (the same template code, so the same
-// values bit for bit as in double); one backward sweep over the tape then gives the derivative of
-// one scalar (the cost J) with respect to every input at once, however many gains there are.
-// Number 0 stands for every constant: operations on constants only are not recorded.
+// to at most two operands. A backward sweep over the nodes then gives the derivative of one scalar
+// (the cost J) with respect to every input at once, however many gains there are
+// (tune/adjoint_cost.cc flies and sweeps a flight in segments). Number 0 stands for every
+// constant: operations on constants only are not recorded.
 //
-// Values follow double exactly; derivatives follow ceres::Jet's rules, with two differences:
-// isfinite looks at the value only (a Jet also checks its derivative part, which a forward
-// pass does not know yet), and floor/ceil give zero derivative as Jet's do.
+// Each operation computes its value as double does (a/b is a/b, not a * (1/b) as in ceres::Jet);
+// derivatives follow Jet's rules, but isfinite looks at the value only (a Jet also checks its
+// derivative part, which a forward pass does not know yet).
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <algorithm>
 #include <limits>
 #include <stdexcept>
 #include <vector>
