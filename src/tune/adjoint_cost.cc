@@ -188,7 +188,7 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
     earlier.pull_older_into_window(c.first_number);
   }
 
-  std::vector<double> prologue = earlier.prologue();  // numbers 0 .. prologue_end - 1
+  const std::vector<double>& prologue = earlier.prologue();  // numbers 0 .. prologue_end - 1
   std::vector<double> local_prologue(prologue.begin() + 1, prologue.end());
   sweep(prologue_tape, local_prologue, earlier);
   for (int j = 0; j < n; ++j)

@@ -11,7 +11,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -29,12 +28,8 @@ namespace {
 
 using nlohmann::json;
 
-json paper_json() { return test::paper_problem_json(); }
-
 std::string write_problem(const json& j, const std::string& name) {
-  const std::string path = testing::TempDir() + "/quadtune_test_adjoint_" + name + ".json";
-  std::ofstream(path) << j.dump(2);
-  return path;
+  return test::write_temp_file(name + ".json", j.dump(2));
 }
 
 json gain(const std::string& name, const std::vector<std::string>& channels, double lo, double hi) {
@@ -56,9 +51,20 @@ json untied_space(const json& gain_set, int per_channel) {
   return space;
 }
 
+// The paper problem flying `duration_s` with one training scenario, searching all 48 gains of
+// untied_space.
+json forty_eight_gains(double duration_s) {
+  const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  json j = test::paper_problem_json();
+  j["flight"]["duration_s"] = duration_s;
+  j["tuning"]["training_scenarios"]["count"] = 1;
+  j["tuning"]["search_space"] = untied_space(gain_set, 12);
+  return j;
+}
+
 // The paper problem flying `duration_s`, one training scenario with these extra disturbances.
 TunableProblem problem_with(const json& space, double duration_s, const json& disturbances, const std::string& name) {
-  json j = paper_json();
+  json j = test::paper_problem_json();
   j["flight"]["duration_s"] = duration_s;
   j["tuning"]["training_scenarios"]["count"] = 1;
   for (const json& d : disturbances) j["tuning"]["training_scenarios"]["scenario"]["disturbances"].push_back(d);
@@ -133,11 +139,7 @@ TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysAndFaults) {
 }
 
 TEST(ReverseModeGradient, AtFortyEightGainsMatchesCentralDifferences) {
-  const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
-  json problem = paper_json();
-  problem["flight"]["duration_s"] = 2.0;
-  problem["tuning"]["training_scenarios"]["count"] = 1;
-  problem["tuning"]["search_space"] = untied_space(gain_set, 12);
+  json problem = forty_eight_gains(2.0);
   problem["tuning"]["optimizer"]["stages"] = json::array({problem["tuning"]["optimizer"]["stages"][1]});  // LD_LBFGS
   TunableProblem t = load_tunable_problem(write_problem(problem, "fortyeight"));
   t.problem.gain_set.structure.switching = SwitchingFunction::tanh;  // smooth: differences are exact to ~1e-7
@@ -233,13 +235,8 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
 
 // More than 32 gains: the Jet Jacobian (Ceres, the sensitivity report), taken in 32-column blocks,
 // equals narrower Jets' columns bit for bit.
-TEST(JetJacobian, InThirtyTwoColumnBlocksEqualsOnePass) {
-  const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
-  json j = paper_json();
-  j["flight"]["duration_s"] = 0.5;
-  j["tuning"]["training_scenarios"]["count"] = 1;
-  j["tuning"]["search_space"] = untied_space(gain_set, 12);
-  const TunableProblem all = load_tunable_problem(write_problem(j, "blocks48"));
+TEST(JetJacobian, InThirtyTwoColumnBlocksEqualsNarrowerJets) {
+  const TunableProblem all = load_tunable_problem(write_problem(forty_eight_gains(0.5), "blocks48"));
   const TuningCost cost(all.problem, all.tuning, 1);
   ASSERT_EQ(cost.dimension(), 48);
   std::vector<double> blocks;

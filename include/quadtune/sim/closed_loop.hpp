@@ -140,6 +140,7 @@ struct ClosedLoopState {
         sensed(*setup.scenario, setup.timing.period_s()),
         in_flight(static_cast<std::size_t>(setup.scenario->command_delay_ticks()), Vec4<T>(rotor_speeds(x0))),
         min_tilt_cos(std::cos(setup.limits.max_tilt_rad)),
+        last_tick(setup.timing.ticks()),
         faults(setup.scenario->has_actuator_faults()) {}
 
   PlantState<T> x;
@@ -147,6 +148,7 @@ struct ClosedLoopState {
   SensedMeasurement<T> sensed;
   std::deque<Vec4<T>> in_flight;
   double min_tilt_cos;  // cos(limits.max_tilt_rad)
+  long last_tick;       // timing.ticks()
   bool faults;          // the scenario has actuator faults
 };
 
@@ -179,7 +181,7 @@ bool closed_loop_tick(const ClosedLoopSetup& setup, long k, QuadrotorController<
   }
   observe(Tick<T>{k, t, s.x, r, controller.telemetry()});
   outcome.ticks = k;
-  if (k == setup.timing.ticks()) return false;
+  if (k == s.last_tick) return false;
   setup.scenario->apply(t, *setup.true_plant, s.x, input);
   try {
     if constexpr (takes_plant) {
