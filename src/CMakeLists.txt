@@ -82,6 +82,12 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
     set_source_files_properties(tune/jet_cost.cc PROPERTIES COMPILE_DEFINITIONS QUADTUNE_JET_AVX2=1)
   endif()
   set_source_files_properties(${jet_sources} PROPERTIES COMPILE_OPTIONS "${inlining}")
+  # Even with these limits GCC leaves many of Eigen's loops over a Jet's derivative part (12 to 32
+  # doubles) as calls, and the call is most of their cost: Eigen's EIGEN_STRONG_INLINE, plain
+  # `inline` on GCC, becomes always_inline here. One exact gradient at 12 gains: 112 ms -> 63 ms,
+  # the same bits (bench_tune GradientAtGains; docs/cost.md §5.3).
+  set_property(SOURCE ${jet_sources} APPEND PROPERTY COMPILE_DEFINITIONS
+               "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))")
 endif()
 
 quadtune_layer(io

@@ -13,9 +13,10 @@
 namespace quadtune {
 
 // The gradient-only stages take the Jet gradient up to this many gains and reverse mode beyond: the
-// measured crossover (bench_tune GradientAtGains, one thread, default problem: at 16 gains Jets
-// 165 ms, reverse mode 408 ms; at 24 gains, where the 32-wide Jet is needed, 450 ms and 396 ms).
-inline constexpr int kReverseModeAboveGains = 16;
+// measured crossover (bench_tune GradientAtGains, one thread, default problem, same run: at 24 and
+// 32 gains, with the 32-wide Jet, Jets 324 and 328 ms, reverse mode 478 and 515 ms; at 48 gains,
+// two 32-wide Jet flights against reverse mode's 389 ms).
+inline constexpr int kReverseModeAboveGains = 32;
 
 // gradient: space.size() entries, d(1/2 sum_i r_i^2)/dtheta over this flight's residuals.
 FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
