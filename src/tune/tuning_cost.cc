@@ -1,5 +1,6 @@
 #include "quadtune/tune/tuning_cost.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -102,12 +103,15 @@ void TuningCost::for_my_scenarios(const std::function<void(int)>& body) const {
     for (int s : mine) body(s);
     return;
   }
+  // Each worker takes the next scenario not yet taken: flights differ in length (a crash ends one
+  // early), and a fixed share would leave a worker idle. Each result goes to its scenario's own slot.
+  std::atomic<int> next{0};
   std::vector<std::thread> pool;
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
   for (int w = 0; w < workers; ++w) {
     pool.emplace_back([&, w] {
       try {
-        for (int i = w; i < count; i += workers) body(mine[static_cast<std::size_t>(i)]);
+        for (int i = next++; i < count; i = next++) body(mine[static_cast<std::size_t>(i)]);
       } catch (...) {
         errors[static_cast<std::size_t>(w)] = std::current_exception();
       }
