@@ -443,7 +443,10 @@ std::string csv_text(const std::vector<std::string>& columns, const std::vector<
 }
 
 namespace {
-constexpr std::size_t kFlushBytes = 1 << 20;
+// A file's text goes out in pieces of this size. Small enough to stay in the cache and to cost few
+// first-touch page faults (about 10 us each on this project's VM: a 1 MB buffer's 256 took 3 ms of
+// a `simulate`), large enough that the writes' system calls cost little.
+constexpr std::size_t kFlushBytes = 1 << 16;
 }
 
 CsvWriter::CsvWriter(NumberFormat format) : format_(format) {}
