@@ -119,8 +119,8 @@ BENCHMARK(TraceNumber)->Arg(0)->Arg(1)->ArgName("to_chars");
 
 // The same numbers as rows of 52 columns (a closed-loop trace of `simulate` has 54): 1000
 // rows (about 0.7 MB) through CsvWriter::row into the buffer of a file writer, as the trace's
-// (reserved once; below its 1 MiB flush, so nothing is written to the disk: the writer is dropped
-// without commit), separators and line ends included; numbers_per_s counts the numbers.
+// (flushed to its temporary file every 64 KiB, as the trace's; the writer is dropped without
+// commit), separators and line ends included; numbers_per_s counts the numbers.
 void TraceNumberInRow(benchmark::State& state) {
   constexpr std::size_t kColumns = 52, kRows = 1000;
   const std::vector<double> values = trace_like_values();

@@ -106,7 +106,7 @@ quadtune_layer(io
   io/validation_files.cc
   io/gain_export.cc
 )
-target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx)
+target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx Threads::Threads)
 
 quadtune_layer(report report/figures.cc report/validation_report.cc report/comparison.cc)
 target_link_libraries(quadtune_report PUBLIC quadtune::io)

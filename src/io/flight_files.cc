@@ -1,5 +1,12 @@
 #include "quadtune/io/flight_files.hpp"
 
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
 #include "quadtune/io/csv.hpp"
 
 namespace quadtune {
@@ -132,18 +139,105 @@ void write_flight_trace_csv(const std::string& path, const FlightRecord& r, Cont
 
 namespace quadtune {
 
+// The flight fills blocks of rows; a second thread turns each full block into text and writes it,
+// while the flight flies on. The text is CsvWriter's, row after row as handed over: the same bytes
+// as one thread's. At most kBlocksInFlight blocks wait, so memory stays bounded.
 struct FlightTraceStream::Impl {
+  static constexpr std::size_t kBlockRows = 128;
+  static constexpr std::size_t kBlocksInFlight = 4;
+
   TraceLayout layout;
   CsvWriter writer;
+  std::size_t width;
   std::vector<double> row;
+  std::vector<double> filling;  // the rows of the block being filled, width apart
+
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<std::vector<double>> full;  // handed over, not yet written
+  std::vector<std::vector<double>> spare;
+  bool finished = false;  // no more blocks (commit, or destruction)
+  bool abandoned = false;  // destroyed uncommitted: write nothing more
+  std::exception_ptr error;  // the writing thread's failure, rethrown to the flight
+  std::thread formatter;
+
   Impl(const std::string& path, FlightMode mode, ControllerType type, NumberFormat format)
-      : layout(mode, type), writer(path, format) {}
+      : layout(mode, type), writer(path, format), width(layout.columns().size()) {
+    writer.header(layout.columns());
+    filling.reserve(width * kBlockRows);
+    formatter = std::thread([this] { format_blocks(); });
+  }
+  ~Impl() {
+    if (!formatter.joinable()) return;  // committed
+    {
+      const std::lock_guard lock(mutex);
+      finished = true;
+      abandoned = true;
+    }
+    changed.notify_all();
+    formatter.join();  // then ~CsvWriter removes the temporary
+  }
+
+  void format_blocks() {
+    std::unique_lock lock(mutex);
+    for (;;) {
+      changed.wait(lock, [&] { return !full.empty() || finished; });
+      if (full.empty() || abandoned || error) return;
+      std::vector<double> block = std::move(full.front());
+      full.pop_front();
+      lock.unlock();
+      try {
+        for (std::size_t at = 0; at < block.size(); at += width) writer.row(block.data() + at, width);
+      } catch (...) {
+        lock.lock();
+        error = std::current_exception();
+        changed.notify_all();
+        return;
+      }
+      block.clear();
+      lock.lock();
+      spare.push_back(std::move(block));
+      changed.notify_all();
+    }
+  }
+
+  // Hands the filled block over and takes an empty one; rethrows a failure of the writing thread.
+  void hand_over() {
+    std::unique_lock lock(mutex);
+    changed.wait(lock, [&] { return full.size() < kBlocksInFlight || error; });
+    if (error) std::rethrow_exception(error);
+    full.push_back(std::move(filling));
+    if (spare.empty()) {
+      filling = std::vector<double>();
+      filling.reserve(width * kBlockRows);
+    } else {
+      filling = std::move(spare.back());
+      spare.pop_back();
+    }
+    lock.unlock();
+    changed.notify_all();
+  }
+
+  void add(const std::vector<double>& values) {
+    filling.insert(filling.end(), values.begin(), values.end());
+    if (filling.size() == width * kBlockRows) hand_over();
+  }
+
+  void commit() {
+    if (!filling.empty()) hand_over();
+    {
+      const std::lock_guard lock(mutex);
+      finished = true;
+    }
+    changed.notify_all();
+    formatter.join();
+    if (error) std::rethrow_exception(error);
+    writer.commit();
+  }
 };
 
 FlightTraceStream::FlightTraceStream(const std::string& path, FlightMode mode, ControllerType type, NumberFormat format)
-    : impl_(std::make_unique<Impl>(path, mode, type, format)) {
-  impl_->writer.header(impl_->layout.columns());
-}
+    : impl_(std::make_unique<Impl>(path, mode, type, format)) {}
 
 FlightTraceStream::~FlightTraceStream() = default;
 
@@ -151,9 +245,10 @@ void FlightTraceStream::write(const Tick<double>& tick) {
   const ControllerTelemetry<double>& tm = tick.telemetry;
   impl_->layout.row(tick.t, tick.state, tick.reference.value, tm.inner_reference, tm.horizontal_error,
                     tm.virtual_input_applied, tm.rotor_speed_cmd_radps, tm.saturated_rotors, tm.channel, impl_->row);
-  impl_->writer.row(impl_->row);
+  if (impl_->row.size() != impl_->width) throw std::logic_error("FlightTraceStream: a row of the wrong width");
+  impl_->add(impl_->row);
 }
 
-void FlightTraceStream::commit() { impl_->writer.commit(); }
+void FlightTraceStream::commit() { impl_->commit(); }
 
 }  // namespace quadtune

@@ -86,7 +86,7 @@ TEST_F(FlightTraceFiles, AStreamNeverCommittedLeavesNoFile) {
 
 TEST_F(FlightTraceFiles, AStreamDestroyedMidFlightLeavesNoFile) {
   Problem problem = load_problem(test::source_path("problems/paper.json"));
-  problem.timing.duration_s = 3.0;  // 2.1 MB of trace: two flushes of the 1 MiB buffer before the throw
+  problem.timing.duration_s = 3.0;  // 2.1 MB of trace: many flushes of the 64 KiB buffer before the throw
   const Scenario scenario = Scenario::realise(problem.scenario);
   {
     FlightTraceStream stream(at("trace.csv"), problem.gain_set.mode, problem.gain_set.type);

@@ -81,7 +81,7 @@ std::string csv_text(const std::vector<std::string>& columns, const std::vector<
 
 // Rows of numbers, written as they come. To a string (text()), or to a file: whole or not at all,
 // as write_file_atomically (io/output_files.hpp): the rows go to a temporary beside `path`, flushed
-// every 1 MiB, and commit() renames it into place; destroyed without commit(), the temporary is
+// every 64 KiB, and commit() renames it into place; destroyed without commit(), the temporary is
 // removed. Memory: the buffer only, whatever the number of rows.
 class CsvWriter {
  public:
