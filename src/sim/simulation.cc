@@ -36,15 +36,15 @@ SimulationResult simulate_flight(const Problem& problem, const GainSet& gains, c
 }
 
 FlightMetrics simulate_flight_metrics(const Problem& problem, const GainSet& gains, const Scenario& scenario) {
-  MetricSeries series(gains.mode, problem.timing.ticks());
+  MetricSeries series(gains.mode, problem.timing.ticks(), gains.nominal.weight_N());
   series.outcome = fly(problem, gains, scenario, [&](const Tick<double>& tick) { series.record(tick); }, nullptr);
-  return compute_metrics(series, gains.nominal.weight_N());
+  return compute_metrics(series);
 }
 
 StreamedFlight simulate_flight_streamed(const Problem& problem, const GainSet& gains, const Scenario& scenario,
                                         const std::function<void(const Tick<double>&)>& observe) {
   StreamedFlight result;
-  MetricSeries series(gains.mode, problem.timing.ticks());
+  MetricSeries series(gains.mode, problem.timing.ticks(), gains.nominal.weight_N());
   series.outcome = fly(
       problem, gains, scenario,
       [&](const Tick<double>& tick) {
@@ -52,7 +52,7 @@ StreamedFlight simulate_flight_streamed(const Problem& problem, const GainSet& g
         observe(tick);
       },
       &result.integrator);
-  result.metrics = compute_metrics(series, gains.nominal.weight_N());
+  result.metrics = compute_metrics(series);
   return result;
 }
 

@@ -53,29 +53,53 @@ struct FlightMetrics {
   std::string crash_reason;
 };
 
-// The errors, values and references of one reported channel over a flight.
-struct ChannelSeries {
-  std::vector<double> error, value, reference;
-};
-
-// What compute_metrics reads of a flight, per tick: a tenth of a FlightRecord, kept by the
-// commands that need only the metrics (validate; the record costs most of a flight's time).
-struct MetricSeries {
-  FlightMode mode = FlightMode::attitude;
-  FlightOutcome outcome;
-  std::vector<double> time_s;
-  std::vector<ChannelSeries> channels;  // z, roll, pitch, yaw (+ x, y in position mode)
-  std::vector<double> position_error_squared;  // 3D (position mode) or altitude
-  std::vector<Eigen::Vector4d> virtual_input;  // applied, after the mixer
-  std::vector<Eigen::Vector4d> rotor_command;
-  std::vector<char> saturated, tilt_floor_active;
-
-  MetricSeries(FlightMode mode, long ticks);  // room for `ticks` + 1 ticks
+// What compute_metrics needs of a flight, gathered tick by tick and kept by the commands that need
+// only the metrics (validate, simulate; the record costs most of a flight's time). A metric that is
+// a sum over the ticks is summed as the ticks come, in their order: the same additions as over the
+// whole series, so the same bits. Only what the flight's end decides is kept whole: each channel's
+// values and references (a step's final value, its settling time) and the times. Memory touched
+// for the first time costs about 10 us a page on this project's VM, so this halves a `simulate`'s.
+class MetricSeries {
+ public:
+  MetricSeries(FlightMode mode, long ticks, double hover_thrust_N);  // room for `ticks` + 1 ticks
   void record(const Tick<double>& tick);
+  // One tick: per reported channel (z, roll, pitch, yaw (+ x, y)) its error, value and reference.
+  void add(double t, const double* error, const double* value, const double* reference, double position_error_squared,
+           const Eigen::Vector4d& virtual_input, const Eigen::Vector4d& rotor_command, bool saturated,
+           bool tilt_floor_active);
+
+  FlightOutcome outcome;
+
+ private:
+  struct ChannelSums {
+    double sum2 = 0.0, max_abs_error = 0.0, iae = 0.0, itae = 0.0;
+    std::vector<double> value, reference;
+  };
+  // The sums that do not need dt, and those that do (iae, itae, the saturated and tilt-floor
+  // times): the first tick's wait for the second, which gives dt; they are the first additions to
+  // their sums, so the order stays the ticks'.
+  void sum_without_dt(const double* abs_error, double position_error_squared, const Eigen::Vector4d& virtual_input,
+                      const Eigen::Vector4d& rotor_command);
+  void sum_with_dt(double t, const double* abs_error, bool saturated, bool tilt_floor_active);
+  friend FlightMetrics compute_metrics(const MetricSeries& series);
+
+  FlightMode mode_;
+  double hover_thrust_N_;
+  std::vector<double> time_s_;
+  std::vector<ChannelSums> channels_;
+  double dt_ = 0.0;  // the second tick's time less the first's
+  double first_t_ = 0.0, first_abs_error_[6] = {};  // the first tick's, until dt is known
+  bool first_saturated_ = false, first_tilt_floor_active_ = false;
+  double position_sum_ = 0.0, position_max_ = 0.0;
+  Eigen::Vector4d effort2_ = Eigen::Vector4d::Zero();
+  Eigen::Vector4d last_command_ = Eigen::Vector4d::Zero();
+  double total_variation_ = 0.0, squared_increments_ = 0.0;
+  double saturation_time_s_ = 0.0, tilt_floor_time_s_ = 0.0;
 };
 
-// hover_thrust_N: the nominal m g, the reference of the z channel's control effort.
-FlightMetrics compute_metrics(const MetricSeries& series, double hover_thrust_N);
+// The metrics of the flight the series gathered (hover_thrust_N, given to the series: the nominal
+// m g, the reference of the z channel's control effort).
+FlightMetrics compute_metrics(const MetricSeries& series);
 // The same metrics, from the record's series (bit for bit those of a MetricSeries of the flight).
 FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
 
