@@ -105,15 +105,20 @@ void TuningCost::for_my_scenarios(const std::function<void(int)>& body) const {
   }
   // Each worker takes the next scenario not yet taken: flights differ in length (a crash ends one
   // early), and a fixed share would leave a worker idle. Each result goes to its scenario's own slot.
+  // A worker whose scenario throws stops; the error of the lowest such scenario is rethrown (every
+  // scenario before it was taken before it, so which one that is does not depend on the timing).
   std::atomic<int> next{0};
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
   std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
   for (int w = 0; w < workers; ++w) {
-    pool.emplace_back([&, w] {
-      try {
-        for (int i = next++; i < count; i = next++) body(mine[static_cast<std::size_t>(i)]);
-      } catch (...) {
-        errors[static_cast<std::size_t>(w)] = std::current_exception();
+    pool.emplace_back([&] {
+      for (int i = next++; i < count; i = next++) {
+        try {
+          body(mine[static_cast<std::size_t>(i)]);
+        } catch (...) {
+          errors[static_cast<std::size_t>(i)] = std::current_exception();
+          return;
+        }
       }
     });
   }
