@@ -58,7 +58,8 @@ struct FlightMetrics {
 // a sum over the ticks is summed as the ticks come, in their order: the same additions as over the
 // whole series, so the same bits. Only what the flight's end decides is kept whole: each channel's
 // values and references (a step's final value, its settling time) and the times. Memory touched
-// for the first time costs about 10 us a page on this project's VM, so this halves a `simulate`'s.
+// for the first time costs about 10 us a page on this project's VM; this saves a `simulate` of the
+// default problem about 270 such pages (README.md "One tick, and `simulate`").
 class MetricSeries {
  public:
   MetricSeries(FlightMode mode, long ticks, double hover_thrust_N);  // room for `ticks` + 1 ticks
