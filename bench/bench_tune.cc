@@ -43,15 +43,18 @@ void CostGradient(benchmark::State& state) {
 }
 BENCHMARK(CostGradient)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The default problem with n untied gains searched (12 gains x 4 channels at most), each in
+// The default problem with n untied gains searched (20 gains x 4 channels at most), each in
 // [value / 2, 2 value] on a log scale: the gradient's cost as the number of gains grows.
 TuningSpec spec_with_gains(const DefaultProblem& d, int n) {
   static const int kinds[] = {nntsmc_gain::beta, nntsmc_gain::Gamma, nntsmc_gain::sigma, nntsmc_gain::rho,
                               nntsmc_gain::lambda, nntsmc_gain::boundary_layer, nntsmc_gain::L0, nntsmc_gain::kappa,
                               nntsmc_gain::Delta, nntsmc_gain::rbf_width, nntsmc_gain::rbf_scale_x,
-                              nntsmc_gain::rbf_scale_v};
+                              nntsmc_gain::rbf_scale_v, nntsmc_gain::exponent, nntsmc_gain::dead_zone,
+                              nntsmc_gain::L_min, nntsmc_gain::L_max, nntsmc_gain::c_min, nntsmc_gain::c_max,
+                              nntsmc_gain::w_max, nntsmc_gain::error_floor};
   static const char* names[] = {"beta", "Gamma", "sigma", "rho", "lambda", "boundary_layer", "L0", "kappa", "Delta",
-                                "rbf_width", "rbf_scale_x", "rbf_scale_v"};
+                                "rbf_width", "rbf_scale_x", "rbf_scale_v", "exponent", "dead_zone", "L_min", "L_max",
+                                "c_min", "c_max", "w_max", "error_floor"};
   static const char* channels[] = {"z", "roll", "pitch", "yaw"};
   TuningSpec spec = d.spec;
   spec.space.parameters.clear();
@@ -71,8 +74,8 @@ TuningSpec spec_with_gains(const DefaultProblem& d, int n) {
   return spec;
 }
 
-// One evaluation of J with its exact gradient at n gains, 1 thread (Jets up to 32 gains, reverse
-// mode beyond), and the same with the mode forced (GradientAtGains/n/mode: 0 Jets, 1 reverse).
+// One evaluation of J with its exact gradient at n gains, 1 thread, with forward Jets
+// (GradientAtGains/n/0: one flight per 16 gains) or in reverse mode (GradientAtGains/n/1).
 void GradientAtGains(benchmark::State& state) {
   const DefaultProblem& d = default_problem();
   const TuningSpec spec = spec_with_gains(d, static_cast<int>(state.range(0)));
@@ -92,7 +95,7 @@ void GradientAtGains(benchmark::State& state) {
   state.counters["gains"] = cost.dimension();
 }
 BENCHMARK(GradientAtGains)
-    ->Args({12, 0})->Args({12, 1})->Args({16, 0})->Args({16, 1})->Args({24, 0})->Args({24, 1})->Args({32, 0})->Args({32, 1})->Args({48, 1})
+    ->Args({12, 0})->Args({12, 1})->Args({16, 0})->Args({16, 1})->Args({24, 0})->Args({24, 1})->Args({32, 0})->Args({32, 1})->Args({48, 0})->Args({48, 1})->Args({64, 0})->Args({64, 1})->Args({80, 0})->Args({80, 1})
     ->ArgNames({"gains", "reverse"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -51,7 +51,6 @@ quadtune_layer(tune
   tune/jet_cost_8.cc
   tune/jet_cost_12.cc
   tune/jet_cost_16.cc
-  tune/jet_cost_32.cc
   tune/adjoint_cost.cc
   tune/tuning_cost.cc
   tune/tuner.cc
@@ -67,7 +66,7 @@ target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cx
 # limits leave them as calls. Raising them makes one exact gradient 2.5x faster (bench_tune); the
 # results do not change (ISO C++ mode: no floating-point contraction). Not in the sanitizer build,
 # where these limits keep each Jet translation unit compiling for over 7 minutes.
-set(jet_sources tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc tune/jet_cost_16.cc tune/jet_cost_32.cc)
+set(jet_sources tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc tune/jet_cost_16.cc)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
   set(inlining "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
   set_source_files_properties(tune/flight_cost.cc tune/adjoint_cost.cc PROPERTIES COMPILE_OPTIONS "${inlining}")

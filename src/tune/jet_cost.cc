@@ -15,12 +15,16 @@ FlightCost<double> flight_cost_with_jacobian(const CostContext& ctx, const Scena
 #endif
   const int n = space.size();
   jacobian.clear();
-  if (n <= 4) return jet_flight_cost<4>(ctx, scenario, space, theta, jacobian, 0);
-  if (n <= 8) return jet_flight_cost<8>(ctx, scenario, space, theta, jacobian, 0);
-  if (n <= 12) return jet_flight_cost<12>(ctx, scenario, space, theta, jacobian, 0);
-  if (n <= 16) return jet_flight_cost<16>(ctx, scenario, space, theta, jacobian, 0);
+  // Columns first .. n - 1 in one block (the narrowest Jet that holds them) or, beyond
+  // kMaxJetGains of them, the next kMaxJetGains: every flight computes the same residuals.
   FlightCost<double> out;
-  for (int first = 0; first < n; first += kMaxJetGains) out = jet_flight_cost<32>(ctx, scenario, space, theta, jacobian, first);
+  for (int first = 0; first < n; first += kMaxJetGains) {
+    const int columns = n - first;
+    if (columns <= 4) out = jet_flight_cost<4>(ctx, scenario, space, theta, jacobian, first);
+    else if (columns <= 8) out = jet_flight_cost<8>(ctx, scenario, space, theta, jacobian, first);
+    else if (columns <= 12) out = jet_flight_cost<12>(ctx, scenario, space, theta, jacobian, first);
+    else out = jet_flight_cost<16>(ctx, scenario, space, theta, jacobian, first);
+  }
   return out;
 }
 

@@ -4,10 +4,11 @@
 //   segmented replay copies: sensors with delay, noise and a random walk (one sampled at 20 Hz, so
 //   its held value reaches back across segments), a command delay, a motor fault, and flights
 //   whose ticks do not fill their last segment;
-//   at 48 gains, beyond any Jet, it agrees with central differences of the flown cost;
+//   at 68 gains, beyond the switch to reverse mode, it agrees with central differences of the
+//   flown cost;
 //   the flight it flies has the double flight's residuals; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
-//   beyond 32 gains the Jet Jacobian, taken in 32-column blocks, equals narrower Jets' columns.
+//   beyond 16 gains the Jet Jacobian, taken in 16-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,29 +37,34 @@ json gain(const std::string& name, const std::vector<std::string>& channels, dou
   return {{"gain", name}, {"channels", channels}, {"bounds", {lo, hi}}, {"scale", "log"}};
 }
 
-// Every channel's beta, Gamma, sigma, rho, lambda, boundary layer, L0, kappa, Delta and the RBF
-// width and scales, each searched in its own channel within [v / 2, 2 v] of the gain set's value:
-// 4 x per_channel coordinates.
+// The first per_channel (at most 17) of every channel's beta, Gamma, sigma, rho, lambda, boundary
+// layer, L0, kappa, Delta, RBF width and scales, L_min, L_max, c_min, c_max and exponent, each
+// searched in its own channel within [v / 2, 2 v] of the gain set's value (the exponent within
+// [0.55, 0.95]): 4 x per_channel coordinates.
 json untied_space(const json& gain_set, int per_channel) {
-  static const char* names[] = {"beta", "Gamma", "sigma", "rho", "lambda", "boundary_layer",
-                                "L0", "kappa", "Delta", "rbf_width", "rbf_scale_x", "rbf_scale_v"};
+  static const char* names[] = {"beta",     "Gamma",       "sigma",       "rho",   "lambda", "boundary_layer",
+                                "L0",       "kappa",       "Delta",       "rbf_width", "rbf_scale_x",
+                                "rbf_scale_v", "L_min",    "L_max",       "c_min", "c_max",  "exponent"};
   json space = json::array();
   for (int k = 0; k < per_channel; ++k)
     for (const char* c : {"z", "roll", "pitch", "yaw"}) {
       const double v = gain_set["channels"][c][names[k]].get<double>();
-      space.push_back(gain(names[k], {c}, v / 2.0, v * 2.0));
+      if (std::string(names[k]) == "exponent")
+        space.push_back({{"gain", "exponent"}, {"channels", {c}}, {"bounds", {0.55, 0.95}}, {"scale", "linear"}});
+      else
+        space.push_back(gain(names[k], {c}, v / 2.0, v * 2.0));
     }
   return space;
 }
 
-// The paper problem flying `duration_s` with one training scenario, searching all 48 gains of
-// untied_space.
-json forty_eight_gains(double duration_s) {
+// The paper problem flying `duration_s` with one training scenario, searching the 4 x per_channel
+// gains of untied_space.
+json untied_gains(int per_channel, double duration_s) {
   const json gain_set = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
   json j = test::paper_problem_json();
   j["flight"]["duration_s"] = duration_s;
   j["tuning"]["training_scenarios"]["count"] = 1;
-  j["tuning"]["search_space"] = untied_space(gain_set, 12);
+  j["tuning"]["search_space"] = untied_space(gain_set, per_channel);
   return j;
 }
 
@@ -138,14 +144,14 @@ TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysAndFaults) {
   EXPECT_LT(worst, 1e-8);  // measured 9.0e-10
 }
 
-TEST(ReverseModeGradient, AtFortyEightGainsMatchesCentralDifferences) {
-  json problem = forty_eight_gains(2.0);
+TEST(ReverseModeGradient, AtSixtyEightGainsMatchesCentralDifferences) {
+  json problem = untied_gains(17, 2.0);
   problem["tuning"]["optimizer"]["stages"] = json::array({problem["tuning"]["optimizer"]["stages"][1]});  // LD_LBFGS
-  TunableProblem t = load_tunable_problem(write_problem(problem, "fortyeight"));
+  TunableProblem t = load_tunable_problem(write_problem(problem, "sixtyeight"));
   t.problem.gain_set.structure.switching = SwitchingFunction::tanh;  // smooth: differences are exact to ~1e-7
   t.problem.gain_set.structure.power_smoothing = 1e-3;
   const TuningCost cost(t.problem, t.tuning, 1);
-  ASSERT_EQ(cost.dimension(), 48);
+  ASSERT_EQ(cost.dimension(), 68);
   ASSERT_TRUE(cost.uses_reverse_mode());
   std::vector<double> theta = cost.start();
   for (std::size_t k = 0; k < theta.size(); ++k) theta[k] += 0.1 * std::sin(static_cast<double>(k));  // off the start
@@ -165,8 +171,10 @@ TEST(ReverseModeGradient, AtFortyEightGainsMatchesCentralDifferences) {
     const double fd = (cost.evaluate(plus, false).cost - cost.evaluate(minus, false).cost) / (2.0 * h);
     worst = std::max(worst, std::abs(g.gradient[k] - fd) / std::max(std::abs(g.gradient[k]), 1e-3 * norm));
   }
-  std::printf("48 gains: worst relative error against central differences %.2e (|g| %.3g)\n", worst, norm);
-  EXPECT_LT(worst, 1e-5);
+  std::printf("68 gains: worst relative error against central differences %.2e (|g| %.3g)\n", worst, norm);
+  // Measured 8.1e-6: the differences' own error, about 1e-8 in every component (the flight's cost
+  // carries ~1e-14 of rounding, divided by 2h), relative to the floor 1e-3 |g|.
+  EXPECT_LT(worst, 2e-5);
 }
 
 TEST(ReverseModeGradient, ACrashedFlightGivesNoGradient) {
@@ -233,23 +241,24 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
   }
 }
 
-// More than 32 gains: the Jet Jacobian (Ceres, the sensitivity report), taken in 32-column blocks,
-// equals narrower Jets' columns bit for bit.
-TEST(JetJacobian, InThirtyTwoColumnBlocksEqualsNarrowerJets) {
-  const TunableProblem all = load_tunable_problem(write_problem(forty_eight_gains(0.5), "blocks48"));
+// More than 16 gains: the Jet Jacobian (Ceres, the sensitivity report, the gradient up to
+// kReverseModeAboveGains), taken in 16-column blocks and a narrower last one, equals narrower
+// Jets' columns bit for bit: 44 gains, blocks 0-15, 16-31 and 32-43 (a 12-wide Jet).
+TEST(JetJacobian, InSixteenColumnBlocksEqualsNarrowerJets) {
+  const TunableProblem all = load_tunable_problem(write_problem(untied_gains(11, 0.5), "blocks44"));
   const TuningCost cost(all.problem, all.tuning, 1);
-  ASSERT_EQ(cost.dimension(), 48);
+  ASSERT_EQ(cost.dimension(), 44);
   std::vector<double> blocks;
   const FlightCost<double> f = flight_cost_with_jacobian(cost.context(), cost.scenarios()[0], cost.space(),
                                                          cost.start().data(), blocks);
-  const std::size_t m = f.residuals.size(), n = 48;
+  const std::size_t m = f.residuals.size(), n = 44;
   ASSERT_EQ(blocks.size(), m * n);
-  // Columns 0-7 and 40-47 on their own, each in an 8-wide Jet flight with the other gains fixed.
-  for (const int first : {0, 40}) {
+  // Every column, four at a time, each four in a 4-wide Jet flight with the other gains fixed.
+  for (int first = 0; first < 44; first += 4) {
     std::vector<double> part;
-    jet_flight_cost<8>(cost.context(), cost.scenarios()[0], cost.space(), cost.start().data(), part, first);
+    jet_flight_cost<4>(cost.context(), cost.scenarios()[0], cost.space(), cost.start().data(), part, first);
     for (std::size_t i = 0; i < m; ++i)
-      for (int c = first; c < first + 8; ++c)
+      for (int c = first; c < first + 4; ++c)
         EXPECT_EQ(blocks[i * n + static_cast<std::size_t>(c)], part[i * n + static_cast<std::size_t>(c)]) << i << " " << c;
   }
 }

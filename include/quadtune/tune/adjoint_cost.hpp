@@ -13,10 +13,10 @@
 namespace quadtune {
 
 // The gradient-only stages take the Jet gradient up to this many gains and reverse mode beyond: the
-// measured crossover (bench_tune GradientAtGains, one thread, default problem, same run: at 24 and
-// 32 gains, with the 32-wide Jet, Jets 324 and 328 ms, reverse mode 478 and 515 ms; at 48 gains,
-// two 32-wide Jet flights against reverse mode's 389 ms).
-inline constexpr int kReverseModeAboveGains = 32;
+// measured crossover (bench_tune GradientAtGains, one thread, default problem, one interleaved run:
+// Jets in 16-column blocks 264, 352 and 441 ms at 48, 64 and 80 gains, reverse mode 407, 411 and
+// 413 ms).
+inline constexpr int kReverseModeAboveGains = 64;
 
 // gradient: space.size() entries, d(1/2 sum_i r_i^2)/dtheta over this flight's residuals.
 FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,

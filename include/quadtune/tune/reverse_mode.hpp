@@ -51,7 +51,7 @@ class Tape {
   [[gnu::noinline]] void grow() {
     if (recorder.count > kMaxNumber)
       throw std::length_error("reverse-mode gradient: the flight takes more than 4e9 operations (a shorter flight or "
-                              "at most 32 searched gains, which take forward-mode Jets)");
+                              "at most 64 searched gains, which take forward-mode Jets)");
     if (!keep_) {
       recorder.next = nodes_.data();
       return;

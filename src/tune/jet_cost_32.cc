@@ -1,7 +1,0 @@
-// ceres::Jet<double, 32> instantiation of the training-flight cost (tune/jet_cost.hpp).
-#include "quadtune/tune/jet_cost_impl.hpp"
-
-namespace quadtune {
-template FlightCost<double> jet_flight_cost<32>(const CostContext&, const Scenario&, const SearchSpace&, const double*,
-                                                std::vector<double>&, int);
-}  // namespace quadtune
