@@ -1,7 +1,10 @@
 // A Ceres stage: trust region (Levenberg-Marquardt or dogleg) on the flight residuals, within the
 // box [0, 1]^n. The Jacobian comes from ceres::Jet through the templated plant, controller and RK4
 // (one forward-mode pass over the whole flight per scenario), or from Ceres' central differences.
+// With the Jet Jacobian, gains that start on a bound their gradient pushes against are held there
+// (docs/cost.md §5.2).
 #include <ceres/ceres.h>
+#include <ceres/manifold.h>
 
 #include <algorithm>
 #include <cmath>
@@ -20,12 +23,28 @@ class FlightResiduals final : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(run.cost().dimension());
   }
 
+  // The residuals and Jacobian at theta, as Evaluate asks for them, kept for Ceres' first
+  // Evaluate at the same point (its iteration zero), which then flies nothing again.
+  void evaluate_first(const std::vector<double>& theta, std::vector<double>& r, std::vector<double>& J) {
+    run_.residuals(theta, true, r, J);
+    first_theta_ = theta;
+    first_r_ = r;
+    first_J_ = J;
+  }
+
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (run_.interrupted()) return false;  // a signal: fly no more (StopWhenOutOfTime ends the solve)
     const int n = run_.cost().dimension();
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
     std::vector<double> r, J;
-    run_.residuals(std::vector<double>(parameters[0], parameters[0] + n), want_jacobian, r, J);
+    std::vector<double> theta(parameters[0], parameters[0] + n);
+    if (!first_theta_.empty() && theta == first_theta_) {
+      r = std::move(first_r_);
+      J = std::move(first_J_);
+    } else {
+      run_.residuals(theta, want_jacobian, r, J);
+    }
+    first_theta_.clear();
     auto finite = [](const std::vector<double>& v) {
       return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
     };
@@ -53,7 +72,23 @@ class FlightResiduals final : public ceres::CostFunction {
 
  private:
   TuningRun& run_;
+  mutable std::vector<double> first_theta_, first_r_, first_J_;
 };
+
+// The coordinates of theta (in [0, 1]) that sit on a bound with the gradient J^T r of
+// 1/2 ||r||^2 pointing out of the box: the box's active constraints at theta.
+std::vector<int> held_on_bounds(const std::vector<double>& theta, const std::vector<double>& r,
+                                const std::vector<double>& J) {
+  const std::size_t n = theta.size();
+  std::vector<double> gradient(n, 0.0);
+  for (std::size_t i = 0; i < r.size(); ++i)
+    for (std::size_t j = 0; j < n; ++j) gradient[j] += J[i * n + j] * r[i];
+  std::vector<int> held;
+  for (std::size_t j = 0; j < n; ++j)
+    if ((theta[j] <= 0.0 && gradient[j] > 0.0) || (theta[j] >= 1.0 && gradient[j] < 0.0))
+      held.push_back(static_cast<int>(j));
+  return held;
+}
 
 // The same residuals for Ceres' numeric differentiation.
 struct NumericResiduals {
@@ -93,9 +128,28 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);
   FlightResiduals* jet = nullptr;  // owned by the problem
+  std::vector<int> held;
   if (spec.jacobian == CeresJacobian::jet) {
     jet = new FlightResiduals(run);
     problem.AddResidualBlock(jet, nullptr, x.data());
+    // Ceres' trust-region step ignores the bounds, and the projected line search it then runs
+    // along it (on every step of a bounded problem) cannot find a decrease once the step's
+    // components that leave the box are cut off: a gain on a bound its gradient pushes against
+    // spoils every step (docs/cost.md §5.2). Such gains are held where they are.
+    std::vector<double> r, J;
+    jet->evaluate_first(x, r, J);
+    if (!run.interrupted() && std::all_of(r.begin(), r.end(), [](double v) { return std::isfinite(v); }) &&
+        std::all_of(J.begin(), J.end(), [](double v) { return std::isfinite(v); }))
+      held = held_on_bounds(x, r, J);
+    if (static_cast<int>(held.size()) == n) {
+      StageResult result;
+      result.optimizer = spec.describe();
+      result.held_on_bounds = held;
+      result.stop_reason = "ALL_ON_BOUNDS: every searched gain sits on a bound its gradient pushes against (the box's "
+                           "optimality conditions hold): nothing to move";
+      return result;
+    }
+    if (!held.empty()) problem.SetManifold(x.data(), new ceres::SubsetManifold(n, held));
   } else {
     auto* f = new ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL>(new NumericResiduals{&run});
     f->AddParameterBlock(n);
@@ -124,6 +178,7 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
   ceres::Solve(options, &problem, &summary);
   StageResult result;
   result.optimizer = spec.describe();
+  result.held_on_bounds = held;
   result.nonfinite_jacobians = jet ? jet->nonfinite_jacobians : 0;
   result.failed_steps = jet ? jet->nonfinite_residuals : 0;
   result.stop_reason =

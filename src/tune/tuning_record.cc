@@ -109,6 +109,11 @@ nlohmann::ordered_json tuning_report(const Problem& problem, const TuningSpec& s
                                 {"stop_reason", s.stop_reason}, {"wall_s", s.wall_s}});
     if (s.nonfinite_jacobians > 0) report["stages"].back()["nonfinite_jacobians"] = s.nonfinite_jacobians;
     if (s.failed_steps > 0) report["stages"].back()["failed_steps_nonfinite_residuals"] = s.failed_steps;
+    if (!s.held_on_bounds.empty()) {
+      nlohmann::ordered_json held = nlohmann::ordered_json::array();
+      for (int j : s.held_on_bounds) held.push_back(cost.space().parameters[static_cast<std::size_t>(j)].label());
+      report["stages"].back()["held_on_bounds"] = held;
+    }
   }
   report["cost_before"] = terms_json(result.start.terms);
   report["cost_after"] = terms_json(result.best.terms);

@@ -591,6 +591,67 @@ TEST(Tuner, CeresLineSearchWithoutSlopesTakesAJacobianOnlyPerAcceptedStep) {
   }
 }
 
+// A Ceres stage with the Jet Jacobian holds the gains that start on a bound their gradient pushes
+// against (docs/cost.md §5.2: the box's active constraints, where theta_j = 0 and dJ/dtheta_j > 0 or
+// theta_j = 1 and dJ/dtheta_j < 0), and only those: four gains start on a bound, two pushed out of
+// the box and two into it. The held ones keep their bound's exact value in every evaluation of the
+// stage, the report names them, and the stage flies its starting point once.
+TEST(Tuner, CeresHoldsTheGainsOnABoundTheirGradientPushesAgainst) {
+  // Started at the gain set's values: beta[z] 3, rho[z] 5, Gamma 50, lambda 0.01.
+  const json space = json::array({gain("beta", {"z"}, 3.0, 20.0, true), gain("rho", {"z"}, 0.1, 5.0, true),
+                                  gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1.0, 50.0, true),
+                                  gain("lambda", {"z", "roll", "pitch", "yaw"}, 0.01, 0.1, true),
+                                  gain("beta", {"roll", "pitch"}, 1.0, 50.0, true)});
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 1), "held_on_bounds"));
+  const TuningCost cost(tunable.problem, tunable.tuning, 1);
+  const std::vector<double> start = cost.start();
+  const Evaluation at_start = cost.evaluate(start, true);
+  std::vector<int> pushed_out, pushed_in;
+  for (int j = 0; j < cost.dimension(); ++j) {
+    const double x = start[static_cast<std::size_t>(j)], g = at_start.gradient[static_cast<std::size_t>(j)];
+    if (x != 0.0 && x != 1.0) continue;
+    const bool out = x == 0.0 ? g > 0.0 : g < 0.0;
+    (out ? pushed_out : pushed_in).push_back(j);
+    std::printf("  %-28s theta %g, dJ/dtheta %+.3e: %s\n", cost.space().parameters[static_cast<std::size_t>(j)].label().c_str(),
+                x, g, out ? "pushed out of the box" : "pushed into it");
+  }
+  ASSERT_EQ(pushed_out.size() + pushed_in.size(), 4u);
+  ASSERT_FALSE(pushed_out.empty());
+  ASSERT_FALSE(pushed_in.empty());
+
+  const TuningResult r = run_pipeline(cost, {ceres_stage(CeresJacobian::jet, 3)}, 3, nullptr);
+  EXPECT_EQ(r.stages[0].held_on_bounds, pushed_out);
+  EXPECT_LT(r.best.cost, r.start.cost);
+  int rows = 0, at_start_rows = 0;
+  for (const HistoryRow& row : r.history) {
+    if (row.stage != 1) continue;
+    ++rows;
+    if (row.theta == start) ++at_start_rows;
+    for (int j : pushed_out) EXPECT_EQ(row.theta[static_cast<std::size_t>(j)], start[static_cast<std::size_t>(j)]) << j;
+  }
+  EXPECT_GT(rows, 3);
+  EXPECT_EQ(at_start_rows, 1);  // the Jacobian that decided what to hold is Ceres' iteration zero
+  // A gain pushed into the box is free: the stage moves it.
+  bool moved = false;
+  for (int j : pushed_in) moved = moved || r.best_theta[static_cast<std::size_t>(j)] != start[static_cast<std::size_t>(j)];
+  EXPECT_TRUE(moved);
+}
+
+// Every gain on a bound its gradient pushes against (the three of the test above): a KKT point of
+// the box, where the stage flies its starting point only and says why it stopped.
+TEST(Tuner, CeresWithEveryGainHeldStopsAtItsStart) {
+  const json space = json::array({gain("rho", {"z"}, 0.1, 5.0, true),
+                                  gain("Gamma", {"z", "roll", "pitch", "yaw"}, 1.0, 50.0, true),
+                                  gain("lambda", {"z", "roll", "pitch", "yaw"}, 0.01, 0.1, true)});
+  TunableProblem tunable = load_tunable_problem(write_problem(short_problem(space, 2.0, 1), "all_held"));
+  const TuningCost cost(tunable.problem, tunable.tuning, 1);
+  const TuningResult r = run_pipeline(cost, {ceres_stage(CeresJacobian::jet, 3)}, 3, nullptr);
+  EXPECT_EQ(r.stages[0].held_on_bounds, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(r.stages[0].stop_reason.rfind("ALL_ON_BOUNDS: ", 0), 0u) << r.stages[0].stop_reason;
+  EXPECT_EQ(r.stages[0].evaluations, 1);
+  EXPECT_EQ(r.best_theta, cost.start());
+}
+
 // Every NLopt name maps to its code, anything else to -1, never to an out-of-range nlopt_algorithm
 // (NLopt's nlopt_algorithm_from_string returns -1 as the enum: the fuzzer's UBSan finding).
 TEST(NloptNames, EveryAlgorithmNameMapsToItsCodeAndNothingElseDoes) {

@@ -31,6 +31,9 @@ struct StageResult {
   // Ceres with the Jet Jacobian: evaluations whose Jacobian was not finite (given to Ceres as zero)
   // and whose residuals were not finite (failed steps). report.json lists them when not zero.
   long nonfinite_jacobians = 0, failed_steps = 0;
+  // Ceres with the Jet Jacobian: the coordinates held on their bounds (docs/cost.md §5.2), in
+  // order; report.json lists their labels when there are any.
+  std::vector<int> held_on_bounds;
 };
 
 // Told after every evaluation: the row, the best cost so far, the stage's budget.
