@@ -37,9 +37,10 @@ quadtune_layer(sim
   sim/scenario.cc
   sim/distribution.cc
   sim/monte_carlo.cc
+  sim/parallel_for.cc
   sim/requirements.cc
 )
-target_link_libraries(quadtune_sim PUBLIC quadtune::plant quadtune::runtime)
+target_link_libraries(quadtune_sim PUBLIC quadtune::plant quadtune::runtime PRIVATE Threads::Threads)
 target_compile_definitions(quadtune_sim PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}")
 
 quadtune_layer(tune

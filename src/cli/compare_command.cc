@@ -26,6 +26,7 @@
 #include "quadtune/io/sha256.hpp"
 #include "quadtune/report/comparison.hpp"
 #include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/sim/parallel_for.hpp"
 #include "quadtune/sim/simulation.hpp"
 #include "quadtune/tune/tuner.hpp"
 #include "quadtune/tune/tuning_record.hpp"
@@ -198,22 +199,17 @@ int run_compare(const CompareOptions& o) {
     // The window and the effort above feedforward need each flight's record: flown again.
     std::vector<FlightMetrics> whole(static_cast<std::size_t>(count)), window(static_cast<std::size_t>(count));
     std::vector<Eigen::Vector4d> ff_whole(static_cast<std::size_t>(count)), ff_window(static_cast<std::size_t>(count));
-    std::vector<std::thread> pool;
-    for (int w = 0; w < std::min(threads, count); ++w)
-      pool.emplace_back([&, w] {
-        for (int k = w; k < count; k += std::min(threads, count)) {
-          const SimulationResult r = simulate_flight(problem, tuned, source->draw(k).scenario);
-          const auto i = static_cast<std::size_t>(k);
-          const double hover = tuned.nominal.weight_N();
-          whole[i] = c.outcomes[i].metrics;
-          window[i] = compute_metrics_from(r.record, hover, run.window_start_s);
-          ff_whole[i] = effort_above_feedforward_rms(r.record, tuned.nominal.nominal_c(), tuned.nominal.gravity_mps2,
-                                                     -std::numeric_limits<double>::infinity());
-          ff_window[i] = effort_above_feedforward_rms(r.record, tuned.nominal.nominal_c(), tuned.nominal.gravity_mps2,
-                                                      run.window_start_s);
-        }
-      });
-    for (auto& t : pool) t.join();
+    parallel_for(count, threads, [&](int k) {
+      const SimulationResult r = simulate_flight(problem, tuned, source->draw(k).scenario);
+      const auto i = static_cast<std::size_t>(k);
+      const double hover = tuned.nominal.weight_N();
+      whole[i] = c.outcomes[i].metrics;
+      window[i] = compute_metrics_from(r.record, hover, run.window_start_s);
+      ff_whole[i] = effort_above_feedforward_rms(r.record, tuned.nominal.nominal_c(), tuned.nominal.gravity_mps2,
+                                                 -std::numeric_limits<double>::infinity());
+      ff_window[i] = effort_above_feedforward_rms(r.record, tuned.nominal.nominal_c(), tuned.nominal.gravity_mps2,
+                                                  run.window_start_s);
+    });
     c.whole = reading_of(whole, ff_whole, problem.mode, &c.tracking_whole);
     c.window = reading_of(window, ff_window, problem.mode, &c.tracking_window);
     int passed = 0;

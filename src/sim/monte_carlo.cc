@@ -1,11 +1,9 @@
 #include "quadtune/sim/monte_carlo.hpp"
 
-#include <atomic>
-#include <exception>
 #include <mutex>
 #include <stdexcept>
-#include <thread>
 
+#include "quadtune/sim/parallel_for.hpp"
 #include "quadtune/sim/simulation.hpp"
 
 namespace quadtune {
@@ -25,37 +23,20 @@ std::vector<ScenarioOutcome> fly_scenarios(const Problem& problem, const GainSet
                             ") is not inside the source's 0.." + std::to_string(source.size()));
   const int total = last - first;
   std::vector<ScenarioOutcome> outcomes(static_cast<std::size_t>(total));
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
   std::mutex report_mutex;
   int flown = 0;
-  std::exception_ptr error;
-  auto work = [&] {
-    for (int i = next++; i < total && !failed; i = next++) {
-      try {
-        const int k = first + i;
-        DrawnScenario drawn = source.draw(k);
-        ScenarioOutcome& o = outcomes[static_cast<std::size_t>(i)];
-        o.index = k;
-        o.metrics = simulate_flight_metrics(problem, gains, drawn.scenario);
-        o.scenario = describe(drawn.scenario);
-        o.drawn = std::move(drawn.record);
-        std::lock_guard<std::mutex> lock(report_mutex);
-        ++flown;
-        if (on_flown) on_flown(flown, total);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(report_mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  const int workers = std::max(1, std::min(threads, total));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < workers; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(total, threads, [&](int i) {
+    const int k = first + i;
+    DrawnScenario drawn = source.draw(k);
+    ScenarioOutcome& o = outcomes[static_cast<std::size_t>(i)];
+    o.index = k;
+    o.metrics = simulate_flight_metrics(problem, gains, drawn.scenario);
+    o.scenario = describe(drawn.scenario);
+    o.drawn = std::move(drawn.record);
+    std::lock_guard<std::mutex> lock(report_mutex);
+    ++flown;
+    if (on_flown) on_flown(flown, total);
+  });
   return outcomes;
 }
 

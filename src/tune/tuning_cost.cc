@@ -1,14 +1,13 @@
 #include "quadtune/tune/tuning_cost.hpp"
 
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
-#include <thread>
 #include <type_traits>
 
 #include "quadtune/runtime/gain_set_file.hpp"
+#include "quadtune/sim/parallel_for.hpp"
 #include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 
@@ -97,34 +96,8 @@ TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threa
 void TuningCost::for_my_scenarios(const std::function<void(int)>& body) const {
   std::vector<int> mine;
   for (int s = group_->rank(); s < scenario_count(); s += group_->size()) mine.push_back(s);
-  const int count = static_cast<int>(mine.size());
-  const int workers = std::min(threads_, count);
-  if (workers <= 1) {
-    for (int s : mine) body(s);
-    return;
-  }
-  // Each worker takes the next scenario not yet taken: flights differ in length (a crash ends one
-  // early), and a fixed share would leave a worker idle. Each result goes to its scenario's own slot.
-  // A worker whose scenario throws stops; the error of the lowest such scenario is rethrown (every
-  // scenario before it was taken before it, so which one that is does not depend on the timing).
-  std::atomic<int> next{0};
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) {
-    pool.emplace_back([&] {
-      for (int i = next++; i < count; i = next++) {
-        try {
-          body(mine[static_cast<std::size_t>(i)]);
-        } catch (...) {
-          errors[static_cast<std::size_t>(i)] = std::current_exception();
-          return;
-        }
-      }
-    });
-  }
-  for (auto& t : pool) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  // Each result goes to its scenario's own slot; a failing scenario's error is the lowest one's.
+  parallel_for(static_cast<int>(mine.size()), threads_, [&](int i) { body(mine[static_cast<std::size_t>(i)]); });
 }
 
 void TuningCost::exchange(std::vector<FlightCost<double>>& results, std::vector<std::vector<double>>* jacobians) const {
