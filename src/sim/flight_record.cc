@@ -168,9 +168,8 @@ FlightMetrics compute_metrics_from(const FlightRecord& r, double hover_thrust_N,
   return compute_metrics(s);
 }
 
-FlightMetrics compute_metrics(const MetricSeries& series) {
+FlightMetrics compute_metrics(const MetricSeries& r) {
   // A one-tick flight has dt = 0: its iae, itae and times stay 0, as summing e * 0 would leave them.
-  const MetricSeries& r = series;
   FlightMetrics m;
   const std::size_t n = r.time_s_.size();
   m.crashed = r.outcome.crashed;

@@ -14,6 +14,10 @@
 namespace quadtune {
 namespace {
 
+bool all_finite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
 // All training scenarios' residuals as one residual block, so that each Evaluate is one
 // evaluation of J (recorded in the history) and scenarios run in parallel on our threads.
 class FlightResiduals final : public ceres::CostFunction {
@@ -45,10 +49,7 @@ class FlightResiduals final : public ceres::CostFunction {
       run_.residuals(theta, want_jacobian, r, J);
     }
     first_theta_.clear();
-    auto finite = [](const std::vector<double>& v) {
-      return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
-    };
-    if (!finite(r)) {  // no cost to compare: a failed step, after which Ceres shrinks its region
+    if (!all_finite(r)) {  // no cost to compare: a failed step, after which Ceres shrinks its region
       ++nonfinite_residuals;
       return false;
     }
@@ -59,7 +60,7 @@ class FlightResiduals final : public ceres::CostFunction {
       // whole block and end the solve with "Residual and Jacobian evaluation failed"; handed over
       // as zero, the gradient is zero and the stage ends at this point, which is recorded
       // (docs/formats.md §9: stop reason NONFINITE_JACOBIAN, count nonfinite_jacobians).
-      if (!finite(J)) {
+      if (!all_finite(J)) {
         ++nonfinite_jacobians;
         std::fill(J.begin(), J.end(), 0.0);
       }
@@ -138,9 +139,7 @@ StageResult run_ceres_stage(TuningRun& run, const StageSpec& spec) {
     // spoils every step (docs/cost.md §5.2). Such gains are held where they are.
     std::vector<double> r, J;
     jet->evaluate_first(x, r, J);
-    if (!run.interrupted() && std::all_of(r.begin(), r.end(), [](double v) { return std::isfinite(v); }) &&
-        std::all_of(J.begin(), J.end(), [](double v) { return std::isfinite(v); }))
-      held = held_on_bounds(x, r, J);
+    if (!run.interrupted() && all_finite(r) && all_finite(J)) held = held_on_bounds(x, r, J);
     if (static_cast<int>(held.size()) == n) {
       StageResult result;
       result.optimizer = spec.describe();
