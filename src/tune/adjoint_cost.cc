@@ -71,12 +71,15 @@ class EarlierAdjoints {
 };
 
 // Sweeps the tape (numbers tape.first() ..) with the adjoints `local` of its own nodes seeded.
+// The nodes and adjoints are reached through locals: through `tape`, the compiler would reload the
+// storage's address after every store (the rare call into `earlier` may change the tape).
 void sweep(const reverse::Tape& tape, std::vector<double>& local, EarlierAdjoints& earlier) {
   const std::uint32_t first = tape.first();
-  double* adj = local.data();
+  double* const adj = local.data();
+  const reverse::Node* const nodes = tape.nodes();
   for (std::size_t n = tape.size(); n-- > 0;) {
     const double w = adj[n];
-    const reverse::Node& node = tape[n];
+    const reverse::Node& node = nodes[n];
     if (node.i0 >= first) adj[node.i0 - first] += node.d0 * w;
     else earlier.add(node.i0, node.d0 * w);
     if (node.i1 >= first) adj[node.i1 - first] += node.d1 * w;

@@ -218,6 +218,12 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
       {"x * x / (1 - x)", 0.3, [](const Var& v) { return v * v / (1.0 - v); }, [](double v) { return v * v / (1.0 - v); }},
       {"2 / x - x / 3", 0.8, [](const Var& v) { return 2.0 / v - v / 3.0; }, [](double v) { return 2.0 / v - v / 3.0; }},
       {"-x + (x - 1) * 2", 0.8, [](const Var& v) { return -v + (v - 1.0) * 2.0; }, [](double v) { return -v + (v - 1.0) * 2.0; }},
+      // x + c is x's own node: sums with a constant, as a double and as a constant Var
+      {"(x + 2) (1.5 + x) (x - 0.5)", 0.7, [](const Var& v) { return (v + 2.0) * (1.5 + v) * (v - 0.5); },
+       [](double v) { return (v + 2.0) * (1.5 + v) * (v - 0.5); }},
+      {"(3 - x) (x + 1) - (x - 2) + (0.5 + x) x", 0.7,
+       [](const Var& v) { return (Var(3.0) - v) * (v + Var(1.0)) - (v - Var(2.0)) + (Var(0.5) + v) * v; },
+       [](double v) { return (3.0 - v) * (v + 1.0) - (v - 2.0) + (0.5 + v) * v; }},
   };
   for (const Case& c : cases) {
     reverse::Tape tape;

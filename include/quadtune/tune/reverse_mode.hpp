@@ -5,7 +5,8 @@
 // to at most two operands. A backward sweep over the nodes then gives the derivative of one scalar
 // (the cost J) with respect to every input at once, however many gains there are
 // (tune/adjoint_cost.cc flies and sweeps a flight in segments). Number 0 stands for every
-// constant: operations on constants only are not recorded.
+// constant: operations on constants only are not recorded, and x + c or x - c (c a constant) is
+// x's own node, as the tape holds partial derivatives, not values.
 //
 // Each operation computes its value as double does (a/b is a/b, not a * (1/b) as in ceres::Jet);
 // derivatives follow Jet's rules, but isfinite looks at the value only (a Jet also checks its
@@ -45,6 +46,7 @@ class Tape {
   std::uint32_t first() const { return first_; }
   std::size_t size() const { return size_; }
   const Node& operator[](std::size_t local) const { return nodes_[local]; }
+  const Node* nodes() const { return nodes_.data(); }  // operator[]'s nodes, 0 .. size() - 1
 
   // Called by record() when the storage is full: doubles it (the nodes so far are kept), or, for a
   // tape that keeps nothing, starts over at its beginning.
@@ -122,6 +124,15 @@ class Var {
     if (x.i != 0) v.i = record(x.i, dx, 0, 0.0);
     return v;
   }
+  // x + c (or c + x) differs from x by a constant: it is x's node, as the tape keeps partials, not
+  // values. dy is +1 for a sum, -1 for a difference.
+  [[gnu::always_inline]] static Var sum(double value, const Var& x, const Var& y, double dy) {
+    Var v(value);
+    if (y.i == 0) v.i = x.i;
+    else if (x.i == 0 && dy == 1.0) v.i = y.i;
+    else v.i = record(x.i, 1.0, y.i, dy);
+    return v;
+  }
   [[gnu::always_inline]] static Var binary(double value, const Var& x, double dx, const Var& y, double dy) {
     Var v(value);
     if ((x.i | y.i) != 0) v.i = record(x.i, dx, y.i, dy);
@@ -139,16 +150,16 @@ class Var {
 
   [[gnu::always_inline]] friend Var operator+(const Var& x) { return x; }
   [[gnu::always_inline]] friend Var operator-(const Var& x) { return unary(-x.a, x, -1.0); }
-  [[gnu::always_inline]] friend Var operator+(const Var& x, const Var& y) { return binary(x.a + y.a, x, 1.0, y, 1.0); }
-  [[gnu::always_inline]] friend Var operator-(const Var& x, const Var& y) { return binary(x.a - y.a, x, 1.0, y, -1.0); }
+  [[gnu::always_inline]] friend Var operator+(const Var& x, const Var& y) { return sum(x.a + y.a, x, y, 1.0); }
+  [[gnu::always_inline]] friend Var operator-(const Var& x, const Var& y) { return sum(x.a - y.a, x, y, -1.0); }
   [[gnu::always_inline]] friend Var operator*(const Var& x, const Var& y) { return binary(x.a * y.a, x, y.a, y, x.a); }
   [[gnu::always_inline]] friend Var operator/(const Var& x, const Var& y) {
     const double q = x.a / y.a, inv = 1.0 / y.a;
     return binary(q, x, inv, y, -q * inv);
   }
-  [[gnu::always_inline]] friend Var operator+(const Var& x, double y) { return unary(x.a + y, x, 1.0); }
-  [[gnu::always_inline]] friend Var operator+(double x, const Var& y) { return unary(x + y.a, y, 1.0); }
-  [[gnu::always_inline]] friend Var operator-(const Var& x, double y) { return unary(x.a - y, x, 1.0); }
+  [[gnu::always_inline]] friend Var operator+(const Var& x, double y) { return sum(x.a + y, x, Var(), 1.0); }
+  [[gnu::always_inline]] friend Var operator+(double x, const Var& y) { return sum(x + y.a, Var(), y, 1.0); }
+  [[gnu::always_inline]] friend Var operator-(const Var& x, double y) { return sum(x.a - y, x, Var(), -1.0); }
   [[gnu::always_inline]] friend Var operator-(double x, const Var& y) { return unary(x - y.a, y, -1.0); }
   [[gnu::always_inline]] friend Var operator*(const Var& x, double y) { return unary(x.a * y, x, y); }
   [[gnu::always_inline]] friend Var operator*(double x, const Var& y) { return unary(x * y.a, y, x); }
