@@ -537,11 +537,18 @@ std::vector<std::string> state_trace_columns() {
           "q_radps",   "r_radps",   "omega1_radps", "omega2_radps", "omega3_radps", "omega4_radps"};
 }
 
-void append_state_columns(const PlantState<double>& x, std::vector<double>& row) {
-  for (int i = 0; i < 10; ++i) row.push_back(x(i));
+double* write_state_columns(const PlantState<double>& x, double* out) {
+  for (int i = 0; i < 10; ++i) *out++ = x(i);
   const Eigen::Vector3d euler = euler_zyx<double>(rotation_WB<double>(quaternion_WB(x)));
-  for (int i = 0; i < 3; ++i) row.push_back(euler(i));
-  for (int i = 10; i < kStateSize; ++i) row.push_back(x(i));
+  for (int i = 0; i < 3; ++i) *out++ = euler(i);
+  for (int i = 10; i < kStateSize; ++i) *out++ = x(i);
+  return out;
+}
+
+void append_state_columns(const PlantState<double>& x, std::vector<double>& row) {
+  const std::size_t at = row.size();
+  row.resize(at + kStateSize + 3);  // the state and its three Euler angles
+  write_state_columns(x, row.data() + at);
 }
 
 std::vector<std::string> open_loop_trace_columns() {

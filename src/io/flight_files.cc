@@ -78,45 +78,48 @@ struct TraceLayout {
     return columns;
   }
 
-  // One tick's row: what FlightRecord::record keeps of it.
-  void row(double t, const PlantState<double>& x, const Eigen::Vector4d& reference, const Eigen::Vector4d& inner_reference,
-           const Eigen::Vector2d& horizontal_error, const Eigen::Vector4d& virtual_input,
-           const Eigen::Vector4d& rotor_command, int saturated_rotors,
-           const std::array<ChannelTelemetry<double>, 4>& channel, std::vector<double>& row) const {
-    row.clear();
-    row.push_back(t);
-    append_state_columns(x, row);
+  // One tick's row, what FlightRecord::record keeps of it, at `out` (columns().size() values);
+  // returns the end.
+  double* row(double t, const PlantState<double>& x, const Eigen::Vector4d& reference, const Eigen::Vector4d& inner_reference,
+              const Eigen::Vector2d& horizontal_error, const Eigen::Vector4d& virtual_input,
+              const Eigen::Vector4d& rotor_command, int saturated_rotors,
+              const std::array<ChannelTelemetry<double>, 4>& channel, double* out) const {
+    *out++ = t;
+    out = write_state_columns(x, out);
     for (std::size_t c = 0; c < 4; ++c) {
-      row.push_back(inner_reference(static_cast<int>(c)));
-      row.push_back(channel[c].error);
+      *out++ = inner_reference(static_cast<int>(c));
+      *out++ = channel[c].error;
     }
     if (position) {
-      row.push_back(reference(0));
-      row.push_back(reference(1));
-      row.push_back(horizontal_error(0));
-      row.push_back(horizontal_error(1));
+      *out++ = reference(0);
+      *out++ = reference(1);
+      *out++ = horizontal_error(0);
+      *out++ = horizontal_error(1);
     }
-    for (int i = 0; i < 4; ++i) row.push_back(virtual_input(i));
-    for (int i = 0; i < 4; ++i) row.push_back(rotor_command(i));
-    row.push_back(saturated_rotors > 0 ? 1.0 : 0.0);
+    for (int i = 0; i < 4; ++i) *out++ = virtual_input(i);
+    for (int i = 0; i < 4; ++i) *out++ = rotor_command(i);
+    *out++ = saturated_rotors > 0 ? 1.0 : 0.0;
     for (std::size_t c = 0; c < 4; ++c) {
       const ChannelTelemetry<double>& tm = channel[c];
-      if (adaptive_c) row.push_back(tm.c_hat);
-      if (adaptive_w) row.push_back(tm.w_norm);
-      if (switching_gain) row.push_back(tm.L_hat);
-      row.push_back(tm.sliding);
+      if (adaptive_c) *out++ = tm.c_hat;
+      if (adaptive_w) *out++ = tm.w_norm;
+      if (switching_gain) *out++ = tm.L_hat;
+      *out++ = tm.sliding;
     }
+    return out;
   }
 };
 
 // Every row of the record's trace, header first, into w.
 void write_flight_trace(const FlightRecord& r, ControllerType type, CsvWriter& w) {
   const TraceLayout layout(r.mode, type);
-  w.header(layout.columns());
-  std::vector<double> row;
+  const std::vector<std::string> columns = layout.columns();
+  w.header(columns);
+  std::vector<double> row(columns.size());
   for (std::size_t k = 0; k < r.size(); ++k) {
-    layout.row(r.time_s[k], r.state[k], r.reference[k], r.inner_reference[k], r.horizontal_error[k], r.virtual_input[k],
-               r.rotor_command[k], r.saturated_rotors[k], r.channel[k], row);
+    const double* end = layout.row(r.time_s[k], r.state[k], r.reference[k], r.inner_reference[k], r.horizontal_error[k],
+                                   r.virtual_input[k], r.rotor_command[k], r.saturated_rotors[k], r.channel[k], row.data());
+    if (end != row.data() + row.size()) throw std::logic_error("write_flight_trace: a row of the wrong width");
     w.row(row);
   }
 }
@@ -139,9 +142,10 @@ void write_flight_trace_csv(const std::string& path, const FlightRecord& r, Cont
 
 namespace quadtune {
 
-// The flight fills blocks of rows; a second thread turns each full block into text and writes it,
-// while the flight flies on. The text is CsvWriter's, row after row as handed over: the same bytes
-// as one thread's. At most kBlocksInFlight blocks wait, so memory stays bounded.
+// The flight fills blocks of rows (each tick's row written in place); a second thread turns each
+// full block into text and writes it, while the flight flies on. The text is CsvWriter's, row
+// after row as handed over: the same bytes as one thread's. At most kBlocksInFlight blocks wait,
+// so memory stays bounded.
 struct FlightTraceStream::Impl {
   static constexpr std::size_t kBlockRows = 128;
   static constexpr std::size_t kBlocksInFlight = 4;
@@ -149,7 +153,6 @@ struct FlightTraceStream::Impl {
   TraceLayout layout;
   CsvWriter writer;
   std::size_t width;
-  std::vector<double> row;
   std::vector<double> filling;  // the rows of the block being filled, width apart
 
   std::mutex mutex;
@@ -218,8 +221,12 @@ struct FlightTraceStream::Impl {
     changed.notify_all();
   }
 
-  void add(const std::vector<double>& values) {
-    filling.insert(filling.end(), values.begin(), values.end());
+  // Room for the next row at the end of the block being filled; `finish_row` keeps it.
+  double* next_row() {
+    filling.resize(filling.size() + width);
+    return filling.data() + filling.size() - width;
+  }
+  void finish_row() {
     if (filling.size() == width * kBlockRows) hand_over();
   }
 
@@ -243,10 +250,12 @@ FlightTraceStream::~FlightTraceStream() = default;
 
 void FlightTraceStream::write(const Tick<double>& tick) {
   const ControllerTelemetry<double>& tm = tick.telemetry;
-  impl_->layout.row(tick.t, tick.state, tick.reference.value, tm.inner_reference, tm.horizontal_error,
-                    tm.virtual_input_applied, tm.rotor_speed_cmd_radps, tm.saturated_rotors, tm.channel, impl_->row);
-  if (impl_->row.size() != impl_->width) throw std::logic_error("FlightTraceStream: a row of the wrong width");
-  impl_->add(impl_->row);
+  double* const row = impl_->next_row();
+  const double* end = impl_->layout.row(tick.t, tick.state, tick.reference.value, tm.inner_reference, tm.horizontal_error,
+                                        tm.virtual_input_applied, tm.rotor_speed_cmd_radps, tm.saturated_rotors, tm.channel,
+                                        row);
+  if (end != row + impl_->width) throw std::logic_error("FlightTraceStream: a row of the wrong width");
+  impl_->finish_row();
 }
 
 void FlightTraceStream::commit() { impl_->commit(); }

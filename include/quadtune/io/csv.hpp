@@ -120,5 +120,6 @@ std::string open_loop_trace_csv(const OpenLoopTrace& trace);
 // Column names and values of one state, in trace order.
 std::vector<std::string> state_trace_columns();
 void append_state_columns(const PlantState<double>& x, std::vector<double>& row);
+double* write_state_columns(const PlantState<double>& x, double* out);  // the same at out; returns the end
 
 }  // namespace quadtune
