@@ -15,7 +15,13 @@
 //   SimulateFlight/1   the same writing trace.csv as it goes (FlightTraceStream, %.10g), the part
 //                      of `simulate` that grows with the flight (scripts/bench_simulate.sh times
 //                      the whole process)
+//   FirstTouchPage     the machine's price of one page fault: 256 fresh anonymous pages mapped, each
+//                      written once, unmapped (pages_per_s; its inverse is a page's). A process pays it
+//                      for every page it touches first (`perf stat -e page-faults` counts them),
+//                      so it sets a floor under a short command's time that a warm benchmark does
+//                      not see.
 #include <benchmark/benchmark.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <Eigen/Core>
@@ -299,6 +305,24 @@ void LeanTick(benchmark::State& state) {
   state.counters["ticks_per_s"] = benchmark::Counter(ticks, benchmark::Counter::kIsRate);
 }
 BENCHMARK(LeanTick)->Unit(benchmark::kMillisecond);
+
+void FirstTouchPage(benchmark::State& state) {
+  const auto page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  constexpr std::size_t kPages = 256;
+  for (auto _ : state) {
+    void* mapped = ::mmap(nullptr, kPages * page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (mapped == MAP_FAILED) {
+      state.SkipWithError("mmap failed");
+      break;
+    }
+    auto* bytes = static_cast<volatile char*>(mapped);
+    for (std::size_t i = 0; i < kPages; ++i) bytes[i * page] = 1;
+    ::munmap(mapped, kPages * page);
+  }
+  state.counters["pages_per_s"] =
+      benchmark::Counter(static_cast<double>(kPages * state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(FirstTouchPage)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace quadtune
