@@ -13,13 +13,19 @@
 //   --held-out=N            the first N validation samples instead of the problem's count
 //   --shared-normalisers    tune with the held-out starting flights' normalisers (docs/cost.md §3.1)
 // Options in this order.
+// Each tune after the first is also compared with the first on the held-out scenarios, scenario by
+// scenario (common random numbers): the mean paired difference of their costs J_s and its standard
+// error, both relative to the first tune's held-out cost. A difference within about two standard
+// errors of 0 is not one the held-out set can tell apart.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/tune/flight_cost.hpp"
 #include "quadtune/tune/tuner.hpp"
 
 using namespace quadtune;
@@ -81,6 +87,36 @@ int main(int argc, char** argv) {
   std::printf("problem %s, %d threads; held-out cost over %d validation scenarios\n", problem.name.c_str(), threads,
               validation.scenario_count());
   std::printf("%-10s %12s %8s %14s %14s\n", "scenarios", "tune wall s", "evals", "training cost", "held-out cost");
+  // J_s of theta over each held-out scenario (the held-out cost is their mean).
+  const auto held_out_costs = [&](const std::vector<double>& theta) {
+    const ControllerGains<double> gains = validation.space().gains<double>(validation.context().base->gains, theta.data());
+    std::vector<double> costs;
+    for (const Scenario& scenario : validation.scenarios())
+      costs.push_back(flight_cost<double>(validation.context(), scenario, gains).terms.total());
+    return costs;
+  };
+  std::vector<double> first_costs;
+  int first_count = 0;
+  const auto compare_with_first = [&](int s, const std::vector<double>& theta) {
+    const std::vector<double> costs = held_out_costs(theta);
+    if (first_costs.empty()) {
+      first_costs = costs;
+      first_count = s;
+      return;
+    }
+    const double n = static_cast<double>(costs.size());
+    double first_mean = 0.0, mean = 0.0;
+    for (std::size_t i = 0; i < costs.size(); ++i) {
+      first_mean += first_costs[i] / n;
+      mean += (costs[i] - first_costs[i]) / n;
+    }
+    double squares = 0.0;
+    for (std::size_t i = 0; i < costs.size(); ++i) squares += std::pow(costs[i] - first_costs[i] - mean, 2);
+    const double standard_error = std::sqrt(squares / (n - 1.0) / n);
+    std::printf("           held-out, paired with the %d-scenario tune (%.6g) over %zu scenarios: %+.3f %% (standard error %.3f %%)\n",
+                first_count, first_mean, costs.size(), 100.0 * mean / first_mean, 100.0 * standard_error / first_mean);
+    std::fflush(stdout);
+  };
   for (int s : counts) {
     TuningSpec spec = tunable.tuning;
     spec.training_set.reset();
@@ -112,12 +148,14 @@ int main(int argc, char** argv) {
                   wall, r1.history.size() + run.history().size(), run.best().cost, v.cost,
                   warm_start ? "every stage" : "stage 1", first_on, r1.history.size(), r1.wall_s, handed_over);
       std::fflush(stdout);
+      compare_with_first(s, run.best_theta());
       continue;
     }
     const TuningResult r = run_pipeline(cost, spec.stages, spec.seed, nullptr);
     const Evaluation v = validation.evaluate(r.best_theta, false);
     std::printf("%-10d %12.2f %8zu %14.6g %14.6g\n", s, r.wall_s, r.history.size(), r.best.cost, v.cost);
     std::fflush(stdout);
+    compare_with_first(s, r.best_theta);
   }
   return 0;
 }

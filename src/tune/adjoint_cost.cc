@@ -1,6 +1,6 @@
 // The reverse-mode gradient of a training flight (tune/adjoint_cost.hpp, docs/cost.md §5.3).
 //
-// A whole flight's tape (about 2400 nodes a tick, 0.6 GB for 10 s at 1 kHz) would live in main
+// A whole flight's tape (about 2160 nodes a tick, 0.5 GB for 10 s at 1 kHz) would live in main
 // memory, and writing and reading it back would cost more than the arithmetic. So the flight is
 // flown twice, in segments of kSegmentTicks ticks:
 //   forward: the prologue (theta -> gains -> controller) is recorded and kept; the ticks are
@@ -29,7 +29,7 @@ namespace {
 
 using reverse::Var;
 
-// About 38 000 nodes (0.9 MB) a segment: they stay in the cache between recording and sweeping.
+// About 34 500 nodes (0.8 MB) a segment: they stay in the cache between recording and sweeping.
 // 8 ticks measured 1.4x slower (more copies of the state), 32 the same as 16 (bench_tune).
 constexpr long kSegmentTicks = 16;
 
