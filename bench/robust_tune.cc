@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
       first_count = s;
       return;
     }
+    if (costs.size() < 2) return;  // no standard error from one scenario
     const double n = static_cast<double>(costs.size());
     double first_mean = 0.0, mean = 0.0;
     for (std::size_t i = 0; i < costs.size(); ++i) {
