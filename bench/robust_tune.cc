@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/sim/parallel_for.hpp"
 #include "quadtune/tune/flight_cost.hpp"
 #include "quadtune/tune/tuner.hpp"
 
@@ -87,12 +88,14 @@ int main(int argc, char** argv) {
   std::printf("problem %s, %d threads; held-out cost over %d validation scenarios\n", problem.name.c_str(), threads,
               validation.scenario_count());
   std::printf("%-10s %12s %8s %14s %14s\n", "scenarios", "tune wall s", "evals", "training cost", "held-out cost");
-  // J_s of theta over each held-out scenario (the held-out cost is their mean).
+  // J_s of theta over each held-out scenario (the held-out cost is their mean), on `threads`.
   const auto held_out_costs = [&](const std::vector<double>& theta) {
     const ControllerGains<double> gains = validation.space().gains<double>(validation.context().base->gains, theta.data());
-    std::vector<double> costs;
-    for (const Scenario& scenario : validation.scenarios())
-      costs.push_back(flight_cost<double>(validation.context(), scenario, gains).terms.total());
+    std::vector<double> costs(validation.scenarios().size());
+    parallel_for(static_cast<int>(costs.size()), threads, [&](int i) {
+      const auto k = static_cast<std::size_t>(i);
+      costs[k] = flight_cost<double>(validation.context(), validation.scenarios()[k], gains).terms.total();
+    });
     return costs;
   };
   std::vector<double> first_costs;
