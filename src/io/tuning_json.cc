@@ -116,6 +116,12 @@ FormatPtr make_tuning_format() {
                                    .integer("window_ticks", W::kWindowTicks.lo, W::kWindowTicks.hi,
                                             "Ticks per residual window.")
                                    .object("normalisers", normalisers, "")
+                                   .optional()
+                                   .choice("normalisers_from", {"training_scenarios", "nominal_scenario"},
+                                           "Without `normalisers`: the starting gains' flights the terms are "
+                                           "normalised by (docs/cost.md §3), the training scenarios' mean "
+                                           "(default) or the nominal scenario's alone (no parameter error, no "
+                                           "disturbance), which does not change with the training set.")
                                    .optional());
   const FormatPtr optimizer = share(ObjectFormat("The optimizer pipeline.")
                                         .integer("seed", 0, kMaxScenarioSeed, "Seed of the optimizers.")
@@ -286,6 +292,11 @@ TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
     shared.chatter = n.number("chatter");
     n.finish();
     t.normalisers = shared;
+  }
+  if (cost.has("normalisers_from")) {
+    if (t.normalisers)
+      cost.fail("normalisers_from", "must be absent when normalisers are stated (they are used as they are)");
+    t.normalisers_from = static_cast<NormaliserFlights>(cost.choice("normalisers_from"));
   }
   weights.finish();
   cost.finish();

@@ -83,6 +83,11 @@ TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threa
   }
   // Normalisers: the starting gains' own means, so every term starts at 1 (flight_cost.hpp).
   const ControllerGains<double> start_gains = spec_.space.gains<double>(problem_.gain_set.gains, start_.data());
+  if (spec.normalisers_from == NormaliserFlights::nominal_scenario) {  // one flight, on every process
+    const FlightCost<double> nominal = flight_cost<double>(context_, Scenario::nominal(), start_gains);
+    context_.normalisers = normalisers_from({nominal.means}, problem_.gain_set.nominal);
+    return;
+  }
   std::vector<FlightCost<double>> starts(scenarios_.size());
   for_my_scenarios([&](int s) {
     starts[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], start_gains);

@@ -44,7 +44,8 @@ TEST(ExportedHeader, InFloatConfiguresTheGainsRoundedToFloat) {
   const GainSet header = paper_float::to_runtime<GainSet>();
   const GainSet rounded = rounded_to(load_gain_set(kSource + "/results/paper/gains.json"), ExportScalar::float32);
   EXPECT_EQ(without_provenance(header), without_provenance(rounded));
-  EXPECT_NE(header.gains.channel[0](nntsmc_gain::beta), load_gain_set(kSource + "/results/paper/gains.json").gains.channel[0](nntsmc_gain::beta));
+  // The rounding happened: Gamma (tuned off its bounds) is no float.
+  EXPECT_NE(header.gains.channel[0](nntsmc_gain::Gamma), load_gain_set(kSource + "/results/paper/gains.json").gains.channel[0](nntsmc_gain::Gamma));
 }
 
 TEST(ExportedHeader, FliesTheTrajectoryOfTheJsonBitForBitInDoubleAndCloseInFloat) {

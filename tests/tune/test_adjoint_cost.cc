@@ -68,9 +68,12 @@ json untied_gains(int per_channel, double duration_s) {
   return j;
 }
 
-// The paper problem flying `duration_s`, one training scenario with these extra disturbances.
+// The paper problem flying `duration_s`, one training scenario with these extra disturbances, the
+// cost normalised by that scenario's own starting flight (docs/cost.md §3): the nominal scenario
+// flies without the sensors and faults under test.
 TunableProblem problem_with(const json& space, double duration_s, const json& disturbances, const std::string& name) {
   json j = test::paper_problem_json();
+  j["tuning"]["cost"].erase("normalisers_from");
   j["flight"]["duration_s"] = duration_s;
   j["tuning"]["training_scenarios"]["count"] = 1;
   for (const json& d : disturbances) j["tuning"]["training_scenarios"]["scenario"]["disturbances"].push_back(d);

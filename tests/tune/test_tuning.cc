@@ -60,6 +60,7 @@ json short_problem(const json& search_space, double duration_s, int count) {
   j["flight"]["duration_s"] = duration_s;
   j["tuning"]["training_scenarios"]["count"] = count;
   j["tuning"]["search_space"] = search_space;
+  j["tuning"]["cost"].erase("normalisers_from");  // the training scenarios' own (docs/cost.md §3)
   return j;
 }
 
@@ -227,6 +228,51 @@ TEST(TuningCost, SharedNormalisersEqualToTheOwnGiveTheSameBits) {
     try {
       load_tunable_problem(path);
       ADD_FAILURE() << key << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(TuningCost, NominalNormalisersComeFromTheNominalFlightAloneWhateverTheTrainingSet) {
+  // docs/cost.md §3: with normalisers_from "nominal_scenario" the normalisers are the floored means
+  // of the starting gains' one flight on the nominal scenario, so tunes on 2 and on 3 training
+  // scenarios minimise the same weighting; by default they are the training flights' mean.
+  const json space = json::array({gain("beta", {"z"}, 0.5, 20, true)});
+  const auto normalisers_of = [&](int count, const char* from) {
+    json j = short_problem(space, 1.0, count);
+    if (from) j["tuning"]["cost"]["normalisers_from"] = from;
+    TunableProblem t = load_tunable_problem(write_problem(j, std::string("normalisers_from_") + std::to_string(count)));
+    const TuningCost cost(t.problem, t.tuning, 2);
+    const ControllerGains<double> start = t.tuning.space.gains<double>(t.problem.gain_set.gains, cost.start().data());
+    CostContext unnormalised = cost.context();  // as the constructor flies its starting flights
+    unnormalised.normalisers = CostNormalisers{};
+    const FlightCost<double> nominal = flight_cost<double>(unnormalised, Scenario::nominal(), start);
+    return std::pair{cost.context().normalisers, normalisers_from({nominal.means}, t.problem.gain_set.nominal)};
+  };
+  for (int count : {2, 3}) {
+    const auto [n, expected] = normalisers_of(count, "nominal_scenario");
+    for (int c = 0; c < 4; ++c) {
+      EXPECT_EQ(n.track(c), expected.track(c)) << count << " scenarios, channel " << c;
+      EXPECT_EQ(n.effort(c), expected.effort(c)) << count << " scenarios, channel " << c;
+    }
+    EXPECT_EQ(n.chatter, expected.chatter);
+    const auto [own, nominal_flight] = normalisers_of(count, nullptr);  // the training flights' mean differs
+    EXPECT_NE(own.track(0), nominal_flight.track(0)) << "the training scenarios fly like the nominal one: pick others";
+    EXPECT_NE(own.effort(1), nominal_flight.effort(1));
+  }
+  // Rules: one of the two names, and never beside stated normalisers.
+  for (const auto& [value, stated, words] : std::vector<std::tuple<json, bool, std::string>>{
+           {"nominal", false, "/tuning/cost/normalisers_from"},
+           {"nominal_scenario", true, "must be absent when normalisers are stated"}}) {
+    json bad = short_problem(space, 1.0, 2);
+    bad["tuning"]["cost"]["normalisers_from"] = value;
+    if (stated) bad["tuning"]["cost"]["normalisers"] = {{"track", {1, 1, 1, 1}}, {"effort", {1, 1, 1, 1}}, {"chatter", 1}};
+    const std::string path = write_problem(bad, std::string("bad_normalisers_from_") + (stated ? "stated" : "name"));
+    try {
+      load_tunable_problem(path);
+      ADD_FAILURE() << value << " was accepted";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();

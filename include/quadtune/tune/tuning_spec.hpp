@@ -59,11 +59,17 @@ struct TrainingSet {
   std::vector<Scenario> scenarios;
 };
 
+// Which starting flights the cost's own normalisers come from (docs/cost.md §3): the training
+// scenarios' (their mean), or the nominal scenario's alone, which no training set changes.
+enum class NormaliserFlights { training_scenarios, nominal_scenario };
+
 struct TuningSpec {
   SearchSpace space;
   CostWeights weights;
-  // cost.normalisers: shared physical normalisers (docs/cost.md §3); absent: the starting flights' own.
+  // cost.normalisers: shared physical normalisers (docs/cost.md §3.1); absent: the starting gains'
+  // own means, over the flights `normalisers_from` names (docs/cost.md §3).
   std::optional<CostNormalisers> normalisers;
+  NormaliserFlights normalisers_from = NormaliserFlights::training_scenarios;
   ScenarioSpec training;  // sample i: Scenario::realise_sample(training, i); unused with training_set
   int training_count = 1;
   std::optional<TrainingSet> training_set;  // "training_scenarios": {"set": ..., "count": ...}
