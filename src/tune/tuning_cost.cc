@@ -81,7 +81,8 @@ TuningCost::TuningCost(const Problem& problem, const TuningSpec& spec, int threa
     context_.normalisers = *spec.normalisers;
     return;
   }
-  // Normalisers: the starting gains' own means, so every term starts at 1 (flight_cost.hpp).
+  // Normalisers: the starting gains' own means, so every term starts at (or, from the nominal
+  // flight, near) 1 (docs/cost.md §3).
   const ControllerGains<double> start_gains = spec_.space.gains<double>(problem_.gain_set.gains, start_.data());
   if (spec.normalisers_from == NormaliserFlights::nominal_scenario) {  // one flight, on every process
     const FlightCost<double> nominal = flight_cost<double>(context_, Scenario::nominal(), start_gains);
