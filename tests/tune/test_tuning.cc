@@ -43,6 +43,17 @@ std::string write_problem(const json& j, const std::string& name) {
   return path;
 }
 
+// load_tunable_problem must refuse the file at `path` with a message naming it and saying `words`.
+void expect_refused(const std::string& path, const std::string& words) {
+  try {
+    load_tunable_problem(path);
+    ADD_FAILURE() << path << " was accepted (expected: " << words << ")";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
+}
+
 json gain(const std::string& name, const std::vector<std::string>& channels, double lo, double hi, bool log) {
   return {{"gain", name}, {"channels", channels}, {"bounds", {lo, hi}}, {"scale", log ? "log" : "linear"}};
 }
@@ -224,14 +235,7 @@ TEST(TuningCost, SharedNormalisersEqualToTheOwnGiveTheSameBits) {
                                                                {"speed", 1.0, "/tuning/cost/normalisers/speed"}}) {
     json bad = stated;
     bad["tuning"]["cost"]["normalisers"][key] = value;
-    const std::string path = write_problem(bad, "bad_normalisers_" + key);
-    try {
-      load_tunable_problem(path);
-      ADD_FAILURE() << key << " was accepted";
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
-    }
+    expect_refused(write_problem(bad, "bad_normalisers_" + key), words);
   }
 }
 
@@ -269,14 +273,7 @@ TEST(TuningCost, NominalNormalisersComeFromTheNominalFlightAloneWhateverTheTrain
     json bad = short_problem(space, 1.0, 2);
     bad["tuning"]["cost"]["normalisers_from"] = value;
     if (stated) bad["tuning"]["cost"]["normalisers"] = {{"track", {1, 1, 1, 1}}, {"effort", {1, 1, 1, 1}}, {"chatter", 1}};
-    const std::string path = write_problem(bad, std::string("bad_normalisers_from_") + (stated ? "stated" : "name"));
-    try {
-      load_tunable_problem(path);
-      ADD_FAILURE() << value << " was accepted";
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
-    }
+    expect_refused(write_problem(bad, std::string("bad_normalisers_from_") + (stated ? "stated" : "name")), words);
   }
 }
 
