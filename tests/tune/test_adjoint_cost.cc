@@ -1,9 +1,10 @@
 // The reverse-mode gradient (tune/adjoint_cost.hpp, tune/reverse_mode.hpp) against mathematics:
 //   it equals the forward-mode Jet gradient sum_i r_i dr_i/dtheta (two exact derivatives of the
-//   same flight, summed in different orders), on flights that exercise every piece of state the
-//   segmented replay copies: sensors with delay, noise and a random walk (one sampled at 20 Hz, so
-//   its held value reaches back across segments), a command delay, a motor fault, and flights
-//   whose ticks do not fill their last segment;
+//   same flight, summed in different orders), on flights that exercise every piece of state a
+//   segment starts from (core/state_visitor.hpp): sensors with delay, noise and a random walk (one
+//   sampled at 20 Hz, so its held value crosses segments' starts), a command delay, a motor fault,
+//   saturated rotors, every controller type's law and both modes, and flights whose ticks do not
+//   fill their last segment;
 //   at 68 gains, beyond the switch to reverse mode, it agrees with central differences of the
 //   flown cost;
 //   the flight it flies has the double flight's residuals; a crashed flight gives no gradient;
@@ -11,6 +12,7 @@
 //   beyond 16 gains the Jet Jacobian, taken in 16-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -110,6 +112,8 @@ double worst_difference_from_jets(const TunableProblem& t, const std::vector<dou
   std::printf("worst difference of a residual from the double flight's, relative to the largest %.2e\n",
               residual_difference);
   EXPECT_LT(residual_difference, 1e-8);
+  std::printf("saturation term %.6g\n", plain.terms.saturation);
+  EXPECT_EQ(reverse.terms.saturation, plain.terms.saturation);  // a count of ticks: the same bits
   const std::size_t n = theta.size();
   std::vector<double> expected(n, 0.0);
   for (std::size_t i = 0; i < jet.residuals.size(); ++i)
@@ -125,7 +129,7 @@ double worst_difference_from_jets(const TunableProblem& t, const std::vector<dou
 }
 
 TEST(ReverseModeGradient, EqualsTheJetGradientOnTheDefaultProblem) {
-  // problems/paper.json as shipped (12 tied gains, 10 s, 10 001 ticks: the last segment holds one).
+  // problems/paper.json as shipped (12 tied gains, 10 s, 10 001 ticks: the last segment holds 17).
   const TunableProblem t = load_tunable_problem(test::source_path("problems/paper.json"));
   const TuningCost cost(t.problem, t.tuning, 1);
   const double worst = worst_difference_from_jets(t, cost.start());
@@ -133,18 +137,71 @@ TEST(ReverseModeGradient, EqualsTheJetGradientOnTheDefaultProblem) {
   EXPECT_LT(worst, 1e-6);  // measured 1.6e-7 (the smallest component, 0.2 % of the largest)
 }
 
-TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysAndFaults) {
+TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysFaultsAndSaturation) {
   const json disturbances = json::array(
       {{{"type", "sensor"}, {"quantity", "attitude"}, {"noise_std", {1e-3, 1e-3, 1e-3}}, {"bias", {1e-3, 0.0, -1e-3}},
         {"sample_rate_hz", 20.0}, {"delay_ticks", 3}, {"random_walk_per_sqrt_s", {1e-3, 1e-3, 1e-3}}},
        {{"type", "sensor"}, {"quantity", "velocity"}, {"noise_std", {1e-2, 1e-2, 1e-2}}, {"bias", {0.0, 0.0, 0.0}},
         {"sample_rate_hz", 1000.0}, {"delay_ticks", 1}},
        {{"type", "command_delay"}, {"delay_ticks", 2}},
-       {{"type", "motor_fault"}, {"motor", 2}, {"start_s", 0.7}, {"efficiency", 0.8}, {"ramp_s", 0.3}}});
-  const TunableProblem t = problem_with(kFiveGains, 1.5, disturbances, "disturbed");  // 1501 ticks: 13 in the last segment
+       {{"type", "motor_fault"}, {"motor", 2}, {"start_s", 0.7}, {"efficiency", 0.8}, {"ramp_s", 0.3}},
+       // lifts the vehicle harder than its weight from 1.2 s: the rotors saturate at their minimum
+       {{"type", "external_load"}, {"quantity", "force"}, {"frame", "world"}, {"amplitude", {0.0, 0.0, 60.0}},
+        {"profile", "step"}, {"start_s", 1.0}}});
+  const TunableProblem t = problem_with(kFiveGains, 1.5, disturbances, "disturbed");  // 1501 ticks: 29 in the last segment
   const double worst = worst_difference_from_jets(t, {0.3, 0.6, 0.5, 0.4, 0.45});
-  std::printf("sensors, delays and a fault: worst relative difference from the Jet gradient %.2e\n", worst);
-  EXPECT_LT(worst, 1e-8);  // measured 9.0e-10
+  std::printf("sensors, delays, a fault and saturation: worst relative difference from the Jet gradient %.2e\n", worst);
+  EXPECT_LT(worst, 4e-9);  // measured 4.3e-10
+}
+
+// A shipped problem flying `duration_s` with one training scenario, searching `space` (its own if
+// null), its files found in the source tree.
+TunableProblem shipped_with(const std::string& problem, const std::string& gain_set, const json& space,
+                            double duration_s) {
+  json j = JsonReader::parse_file(test::source_path("problems/" + problem + ".json"));
+  j["airframe"] = test::source_path("problems/" + j["airframe"].get<std::string>());
+  j["gain_set"] = test::source_path("problems/gainsets/" + gain_set + ".json");
+  j["flight"]["duration_s"] = duration_s;
+  j["tuning"]["training_scenarios"]["count"] = 1;
+  if (!space.is_null()) j["tuning"]["search_space"] = space;
+  return load_tunable_problem(write_problem(j, problem + "_" + gain_set));
+}
+
+TEST(ReverseModeGradient, EqualsTheJetGradientForEveryControllerTypeAndMode) {
+  // Every law's state, the outer loop's command filter and the se3 law's applied thrust cross the
+  // segments' starts (core/state_visitor.hpp); 1.5 s: 47 segments, the last of 29 ticks.
+  struct Case {
+    std::string problem, gain_set;
+    std::vector<std::string> gains;  // each searched per channel within [v / 2, 2 v]; none: the problem's own space
+    double bound;                    // 10x the measured worst difference
+  };
+  const std::vector<Case> cases = {
+      {"paper", "paper_smc", {"c", "K"}, 4e-13},
+      {"paper", "paper_annc", {"c", "K", "Gamma", "sigma"}, 1.4e-12},
+      {"paper", "paper_pid", {"kp", "kp_rate", "ki_rate"}, 1e-11},
+      {"crazyflie2_circle", "crazyflie2_nntsmc", {}, 2e-11},  // position mode: the outer loop
+      {"crazyflie2_circle_se3", "crazyflie2_se3", {}, 5e-13},
+  };
+  for (const Case& c : cases) {
+    json space;
+    if (!c.gains.empty()) {
+      const json set = JsonReader::parse_file(test::source_path("problems/gainsets/" + c.gain_set + ".json"));
+      space = json::array();
+      for (const std::string& g : c.gains)
+        for (const char* channel : {"z", "roll", "pitch", "yaw"}) {
+          const double v = set["channels"][channel][g].get<double>();
+          space.push_back(gain(g, {channel}, v / 2.0, v * 2.0));
+        }
+    }
+    const TunableProblem t = shipped_with(c.problem, c.gain_set, space, 1.5);
+    const TuningCost cost(t.problem, t.tuning, 1);
+    std::vector<double> theta = cost.start();
+    for (std::size_t k = 0; k < theta.size(); ++k) theta[k] = std::clamp(theta[k] + 0.05 * std::sin(k + 1.0), 0.0, 1.0);
+    const double worst = worst_difference_from_jets(t, theta);
+    std::printf("%s with %s: worst relative difference from the Jet gradient %.2e\n", c.problem.c_str(),
+                c.gain_set.c_str(), worst);
+    EXPECT_LT(worst, c.bound) << c.gain_set;
+  }
 }
 
 TEST(ReverseModeGradient, AtSixtyEightGainsMatchesCentralDifferences) {
@@ -232,7 +289,7 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
     reverse::Tape tape;
     Var x, y;
     {
-      const reverse::ActiveTape recording(tape, 1);
+      const reverse::ActiveTape recording(tape);
       x = Var::input(c.x);
       y = c.f(x);
     }

@@ -27,6 +27,7 @@ class SmcLaw final : public ChannelLaw<T> {
   void observe_applied(const T&) override {}
 
  private:
+  void visit_own_state(StateVisitor<T>&) override {}  // none: the law is static
   ControllerStructure s_;
   ChannelModel m_;
 };
@@ -58,6 +59,11 @@ class AnncLaw final : public ChannelLaw<T> {
   void observe_applied(const T&) override {}
 
  private:
+  void visit_own_state(StateVisitor<T>& v) override {
+    v(phi_);
+    v(w_hat_);
+    v(w0_);
+  }
   ControllerStructure s_;
   ChannelModel m_;
   int n_;
@@ -97,6 +103,11 @@ class PidLaw final : public ChannelLaw<T> {
   void observe_applied(const T&) override {}
 
  private:
+  void visit_own_state(StateVisitor<T>& v) override {
+    v(integral_);
+    v(d_filtered_);
+    v(last_rate_error_);
+  }
   ChannelModel m_;
   T integral_ = T(0.0), d_filtered_ = T(0.0), last_rate_error_ = T(0.0);
   bool first_ = true;

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <memory>
 
+#include "quadtune/core/state_visitor.hpp"
 #include "quadtune/runtime/gains.hpp"
 
 namespace quadtune {
@@ -29,6 +30,16 @@ struct ChannelTelemetry {
   T w_norm = T(0.0);      // ||w_hat||
   T L_hat = T(0.0);       // switching gain
   T u = T(0.0);           // virtual input commanded
+
+  void visit_state(StateVisitor<T>& v) {
+    v(error);
+    v(error_rate);
+    v(sliding);
+    v(c_hat);
+    v(w_norm);
+    v(L_hat);
+    v(u);
+  }
 };
 
 // What each law knows of its channel's nominal model at construction.
@@ -51,8 +62,14 @@ class ChannelLaw {
   // A copy in the same state (QuadrotorController's copy).
   virtual std::unique_ptr<ChannelLaw> clone() const = 0;
   const ChannelTelemetry<T>& telemetry() const { return telemetry_; }
+  // Every T value the law carries from one tick to the next (core/state_visitor.hpp).
+  void visit_state(StateVisitor<T>& v) {
+    telemetry_.visit_state(v);
+    visit_own_state(v);
+  }
 
  protected:
+  virtual void visit_own_state(StateVisitor<T>& v) = 0;  // all but the telemetry
   // Records this tick's values and returns u.
   T report(const T& e, const T& e_dot, const T& sliding, const T& c_hat, const T& w_norm, const T& L_hat, const T& u) {
     telemetry_ = {e, e_dot, sliding, c_hat, w_norm, L_hat, u};

@@ -39,6 +39,15 @@ struct ControllerTelemetry {
   int saturated_rotors = 0;
   bool tilt_floor_active = false;  // the mixer's tilt compensation hit tilt_cos_floor this tick
   bool input_fault = false;
+
+  void visit_state(StateVisitor<T>& v) {
+    for (ChannelTelemetry<T>& c : channel) c.visit_state(v);
+    v(inner_reference);
+    v(horizontal_error);
+    v(virtual_input_cmd);
+    v(virtual_input_applied);
+    v(rotor_speed_cmd_radps);
+  }
 };
 
 template <typename T>
@@ -150,6 +159,18 @@ class QuadrotorController {
 
   const ControllerTelemetry<T>& telemetry() const { return telemetry_; }
   const GainSet& gain_set() const { return set_; }
+
+  // Every T value the controller holds, its gains included (core/state_visitor.hpp).
+  void visit_state(StateVisitor<T>& v) {
+    v.each(gains_.channel);
+    v(gains_.outer);
+    outer_.visit_state(v);
+    se3_.visit_state(v);
+    for (std::unique_ptr<ChannelLaw<T>>& law : laws_)
+      if (law) law->visit_state(v);
+    telemetry_.visit_state(v);
+    v(last_command_);
+  }
 
  private:
   // The se3 law (§8.1): its wrench to the mixer as it is; the telemetry reports the errors in the

@@ -92,6 +92,20 @@ class NntsmcLaw final : public ChannelLaw<T> {
   void observe_applied(const T& u_applied) override { u_applied_ = u_applied; }
 
  private:
+  void visit_own_state(StateVisitor<T>& v) override {
+    v(phi_);
+    v(phi_f_);
+    v(w_hat_);
+    v(w_target_);
+    v(c_hat_);
+    v(c_target_);
+    v(L_hat_);
+    v(u_f_);
+    v(x_dot_f_);
+    v(u_applied_);
+    v(alpha_);
+  }
+
   void update_estimator(const G& g, const ChannelSignal<T>& y) {
     using namespace nntsmc_gain;
     using std::isfinite;

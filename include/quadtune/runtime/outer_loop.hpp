@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "quadtune/core/state_visitor.hpp"
 #include "quadtune/runtime/flatness.hpp"
 #include "quadtune/runtime/gains.hpp"
 
@@ -36,6 +37,11 @@ class CommandFilteredOuterLoop {
   explicit CommandFilteredOuterLoop(double dt, double gravity) : dt_(dt), g_(gravity) {}
 
   void reset() { first_ = true; }
+  void visit_state(StateVisitor<T>& v) {  // core/state_visitor.hpp
+    v(out_.angle);
+    v(out_.rate);
+    v(out_.accel);
+  }
 
   // e, e_dot: horizontal position and velocity errors; vel_d, accel_d: reference velocities and
   // accelerations x, y, z. The command filter's output (§7.1).

@@ -143,6 +143,12 @@ struct ClosedLoopState {
         last_tick(setup.timing.ticks()),
         faults(setup.scenario->has_actuator_faults()) {}
 
+  void visit_state(StateVisitor<T>& v) {  // core/state_visitor.hpp
+    v(x);
+    sensed.visit_state(v);
+    v.each(in_flight);
+  }
+
   PlantState<T> x;
   PlantModel tick_plant;  // the true plant with this tick's motor efficiencies
   SensedMeasurement<T> sensed;

@@ -104,6 +104,13 @@ class WindowSums {
     ++window_;
   }
 
+  void visit_state(StateVisitor<T>& v) {  // the open window's sums (core/state_visitor.hpp)
+    v(track_);
+    v(effort_);
+    v(chatter_);
+    v(last_cmd_);
+  }
+
   int windows_closed() const { return window_; }
   long saturated_ticks() const { return saturated_ticks_; }
 

@@ -31,65 +31,62 @@ struct Node {
 class Tape;
 
 // Where this thread records (set by ActiveTape): the next free node, the end of the storage, the
-// next node's number. Operations on active Vars need an active tape.
+// next node's number. A node beyond the storage goes to `spill` and is lost, but numbered: the
+// tape then knows it is incomplete, and its recording is flown again on larger storage
+// (tune/adjoint_cost.cc). So recording never calls out of the operation, which would make the
+// compiler keep every value in memory around each one. Operations on active Vars need an active
+// tape.
 struct Recorder {
   Node* next = nullptr;
   Node* end = nullptr;
   std::uint32_t count = 0;
-  Tape* tape = nullptr;
+  Node spill{};
 };
 inline constinit thread_local Recorder recorder{};
 
-// The nodes numbered first() .. first() + size() - 1, in order.
+// The nodes numbered 1 .. size(), in order (0 stands for the constants).
 class Tape {
  public:
-  std::uint32_t first() const { return first_; }
   std::size_t size() const { return size_; }
-  const Node& operator[](std::size_t local) const { return nodes_[local]; }
-  const Node* nodes() const { return nodes_.data(); }  // operator[]'s nodes, 0 .. size() - 1
-
-  // Called by record() when the storage is full: doubles it (the nodes so far are kept), or, for a
-  // tape that keeps nothing, starts over at its beginning.
-  [[gnu::noinline]] void grow() {
-    if (recorder.count > kMaxNumber)
-      throw std::length_error("reverse-mode gradient: the flight takes more than 4e9 operations (a shorter flight or "
-                              "at most 64 searched gains, which take forward-mode Jets)");
-    if (!keep_) {
-      recorder.next = nodes_.data();
-      return;
-    }
-    const std::size_t used = static_cast<std::size_t>(recorder.next - nodes_.data());
-    nodes_.resize(std::max<std::size_t>(std::size_t{1} << 16, 2 * nodes_.size()));
-    recorder.next = nodes_.data() + used;
-    recorder.end = nodes_.data() + nodes_.size();
-  }
+  const Node& operator[](std::size_t local) const { return nodes_[local]; }  // number local + 1
+  const Node* nodes() const { return nodes_.data(); }
+  // Whether every node recorded was kept: if not, the next recording on the tape gets storage
+  // for them all, and the same recording flown again completes it.
+  bool complete() const { return size_ <= kept_; }
 
  private:
   friend class ActiveTape;
-  static constexpr std::uint32_t kMaxNumber = std::numeric_limits<std::uint32_t>::max() - (1u << 20);
+  static constexpr std::size_t kMaxNodes = std::numeric_limits<std::uint32_t>::max() - 1;
   std::vector<Node> nodes_;  // the storage: its size is the capacity
-  std::uint32_t first_ = 1;
-  std::size_t size_ = 0;
-  bool keep_ = true;
+  std::size_t size_ = 0, kept_ = 0;
 };
 
-// Records on `tape` while in scope, numbering its nodes from first_number (0 is reserved for the
-// constants). With keep = false the nodes are numbered but not kept: a flight replayed later from a
-// copy of its state numbers its nodes the same (tune/adjoint_cost.cc).
+// Records on `tape` while in scope, numbering its nodes from 1. With keep = false the nodes are
+// numbered but none is kept (a recording expected to be empty, checked by its count).
 class ActiveTape {
  public:
-  ActiveTape(Tape& tape, std::uint32_t first_number, bool keep = true) : tape_(tape), previous_(recorder) {
-    if (tape.nodes_.empty()) tape.nodes_.resize(std::size_t{1} << 16);
-    tape.first_ = first_number;
-    tape.keep_ = keep;
-    recorder = Recorder{tape.nodes_.data(), tape.nodes_.data() + tape.nodes_.size(), first_number, &tape};
+  explicit ActiveTape(Tape& tape, bool keep = true) : tape_(tape), previous_(recorder) {
+    // Room for the last recording and half as much again: a segment a little longer than the
+    // longest so far does not have to be flown twice.
+    if (keep && tape.nodes_.size() < std::max<std::size_t>(tape.size_, std::size_t{1} << 16))
+      tape.nodes_.resize(std::max<std::size_t>(tape.size_ + tape.size_ / 2, std::size_t{1} << 16));
+    Node* const storage = tape.nodes_.data();
+    recorder = Recorder{storage, keep ? storage + tape.nodes_.size() : storage, 1, Node{}};
   }
   ~ActiveTape() {
-    tape_.size_ = recorder.count - tape_.first_;
+    tape_.size_ = recorder.count - 1;
+    tape_.kept_ = static_cast<std::size_t>(recorder.next - tape_.nodes_.data());
     recorder = previous_;
   }
   ActiveTape(const ActiveTape&) = delete;
   ActiveTape& operator=(const ActiveTape&) = delete;
+  // The nodes recorded so far.
+  static std::size_t recorded() { return recorder.count - 1; }
+  // Throws when the numbers are about to run out (4e9 nodes); called between ticks.
+  static void check_numbers() {
+    if (recorded() > Tape::kMaxNodes - (std::size_t{1} << 24))
+      throw std::length_error("reverse-mode gradient: a segment of the flight takes more than 4e9 operations");
+  }
 
  private:
   Tape& tape_;
@@ -100,9 +97,11 @@ class ActiveTape {
 // the sweep adds 0 to an adjoint it has already used, and no two nodes' updates wait on one slot.
 [[gnu::always_inline]] inline std::uint32_t record(std::uint32_t i0, double d0, std::uint32_t i1, double d1) {
   Recorder& r = recorder;
-  if (r.next == r.end) r.tape->grow();
   const std::uint32_t self = r.count++;
-  *r.next++ = Node{d0, d1, i0 != 0 ? i0 : self, i1 != 0 ? i1 : self};
+  Node* slot = r.next;
+  if (slot != r.end) r.next = slot + 1;
+  else slot = &r.spill;
+  *slot = Node{d0, d1, i0 != 0 ? i0 : self, i1 != 0 ? i1 : self};
   return self;
 }
 
