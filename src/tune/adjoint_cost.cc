@@ -1,6 +1,6 @@
 // The reverse-mode gradient of a training flight (tune/adjoint_cost.hpp, docs/cost.md §5.3).
 //
-// A whole flight's tape (about 2160 nodes a tick, 0.5 GB for 10 s at 1 kHz) would live in main
+// A whole flight's tape (about 1830 nodes a tick, 0.44 GB for 10 s at 1 kHz) would live in main
 // memory, and writing and reading it back would cost more than the arithmetic. So the flight is
 // flown in segments of kSegmentTicks ticks:
 //   prologue: theta -> gains -> controller, the plant's first state and the cost's sums, recorded
@@ -32,7 +32,7 @@ namespace {
 
 using reverse::Var;
 
-// About 71 000 nodes (1.7 MB) a segment: they stay in the cache between recording and sweeping.
+// About 59 000 nodes (1.4 MB) a segment: they stay in the cache between recording and sweeping.
 // 32 ticks measured 4 % faster than 16 and 8 % faster than 8; 64 the same as 32 (bench_tune).
 constexpr long kSegmentTicks = 32;
 

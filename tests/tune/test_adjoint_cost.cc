@@ -9,6 +9,8 @@
 //   flown cost;
 //   the flight it flies has the double flight's residuals; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
+//   the kernels recorded in fewer nodes (the RBF basis, the squared norm, the rotation) have the
+//   generic code's values and derivatives;
 //   beyond 16 gains the Jet Jacobian, taken in 16-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
@@ -16,6 +18,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "quadtune/core/strict_json.hpp"
@@ -305,6 +308,99 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
     const double h = 1e-6, fd = (c.g(c.x + h) - c.g(c.x - h)) / (2.0 * h);
     EXPECT_NEAR(adjoint[x.i - 1], fd, 1e-8 * std::max(1.0, std::abs(fd))) << c.name;
   }
+}
+
+// The swept adjoints of `inputs` for the output y (a tape numbered from 1).
+std::vector<double> swept_adjoints(const reverse::Tape& tape, const reverse::Var& y, const std::vector<reverse::Var>& inputs) {
+  std::vector<double> adjoint(tape.size() + 1, 0.0);
+  adjoint[y.i] = 1.0;
+  for (std::size_t n = tape.size(); n-- > 0;) {
+    const reverse::Node& node = tape[n];
+    const double w = adjoint[n + 1];
+    adjoint[node.i0] += node.d0 * w;
+    adjoint[node.i1] += node.d1 * w;
+  }
+  std::vector<double> out;
+  for (const reverse::Var& x : inputs) out.push_back(adjoint[x.i]);
+  return out;
+}
+
+// The reverse-mode kernels of the RBF estimator (tune/reverse_mode.hpp): each neuron's value and
+// the squared norm are the generic code's bits, and their swept derivatives the generic code's to
+// rounding, on a 3 x 3 grid with the constant neuron and a 2 x 4 grid without it.
+TEST(ReverseModeKernels, RbfBasisAndSquaredNormAreTheGenericCodeInFewerNodes) {
+  using reverse::Var;
+  for (const auto& [gx, gv, constant] : {std::tuple{3, 3, true}, std::tuple{2, 4, false}}) {
+    ControllerStructure st;
+    st.rbf_grid_x = gx;
+    st.rbf_grid_v = gv;
+    st.constant_neuron = constant;
+    const int n = neuron_count(st);
+    const std::vector<double> at = {0.7, -1.3, 0.45, 2.0, 1.5};  // x, v, width, scale_x, scale_v
+    // fused: the overload found by argument-dependent lookup; generic: the template itself
+    for (int neuron = 0; neuron <= n; ++neuron) {  // each neuron's value, then the squared norm
+      std::vector<double> value(2), nodes(2);
+      std::vector<std::vector<double>> derivative(2);
+      for (int fused = 0; fused < 2; ++fused) {
+        reverse::Tape tape;
+        std::vector<Var> in;
+        Var y;
+        {
+          const reverse::ActiveTape recording(tape);
+          for (double a : at) in.push_back(Var::input(a));
+          NeuronVector<Var> phi(n);
+          if (fused) rbf_basis(st, in[0], in[1], in[2], in[3], in[4], phi);
+          else quadtune::rbf_basis<Var>(st, in[0], in[1], in[2], in[3], in[4], phi);
+          if (neuron < n) y = phi(neuron);
+          else y = fused ? squared_norm(phi) : Var(phi.squaredNorm());  // Eigen's, as the generic code
+        }
+        value[fused] = y.a;
+        nodes[fused] = static_cast<double>(tape.size());
+        derivative[fused] = swept_adjoints(tape, y, in);
+      }
+      EXPECT_EQ(value[1], value[0]) << "neuron " << neuron;
+      for (std::size_t k = 0; k < at.size(); ++k)
+        EXPECT_NEAR(derivative[1][k], derivative[0][k], 1e-14 * std::max(1.0, std::abs(derivative[0][k])))
+            << "neuron " << neuron << ", input " << k;
+      if (neuron == n) {
+        EXPECT_LT(nodes[1], nodes[0]);
+      }
+    }
+  }
+}
+
+// The rotation's reverse-mode specialisation (tune/reverse_mode.hpp): each entry the double
+// rotation's bits, its swept derivative in each quaternion component the central difference of the
+// double rotation (exact to rounding: the entries are quadratic in q).
+TEST(ReverseModeKernels, RotationIsTheDoubleRotationWithItsDerivatives) {
+  using reverse::Var;
+  const Eigen::Vector4d q0 = Eigen::Vector4d(0.9, 0.2, -0.3, 0.25).normalized();
+  const Eigen::Matrix3d R0 = rotation_WB<double>(q0);
+  const double h = 1e-6;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      reverse::Tape tape;
+      std::vector<Var> in;
+      Var y;
+      {
+        const reverse::ActiveTape recording(tape);
+        Vec4<Var> q;
+        for (int k = 0; k < 4; ++k) {
+          in.push_back(Var::input(q0(k)));
+          q(k) = in.back();
+        }
+        y = rotation_WB<Var>(q)(i, j);
+      }
+      EXPECT_EQ(y.a, R0(i, j)) << i << j;
+      const std::vector<double> d = swept_adjoints(tape, y, in);
+      for (int k = 0; k < 4; ++k) {
+        Eigen::Vector4d plus = q0, minus = q0;
+        plus(k) += h;
+        minus(k) -= h;
+        const double fd = (rotation_WB<double>(plus)(i, j) - rotation_WB<double>(minus)(i, j)) / (2.0 * h);
+        EXPECT_NEAR(d[static_cast<std::size_t>(k)], fd, 1e-9) << "R(" << i << ", " << j << ") in q" << k;
+      }
+    }
 }
 
 // More than 16 gains: the Jet Jacobian (Ceres, the sensitivity report, the gradient up to

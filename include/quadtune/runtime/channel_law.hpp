@@ -80,10 +80,14 @@ class ChannelLaw {
 
 // Gaussian RBF basis exp(-||zeta - c_j||^2 / (2 b^2)) on a grid_x by grid_v grid of centres over
 // [-1, 1]^2, zeta = (x / scale_x, x_dot / scale_v), plus the constant neuron phi_0 = 1 (first).
+// (The tuner's reverse mode has its own overload, one node pair a neuron: tune/reverse_mode.hpp.)
 template <typename T>
 using NeuronVector = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxNeurons, 1>;
 
 inline int neuron_count(const ControllerStructure& s) { return s.rbf_grid_x * s.rbf_grid_v + (s.constant_neuron ? 1 : 0); }
+
+// Centre `index` of a grid of `count` over [-1, 1] (0 for a grid of one).
+inline double rbf_centre(int count, int index) { return count == 1 ? 0.0 : -1.0 + 2.0 * index / (count - 1); }
 
 template <typename T>
 void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& width, const T& scale_x,
@@ -94,27 +98,34 @@ void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& wi
   const T zx = x / scale_x, zv = v / scale_v;
   const T inv_two_b2 = T(1.0) / (T(2.0) * width * width);
   for (int ix = 0; ix < s.rbf_grid_x; ++ix) {
-    const double cx = s.rbf_grid_x == 1 ? 0.0 : -1.0 + 2.0 * ix / (s.rbf_grid_x - 1);
+    const double cx = rbf_centre(s.rbf_grid_x, ix);
     for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
-      const double cv = s.rbf_grid_v == 1 ? 0.0 : -1.0 + 2.0 * iv / (s.rbf_grid_v - 1);
+      const double cv = rbf_centre(s.rbf_grid_v, iv);
       const T dx = zx - T(cx), dv = zv - T(cv);
       phi(j++) = exp(-(dx * dx + dv * dv) * inv_two_b2);
     }
   }
 }
 
+// ||v||^2. The tuner's reverse mode records it as one chain of nodes instead of a product and a sum
+// per neuron (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T squared_norm(const NeuronVector<T>& v) {
+  return v.squaredNorm();
+}
+
 // Projects w onto the ball ||w|| <= w_max.
 template <typename T>
 void project_norm(NeuronVector<T>& w, const T& w_max) {
   using std::sqrt;
-  const T n2 = w.squaredNorm();
+  const T n2 = squared_norm(w);
   if (n2 > w_max * w_max) w *= w_max / sqrt(n2);
 }
 
 template <typename T>
 T weight_norm(const NeuronVector<T>& w) {
   using std::sqrt;
-  return sqrt(w.squaredNorm() + T(1e-300));  // guarded: the Jet of sqrt(0) is NaN (docs/controller.md §2)
+  return sqrt(squared_norm(w) + T(1e-300));  // guarded: the Jet of sqrt(0) is NaN (docs/controller.md §2)
 }
 
 template <typename T>

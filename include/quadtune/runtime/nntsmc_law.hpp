@@ -119,7 +119,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
 
     const T u_hat = c_hat_ * x_ddot_f - w_hat_.dot(phi_f_);
     const T e_u = u_f_ - u_hat;
-    const T m_n = g(Delta) + x_ddot_f * x_ddot_f + phi_f_.squaredNorm();
+    const T m_n = g(Delta) + x_ddot_f * x_ddot_f + squared_norm(phi_f_);
     const T step = T(m_.dt) * g(Gamma);
     const T c_next = c_hat_ + step * (x_ddot_f * e_u / m_n - g(sigma) * (c_hat_ - c_target_));
     if (!isfinite(c_next)) return;  // keep the last estimate rather than pass a NaN on

@@ -8,6 +8,8 @@
 // constant: operations on constants only are not recorded, and x + c or x - c (c a constant) is
 // x's own node, as the tape holds partial derivatives, not values.
 //
+// A few kernels of the flight are recorded whole (at the end of this file), in fewer nodes.
+//
 // Each operation computes its value as double does (a/b is a/b, not a * (1/b) as in ceres::Jet);
 // derivatives follow Jet's rules, but isfinite looks at the value only (a Jet also checks its
 // derivative part, which a forward pass does not know yet).
@@ -20,6 +22,8 @@
 #include <vector>
 
 #include "quadtune/core/passive_scalar.hpp"
+#include "quadtune/plant/quadrotor_state.hpp"
+#include "quadtune/runtime/channel_law.hpp"
 
 namespace quadtune::reverse {
 
@@ -253,3 +257,82 @@ struct ScalarBinaryOpTraits<double, quadtune::reverse::Var, BinaryOp> {
   using ReturnType = quadtune::reverse::Var;
 };
 }  // namespace Eigen
+
+namespace quadtune::reverse {
+
+// Three kernels of the flight, the same values as the generic code computes, in the same order, but
+// recorded in fewer nodes: the default problem's tick takes 1 830 instead of 2 200 (docs/cost.md
+// §5.3). The RBF estimator's two (runtime/channel_law.hpp) are found there by argument-dependent
+// lookup; the rotation is a specialisation of plant/quadrotor_state.hpp's template.
+
+// ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars: one node for the
+// first two neurons, then one a neuron (partials 2 v_k), instead of a product and a sum a neuron.
+inline Var squared_norm(const NeuronVector<Var>& v) {
+  const Eigen::Index n = v.size();
+  if (n == 0) return Var(0.0);
+  if (n == 1) return Var::unary(v(0).a * v(0).a, v(0), 2.0 * v(0).a);
+  Var sum = Var::binary(v(0).a * v(0).a + v(1).a * v(1).a, v(0), 2.0 * v(0).a, v(1), 2.0 * v(1).a);
+  for (Eigen::Index k = 2; k < n; ++k) sum = Var::binary(sum.a + v(k).a * v(k).a, sum, 1.0, v(k), 2.0 * v(k).a);
+  return sum;
+}
+
+// The Gaussian neurons phi_j = exp(-(dx^2 + dv^2) s), dx = x / scale_x - c_x, dv = v / scale_v - c_v,
+// s = 1 / (2 width^2): two nodes a neuron (the partials with respect to x / scale_x and v / scale_v,
+// then with respect to s), instead of six.
+inline void rbf_basis(const ControllerStructure& st, const Var& x, const Var& v, const Var& width, const Var& scale_x,
+                      const Var& scale_v, NeuronVector<Var>& phi) {
+  int j = 0;
+  if (st.constant_neuron) phi(j++) = Var(1.0);
+  const Var zx = x / scale_x, zv = v / scale_v;
+  const Var s = Var(1.0) / (Var(2.0) * width * width);
+  for (int ix = 0; ix < st.rbf_grid_x; ++ix) {
+    const double cx = rbf_centre(st.rbf_grid_x, ix);
+    for (int iv = 0; iv < st.rbf_grid_v; ++iv) {
+      const double cv = rbf_centre(st.rbf_grid_v, iv);
+      const double dx = zx.a - cx, dv = zv.a - cv, r2 = dx * dx + dv * dv;
+      const double e = std::exp(-r2 * s.a), de_dr2 = -e * s.a;
+      Var out(e);
+      if ((zx.i | zv.i) == 0) {
+        out = Var::unary(e, s, -e * r2);
+      } else {
+        Var r2_part;  // the partials of e with respect to zx and zv, as one operand of weight 1
+        r2_part.i = record(zx.i, 2.0 * dx * de_dr2, zv.i, 2.0 * dv * de_dr2);
+        out.i = record(r2_part.i, 1.0, s.i, -e * r2);
+      }
+      phi(j++) = out;
+    }
+  }
+}
+
+}  // namespace quadtune::reverse
+
+namespace quadtune {
+
+// R_WB of the quaternion (w, x, y, z), each entry one node chain of its quaternion operands: a
+// diagonal entry 1 - 2 (a^2 + b^2) one node, an off-diagonal 2 (a b -+ c d) three, instead of five
+// and four operations.
+template <>
+inline Mat3<reverse::Var> rotation_WB<reverse::Var>(const Vec4<reverse::Var>& q) {
+  using reverse::Var;
+  const Var &w = q(0), &x = q(1), &y = q(2), &z = q(3);
+  const auto diagonal = [](const Var& a, const Var& b) {
+    return Var::binary(1.0 - 2.0 * (a.a * a.a + b.a * b.a), a, -4.0 * a.a, b, -4.0 * b.a);
+  };
+  // 2 (a b + sign c d)
+  const auto off_diagonal = [](const Var& a, const Var& b, double sign, const Var& c, const Var& d) {
+    const double value = sign > 0 ? 2.0 * (a.a * b.a + c.a * d.a) : 2.0 * (a.a * b.a - c.a * d.a);
+    Var out(value);
+    if ((a.i | b.i | c.i | d.i) == 0) return out;
+    const std::uint32_t ab = reverse::record(a.i, 2.0 * b.a, b.i, 2.0 * a.a);
+    const std::uint32_t abc = reverse::record(ab, 1.0, c.i, 2.0 * sign * d.a);
+    out.i = reverse::record(abc, 1.0, d.i, 2.0 * sign * c.a);
+    return out;
+  };
+  Mat3<Var> R;
+  R << diagonal(y, z), off_diagonal(x, y, -1.0, w, z), off_diagonal(x, z, 1.0, w, y),
+       off_diagonal(x, y, 1.0, w, z), diagonal(x, z), off_diagonal(y, z, -1.0, w, x),
+       off_diagonal(x, z, -1.0, w, y), off_diagonal(y, z, 1.0, w, x), diagonal(x, y);
+  return R;
+}
+
+}  // namespace quadtune
