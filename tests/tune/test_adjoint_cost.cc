@@ -18,7 +18,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "quadtune/core/strict_json.hpp"
@@ -325,48 +325,53 @@ std::vector<double> swept_adjoints(const reverse::Tape& tape, const reverse::Var
   return out;
 }
 
-// The reverse-mode kernels of the RBF estimator (tune/reverse_mode.hpp): each neuron's value and
-// the squared norm are the generic code's bits, and their swept derivatives the generic code's to
-// rounding, on a 3 x 3 grid with the constant neuron and a 2 x 4 grid without it.
-TEST(ReverseModeKernels, RbfBasisAndSquaredNormAreTheGenericCodeInFewerNodes) {
+// The reverse-mode kernels of the RBF estimator (tune/reverse_mode.hpp) against the generic
+// templates they stand in for (called qualified, with their template argument, so that no overload
+// is found): a Gaussian neuron at centres across the grid and the squared norm of ten neurons have
+// the generic code's bits, their swept derivatives the generic code's to rounding, in fewer nodes.
+TEST(ReverseModeKernels, GaussianNeuronAndSquaredNormAreTheGenericCodeInFewerNodes) {
   using reverse::Var;
-  for (const auto& [gx, gv, constant] : {std::tuple{3, 3, true}, std::tuple{2, 4, false}}) {
-    ControllerStructure st;
-    st.rbf_grid_x = gx;
-    st.rbf_grid_v = gv;
-    st.constant_neuron = constant;
-    const int n = neuron_count(st);
-    const std::vector<double> at = {0.7, -1.3, 0.45, 2.0, 1.5};  // x, v, width, scale_x, scale_v
-    // fused: the overload found by argument-dependent lookup; generic: the template itself
-    for (int neuron = 0; neuron <= n; ++neuron) {  // each neuron's value, then the squared norm
-      std::vector<double> value(2), nodes(2);
-      std::vector<std::vector<double>> derivative(2);
-      for (int fused = 0; fused < 2; ++fused) {
-        reverse::Tape tape;
-        std::vector<Var> in;
-        Var y;
-        {
-          const reverse::ActiveTape recording(tape);
-          for (double a : at) in.push_back(Var::input(a));
-          NeuronVector<Var> phi(n);
-          if (fused) rbf_basis(st, in[0], in[1], in[2], in[3], in[4], phi);
-          else quadtune::rbf_basis<Var>(st, in[0], in[1], in[2], in[3], in[4], phi);
-          if (neuron < n) y = phi(neuron);
-          else y = fused ? squared_norm(phi) : Var(phi.squaredNorm());  // Eigen's, as the generic code
-        }
-        value[fused] = y.a;
-        nodes[fused] = static_cast<double>(tape.size());
-        derivative[fused] = swept_adjoints(tape, y, in);
-      }
-      EXPECT_EQ(value[1], value[0]) << "neuron " << neuron;
-      for (std::size_t k = 0; k < at.size(); ++k)
-        EXPECT_NEAR(derivative[1][k], derivative[0][k], 1e-14 * std::max(1.0, std::abs(derivative[0][k])))
-            << "neuron " << neuron << ", input " << k;
-      if (neuron == n) {
-        EXPECT_LT(nodes[1], nodes[0]);
-      }
+  struct Result {
+    double value;
+    std::vector<double> derivative;
+    std::size_t nodes;
+  };
+  // y(inputs) flown on a fresh tape, fused (the overload) or generic.
+  const auto fly = [](const std::vector<double>& at, const auto& f) {
+    reverse::Tape tape;
+    std::vector<Var> in;
+    Var y;
+    {
+      const reverse::ActiveTape recording(tape);
+      for (double a : at) in.push_back(Var::input(a));
+      y = f(in);
     }
+    return Result{y.a, swept_adjoints(tape, y, in), tape.size()};
+  };
+  const auto expect_same = [](const Result& fused, const Result& generic, const std::string& what) {
+    EXPECT_EQ(fused.value, generic.value) << what;
+    for (std::size_t k = 0; k < generic.derivative.size(); ++k)
+      EXPECT_NEAR(fused.derivative[k], generic.derivative[k], 1e-14 * std::max(1.0, std::abs(generic.derivative[k])))
+          << what << ", input " << k;
+    EXPECT_LT(fused.nodes, generic.nodes) << what;
+  };
+  const std::vector<double> zeta = {0.35, -0.65, 2.0};  // zx, zv, s = 1 / (2 width^2)
+  for (const auto& [cx, cv] : {std::pair{-1.0, -1.0}, std::pair{0.0, 0.5}, std::pair{1.0, -1.0 / 3.0}}) {
+    const Result fused = fly(zeta, [&](const std::vector<Var>& in) { return gaussian_neuron(in[0], in[1], cx, cv, in[2]); });
+    const Result generic = fly(
+        zeta, [&](const std::vector<Var>& in) { return quadtune::gaussian_neuron<Var>(in[0], in[1], cx, cv, in[2]); });
+    expect_same(fused, generic, "neuron at (" + std::to_string(cx) + ", " + std::to_string(cv) + ")");
   }
+  std::vector<double> weights;
+  for (int k = 0; k < 10; ++k) weights.push_back(0.3 * std::sin(1.0 + k));
+  const auto vector_of = [](const std::vector<Var>& in) {
+    NeuronVector<Var> v(static_cast<Eigen::Index>(in.size()));
+    for (std::size_t k = 0; k < in.size(); ++k) v(static_cast<Eigen::Index>(k)) = in[k];
+    return v;
+  };
+  expect_same(fly(weights, [&](const std::vector<Var>& in) { return squared_norm(vector_of(in)); }),
+              fly(weights, [&](const std::vector<Var>& in) { return Var(vector_of(in).squaredNorm()); }),
+              "squared norm");
 }
 
 // The rotation's reverse-mode specialisation (tune/reverse_mode.hpp): each entry the double

@@ -80,7 +80,6 @@ class ChannelLaw {
 
 // Gaussian RBF basis exp(-||zeta - c_j||^2 / (2 b^2)) on a grid_x by grid_v grid of centres over
 // [-1, 1]^2, zeta = (x / scale_x, x_dot / scale_v), plus the constant neuron phi_0 = 1 (first).
-// (The tuner's reverse mode has its own overload, one node pair a neuron: tune/reverse_mode.hpp.)
 template <typename T>
 using NeuronVector = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxNeurons, 1>;
 
@@ -89,22 +88,26 @@ inline int neuron_count(const ControllerStructure& s) { return s.rbf_grid_x * s.
 // Centre `index` of a grid of `count` over [-1, 1] (0 for a grid of one).
 inline double rbf_centre(int count, int index) { return count == 1 ? 0.0 : -1.0 + 2.0 * index / (count - 1); }
 
+// One Gaussian neuron exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv, of the scaled inputs at the
+// centre (cx, cv), s = 1 / (2 b^2). The tuner's reverse mode records it in two nodes instead of six
+// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T gaussian_neuron(const T& zx, const T& zv, double cx, double cv, const T& inv_two_b2) {
+  using std::exp;
+  const T dx = zx - T(cx), dv = zv - T(cv);
+  return exp(-(dx * dx + dv * dv) * inv_two_b2);
+}
+
 template <typename T>
 void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& width, const T& scale_x,
                const T& scale_v, NeuronVector<T>& phi) {
-  using std::exp;
   int j = 0;
   if (s.constant_neuron) phi(j++) = T(1.0);
   const T zx = x / scale_x, zv = v / scale_v;
   const T inv_two_b2 = T(1.0) / (T(2.0) * width * width);
-  for (int ix = 0; ix < s.rbf_grid_x; ++ix) {
-    const double cx = rbf_centre(s.rbf_grid_x, ix);
-    for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
-      const double cv = rbf_centre(s.rbf_grid_v, iv);
-      const T dx = zx - T(cx), dv = zv - T(cv);
-      phi(j++) = exp(-(dx * dx + dv * dv) * inv_two_b2);
-    }
-  }
+  for (int ix = 0; ix < s.rbf_grid_x; ++ix)
+    for (int iv = 0; iv < s.rbf_grid_v; ++iv)
+      phi(j++) = gaussian_neuron(zx, zv, rbf_centre(s.rbf_grid_x, ix), rbf_centre(s.rbf_grid_v, iv), inv_two_b2);
 }
 
 // ||v||^2. The tuner's reverse mode records it as one chain of nodes instead of a product and a sum

@@ -262,8 +262,9 @@ namespace quadtune::reverse {
 
 // Three kernels of the flight, the same values as the generic code computes, in the same order, but
 // recorded in fewer nodes: the default problem's tick takes 1 830 instead of 2 200 (docs/cost.md
-// §5.3). The RBF estimator's two (runtime/channel_law.hpp) are found there by argument-dependent
-// lookup; the rotation is a specialisation of plant/quadrotor_state.hpp's template.
+// §5.3). The RBF estimator's two, a Gaussian neuron and a squared norm (runtime/channel_law.hpp),
+// are found there by argument-dependent lookup; the rotation is a specialisation of
+// plant/quadrotor_state.hpp's template.
 
 // ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars: one node for the
 // first two neurons, then one a neuron (partials 2 v_k), instead of a product and a sum a neuron.
@@ -276,32 +277,16 @@ inline Var squared_norm(const NeuronVector<Var>& v) {
   return sum;
 }
 
-// The Gaussian neurons phi_j = exp(-(dx^2 + dv^2) s), dx = x / scale_x - c_x, dv = v / scale_v - c_v,
-// s = 1 / (2 width^2): two nodes a neuron (the partials with respect to x / scale_x and v / scale_v,
-// then with respect to s), instead of six.
-inline void rbf_basis(const ControllerStructure& st, const Var& x, const Var& v, const Var& width, const Var& scale_x,
-                      const Var& scale_v, NeuronVector<Var>& phi) {
-  int j = 0;
-  if (st.constant_neuron) phi(j++) = Var(1.0);
-  const Var zx = x / scale_x, zv = v / scale_v;
-  const Var s = Var(1.0) / (Var(2.0) * width * width);
-  for (int ix = 0; ix < st.rbf_grid_x; ++ix) {
-    const double cx = rbf_centre(st.rbf_grid_x, ix);
-    for (int iv = 0; iv < st.rbf_grid_v; ++iv) {
-      const double cv = rbf_centre(st.rbf_grid_v, iv);
-      const double dx = zx.a - cx, dv = zv.a - cv, r2 = dx * dx + dv * dv;
-      const double e = std::exp(-r2 * s.a), de_dr2 = -e * s.a;
-      Var out(e);
-      if ((zx.i | zv.i) == 0) {
-        out = Var::unary(e, s, -e * r2);
-      } else {
-        Var r2_part;  // the partials of e with respect to zx and zv, as one operand of weight 1
-        r2_part.i = record(zx.i, 2.0 * dx * de_dr2, zv.i, 2.0 * dv * de_dr2);
-        out.i = record(r2_part.i, 1.0, s.i, -e * r2);
-      }
-      phi(j++) = out;
-    }
-  }
+// A Gaussian neuron e = exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv: two nodes (the partials
+// with respect to zx and zv, then with respect to s), instead of six.
+inline Var gaussian_neuron(const Var& zx, const Var& zv, double cx, double cv, const Var& s) {
+  const double dx = zx.a - cx, dv = zv.a - cv, r2 = dx * dx + dv * dv;
+  const double e = std::exp(-r2 * s.a), de_dr2 = -e * s.a;
+  if ((zx.i | zv.i) == 0) return Var::unary(e, s, -e * r2);
+  const std::uint32_t r2_part = record(zx.i, 2.0 * dx * de_dr2, zv.i, 2.0 * dv * de_dr2);  // weight 1 below
+  Var out(e);
+  out.i = record(r2_part, 1.0, s.i, -e * r2);
+  return out;
 }
 
 }  // namespace quadtune::reverse
