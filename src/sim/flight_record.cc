@@ -24,16 +24,17 @@ void FlightRecord::record(const Tick<double>& tick) {
 namespace {
 
 // The step metrics of one channel: when its reference moves and then rests for the last tenth of
-// the flight, the overshoot and the last exit from the 2 % band.
-void step_metrics(const std::vector<double>& value, const std::vector<double>& reference, const std::vector<double>& t,
-                  ChannelMetrics& m) {
+// the flight (the n / 10 + 1 last of its n ticks), the overshoot and the last exit from the 2 % band.
+void step_metrics(const std::vector<double>& value, double first_reference, const std::deque<double>& reference_tail,
+                  const std::vector<double>& t, ChannelMetrics& m) {
   const std::size_t n = value.size();
-  const double step = reference.back() - reference.front();
+  const double final_ref = reference_tail.back();
+  const double step = final_ref - first_reference;
   bool rests = true;
-  for (std::size_t k = n - n / 10 - 1; k < n; ++k)
-    if (std::abs(reference[k] - reference.back()) > 1e-9 * std::max(1.0, std::abs(step))) rests = false;
+  for (const double r : reference_tail)
+    if (std::abs(r - final_ref) > 1e-9 * std::max(1.0, std::abs(step))) rests = false;
   if (std::abs(step) > 1e-6 && rests) {
-    const double final_ref = reference.back(), band = 0.02 * std::abs(step);
+    const double band = 0.02 * std::abs(step);
     double overshoot = 0.0, settle = t.front();
     for (std::size_t k = 0; k < n; ++k) {
       overshoot = std::max(overshoot, (step > 0 ? 1.0 : -1.0) * (value[k] - final_ref));
@@ -50,10 +51,7 @@ MetricSeries::MetricSeries(FlightMode mode, long ticks, double hover_thrust_N)
     : mode_(mode), hover_thrust_N_(hover_thrust_N), channels_(mode == FlightMode::position ? 6 : 4) {
   const auto n = static_cast<std::size_t>(std::max(0L, ticks) + 1);
   time_s_.reserve(n);
-  for (ChannelSums& c : channels_) {
-    c.value.reserve(n);
-    c.reference.reserve(n);
-  }
+  for (ChannelSums& c : channels_) c.value.reserve(n);
 }
 
 void MetricSeries::record(const Tick<double>& tick) {
@@ -85,10 +83,14 @@ void MetricSeries::add(double t, const double* error, const double* value, const
                        double position_error_squared, const Eigen::Vector4d& virtual_input,
                        const Eigen::Vector4d& rotor_command, bool saturated, bool tilt_floor_active) {
   time_s_.push_back(t);
+  const std::size_t tail = time_s_.size() / 10 + 1;  // grows by at most one a tick
   double abs_error[6];
   for (std::size_t c = 0; c < channels_.size(); ++c) {
-    channels_[c].value.push_back(value[c]);
-    channels_[c].reference.push_back(reference[c]);
+    ChannelSums& s = channels_[c];
+    s.value.push_back(value[c]);
+    if (time_s_.size() == 1) s.first_reference = reference[c];
+    s.reference_tail.push_back(reference[c]);
+    if (s.reference_tail.size() > tail) s.reference_tail.pop_front();
     abs_error[c] = std::abs(error[c]);
   }
   sum_without_dt(abs_error, position_error_squared, virtual_input, rotor_command);
@@ -187,7 +189,7 @@ FlightMetrics compute_metrics(const MetricSeries& r) {
     c.max_abs_error = s.max_abs_error;
     c.iae = s.iae;
     c.itae = s.itae;
-    step_metrics(s.value, s.reference, r.time_s_, c);
+    step_metrics(s.value, s.first_reference, s.reference_tail, r.time_s_, c);
     m.channel.push_back(c);
   }
   m.position_max_error_m = r.position_max_;

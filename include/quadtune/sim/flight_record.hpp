@@ -2,6 +2,7 @@
 // What a closed-loop flight leaves behind: the per-tick record (io/flight_files.hpp writes it),
 // and the metrics computed from it (each defined in README.md, "Metrics").
 #include <array>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,9 +58,11 @@ struct FlightMetrics {
 // only the metrics (validate, simulate; the record costs most of a flight's time). A metric that is
 // a sum over the ticks is summed as the ticks come, in their order: the same additions as over the
 // whole series, so the same bits. Only what the flight's end decides is kept whole: each channel's
-// values and references (a step's final value, its settling time) and the times. Memory touched
-// for the first time costs about 10 us a page on this project's VM; this saves a `simulate` of the
-// default problem about 270 such pages (README.md "One tick, and `simulate`").
+// values (a step's overshoot and settling time are measured from its final reference) and the
+// times; of the references, the first and the last tenth of the ticks (where the step must rest).
+// Memory touched for the first time costs about 10 us a page on this project's VM; this saves a
+// `simulate` of the default problem about 270 such pages, and keeping only the references' last
+// tenth 75 more (README.md "One tick, and `simulate`").
 class MetricSeries {
  public:
   MetricSeries(FlightMode mode, long ticks, double hover_thrust_N);  // room for `ticks` + 1 ticks
@@ -74,7 +77,9 @@ class MetricSeries {
  private:
   struct ChannelSums {
     double sum2 = 0.0, max_abs_error = 0.0, iae = 0.0, itae = 0.0;
-    std::vector<double> value, reference;
+    std::vector<double> value;
+    double first_reference = 0.0;
+    std::deque<double> reference_tail;  // the references of the last n / 10 + 1 of the n ticks so far
   };
   // The sums that do not need dt, and those that do (iae, itae, the saturated and tilt-floor
   // times): the first tick's wait for the second, which gives dt; they are the first additions to
