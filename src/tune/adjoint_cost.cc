@@ -5,19 +5,23 @@
 // flown in segments of kSegmentTicks ticks:
 //   prologue: theta -> gains -> controller, the plant's first state and the cost's sums, recorded
 //     and kept;
-//   forward: the flight flown once on copies of them whose every scalar is a constant
-//     (core/state_visitor.hpp): nothing is recorded, an operation costs about what a double's does;
-//     at each segment's first tick the flight's state is copied (the plant, sensors, commands in
-//     flight, the controller with its gains, the cost's running sums);
-//   backward: from the last segment to the first, the segment is flown again from its copy, whose
-//     scalars are first made the segment's own inputs, its nodes recorded (they fit in the cache)
-//     and swept. Its seeds: d(1/2 r^2)/dr = r of the residuals it closes, and the adjoints the later
+//   forward: the flight flown once in double, as the plain cost flies it (flight_cost_impl.hpp:
+//     the same operations, so the cost returned is that cost, bit for bit); at each segment's first
+//     tick its state is kept, the scalars (StateVisitor<double>) and the rest (PlainStateVisitor,
+//     core/state_visitor.hpp);
+//   backward: from the last segment to the first, the prologue's objects are copied and given the
+//     segment's kept state, the rest first, then the scalars, each made an input of the segment;
+//     the segment is flown again in reverse::Var, its nodes recorded (they fit in the cache) and
+//     swept. Its seeds: d(1/2 r^2)/dr = r of the residuals it closes, and the adjoints the later
 //     segment found for its inputs, each handed to the same scalar of this segment's end state.
 // Segment 0 hands its inputs' adjoints to the prologue's objects, and the prologue is swept last;
-// the adjoints of the theta inputs are the gradient.
+// the adjoints of the theta inputs are the gradient. A segment numbers its nodes after the
+// prologue's: an operand numbered within the prologue is a scalar that visit_state does not give,
+// which would start each segment from the prologue's value, and it throws.
 #include "quadtune/tune/adjoint_cost.hpp"
 
-#include <bit>
+#include <algorithm>
+#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -36,55 +40,128 @@ using reverse::Var;
 // 32 ticks measured 4 % faster than 16 and 8 % faster than 8; 64 the same as 32 (bench_tune).
 constexpr long kSegmentTicks = 32;
 
-// Sweeps a tape numbered from 1 with the adjoints of its nodes seeded (adjoint[number], 0 unused).
-// Every operand is a node of the same tape (a constant operand is the node itself): a segment
-// starts from its own inputs and the prologue from theta, so no number reaches outside
-// 1 .. tape.size().
-void sweep(const reverse::Tape& tape, std::vector<double>& adjoint) {
+// Sweeps a tape with the adjoints of its nodes seeded (adjoint[number], numbers below the tape's
+// first included). Every operand should be a node of the same tape (a constant operand is the
+// node itself): a segment starts from its own inputs and the prologue from theta. With
+// FindLowest, returns the lowest operand: one below the tape's first number is a scalar from
+// before the tape (a segment's operand numbered in the prologue), whose adjoint is lost. Finding
+// it costs about 6 % of the gradient.
+template <bool FindLowest>
+std::uint32_t sweep(const reverse::Tape& tape, std::vector<double>& adjoint) {
   double* const adj = adjoint.data();  // through locals: through `adjoint` the compiler would reload
   const reverse::Node* const nodes = tape.nodes();  // the storage's address after every store
+  const std::size_t first = tape.first_number();
+  std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max();
   for (std::size_t n = tape.size(); n-- > 0;) {
-    const double w = adj[n + 1];
+    const double w = adj[first + n];
     const reverse::Node& node = nodes[n];
     adj[node.i0] += node.d0 * w;
     adj[node.i1] += node.d1 * w;
+    if constexpr (FindLowest) lowest = std::min(lowest, std::min(node.i0, node.i1));
   }
+  return lowest;
 }
 
-// The flight's state, one scalar at a time, always in this order.
-void visit_flight(StateVisitor<Var>& v, ClosedLoopState<Var>& loop, QuadrotorController<Var>& controller,
-                  flight_cost_detail::WindowSums<Var>& sums) {
+// adjoint, n zeros. As a memset: vector::assign, left out of line, filled them one by one here
+// (a tenth of the backward pass's time).
+void zero_adjoints(std::vector<double>& adjoint, std::size_t n) {
+  adjoint.resize(n);
+  std::memset(adjoint.data(), 0, n * sizeof(double));
+}
+
+// Whether segment `segment` of `segments` has its operands checked: the flight's first and last
+// (a scalar that visit_state leaves out is mostly used there too: the state is what a tick reads of
+// the ticks before), or every one.
+bool check_operands(OperandCheck check, std::size_t segment, std::size_t segments) {
+  return check == OperandCheck::every_segment || segment == 0 || segment + 1 == segments;
+}
+
+// The flight's state, one scalar at a time, always in this order, and the rest of it.
+template <typename T>
+void visit_flight(StateVisitor<T>& v, ClosedLoopState<T>& loop, QuadrotorController<T>& controller,
+                  flight_cost_detail::WindowSums<T>& sums) {
   loop.visit_state(v);
   controller.visit_state(v);
   sums.visit_state(v);
 }
+template <typename T>
+void visit_flight_plain(PlainStateVisitor& v, ClosedLoopState<T>& loop, QuadrotorController<T>& controller,
+                        flight_cost_detail::WindowSums<T>& sums) {
+  loop.visit_plain_state(v);
+  controller.visit_plain_state(v);
+  sums.visit_plain_state(v);
+}
 
-// Every scalar a constant (node 0), its value kept.
-class MakeConstant final : public StateVisitor<Var> {
- public:
-  void operator()(Var& x) override { x.i = 0; }
+// The flight's state at a segment's first tick.
+struct Checkpoint {
+  long k;
+  std::vector<double> scalars;
+  std::vector<long> longs;     // the rest: its longs, and its doubles, in visit order
+  std::vector<double> doubles;
 };
 
-// Every scalar a new input of the current tape: consecutive numbers, their values kept as well.
-class MakeInput final : public StateVisitor<Var> {
+class KeepScalars final : public StateVisitor<double> {
  public:
-  void operator()(Var& x) override {
-    values.push_back(x.a);
-    x = Var::input(x.a);
+  explicit KeepScalars(std::vector<double>& out) : out_(out) {}
+  void operator()(double& x) override { out_.push_back(x); }
+
+ private:
+  std::vector<double>& out_;
+};
+
+class KeepPlain final : public PlainStateVisitor {
+ public:
+  explicit KeepPlain(Checkpoint& c) : c_(c) {}
+  void operator()(long& x) override { c_.longs.push_back(x); }
+  void operator()(double& x) override { c_.doubles.push_back(x); }
+
+ private:
+  Checkpoint& c_;
+};
+
+class RestorePlain final : public PlainStateVisitor {
+ public:
+  explicit RestorePlain(const Checkpoint& c) : c_(c) {}
+  void operator()(long& x) override {
+    if (longs_ >= c_.longs.size()) throw std::logic_error("reverse-mode gradient: the flight's state does not fit its checkpoint");
+    x = c_.longs[longs_++];
   }
-  std::vector<double> values;
+  void operator()(double& x) override {
+    if (doubles_ >= c_.doubles.size()) throw std::logic_error("reverse-mode gradient: the flight's state does not fit its checkpoint");
+    x = c_.doubles[doubles_++];
+  }
+  bool used_all() const { return longs_ == c_.longs.size() && doubles_ == c_.doubles.size(); }
+
+ private:
+  const Checkpoint& c_;
+  std::size_t longs_ = 0, doubles_ = 0;
 };
 
-// Adds seeds[k] to adjoint[number] of the k-th scalar's node; the scalars' values must be
-// `values`, bit for bit: the state the seeds' segment started from.
+// Every scalar a new input of the current tape, with the checkpoint's value: consecutive numbers.
+class MakeInputs final : public StateVisitor<Var> {
+ public:
+  explicit MakeInputs(const std::vector<double>& values) : values_(values) {}
+  void operator()(Var& x) override {
+    if (k_ >= values_.size()) throw std::logic_error("reverse-mode gradient: the flight's state does not fit its checkpoint");
+    x = Var::input(values_[k_++]);
+  }
+  bool used_all() const { return k_ == values_.size(); }
+
+ private:
+  const std::vector<double>& values_;
+  std::size_t k_ = 0;
+};
+
+// Adds seeds[k] to adjoint[number] of the k-th scalar's node, a node of the tape numbered from
+// `first` (or a constant).
 class SeedAdjoints final : public StateVisitor<Var> {
  public:
-  SeedAdjoints(const std::vector<double>& seeds, const std::vector<double>& values, std::vector<double>& adjoint)
-      : seeds_(seeds), values_(values), adjoint_(adjoint) {}
+  SeedAdjoints(const std::vector<double>& seeds, std::vector<double>& adjoint, std::uint32_t first)
+      : seeds_(seeds), adjoint_(adjoint), first_(first) {}
   void operator()(Var& x) override {
-    if (k_ >= seeds_.size() || std::bit_cast<std::uint64_t>(x.a) != std::bit_cast<std::uint64_t>(values_[k_]))
-      throw std::logic_error("reverse-mode gradient: a replayed segment did not end in the state the next one starts from");
-    if (x.i >= adjoint_.size())
+    if (k_ >= seeds_.size())
+      throw std::logic_error("reverse-mode gradient: a replayed segment ended with more scalars than the next one starts from");
+    if (x.i >= adjoint_.size() || (x.i != 0 && x.i < first_))
       throw std::logic_error("reverse-mode gradient: a state scalar's node lies outside its segment");
     if (x.i != 0) adjoint_[x.i] += seeds_[k_];
     ++k_;
@@ -93,23 +170,15 @@ class SeedAdjoints final : public StateVisitor<Var> {
 
  private:
   const std::vector<double>& seeds_;
-  const std::vector<double>& values_;
   std::vector<double>& adjoint_;
+  std::uint32_t first_;
   std::size_t k_ = 0;
-};
-
-// The flight's state at a segment's first tick, every scalar a constant.
-struct Checkpoint {
-  long k;
-  ClosedLoopState<Var> loop;
-  QuadrotorController<Var> controller;
-  flight_cost_detail::WindowSums<Var> sums;
 };
 
 }  // namespace
 
 FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
-                                             const double* theta, std::vector<double>& gradient) {
+                                             const double* theta, std::vector<double>& gradient, OperandCheck check) {
   using namespace flight_cost_detail;
   static thread_local reverse::Tape prologue_tape, segment_tape;  // kept between flights: no reallocation
   const Problem& problem = *ctx.problem;
@@ -118,15 +187,43 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
                               problem.limits, problem.start};
   const int substeps = problem.integrator.rk4_substeps;
   const ResidualCoefficients coefficients = residual_coefficients(ctx);
-  const auto advance = [&](PlantState<Var>& x, const PlantInput<Var>& u, double, double h, const PlantModel& tick_plant) {
-    rk4_advance(tick_plant, x, u, h, substeps);
-  };
+  const auto advance = [&]<typename T>(PlantState<T>& x, const PlantInput<T>& u, double, double h,
+                                       const PlantModel& tick_plant) { rk4_advance(tick_plant, x, u, h, substeps); };
   const int n = space.size();
-  std::vector<std::uint32_t> theta_numbers(static_cast<std::size_t>(n));
-  FlightCost<Var> flight;
-  flight.residuals.assign(static_cast<std::size_t>(ctx.residual_count()), Var(0.0));
+
+  // Forward, in double: a checkpoint at each segment's start.
+  FlightCost<double> out;
+  out.residuals.assign(static_cast<std::size_t>(ctx.residual_count()), 0.0);
+  std::vector<Checkpoint> checkpoints;
+  checkpoints.reserve(static_cast<std::size_t>(problem.timing.ticks() / kSegmentTicks + 2));
+  FlightOutcome outcome;
+  {
+    QuadrotorController<double> controller(*ctx.base, space.gains<double>(ctx.base->gains, theta));
+    ClosedLoopState<double> loop(setup, initial_state(setup));
+    WindowSums<double> sums(ctx, coefficients, out.residuals);
+    const auto observe = [&](const Tick<double>& tick) { sums.add(tick, tracking_errors(setup.mode, tick.telemetry)); };
+    bool flying = true;
+    for (long k = 0; flying; ++k) {
+      if (k % kSegmentTicks == 0) {
+        Checkpoint& c = checkpoints.emplace_back();
+        c.k = k;
+        KeepScalars scalars(c.scalars);
+        visit_flight(scalars, loop, controller, sums);
+        KeepPlain plain(c);
+        visit_flight_plain(plain, loop, controller, sums);
+      }
+      flying = closed_loop_tick(setup, k, controller, loop, advance, observe, outcome);
+    }
+    if (sums.windows_closed() < ctx.windows()) sums.close();  // the last, partial window (or the crash)
+    add_window_terms(coefficients, ctx.windows(), out);
+    add_saturation_and_crash(ctx, coefficients, sums.saturated_ticks(), outcome, out);
+  }
+  gradient.assign(static_cast<std::size_t>(n), 0.0);
+  if (outcome.crashed) return out;  // a crashed flight gives no gradient (TuningCost::scenario_residuals)
 
   // The prologue, kept.
+  std::vector<std::uint32_t> theta_numbers(static_cast<std::size_t>(n));
+  std::vector<Var> residuals(out.residuals.size(), Var(0.0));
   std::optional<QuadrotorController<Var>> controller;
   std::optional<ClosedLoopState<Var>> loop;
   std::optional<WindowSums<Var>> sums;
@@ -139,68 +236,34 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
     }
     controller.emplace(*ctx.base, space.gains<Var>(ctx.base->gains, theta_var.data()));
     loop.emplace(setup, initial_state(setup).template cast<Var>());
-    sums.emplace(ctx, coefficients, flight.residuals);
+    sums.emplace(ctx, coefficients, residuals);
   } while (!prologue_tape.complete());
-
-  // Forward, on constant copies: a checkpoint at each segment's start.
-  std::vector<Checkpoint> checkpoints;
-  checkpoints.reserve(static_cast<std::size_t>(problem.timing.ticks() / kSegmentTicks + 2));
-  FlightOutcome outcome;
-  long saturated_ticks = 0;
-  WindowSums<Var>* observed = nullptr;  // the sums the flying flight adds to
-  const auto observe = [&](const Tick<Var>& tick) { observed->add(tick, tracking_errors(setup.mode, tick.telemetry)); };
-  {
-    ClosedLoopState<Var> fwd_loop(*loop);
-    QuadrotorController<Var> fwd_controller(*controller);
-    WindowSums<Var> fwd_sums(*sums);
-    MakeConstant constant;
-    visit_flight(constant, fwd_loop, fwd_controller, fwd_sums);
-    observed = &fwd_sums;
-    // Operations on constants record nothing: a node numbered here has an operand from the
-    // prologue, reached through a scalar the flight's visit_state does not give.
-    const reverse::ActiveTape guard(segment_tape, false);
-    bool flying = true;
-    for (long k = 0; flying; ++k) {
-      if (k % kSegmentTicks == 0) checkpoints.push_back({k, fwd_loop, fwd_controller, fwd_sums});
-      flying = closed_loop_tick(setup, k, fwd_controller, fwd_loop, advance, observe, outcome);
-    }
-    if (fwd_sums.windows_closed() < ctx.windows()) fwd_sums.close();  // the last, partial window (or the crash)
-    saturated_ticks = fwd_sums.saturated_ticks();
-    if (reverse::ActiveTape::recorded() != 0)
-      throw std::logic_error("reverse-mode gradient: a scalar of the flight's state is missing from its visit_state");
-  }
-  add_window_terms(coefficients, ctx.windows(), flight);
-  add_saturation_and_crash(ctx, coefficients, saturated_ticks, outcome, flight);
-
-  FlightCost<double> out;
-  out.terms = flight.terms;
-  out.means = flight.means;
-  out.crashed = flight.crashed;
-  out.crash_time_s = flight.crash_time_s;
-  out.residuals.resize(flight.residuals.size());
-  for (std::size_t i = 0; i < flight.residuals.size(); ++i) out.residuals[i] = flight.residuals[i].a;
-  gradient.assign(static_cast<std::size_t>(n), 0.0);
-  if (outcome.crashed) return out;  // a crashed flight gives no gradient (TuningCost::scenario_residuals)
+  // The segments number their nodes after the prologue's.
+  const std::uint32_t segment_first = static_cast<std::uint32_t>(prologue_tape.size() + 1);
 
   // Backward, segment by segment.
-  std::vector<double> later_adjoints, later_values;  // of the later segment's inputs, in visit order
+  WindowSums<Var>* observed = nullptr;  // the sums the flying flight adds to
+  const auto observe = [&](const Tick<Var>& tick) { observed->add(tick, tracking_errors(setup.mode, tick.telemetry)); };
+  std::vector<double> later_adjoints;  // of the later segment's inputs, in visit order
   std::vector<double> adjoint;  // of the segment's nodes, by number
   std::optional<ClosedLoopState<Var>> seg_loop;
   std::optional<QuadrotorController<Var>> seg_controller;
   std::optional<WindowSums<Var>> seg_sums;
   for (std::size_t j = checkpoints.size(); j-- > 0;) {
     const Checkpoint& c = checkpoints[j];
-    MakeInput inputs;
     do {  // again if the tape's storage was too small: it has grown
-      seg_loop.emplace(c.loop);
-      seg_controller.emplace(c.controller);
-      seg_sums.emplace(c.sums);
+      seg_loop.emplace(*loop);
+      seg_controller.emplace(*controller);
+      seg_sums.emplace(*sums);
       observed = &*seg_sums;
-      for (Var& r : flight.residuals) r.i = 0;  // a residual this segment closes takes its node
-      inputs.values.clear();
-      inputs.values.reserve(later_values.size());
-      const reverse::ActiveTape recording(segment_tape);  // every segment numbers its nodes from 1
+      for (Var& r : residuals) r.i = 0;  // a residual this segment closes takes its node
+      RestorePlain plain(c);
+      visit_flight_plain(plain, *seg_loop, *seg_controller, *seg_sums);
+      const reverse::ActiveTape recording(segment_tape, true, segment_first);
+      MakeInputs inputs(c.scalars);
       visit_flight(inputs, *seg_loop, *seg_controller, *seg_sums);
+      if (!plain.used_all() || !inputs.used_all())
+        throw std::logic_error("reverse-mode gradient: the flight's state does not fit its checkpoint");
       const long stop = j + 1 < checkpoints.size() ? checkpoints[j + 1].k : std::numeric_limits<long>::max();
       FlightOutcome replay;
       for (long k = c.k; k < stop; ++k) {
@@ -209,25 +272,27 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
       }
       if (j + 1 == checkpoints.size() && seg_sums->windows_closed() < ctx.windows()) seg_sums->close();
     } while (!segment_tape.complete());
-    adjoint.assign(segment_tape.size() + 1, 0.0);
-    for (const Var& r : flight.residuals) adjoint[r.i] += r.a;  // r.i = 0 for those it does not close
+    zero_adjoints(adjoint, segment_first + segment_tape.size());
+    for (const Var& r : residuals) adjoint[r.i] += r.a;  // r.i = 0 for those it does not close
     if (j + 1 < checkpoints.size()) {
-      SeedAdjoints seed(later_adjoints, later_values, adjoint);
+      SeedAdjoints seed(later_adjoints, adjoint, segment_first);
       visit_flight(seed, *seg_loop, *seg_controller, *seg_sums);
       if (!seed.used_all())
         throw std::logic_error("reverse-mode gradient: a replayed segment ended with fewer scalars than the next one starts from");
     }
-    sweep(segment_tape, adjoint);
-    later_adjoints.assign(adjoint.begin() + 1, adjoint.begin() + 1 + static_cast<std::ptrdiff_t>(inputs.values.size()));
-    later_values = std::move(inputs.values);
+    if (!check_operands(check, j, checkpoints.size())) sweep<false>(segment_tape, adjoint);
+    else if (sweep<true>(segment_tape, adjoint) < segment_first)
+      throw std::logic_error("reverse-mode gradient: a scalar of the flight's state is missing from its visit_state");
+    later_adjoints.assign(adjoint.begin() + segment_first,
+                          adjoint.begin() + segment_first + static_cast<std::ptrdiff_t>(c.scalars.size()));
   }
 
   // The prologue's objects are the state segment 0 started from.
   std::vector<double> prologue_adjoint(prologue_tape.size() + 1, 0.0);
-  SeedAdjoints seed(later_adjoints, later_values, prologue_adjoint);
+  SeedAdjoints seed(later_adjoints, prologue_adjoint, 1);
   visit_flight(seed, *loop, *controller, *sums);
   if (!seed.used_all()) throw std::logic_error("reverse-mode gradient: the prologue holds fewer scalars than segment 0");
-  sweep(prologue_tape, prologue_adjoint);
+  sweep<false>(prologue_tape, prologue_adjoint);
   for (int j = 0; j < n; ++j) gradient[static_cast<std::size_t>(j)] = prologue_adjoint[theta_numbers[static_cast<std::size_t>(j)]];
   return out;
 }

@@ -15,7 +15,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -92,29 +95,24 @@ const json kFiveGains = json::array({gain("beta", {"z"}, 0.5, 20), gain("beta", 
                                      gain("lambda", {"z", "roll", "pitch", "yaw"}, 0.002, 0.1)});
 
 // The worst difference of the reverse-mode gradient from the Jet one, per component relative to
-// max(|g_j|, 1e-3 ||g||). The reverse-mode flight's residuals must be the double flight's: not bit
-// for bit (Eigen vectorises the double flight's sums, not the Var flight's, and an adaptive flight
-// carries the last bits on), but to 1e-8 of the largest residual (measured: 1.7e-9 over the default
-// problem's 10 s).
+// max(|g_j|, 1e-3 ||g||); infinite if a component is not finite. The reverse-mode gradient's
+// residuals are the double flight's, bit for bit: its forward pass is that flight. Its derivatives
+// are taken along replays in reverse::Var from that flight's states, which differ from it in the
+// last bits (Eigen vectorises the double flight's sums, not the Var flight's, and an adaptive
+// flight carries the last bits on), as the Jets' flight does.
 double worst_difference_from_jets(const TunableProblem& t, const std::vector<double>& theta) {
   const TuningCost cost(t.problem, t.tuning, 1);
   const Scenario& scenario = cost.scenarios()[0];
   std::vector<double> jacobian, gradient;
   const FlightCost<double> jet = flight_cost_with_jacobian(cost.context(), scenario, cost.space(), theta.data(), jacobian);
-  const FlightCost<double> reverse = flight_cost_with_gradient(cost.context(), scenario, cost.space(), theta.data(), gradient);
+  const FlightCost<double> reverse = flight_cost_with_gradient(cost.context(), scenario, cost.space(), theta.data(),
+                                                               gradient, OperandCheck::every_segment);
   const FlightCost<double> plain =
       flight_cost<double>(cost.context(), scenario, cost.space().gains<double>(t.problem.gain_set.gains, theta.data()));
   EXPECT_FALSE(plain.crashed);
   EXPECT_EQ(reverse.residuals.size(), plain.residuals.size());
-  double largest = 0.0, residual_difference = 0.0;
-  for (std::size_t i = 0; i < plain.residuals.size(); ++i) {
-    largest = std::max(largest, std::abs(plain.residuals[i]));
-    residual_difference = std::max(residual_difference, std::abs(reverse.residuals[i] - plain.residuals[i]));
-  }
-  residual_difference /= largest;
-  std::printf("worst difference of a residual from the double flight's, relative to the largest %.2e\n",
-              residual_difference);
-  EXPECT_LT(residual_difference, 1e-8);
+  for (std::size_t i = 0; i < plain.residuals.size(); ++i)
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(reverse.residuals[i]), std::bit_cast<std::uint64_t>(plain.residuals[i])) << i;
   std::printf("saturation term %.6g\n", plain.terms.saturation);
   EXPECT_EQ(reverse.terms.saturation, plain.terms.saturation);  // a count of ticks: the same bits
   const std::size_t n = theta.size();
@@ -126,8 +124,10 @@ double worst_difference_from_jets(const TunableProblem& t, const std::vector<dou
   norm = std::sqrt(norm);
   EXPECT_GT(norm, 0.0);
   double worst = 0.0;
-  for (std::size_t j = 0; j < n; ++j)
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!std::isfinite(gradient[j])) return std::numeric_limits<double>::infinity();
     worst = std::max(worst, std::abs(gradient[j] - expected[j]) / std::max(std::abs(expected[j]), 1e-3 * norm));
+  }
   return worst;
 }
 
@@ -137,7 +137,7 @@ TEST(ReverseModeGradient, EqualsTheJetGradientOnTheDefaultProblem) {
   const TuningCost cost(t.problem, t.tuning, 1);
   const double worst = worst_difference_from_jets(t, cost.start());
   std::printf("default problem: worst relative difference from the Jet gradient %.2e\n", worst);
-  EXPECT_LT(worst, 1e-6);  // measured 1.6e-7 (the smallest component, 0.2 % of the largest)
+  EXPECT_LT(worst, 5e-6);  // measured 6.7e-7 (the smallest component, 0.2 % of the largest)
 }
 
 TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysFaultsAndSaturation) {
@@ -154,7 +154,7 @@ TEST(ReverseModeGradient, EqualsTheJetGradientThroughSensorsDelaysFaultsAndSatur
   const TunableProblem t = problem_with(kFiveGains, 1.5, disturbances, "disturbed");  // 1501 ticks: 29 in the last segment
   const double worst = worst_difference_from_jets(t, {0.3, 0.6, 0.5, 0.4, 0.45});
   std::printf("sensors, delays, a fault and saturation: worst relative difference from the Jet gradient %.2e\n", worst);
-  EXPECT_LT(worst, 4e-9);  // measured 4.3e-10
+  EXPECT_LT(worst, 2e-8);  // measured 2.9e-9
 }
 
 // A shipped problem flying `duration_s` with one training scenario, searching `space` (its own if
@@ -179,11 +179,11 @@ TEST(ReverseModeGradient, EqualsTheJetGradientForEveryControllerTypeAndMode) {
     double bound;                    // 10x the measured worst difference
   };
   const std::vector<Case> cases = {
-      {"paper", "paper_smc", {"c", "K"}, 4e-13},
-      {"paper", "paper_annc", {"c", "K", "Gamma", "sigma"}, 1.4e-12},
-      {"paper", "paper_pid", {"kp", "kp_rate", "ki_rate"}, 1e-11},
-      {"crazyflie2_circle", "crazyflie2_nntsmc", {}, 2e-11},  // position mode: the outer loop
-      {"crazyflie2_circle_se3", "crazyflie2_se3", {}, 5e-13},
+      {"paper", "paper_smc", {"c", "K"}, 6e-13},
+      {"paper", "paper_annc", {"c", "K", "Gamma", "sigma"}, 1.5e-12},
+      {"paper", "paper_pid", {"kp", "kp_rate", "ki_rate"}, 7e-12},
+      {"crazyflie2_circle", "crazyflie2_nntsmc", {}, 1.1e-10},  // position mode: the outer loop
+      {"crazyflie2_circle_se3", "crazyflie2_se3", {}, 2e-13},
   };
   for (const Case& c : cases) {
     json space;
@@ -221,7 +221,7 @@ TEST(ReverseModeGradient, AtSixtyEightGainsMatchesCentralDifferences) {
   const Evaluation g = cost.evaluate(theta, true);
   const Evaluation f = cost.evaluate(theta, false);
   EXPECT_EQ(f.crashed, 0);
-  EXPECT_NEAR(g.cost, f.cost, 1e-12 * f.cost);
+  EXPECT_EQ(g.cost, f.cost);  // the gradient's forward pass is the plain flight
   double norm = 0.0;
   for (double v : g.gradient) norm += v * v;
   norm = std::sqrt(norm);
@@ -232,10 +232,11 @@ TEST(ReverseModeGradient, AtSixtyEightGainsMatchesCentralDifferences) {
     plus[k] += h;
     minus[k] -= h;
     const double fd = (cost.evaluate(plus, false).cost - cost.evaluate(minus, false).cost) / (2.0 * h);
-    worst = std::max(worst, std::abs(g.gradient[k] - fd) / std::max(std::abs(g.gradient[k]), 1e-3 * norm));
+    const double difference = std::abs(g.gradient[k] - fd) / std::max(std::abs(g.gradient[k]), 1e-3 * norm);
+    if (std::isnan(difference) || difference > worst) worst = difference;  // a NaN stays
   }
   std::printf("68 gains: worst relative error against central differences %.2e (|g| %.3g)\n", worst, norm);
-  // Measured 8.1e-6: the differences' own error, about 1e-8 in every component (the flight's cost
+  // Measured 3.1e-6: the differences' own error, about 1e-8 in every component (the flight's cost
   // carries ~1e-14 of rounding, divided by 2h), relative to the floor 1e-3 |g|.
   EXPECT_LT(worst, 2e-5);
 }

@@ -25,6 +25,7 @@ class SmcLaw final : public ChannelLaw<T> {
     return this->report(e, e_dot, sv, T(m_.c_nominal), T(0.0), g(K), u);
   }
   void observe_applied(const T&) override {}
+  void visit_plain_state(PlainStateVisitor&) override {}  // none
 
  private:
   void visit_own_state(StateVisitor<T>&) override {}  // none: the law is static
@@ -57,6 +58,7 @@ class AnncLaw final : public ChannelLaw<T> {
     return this->report(e, e_dot, sv, T(m_.c_nominal), weight_norm(w_hat_), g(K), u);
   }
   void observe_applied(const T&) override {}
+  void visit_plain_state(PlainStateVisitor&) override {}  // none
 
  private:
   void visit_own_state(StateVisitor<T>& v) override {
@@ -101,6 +103,7 @@ class PidLaw final : public ChannelLaw<T> {
     return this->report(e, e_dot, rate_error, T(m_.c_nominal), T(0.0), T(0.0), u);
   }
   void observe_applied(const T&) override {}
+  void visit_plain_state(PlainStateVisitor& v) override { v(first_); }
 
  private:
   void visit_own_state(StateVisitor<T>& v) override {

@@ -67,6 +67,7 @@ class ChannelLaw {
     telemetry_.visit_state(v);
     visit_own_state(v);
   }
+  virtual void visit_plain_state(PlainStateVisitor& v) = 0;  // the rest (core/state_visitor.hpp)
 
  protected:
   virtual void visit_own_state(StateVisitor<T>& v) = 0;  // all but the telemetry

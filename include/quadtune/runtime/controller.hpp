@@ -48,6 +48,11 @@ struct ControllerTelemetry {
     v(virtual_input_applied);
     v(rotor_speed_cmd_radps);
   }
+  void visit_plain_state(PlainStateVisitor& v) {
+    v(saturated_rotors);
+    v(tilt_floor_active);
+    v(input_fault);
+  }
 };
 
 template <typename T>
@@ -170,6 +175,13 @@ class QuadrotorController {
       if (law) law->visit_state(v);
     telemetry_.visit_state(v);
     v(last_command_);
+  }
+  // The rest of what it carries (core/state_visitor.hpp).
+  void visit_plain_state(PlainStateVisitor& v) {
+    outer_.visit_plain_state(v);
+    for (std::unique_ptr<ChannelLaw<T>>& law : laws_)
+      if (law) law->visit_plain_state(v);
+    telemetry_.visit_plain_state(v);
   }
 
  private:

@@ -90,6 +90,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
   }
 
   void observe_applied(const T& u_applied) override { u_applied_ = u_applied; }
+  void visit_plain_state(PlainStateVisitor& v) override { v(first_); }
 
  private:
   void visit_own_state(StateVisitor<T>& v) override {

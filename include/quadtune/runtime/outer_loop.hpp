@@ -42,6 +42,7 @@ class CommandFilteredOuterLoop {
     v(out_.rate);
     v(out_.accel);
   }
+  void visit_plain_state(PlainStateVisitor& v) { v(first_); }
 
   // e, e_dot: horizontal position and velocity errors; vel_d, accel_d: reference velocities and
   // accelerations x, y, z. The command filter's output (§7.1).

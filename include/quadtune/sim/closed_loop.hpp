@@ -148,6 +148,10 @@ struct ClosedLoopState {
     sensed.visit_state(v);
     v.each(in_flight);
   }
+  void visit_plain_state(PlainStateVisitor& v) {
+    sensed.visit_plain_state(v);
+    v.length(in_flight);
+  }
 
   PlantState<T> x;
   PlantModel tick_plant;  // the true plant with this tick's motor efficiencies

@@ -35,6 +35,11 @@ class SensedMeasurement {
     }
     v.each(held_);
   }
+  void visit_plain_state(PlainStateVisitor& v) {
+    v.length(history_);
+    v.each(last_sample_);
+    v.each(walk_);
+  }
 
   // Tick k's measurement from the true one; call once per tick, in order.
   Measurement<T> observe(long k, const Measurement<T>& truth) {

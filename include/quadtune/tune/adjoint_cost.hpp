@@ -1,8 +1,8 @@
 #pragma once
 // The exact gradient of a training flight's cost J_s = 1/2 ||r_s||^2 with respect to the search
-// coordinates theta in reverse mode (tune/reverse_mode.hpp): the flight is flown in reverse::Var,
-// once unrecorded and then again segment by segment, recorded, and backward sweeps give
-// dJ_s/dtheta for all n gains at once (docs/cost.md §5.3). The gradient-only stages use it beyond kReverseModeAboveGains
+// coordinates theta in reverse mode (tune/reverse_mode.hpp): the flight is flown once in double,
+// then again segment by segment in reverse::Var, recorded, and backward sweeps give dJ_s/dtheta for
+// all n gains at once (docs/cost.md §5.3). The gradient-only stages use it beyond kReverseModeAboveGains
 // gains; Ceres and the sensitivity report, which need the residuals' whole Jacobian, keep
 // forward-mode Jets (tune/jet_cost.hpp).
 #include <vector>
@@ -13,13 +13,19 @@
 namespace quadtune {
 
 // The gradient-only stages take the Jet gradient up to this many gains and reverse mode beyond: the
-// measured crossover (bench_tune GradientAtGains, one thread, default problem, two runs: Jets in
-// 16-column blocks 228 and 244 ms at 40 gains, 239 and 259 at 44, 263 and 283 at 48; reverse mode
-// 259 and 277, 254 and 277, 257 and 274 ms).
-inline constexpr int kReverseModeAboveGains = 44;
+// measured crossover (bench_tune GradientAtGains, one thread, default problem, four runs: Jets in
+// 16-column blocks 180 to 185 ms at 32 gains, 222 to 234 at 36, 233 to 246 at 40; reverse mode 208
+// to 232, 206 to 230, 207 to 229 ms).
+inline constexpr int kReverseModeAboveGains = 32;
 
-// gradient: space.size() entries, d(1/2 sum_i r_i^2)/dtheta over this flight's residuals.
+// Which segments' operands are checked for a scalar that a visit_state leaves out
+// (docs/cost.md §5.3): the flight's first and last, or (the tests) every one, which costs 6 % more.
+enum class OperandCheck { first_and_last_segments, every_segment };
+
+// gradient: space.size() entries, d(1/2 sum_i r_i^2)/dtheta over this flight's residuals. The
+// returned cost is flight_cost<double>'s, bit for bit.
 FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scenario& scenario, const SearchSpace& space,
-                                             const double* theta, std::vector<double>& gradient);
+                                             const double* theta, std::vector<double>& gradient,
+                                             OperandCheck check = OperandCheck::first_and_last_segments);
 
 }  // namespace quadtune

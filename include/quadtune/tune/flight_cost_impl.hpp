@@ -110,6 +110,10 @@ class WindowSums {
     v(chatter_);
     v(last_cmd_);
   }
+  void visit_plain_state(PlainStateVisitor& v) {
+    v(saturated_ticks_);
+    v(window_);
+  }
 
   int windows_closed() const { return window_; }
   long saturated_ticks() const { return saturated_ticks_; }

@@ -48,11 +48,13 @@ struct Recorder {
 };
 inline constinit thread_local Recorder recorder{};
 
-// The nodes numbered 1 .. size(), in order (0 stands for the constants).
+// The nodes numbered first_number() .. first_number() + size() - 1, in order (0 stands for the
+// constants).
 class Tape {
  public:
   std::size_t size() const { return size_; }
-  const Node& operator[](std::size_t local) const { return nodes_[local]; }  // number local + 1
+  std::uint32_t first_number() const { return first_; }
+  const Node& operator[](std::size_t local) const { return nodes_[local]; }  // number local + first_number()
   const Node* nodes() const { return nodes_.data(); }
   // Whether every node recorded was kept: if not, the next recording on the tape gets storage
   // for them all, and the same recording flown again completes it.
@@ -63,28 +65,31 @@ class Tape {
   static constexpr std::size_t kMaxNodes = std::numeric_limits<std::uint32_t>::max() - 1;
   std::vector<Node> nodes_;  // the storage: its size is the capacity
   std::size_t size_ = 0, kept_ = 0;
+  std::uint32_t first_ = 1;
 };
 
-// Records on `tape` while in scope, numbering its nodes from 1. With keep = false the nodes are
-// numbered but none is kept (a recording expected to be empty, checked by its count).
+// Records on `tape` while in scope, numbering its nodes from `first_number` (1 unless numbers
+// below are to mean something else). With keep = false the nodes are numbered but none is kept (a
+// recording expected to be empty, checked by its count).
 class ActiveTape {
  public:
-  explicit ActiveTape(Tape& tape, bool keep = true) : tape_(tape), previous_(recorder) {
+  explicit ActiveTape(Tape& tape, bool keep = true, std::uint32_t first_number = 1) : tape_(tape), previous_(recorder) {
     // Room for the last recording and half as much again: a segment a little longer than the
     // longest so far does not have to be flown twice.
     if (keep && tape.nodes_.size() < std::max<std::size_t>(tape.size_, std::size_t{1} << 16))
       tape.nodes_.resize(std::max<std::size_t>(tape.size_ + tape.size_ / 2, std::size_t{1} << 16));
     Node* const storage = tape.nodes_.data();
-    recorder = Recorder{storage, keep ? storage + tape.nodes_.size() : storage, 1, Node{}};
+    tape.first_ = first_number;
+    recorder = Recorder{storage, keep ? storage + tape.nodes_.size() : storage, first_number, Node{}};
   }
   ~ActiveTape() {
-    tape_.size_ = recorder.count - 1;
+    tape_.size_ = recorder.count - tape_.first_;
     tape_.kept_ = static_cast<std::size_t>(recorder.next - tape_.nodes_.data());
     recorder = previous_;
   }
   ActiveTape(const ActiveTape&) = delete;
   ActiveTape& operator=(const ActiveTape&) = delete;
-  // The nodes recorded so far.
+  // The numbers given so far (those below the tape's first number included).
   static std::size_t recorded() { return recorder.count - 1; }
   // Throws when the numbers are about to run out (4e9 nodes); called between ticks.
   static void check_numbers() {
