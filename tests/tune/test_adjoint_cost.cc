@@ -1,13 +1,14 @@
 // The reverse-mode gradient (tune/adjoint_cost.hpp, tune/reverse_mode.hpp) against mathematics:
 //   it equals the forward-mode Jet gradient sum_i r_i dr_i/dtheta (two exact derivatives of the
-//   same flight, summed in different orders), on flights that exercise every piece of state a
+//   same flight but for its last bits: the Jets fly their own, the reverse mode replays segments
+//   from the double flight's states), on flights that exercise every piece of state a
 //   segment starts from (core/state_visitor.hpp): sensors with delay, noise and a random walk (one
 //   sampled at 20 Hz, so its held value crosses segments' starts), a command delay, a motor fault,
 //   saturated rotors, every controller type's law and both modes, and flights whose ticks do not
 //   fill their last segment;
 //   at 68 gains, beyond the switch to reverse mode, it agrees with central differences of the
 //   flown cost;
-//   the flight it flies has the double flight's residuals; a crashed flight gives no gradient;
+//   its residuals are the double flight's, bit for bit; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
 //   the kernels recorded in fewer nodes (the RBF basis, the squared norm, the rotation) have the
 //   generic code's values and derivatives;
