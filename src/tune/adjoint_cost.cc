@@ -259,7 +259,7 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
       for (Var& r : residuals) r.i = 0;  // a residual this segment closes takes its node
       RestorePlain plain(c);
       visit_flight_plain(plain, *seg_loop, *seg_controller, *seg_sums);
-      const reverse::ActiveTape recording(segment_tape, true, segment_first);
+      const reverse::ActiveTape recording(segment_tape, segment_first);
       MakeInputs inputs(c.scalars);
       visit_flight(inputs, *seg_loop, *seg_controller, *seg_sums);
       if (!plain.used_all() || !inputs.used_all())

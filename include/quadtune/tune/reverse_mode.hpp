@@ -69,18 +69,17 @@ class Tape {
 };
 
 // Records on `tape` while in scope, numbering its nodes from `first_number` (1 unless numbers
-// below are to mean something else). With keep = false the nodes are numbered but none is kept (a
-// recording expected to be empty, checked by its count).
+// below are to mean something else: tune/adjoint_cost.cc numbers a segment after the prologue).
 class ActiveTape {
  public:
-  explicit ActiveTape(Tape& tape, bool keep = true, std::uint32_t first_number = 1) : tape_(tape), previous_(recorder) {
+  explicit ActiveTape(Tape& tape, std::uint32_t first_number = 1) : tape_(tape), previous_(recorder) {
     // Room for the last recording and half as much again: a segment a little longer than the
     // longest so far does not have to be flown twice.
-    if (keep && tape.nodes_.size() < std::max<std::size_t>(tape.size_, std::size_t{1} << 16))
+    if (tape.nodes_.size() < std::max<std::size_t>(tape.size_, std::size_t{1} << 16))
       tape.nodes_.resize(std::max<std::size_t>(tape.size_ + tape.size_ / 2, std::size_t{1} << 16));
     Node* const storage = tape.nodes_.data();
     tape.first_ = first_number;
-    recorder = Recorder{storage, keep ? storage + tape.nodes_.size() : storage, first_number, Node{}};
+    recorder = Recorder{storage, storage + tape.nodes_.size(), first_number, Node{}};
   }
   ~ActiveTape() {
     tape_.size_ = recorder.count - tape_.first_;
