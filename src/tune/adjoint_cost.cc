@@ -40,28 +40,6 @@ using reverse::Var;
 // 32 ticks measured 4 % faster than 16 and 8 % faster than 8; 64 the same as 32 (bench_tune).
 constexpr long kSegmentTicks = 32;
 
-// Sweeps a tape with the adjoints of its nodes seeded (adjoint[number], numbers below the tape's
-// first included). Every operand should be a node of the same tape (a constant operand is the
-// node itself): a segment starts from its own inputs and the prologue from theta. With
-// FindLowest, returns the lowest operand: one below the tape's first number is a scalar from
-// before the tape (a segment's operand numbered in the prologue), whose adjoint is lost. Finding
-// it costs about 6 % of the gradient.
-template <bool FindLowest>
-std::uint32_t sweep(const reverse::Tape& tape, std::vector<double>& adjoint) {
-  double* const adj = adjoint.data();  // through locals: through `adjoint` the compiler would reload
-  const reverse::Node* const nodes = tape.nodes();  // the storage's address after every store
-  const std::size_t first = tape.first_number();
-  std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max();
-  for (std::size_t n = tape.size(); n-- > 0;) {
-    const double w = adj[first + n];
-    const reverse::Node& node = nodes[n];
-    adj[node.i0] += node.d0 * w;
-    adj[node.i1] += node.d1 * w;
-    if constexpr (FindLowest) lowest = std::min(lowest, std::min(node.i0, node.i1));
-  }
-  return lowest;
-}
-
 // adjoint, n zeros. As a memset: vector::assign, left out of line, filled them one by one here
 // (a tenth of the backward pass's time).
 void zero_adjoints(std::vector<double>& adjoint, std::size_t n) {
@@ -280,8 +258,8 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
       if (!seed.used_all())
         throw std::logic_error("reverse-mode gradient: a replayed segment ended with fewer scalars than the next one starts from");
     }
-    if (!check_operands(check, j, checkpoints.size())) sweep<false>(segment_tape, adjoint);
-    else if (sweep<true>(segment_tape, adjoint) < segment_first)
+    if (!check_operands(check, j, checkpoints.size())) reverse::sweep(segment_tape, adjoint.data());
+    else if (reverse::sweep<true>(segment_tape, adjoint.data()) < segment_first)
       throw std::logic_error("reverse-mode gradient: a scalar of the flight's state is missing from its visit_state");
     later_adjoints.assign(adjoint.begin() + segment_first,
                           adjoint.begin() + segment_first + static_cast<std::ptrdiff_t>(c.scalars.size()));
@@ -292,7 +270,7 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
   SeedAdjoints seed(later_adjoints, prologue_adjoint, 1);
   visit_flight(seed, *loop, *controller, *sums);
   if (!seed.used_all()) throw std::logic_error("reverse-mode gradient: the prologue holds fewer scalars than segment 0");
-  sweep<false>(prologue_tape, prologue_adjoint);
+  reverse::sweep(prologue_tape, prologue_adjoint.data());
   for (int j = 0; j < n; ++j) gradient[static_cast<std::size_t>(j)] = prologue_adjoint[theta_numbers[static_cast<std::size_t>(j)]];
   return out;
 }

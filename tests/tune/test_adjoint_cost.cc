@@ -10,8 +10,8 @@
 //   flown cost;
 //   its residuals are the double flight's, bit for bit; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
-//   the kernels recorded in fewer nodes (the RBF basis, the squared norm, the rotation) have the
-//   generic code's values and derivatives;
+//   the kernels recorded in fewer nodes (the RBF estimator's, the RK4 step's, the rotation) have
+//   the generic code's values and derivatives;
 //   beyond 16 gains the Jet Jacobian, taken in 16-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
@@ -21,12 +21,14 @@
 #include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/problem_file.hpp"
+#include "quadtune/plant/rk4.hpp"
 #include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 #include "quadtune/tune/reverse_mode.hpp"
@@ -299,16 +301,11 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
       y = c.f(x);
     }
     EXPECT_EQ(y.a, c.g(c.x)) << c.name << ": the value is the double function's";
-    std::vector<double> adjoint(tape.size(), 0.0);
-    adjoint[y.i - 1] = 1.0;
-    for (std::size_t n = tape.size(); n-- > 0;) {  // node n is number n + 1
-      const reverse::Node& node = tape[n];
-      const double w = adjoint[n];
-      adjoint[node.i0 - 1] += node.d0 * w;
-      adjoint[node.i1 - 1] += node.d1 * w;
-    }
+    std::vector<double> adjoint(tape.size() + 1, 0.0);  // by number: the tape's are 1 .. size
+    adjoint[y.i] = 1.0;
+    reverse::sweep(tape, adjoint.data());
     const double h = 1e-6, fd = (c.g(c.x + h) - c.g(c.x - h)) / (2.0 * h);
-    EXPECT_NEAR(adjoint[x.i - 1], fd, 1e-8 * std::max(1.0, std::abs(fd))) << c.name;
+    EXPECT_NEAR(adjoint[x.i], fd, 1e-8 * std::max(1.0, std::abs(fd))) << c.name;
   }
 }
 
@@ -316,64 +313,160 @@ TEST(ReverseModeScalar, EachFunctionsDerivativeMatchesACentralDifference) {
 std::vector<double> swept_adjoints(const reverse::Tape& tape, const reverse::Var& y, const std::vector<reverse::Var>& inputs) {
   std::vector<double> adjoint(tape.size() + 1, 0.0);
   adjoint[y.i] = 1.0;
-  for (std::size_t n = tape.size(); n-- > 0;) {
-    const reverse::Node& node = tape[n];
-    const double w = adjoint[n + 1];
-    adjoint[node.i0] += node.d0 * w;
-    adjoint[node.i1] += node.d1 * w;
-  }
+  reverse::sweep(tape, adjoint.data());
   std::vector<double> out;
   for (const reverse::Var& x : inputs) out.push_back(adjoint[x.i]);
   return out;
 }
 
-// The reverse-mode kernels of the RBF estimator (tune/reverse_mode.hpp) against the generic
-// templates they stand in for (called qualified, with their template argument, so that no overload
-// is found): a Gaussian neuron at centres across the grid and the squared norm of ten neurons have
-// the generic code's bits, their swept derivatives the generic code's to rounding, in fewer nodes.
-TEST(ReverseModeKernels, GaussianNeuronAndSquaredNormAreTheGenericCodeInFewerNodes) {
+// The reverse-mode kernels of the RBF estimator and of the RK4 step (tune/reverse_mode.hpp) against
+// the generic templates they stand in for (called qualified, with their template argument, so that
+// no overload is found): each output has the generic code's bits and its swept derivatives the
+// generic code's to rounding, in fewer nodes. Some operands are constants, as the constant neuron
+// and an ideal motor's rotor state are in flight.
+TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
   using reverse::Var;
   struct Result {
-    double value;
-    std::vector<double> derivative;
+    std::vector<double> values;
+    std::vector<std::vector<double>> derivatives;  // of each output, in each input
     std::size_t nodes;
   };
-  // y(inputs) flown on a fresh tape, fused (the overload) or generic.
+  // outputs(inputs) flown on a fresh tape, fused (the overload) or generic.
   const auto fly = [](const std::vector<double>& at, const auto& f) {
     reverse::Tape tape;
-    std::vector<Var> in;
-    Var y;
+    std::vector<Var> in, out;
     {
       const reverse::ActiveTape recording(tape);
       for (double a : at) in.push_back(Var::input(a));
-      y = f(in);
+      out = f(in);
     }
-    return Result{y.a, swept_adjoints(tape, y, in), tape.size()};
+    Result r{{}, {}, tape.size()};
+    for (const Var& y : out) {
+      r.values.push_back(y.a);
+      r.derivatives.push_back(y.i == 0 ? std::vector<double>(in.size(), 0.0) : swept_adjoints(tape, y, in));
+    }
+    return r;
   };
-  const auto expect_same = [](const Result& fused, const Result& generic, const std::string& what) {
-    EXPECT_EQ(fused.value, generic.value) << what;
-    for (std::size_t k = 0; k < generic.derivative.size(); ++k)
-      EXPECT_NEAR(fused.derivative[k], generic.derivative[k], 1e-14 * std::max(1.0, std::abs(generic.derivative[k])))
-          << what << ", input " << k;
-    EXPECT_LT(fused.nodes, generic.nodes) << what;
+  const auto expect_same = [&](const std::vector<double>& at, const auto& fused, const auto& generic,
+                               const std::string& what) {
+    const Result f = fly(at, fused), g = fly(at, generic);
+    ASSERT_EQ(f.values.size(), g.values.size()) << what;
+    for (std::size_t o = 0; o < g.values.size(); ++o) {
+      EXPECT_EQ(f.values[o], g.values[o]) << what << ", output " << o;
+      for (std::size_t k = 0; k < at.size(); ++k)
+        EXPECT_NEAR(f.derivatives[o][k], g.derivatives[o][k], 1e-14 * std::max(1.0, std::abs(g.derivatives[o][k])))
+            << what << ", output " << o << ", input " << k;
+    }
+    EXPECT_LT(f.nodes, g.nodes) << what;
   };
-  const std::vector<double> zeta = {0.35, -0.65, 2.0};  // zx, zv, s = 1 / (2 width^2)
-  for (const auto& [cx, cv] : {std::pair{-1.0, -1.0}, std::pair{0.0, 0.5}, std::pair{1.0, -1.0 / 3.0}}) {
-    const Result fused = fly(zeta, [&](const std::vector<Var>& in) { return gaussian_neuron(in[0], in[1], cx, cv, in[2]); });
-    const Result generic = fly(
-        zeta, [&](const std::vector<Var>& in) { return quadtune::gaussian_neuron<Var>(in[0], in[1], cx, cv, in[2]); });
-    expect_same(fused, generic, "neuron at (" + std::to_string(cx) + ", " + std::to_string(cv) + ")");
-  }
-  std::vector<double> weights;
-  for (int k = 0; k < 10; ++k) weights.push_back(0.3 * std::sin(1.0 + k));
-  const auto vector_of = [](const std::vector<Var>& in) {
-    NeuronVector<Var> v(static_cast<Eigen::Index>(in.size()));
-    for (std::size_t k = 0; k < in.size(); ++k) v(static_cast<Eigen::Index>(k)) = in[k];
+  const auto values = [](int n, double scale, double phase) {
+    std::vector<double> v;
+    for (int k = 0; k < n; ++k) v.push_back(scale * std::sin(phase + 1.3 * k));
     return v;
   };
-  expect_same(fly(weights, [&](const std::vector<Var>& in) { return squared_norm(vector_of(in)); }),
-              fly(weights, [&](const std::vector<Var>& in) { return Var(vector_of(in).squaredNorm()); }),
-              "squared norm");
+  const auto join = [](std::vector<std::vector<double>> parts) {
+    std::vector<double> all;
+    for (const auto& p : parts) all.insert(all.end(), p.begin(), p.end());
+    return all;
+  };
+  // Ten neurons from in[first ..]; entry 0 the constant `constant` instead when given.
+  const auto neurons = [](const std::vector<Var>& in, std::size_t first, std::optional<double> constant = {}) {
+    NeuronVector<Var> v(10);
+    for (Eigen::Index k = 0; k < 10; ++k) v(k) = in[first + static_cast<std::size_t>(k)];
+    if (constant) v(0) = Var(*constant);
+    return v;
+  };
+  const auto entries = [](const auto& v) { return std::vector<Var>(v.data(), v.data() + v.size()); };
+
+  const std::vector<double> zeta = {0.35, -0.65, 2.0};  // zx, zv, s = 1 / (2 width^2)
+  for (const auto& [cx, cv] : {std::pair{-1.0, -1.0}, std::pair{0.0, 0.5}, std::pair{1.0, -1.0 / 3.0}})
+    expect_same(
+        zeta, [&](const std::vector<Var>& in) { return std::vector<Var>{gaussian_neuron(in[0], in[1], cx, cv, in[2])}; },
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{quadtune::gaussian_neuron<Var>(in[0], in[1], cx, cv, in[2])};
+        },
+        "neuron at (" + std::to_string(cx) + ", " + std::to_string(cv) + ")");
+  for (std::optional<double> constant : {std::optional<double>{}, std::optional<double>{1.0}}) {
+    const std::string which = constant ? " with a constant entry" : "";
+    expect_same(
+        values(10, 0.3, 1.0), [&](const std::vector<Var>& in) { return std::vector<Var>{squared_norm(neurons(in, 0, constant))}; },
+        [&](const std::vector<Var>& in) { return std::vector<Var>{quadtune::squared_norm<Var>(neurons(in, 0, constant))}; },
+        "squared norm" + which);
+    const std::vector<double> ab = join({values(10, 0.3, 1.0), values(10, 0.8, 0.2)});
+    expect_same(
+        ab, [&](const std::vector<Var>& in) { return std::vector<Var>{neuron_dot(neurons(in, 0), neurons(in, 10, constant))}; },
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{quadtune::neuron_dot<Var>(neurons(in, 0), neurons(in, 10, constant))};
+        },
+        "dot product" + which);
+    // alpha, beta, then y and x
+    const std::vector<double> filter = join({{0.93, 0.07}, values(10, 0.6, 0.4), values(10, 0.5, 2.0)});
+    expect_same(
+        filter,
+        [&](const std::vector<Var>& in) {
+          NeuronVector<Var> y = neurons(in, 2);
+          low_pass(y, in[0], in[1], neurons(in, 12, constant));
+          std::vector<Var> out = entries(y);
+          out.push_back(low_pass(in[2], in[0], in[1], constant ? Var(*constant) : in[12]));
+          return out;
+        },
+        [&](const std::vector<Var>& in) {
+          NeuronVector<Var> y = neurons(in, 2);
+          quadtune::low_pass<Var>(y, in[0], in[1], neurons(in, 12, constant));
+          std::vector<Var> out = entries(y);
+          out.push_back(quadtune::low_pass<Var>(in[2], in[0], in[1], constant ? Var(*constant) : in[12]));
+          return out;
+        },
+        "low pass" + which);
+    // step, e, sigma, then w, phi_f and w_target (constant but for its first entry, or all constant)
+    const std::vector<double> weights = join({{2e-3, -0.7, 0.05}, values(10, 0.4, 0.1), values(10, 0.9, 1.5), {0.25}});
+    const auto target = [&](const std::vector<Var>& in) {
+      NeuronVector<Var> t = NeuronVector<Var>::Constant(10, Var(0.0));
+      t(0) = constant ? Var(*constant) : in[23];
+      return t;
+    };
+    expect_same(
+        weights,
+        [&](const std::vector<Var>& in) {
+          NeuronVector<Var> w = neurons(in, 3);
+          weight_step(w, in[0], neurons(in, 13), in[1], in[2], target(in));
+          return entries(w);
+        },
+        [&](const std::vector<Var>& in) {
+          NeuronVector<Var> w = neurons(in, 3);
+          quadtune::weight_step<Var>(w, in[0], neurons(in, 13), in[1], in[2], target(in));
+          return entries(w);
+        },
+        "weight step" + which);
+  }
+  // x, k1 .. k4 of the RK4 step; the last four entries of each k constant (ideal motors)
+  const std::vector<double> stages = join({values(kStateSize, 1.2, 0.3), values(kStateSize, 0.7, 1.1),
+                                           values(kStateSize, 0.5, 2.3), values(kStateSize, 0.9, 0.8),
+                                           values(kStateSize, 0.4, 1.9)});
+  const auto state = [](const std::vector<Var>& in, int which) {
+    PlantState<Var> v;
+    for (int j = 0; j < kStateSize; ++j) v(j) = in[static_cast<std::size_t>(which * kStateSize + j)];
+    if (which > 0) v.tail<4>().setConstant(Var(0.0));
+    return v;
+  };
+  const double h = 1e-3;
+  expect_same(
+      stages, [&](const std::vector<Var>& in) { return entries(rk4_stage(state(in, 0), state(in, 1), 0.5 * h)); },
+      [&](const std::vector<Var>& in) { return entries(quadtune::rk4_stage<Var>(state(in, 0), state(in, 1), 0.5 * h)); },
+      "RK4 stage");
+  expect_same(
+      stages,
+      [&](const std::vector<Var>& in) {
+        PlantState<Var> x = state(in, 0);
+        rk4_combine(x, state(in, 1), state(in, 2), state(in, 3), state(in, 4), h);
+        return entries(x);
+      },
+      [&](const std::vector<Var>& in) {
+        PlantState<Var> x = state(in, 0);
+        quadtune::rk4_combine<Var>(x, state(in, 1), state(in, 2), state(in, 3), state(in, 4), h);
+        return entries(x);
+      },
+      "RK4 combination");
 }
 
 // The rotation's reverse-mode specialisation (tune/reverse_mode.hpp): each entry the double

@@ -6,14 +6,29 @@
 
 namespace quadtune {
 
+// x + h k, a stage's state. The tuner's reverse mode records each entry in one node instead of two
+// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+PlantState<T> rk4_stage(const PlantState<T>& x, const PlantState<T>& k, double h) {
+  return x + k * Passive<T>(h);
+}
+
+// x <- x + (k1 + 2 (k2 + k3) + k4) h / 6. The tuner's reverse mode records each entry in one node
+// instead of six (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+void rk4_combine(PlantState<T>& x, const PlantState<T>& k1, const PlantState<T>& k2, const PlantState<T>& k3,
+                 const PlantState<T>& k4, double h) {
+  using P = Passive<T>;
+  x += (k1 + (k2 + k3) * P(2.0) + k4) * P(h / 6.0);
+}
+
 template <typename T>
 void rk4_step(const PlantModel& model, PlantState<T>& x, const PlantInput<T>& u, double h) {
-  using P = Passive<T>;
   const PlantState<T> k1 = plant_derivative<T>(model, x, u);
-  const PlantState<T> k2 = plant_derivative<T>(model, PlantState<T>(x + k1 * P(0.5 * h)), u);
-  const PlantState<T> k3 = plant_derivative<T>(model, PlantState<T>(x + k2 * P(0.5 * h)), u);
-  const PlantState<T> k4 = plant_derivative<T>(model, PlantState<T>(x + k3 * P(h)), u);
-  x += (k1 + (k2 + k3) * P(2.0) + k4) * P(h / 6.0);
+  const PlantState<T> k2 = plant_derivative<T>(model, rk4_stage(x, k1, 0.5 * h), u);
+  const PlantState<T> k3 = plant_derivative<T>(model, rk4_stage(x, k2, 0.5 * h), u);
+  const PlantState<T> k4 = plant_derivative<T>(model, rk4_stage(x, k3, h), u);
+  rk4_combine(x, k1, k2, k3, k4, h);
   renormalize_attitude(x);
 }
 

@@ -52,7 +52,7 @@ class AnncLaw final : public ChannelLaw<T> {
     rbf_basis(s_, y.value, y.rate, g(rbf_width), g(rbf_scale_x), g(rbf_scale_v), phi_);
     const T e = channel_error(y), e_dot = y.rate - y.ref_rate;
     const T sv = e_dot + g(c) * e;
-    const T u = T(m_.c_nominal) * (y.ref_accel - g(c) * e_dot) - w_hat_.dot(phi_) - g(K) * sv;
+    const T u = T(m_.c_nominal) * (y.ref_accel - g(c) * e_dot) - neuron_dot(w_hat_, phi_) - g(K) * sv;
     w_hat_ += T(m_.dt) * g(Gamma) * (phi_ * sv - g(sigma) * (w_hat_ - w0_));
     project_norm(w_hat_, g(w_max));
     return this->report(e, e_dot, sv, T(m_.c_nominal), weight_norm(w_hat_), g(K), u);

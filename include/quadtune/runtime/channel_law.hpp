@@ -118,6 +118,34 @@ T squared_norm(const NeuronVector<T>& v) {
   return v.squaredNorm();
 }
 
+// a^T b. The tuner's reverse mode records it in one node of 2n operands instead of a product and
+// a sum per neuron (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T neuron_dot(const NeuronVector<T>& a, const NeuronVector<T>& b) {
+  return a.dot(b);
+}
+
+// One step of the low-pass filters (eqs. 15-17), y <- alpha y + beta x, beta = 1 - alpha, of a
+// scalar and of the regressor. The tuner's reverse mode records each entry in one node instead of
+// three (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T low_pass(const T& y, const T& alpha, const T& beta, const T& x) {
+  return alpha * y + beta * x;
+}
+template <typename T>
+void low_pass(NeuronVector<T>& y, const T& alpha, const T& beta, const NeuronVector<T>& x) {
+  y = alpha * y + beta * x;
+}
+
+// One explicit Euler step of the weights' law (eq. 23), w <- w + step (-phi_f e - sigma (w - w_target)),
+// e = e_u / m_n. The tuner's reverse mode records each weight in one node instead of seven
+// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+void weight_step(NeuronVector<T>& w, const T& step, const NeuronVector<T>& phi_f, const T& e, const T& sigma,
+                 const NeuronVector<T>& w_target) {
+  w += step * (-phi_f * e - sigma * (w - w_target));
+}
+
 // Projects w onto the ball ||w|| <= w_max.
 template <typename T>
 void project_norm(NeuronVector<T>& w, const T& w_max) {

@@ -66,7 +66,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
     rbf_basis(s_, y.value, y.rate, g(rbf_width), g(rbf_scale_x), g(rbf_scale_v), phi_);
     if (first_) {
       x_dot_f_ = y.rate;                 // starts as if x_dot had been constant: x_ddot_f(0) = 0
-      u_applied_ = -w_hat_.dot(phi_);     // and as if the nominal law had been flying
+      u_applied_ = -neuron_dot(w_hat_, phi_);  // and as if the nominal law had been flying
       first_ = false;
     }
     update_estimator(g, y);
@@ -82,7 +82,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
       k = e_dot + g(beta) * signed_power(e, a, s_.power_smoothing);
       u_eq = c_hat_ * (y.ref_accel - g(beta) * a * floored_power(e, a - T(1.0), g(error_floor)) * e_dot);
     }
-    u_eq -= w_hat_.dot(phi_);
+    u_eq -= neuron_dot(w_hat_, phi_);
     const T u = u_eq - L_hat_ * switching(s_.switching, k, g(boundary_layer));
     update_switching_gain(g, k);
 
@@ -113,12 +113,12 @@ class NntsmcLaw final : public ChannelLaw<T> {
     const T& alpha = alpha_;
     const T beta_f = T(1.0) - alpha;
     const T x_dot_f_last = x_dot_f_;
-    x_dot_f_ = alpha * x_dot_f_ + beta_f * y.rate;
-    u_f_ = alpha * u_f_ + beta_f * u_applied_;
-    phi_f_ = alpha * phi_f_ + beta_f * phi_;
+    x_dot_f_ = low_pass(x_dot_f_, alpha, beta_f, y.rate);
+    u_f_ = low_pass(u_f_, alpha, beta_f, u_applied_);
+    low_pass(phi_f_, alpha, beta_f, phi_);
     const T x_ddot_f = (x_dot_f_ - x_dot_f_last) / T(m_.dt);
 
-    const T u_hat = c_hat_ * x_ddot_f - w_hat_.dot(phi_f_);
+    const T u_hat = c_hat_ * x_ddot_f - neuron_dot(w_hat_, phi_f_);
     const T e_u = u_f_ - u_hat;
     const T m_n = g(Delta) + x_ddot_f * x_ddot_f + squared_norm(phi_f_);
     const T step = T(m_.dt) * g(Gamma);
@@ -126,7 +126,7 @@ class NntsmcLaw final : public ChannelLaw<T> {
     if (!isfinite(c_next)) return;  // keep the last estimate rather than pass a NaN on
     c_hat_ = clamp_value(c_next, g(c_min), g(c_max));
     // -w_hat follows the same law as the other entries of W_hat.
-    w_hat_ += step * (-phi_f_ * (e_u / m_n) - g(sigma) * (w_hat_ - w_target_));
+    weight_step(w_hat_, step, phi_f_, e_u / m_n, g(sigma), w_target_);
     project_norm(w_hat_, g(w_max));
   }
 

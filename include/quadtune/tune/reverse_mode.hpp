@@ -29,8 +29,13 @@ namespace quadtune::reverse {
 
 struct Node {
   double d0, d1;        // partials with respect to the operands
-  std::uint32_t i0, i1;  // the operands' nodes
+  std::uint32_t i0, i1;  // the operands' nodes; i1's top bit marks a continuation (below)
 };
+
+// A node of more than two operands is recorded as its continuations, then itself, in consecutive
+// slots: a continuation holds two more of the operands, and i1's top bit marks it. The sweep gives a
+// continuation the adjoint of the node after it; nothing refers to a continuation's own number.
+inline constexpr std::uint32_t kContinuation = std::uint32_t{1} << 31;
 
 class Tape;
 
@@ -62,7 +67,7 @@ class Tape {
 
  private:
   friend class ActiveTape;
-  static constexpr std::size_t kMaxNodes = std::numeric_limits<std::uint32_t>::max() - 1;
+  static constexpr std::size_t kMaxNodes = kContinuation - 2;  // numbers below the continuation bit
   std::vector<Node> nodes_;  // the storage: its size is the capacity
   std::size_t size_ = 0, kept_ = 0;
   std::uint32_t first_ = 1;
@@ -90,10 +95,10 @@ class ActiveTape {
   ActiveTape& operator=(const ActiveTape&) = delete;
   // The numbers given so far (those below the tape's first number included).
   static std::size_t recorded() { return recorder.count - 1; }
-  // Throws when the numbers are about to run out (4e9 nodes); called between ticks.
+  // Throws when the numbers are about to run out (2e9 nodes); called between ticks.
   static void check_numbers() {
     if (recorded() > Tape::kMaxNodes - (std::size_t{1} << 24))
-      throw std::length_error("reverse-mode gradient: a segment of the flight takes more than 4e9 operations");
+      throw std::length_error("reverse-mode gradient: a segment of the flight takes more than 2e9 operations");
   }
 
  private:
@@ -103,14 +108,58 @@ class ActiveTape {
 
 // Appends a node. An operand that is a constant (or absent) points that slot at the node itself:
 // the sweep adds 0 to an adjoint it has already used, and no two nodes' updates wait on one slot.
-[[gnu::always_inline]] inline std::uint32_t record(std::uint32_t i0, double d0, std::uint32_t i1, double d1) {
+// `flag` is kContinuation for a continuation.
+[[gnu::always_inline]] inline std::uint32_t record(std::uint32_t i0, double d0, std::uint32_t i1, double d1,
+                                                   std::uint32_t flag = 0) {
   Recorder& r = recorder;
   const std::uint32_t self = r.count++;
   Node* slot = r.next;
   if (slot != r.end) r.next = slot + 1;
   else slot = &r.spill;
-  *slot = Node{d0, d1, i0 != 0 ? i0 : self, i1 != 0 ? i1 : self};
+  *slot = Node{d0, d1, i0 != 0 ? i0 : self, (i1 != 0 ? i1 : self) | flag};
   return self;
+}
+
+// An operand of a node: its number and the node's partial derivative with respect to it.
+struct Operand {
+  std::uint32_t i;
+  double d;
+};
+
+// A node of the m >= 1 operands operand(0) .. operand(m - 1): (m - 1) / 2 continuations, then the
+// node itself, whose number it returns.
+template <typename OperandAt>
+[[gnu::always_inline]] inline std::uint32_t record_operands(int m, const OperandAt& operand) {
+  int k = 0;
+  for (; m - k > 2; k += 2) {
+    const Operand a = operand(k), b = operand(k + 1);
+    record(a.i, a.d, b.i, b.d, kContinuation);
+  }
+  const Operand a = operand(k);
+  if (m - k == 1) return record(a.i, a.d, 0, 0.0);
+  const Operand b = operand(k + 1);
+  return record(a.i, a.d, b.i, b.d);
+}
+
+// Sweeps `tape` backward: each node, from the last, adds its adjoint times its partials to its
+// operands' adjoints (adjoint[number], numbers below the tape's first included, seeded before).
+// With FindLowest, returns the lowest operand's number (tune/adjoint_cost.cc checks with it that a
+// segment uses no node from before its tape); finding it costs about 6 % of a gradient.
+template <bool FindLowest = false>
+std::uint32_t sweep(const Tape& tape, double* adjoint) {
+  const Node* const nodes = tape.nodes();  // through locals: through `tape` the compiler would reload
+  const std::size_t first = tape.first_number();  // them after every store
+  std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max();
+  double w = 0.0;
+  for (std::size_t n = tape.size(); n-- > 0;) {
+    const Node& node = nodes[n];
+    if ((node.i1 & kContinuation) == 0) w = adjoint[first + n];  // a continuation keeps its node's
+    const std::uint32_t i1 = node.i1 & ~kContinuation;
+    adjoint[node.i0] += node.d0 * w;
+    adjoint[i1] += node.d1 * w;
+    if constexpr (FindLowest) lowest = std::min(lowest, std::min(node.i0, i1));
+  }
+  return lowest;
 }
 
 class Var {
@@ -264,33 +313,111 @@ struct ScalarBinaryOpTraits<double, quadtune::reverse::Var, BinaryOp> {
 
 namespace quadtune::reverse {
 
-// Three kernels of the flight, the same values as the generic code computes, in the same order, but
-// recorded in fewer nodes: the default problem's tick takes 1 830 instead of 2 200 (docs/cost.md
-// §5.3). The RBF estimator's two, a Gaussian neuron and a squared norm (runtime/channel_law.hpp),
-// are found there by argument-dependent lookup; the rotation is a specialisation of
-// plant/quadrotor_state.hpp's template.
+// Kernels of the flight, the same values as the generic code computes, in the same order, but
+// recorded in fewer nodes (docs/cost.md §5.3). Those of the RBF estimator (runtime/channel_law.hpp)
+// and of the RK4 step (plant/rk4.hpp) are found there by argument-dependent lookup; the rotation is
+// a specialisation of plant/quadrotor_state.hpp's template.
 
-// ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars: one node for the
-// first two neurons, then one a neuron (partials 2 v_k), instead of a product and a sum a neuron.
+// ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars: one node of the n
+// neurons (partials 2 v_k), instead of a product and a sum a neuron.
 inline Var squared_norm(const NeuronVector<Var>& v) {
-  const Eigen::Index n = v.size();
+  const int n = static_cast<int>(v.size());
   if (n == 0) return Var(0.0);
-  if (n == 1) return Var::unary(v(0).a * v(0).a, v(0), 2.0 * v(0).a);
-  Var sum = Var::binary(v(0).a * v(0).a + v(1).a * v(1).a, v(0), 2.0 * v(0).a, v(1), 2.0 * v(1).a);
-  for (Eigen::Index k = 2; k < n; ++k) sum = Var::binary(sum.a + v(k).a * v(k).a, sum, 1.0, v(k), 2.0 * v(k).a);
+  Var sum(v(0).a * v(0).a);
+  std::uint32_t active = v(0).i;
+  for (int k = 1; k < n; ++k) {
+    sum.a = sum.a + v(k).a * v(k).a;
+    active |= v(k).i;
+  }
+  if (active != 0) sum.i = record_operands(n, [&](int k) { return Operand{v(k).i, 2.0 * v(k).a}; });
   return sum;
 }
 
-// A Gaussian neuron e = exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv: two nodes (the partials
-// with respect to zx and zv, then with respect to s), instead of six.
+// a^T b summed in index order, as Eigen sums a dot product of Vars: one node of the 2n entries
+// (partials b_k and a_k), instead of a product and a sum a neuron.
+inline Var neuron_dot(const NeuronVector<Var>& a, const NeuronVector<Var>& b) {
+  const int n = static_cast<int>(a.size());
+  if (n == 0) return Var(0.0);
+  Var sum(a(0).a * b(0).a);
+  std::uint32_t active = a(0).i | b(0).i;
+  for (int k = 1; k < n; ++k) {
+    sum.a = sum.a + a(k).a * b(k).a;
+    active |= a(k).i | b(k).i;
+  }
+  if (active != 0)
+    sum.i = record_operands(2 * n, [&](int k) {
+      return k % 2 == 0 ? Operand{a(k / 2).i, b(k / 2).a} : Operand{b(k / 2).i, a(k / 2).a};
+    });
+  return sum;
+}
+
+// y <- alpha y + beta x: one node of the four (two slots) instead of three.
+inline Var low_pass(const Var& y, const Var& alpha, const Var& beta, const Var& x) {
+  Var out(alpha.a * y.a + beta.a * x.a);
+  if ((y.i | alpha.i | beta.i | x.i) == 0) return out;
+  record(y.i, alpha.a, alpha.i, y.a, kContinuation);
+  out.i = record(x.i, beta.a, beta.i, x.a);
+  return out;
+}
+inline void low_pass(NeuronVector<Var>& y, const Var& alpha, const Var& beta, const NeuronVector<Var>& x) {
+  for (Eigen::Index k = 0; k < y.size(); ++k) y(k) = low_pass(y(k), alpha, beta, x(k));
+}
+
+// w <- w + step (-phi_f e - sigma (w - w_target)), entry by entry in the generic code's order of
+// operations: one node of six operands (three slots) a weight, instead of seven.
+inline void weight_step(NeuronVector<Var>& w, const Var& step, const NeuronVector<Var>& phi_f, const Var& e,
+                        const Var& sigma, const NeuronVector<Var>& w_target) {
+  for (Eigen::Index k = 0; k < w.size(); ++k) {
+    const Var &wk = w(k), &p = phi_f(k), &t = w_target(k);
+    const double pe = -p.a * e.a, offset = wk.a - t.a, rate = pe - sigma.a * offset;
+    Var out(wk.a + step.a * rate);
+    if ((wk.i | p.i | e.i | sigma.i | step.i | t.i) != 0) {
+      const double step_sigma = step.a * sigma.a;
+      record(wk.i, 1.0 - step_sigma, p.i, -(step.a * e.a), kContinuation);
+      record(e.i, -step.a * p.a, sigma.i, -step.a * offset, kContinuation);
+      out.i = record(step.i, rate, t.i, step_sigma);
+    }
+    w(k) = out;
+  }
+}
+
+// A Gaussian neuron e = exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv: one node of zx, zv and
+// s (two slots), instead of six.
 inline Var gaussian_neuron(const Var& zx, const Var& zv, double cx, double cv, const Var& s) {
   const double dx = zx.a - cx, dv = zv.a - cv, r2 = dx * dx + dv * dv;
   const double e = std::exp(-r2 * s.a), de_dr2 = -e * s.a;
-  if ((zx.i | zv.i) == 0) return Var::unary(e, s, -e * r2);
-  const std::uint32_t r2_part = record(zx.i, 2.0 * dx * de_dr2, zv.i, 2.0 * dv * de_dr2);  // weight 1 below
   Var out(e);
-  out.i = record(r2_part, 1.0, s.i, -e * r2);
+  if ((zx.i | zv.i) == 0) return Var::unary(e, s, -e * r2);
+  record(zx.i, 2.0 * dx * de_dr2, zv.i, 2.0 * dv * de_dr2, kContinuation);
+  out.i = record(s.i, -e * r2, 0, 0.0);
   return out;
+}
+
+// x + h k, entry by entry: one node an entry instead of two (an entry of k constant is x's).
+inline PlantState<Var> rk4_stage(const PlantState<Var>& x, const PlantState<Var>& k, double h) {
+  PlantState<Var> out;
+  for (int j = 0; j < kStateSize; ++j) {
+    out(j) = Var(x(j).a + k(j).a * h);
+    out(j).i = k(j).i == 0 ? x(j).i : record(x(j).i, 1.0, k(j).i, h);
+  }
+  return out;
+}
+
+// x <- x + (k1 + 2 (k2 + k3) + k4) h / 6 in the generic code's order: one node of five operands
+// (three slots) an entry, instead of six (an entry whose k are constant is x's).
+inline void rk4_combine(PlantState<Var>& x, const PlantState<Var>& k1, const PlantState<Var>& k2,
+                        const PlantState<Var>& k3, const PlantState<Var>& k4, double h) {
+  const double c = h / 6.0;
+  for (int j = 0; j < kStateSize; ++j) {
+    Var out(x(j).a + (k1(j).a + (k2(j).a + k3(j).a) * 2.0 + k4(j).a) * c);
+    if ((k1(j).i | k2(j).i | k3(j).i | k4(j).i) == 0) out.i = x(j).i;
+    else {
+      record(x(j).i, 1.0, k1(j).i, c, kContinuation);
+      record(k2(j).i, 2.0 * c, k3(j).i, 2.0 * c, kContinuation);
+      out.i = record(k4(j).i, c, 0, 0.0);
+    }
+    x(j) = out;
+  }
 }
 
 }  // namespace quadtune::reverse
