@@ -11,7 +11,8 @@
 //   its residuals are the double flight's, bit for bit; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
 //   the kernels recorded in fewer nodes (the RBF estimator's, the RK4 step's, the rotation) have
-//   the generic code's values and derivatives;
+//   the generic code's values and derivatives, and the RK4 slope the double plant's values and the
+//   generic code's derivatives;
 //   beyond 16 gains the Jet Jacobian, taken in 16-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
@@ -27,6 +28,7 @@
 #include <vector>
 
 #include "quadtune/core/strict_json.hpp"
+#include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/plant/rk4.hpp"
 #include "quadtune/tune/adjoint_cost.hpp"
@@ -501,6 +503,104 @@ TEST(ReverseModeKernels, RotationIsTheDoubleRotationWithItsDerivatives) {
         EXPECT_NEAR(d[static_cast<std::size_t>(k)], fd, 1e-9) << "R(" << i << ", " << j << ") in q" << k;
       }
     }
+}
+
+// The reverse-mode slope of the RK4 stages (tune/reverse_mode.hpp): its values are the double
+// plant's bits, its swept derivatives in each state entry and rotor command the generic
+// plant_derivative<Var>'s to rounding and central differences of the double plant's, in fewer
+// nodes: with motor lags and ideal motors, linear drag, a weak motor, a wind, an external force
+// and torque, commands above and below the rotor speed limits, and a quaternion off the unit sphere
+// (as a stage's is). With the rotor aerodynamics on it is the generic code.
+TEST(ReverseModeKernels, Rk4SlopeIsTheDoublePlantsWithTheGenericDerivatives) {
+  using reverse::Var;
+  const PlantModel paper = PlantModel::from_airframe(load_airframe(test::source_path("problems/airframes/paper.json")));
+  PlantModel lagged = paper;
+  lagged.motor_time_constants_s = Eigen::Vector4d(0.02, 0.03, 0.02, 0.025);
+  lagged.drag_coefficient_B_Nspm = Eigen::Vector3d(0.1, 0.15, 0.3);
+  lagged.motor_efficiency(2) = 0.7;
+  PlantModel ideal = lagged;
+  ideal.motor_time_constants_s.setZero();
+  PlantModel aerodynamic = lagged;
+  aerodynamic.aerodynamics.rotor_drag_kg_per_rad = 8e-5;
+  aerodynamic.aerodynamics.translational_lift_kg_per_m = 1e-3;
+
+  const double hover = paper.hover_rotor_speed_radps();
+  PlantState<double> x0;
+  x0 << 1.0, 2.0, 3.0, 0.5, -0.3, 0.2, 0.0, 0.0, 0.0, 0.0, 0.3, -0.5, 0.8, 0.9 * hover, 1.1 * hover, hover, 0.95 * hover;
+  x0.segment<4>(state_index::q) = 1.01 * Eigen::Vector4d(0.9, 0.1, -0.2, 0.3).normalized();
+  const Eigen::Vector4d cmd0(1.05 * hover, 2.0 * paper.rotor_speed_max_radps, paper.rotor_speed_min_radps - 0.1 * hover, 0.9 * hover);
+  PlantInput<double> u0;
+  u0.rotor_speed_cmd_radps = cmd0;
+  u0.wind_W_mps = Eigen::Vector3d(1.0, -0.5, 0.2);
+  u0.force_ext_W_N = Eigen::Vector3d(0.1, 0.0, -0.2);
+  u0.torque_ext_B_Nm = Eigen::Vector3d(0.01, 0.0, -0.02);
+  ASSERT_GT(cmd0(1), paper.rotor_speed_max_radps);
+  ASSERT_LT(cmd0(2), paper.rotor_speed_min_radps);
+
+  struct Result {
+    PlantState<double> values;
+    std::vector<std::vector<double>> derivatives;  // of each entry, in the 17 state entries and 4 commands
+    std::size_t nodes;
+  };
+  const auto fly = [&](const PlantModel& model, bool fused) {
+    reverse::Tape tape;
+    std::vector<Var> in;
+    PlantState<Var> dx;
+    {
+      const reverse::ActiveTape recording(tape);
+      PlantState<Var> x;
+      PlantInput<Var> u;
+      for (int j = 0; j < kStateSize; ++j) in.push_back(x(j) = Var::input(x0(j)));
+      for (int i = 0; i < 4; ++i) in.push_back(u.rotor_speed_cmd_radps(i) = Var::input(cmd0(i)));
+      u.wind_W_mps = u0.wind_W_mps.cast<Var>();
+      u.force_ext_W_N = u0.force_ext_W_N.cast<Var>();
+      u.torque_ext_B_Nm = u0.torque_ext_B_Nm.cast<Var>();
+      dx = fused ? rk4_slope(model, x, u) : quadtune::plant_derivative<Var>(model, x, u);
+    }
+    Result r{PlantState<double>(), {}, tape.size()};
+    for (int j = 0; j < kStateSize; ++j) {
+      r.values(j) = dx(j).a;
+      r.derivatives.push_back(dx(j).i == 0 ? std::vector<double>(in.size(), 0.0) : swept_adjoints(tape, dx(j), in));
+    }
+    return r;
+  };
+  for (const auto& [name, model] : {std::pair<std::string, const PlantModel*>{"motor lags", &lagged},
+                                    std::pair<std::string, const PlantModel*>{"ideal motors", &ideal}}) {
+    const Result fused = fly(*model, true), generic = fly(*model, false);
+    const PlantState<double> plain = plant_derivative<double>(*model, x0, u0);
+    double worst_generic = 0.0, worst_fd = 0.0;
+    for (int j = 0; j < kStateSize; ++j) {
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(fused.values(j)), std::bit_cast<std::uint64_t>(plain(j))) << name << " " << j;
+      for (std::size_t k = 0; k < 21; ++k) {
+        const double g = generic.derivatives[static_cast<std::size_t>(j)][k], d = fused.derivatives[static_cast<std::size_t>(j)][k];
+        worst_generic = std::max(worst_generic, std::abs(d - g) / std::max(1.0, std::abs(g)));
+        // central differences of the double plant in state entry or command k
+        PlantState<double> xp = x0, xm = x0;
+        PlantInput<double> up = u0, um = u0;
+        const double h = 1e-6 * std::max(1.0, k < 17 ? std::abs(x0(static_cast<int>(k))) : std::abs(cmd0(static_cast<int>(k) - 17)));
+        if (k < 17) {
+          xp(static_cast<int>(k)) += h;
+          xm(static_cast<int>(k)) -= h;
+        } else {
+          up.rotor_speed_cmd_radps(static_cast<int>(k) - 17) += h;
+          um.rotor_speed_cmd_radps(static_cast<int>(k) - 17) -= h;
+        }
+        const double fd = (plant_derivative<double>(*model, xp, up)(j) - plant_derivative<double>(*model, xm, um)(j)) / (2.0 * h);
+        worst_fd = std::max(worst_fd, std::abs(d - fd) / std::max(1.0, std::abs(fd)));
+      }
+    }
+    std::printf("%s: worst relative difference from the generic derivatives %.2e, from central differences %.2e; %zu nodes against %zu\n",
+                name.c_str(), worst_generic, worst_fd, fused.nodes, generic.nodes);
+    EXPECT_LT(worst_generic, 2e-15) << name;  // measured 2.2e-16
+    EXPECT_LT(worst_fd, 5e-9) << name;        // measured 5.8e-10
+    EXPECT_LT(fused.nodes, generic.nodes / 2) << name;
+  }
+  const Result fused = fly(aerodynamic, true), generic = fly(aerodynamic, false);
+  EXPECT_EQ(fused.nodes, generic.nodes);
+  for (int j = 0; j < kStateSize; ++j) {
+    EXPECT_EQ(fused.values(j), generic.values(j)) << "aerodynamics " << j;
+    EXPECT_EQ(fused.derivatives[static_cast<std::size_t>(j)], generic.derivatives[static_cast<std::size_t>(j)]) << "aerodynamics " << j;
+  }
 }
 
 // More than 16 gains: the Jet Jacobian (Ceres, the sensitivity report, the gradient up to

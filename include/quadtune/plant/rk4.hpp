@@ -6,6 +6,13 @@
 
 namespace quadtune {
 
+// A stage's slope, x_dot = f(x, u). The tuner's reverse mode records it in fewer nodes, its partial
+// derivatives taken by hand (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+PlantState<T> rk4_slope(const PlantModel& model, const PlantState<T>& x, const PlantInput<T>& u) {
+  return plant_derivative<T>(model, x, u);
+}
+
 // x + h k, a stage's state. The tuner's reverse mode records each entry in one node instead of two
 // (tune/reverse_mode.hpp); called unqualified, so that overload is found.
 template <typename T>
@@ -24,10 +31,10 @@ void rk4_combine(PlantState<T>& x, const PlantState<T>& k1, const PlantState<T>&
 
 template <typename T>
 void rk4_step(const PlantModel& model, PlantState<T>& x, const PlantInput<T>& u, double h) {
-  const PlantState<T> k1 = plant_derivative<T>(model, x, u);
-  const PlantState<T> k2 = plant_derivative<T>(model, rk4_stage(x, k1, 0.5 * h), u);
-  const PlantState<T> k3 = plant_derivative<T>(model, rk4_stage(x, k2, 0.5 * h), u);
-  const PlantState<T> k4 = plant_derivative<T>(model, rk4_stage(x, k3, h), u);
+  const PlantState<T> k1 = rk4_slope(model, x, u);
+  const PlantState<T> k2 = rk4_slope(model, rk4_stage(x, k1, 0.5 * h), u);
+  const PlantState<T> k3 = rk4_slope(model, rk4_stage(x, k2, 0.5 * h), u);
+  const PlantState<T> k4 = rk4_slope(model, rk4_stage(x, k3, h), u);
   rk4_combine(x, k1, k2, k3, k4, h);
   renormalize_attitude(x);
 }

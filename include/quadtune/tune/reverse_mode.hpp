@@ -16,12 +16,15 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "quadtune/core/passive_scalar.hpp"
+#include "quadtune/plant/quadrotor_dynamics.hpp"
 #include "quadtune/plant/quadrotor_state.hpp"
 #include "quadtune/runtime/channel_law.hpp"
 
@@ -418,6 +421,128 @@ inline void rk4_combine(PlantState<Var>& x, const PlantState<Var>& k1, const Pla
     }
     x(j) = out;
   }
+}
+
+// x_dot = f(x, u) (plant/quadrotor_dynamics.hpp, docs/plant.md §2), its values
+// plant_derivative<double>'s, each entry one node of the entries it depends on, with partials taken
+// by hand:
+//   v_dot = (R f_B + F_ext) / m - g e3, f_B = -D R^T (v - v_wind) + sum(T_i) e3: of q, v and Omega;
+//   q_dot = 1/2 q (x) (0, w): of q and w;
+//   w_dot = I^-1 (M(Omega) + M_ext - w x I w): of w and Omega;
+//   Omega_dot_i = (clip(Omega_cmd_i) - Omega_i) / tau_i: of the command (unless clipped) and Omega_i.
+// 43 slots a slope instead of about 130. With the rotor aerodynamics on, or an external force,
+// torque or wind that is not a constant, the generic code's nodes.
+inline PlantState<Var> rk4_slope(const PlantModel& model, const PlantState<Var>& x, const PlantInput<Var>& u) {
+  namespace si = state_index;
+  const auto active = [](const auto& v) {
+    std::uint32_t any = 0;
+    for (Eigen::Index k = 0; k < v.size(); ++k) any |= v(k).i;
+    return any;
+  };
+  if (model.aerodynamics.active() || (active(u.force_ext_W_N) | active(u.torque_ext_B_Nm) | active(u.wind_W_mps)) != 0)
+    return plant_derivative<Var>(model, x, u);
+  const auto values = [](const auto& v) {
+    Eigen::Matrix<double, std::decay_t<decltype(v)>::RowsAtCompileTime, 1> d;
+    for (Eigen::Index k = 0; k < v.size(); ++k) d(k) = v(k).a;
+    return d;
+  };
+  const PlantState<double> xd = values(x);
+  PlantInput<double> ud;
+  ud.rotor_speed_cmd_radps = values(u.rotor_speed_cmd_radps);
+  ud.force_ext_W_N = values(u.force_ext_W_N);
+  ud.torque_ext_B_Nm = values(u.torque_ext_B_Nm);
+  ud.wind_W_mps = values(u.wind_W_mps);
+  const PlantState<double> f = plant_derivative<double>(model, xd, ud);
+
+  const double qw = xd(si::q), qx = xd(si::q + 1), qy = xd(si::q + 2), qz = xd(si::q + 3);
+  const Eigen::Matrix3d R = rotation_WB<double>(Eigen::Vector4d(qw, qx, qy, qz));
+  Eigen::Matrix3d dR[4];  // dR/dq_k, k = w, x, y, z, of rotation_WB's entries
+  dR[0] << 0.0, -2.0 * qz, 2.0 * qy, 2.0 * qz, 0.0, -2.0 * qx, -2.0 * qy, 2.0 * qx, 0.0;
+  dR[1] << 0.0, 2.0 * qy, 2.0 * qz, 2.0 * qy, -4.0 * qx, -2.0 * qw, 2.0 * qz, 2.0 * qw, -4.0 * qx;
+  dR[2] << -4.0 * qy, 2.0 * qx, 2.0 * qw, 2.0 * qx, 0.0, 2.0 * qz, -2.0 * qw, 2.0 * qz, -4.0 * qy;
+  dR[3] << -4.0 * qz, -2.0 * qw, 2.0 * qx, 2.0 * qw, -4.0 * qz, 2.0 * qy, 2.0 * qx, 2.0 * qy, 0.0;
+  const Eigen::Vector3d v_rel = xd.segment<3>(si::v) - ud.wind_W_mps;
+  const Eigen::Vector3d& drag = model.drag_coefficient_B_Nspm;
+  const Eigen::Vector4d Omega = xd.segment<4>(si::rotor);
+  Eigen::Vector4d thrust_gain, yaw_gain;  // T_i = thrust_gain_i Omega_i^2, Q_i = yaw_gain_i Omega_i^2
+  double thrust = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    thrust_gain(i) = model.motor_efficiency(i) * model.thrust_coefficient;
+    yaw_gain(i) = model.rotor_yaw_sign[static_cast<std::size_t>(i)] * model.motor_efficiency(i) * model.torque_coefficient;
+    thrust += Omega(i) * Omega(i) * thrust_gain(i);
+  }
+  const Eigen::Vector3d f_B = -drag.cwiseProduct(R.transpose() * v_rel) + Eigen::Vector3d(0.0, 0.0, thrust);
+  const double inv_m = 1.0 / model.mass_kg;
+  Eigen::Matrix<double, 3, 4> da_dq;
+  for (int k = 0; k < 4; ++k) da_dq.col(k) = (dR[k] * f_B - R * drag.cwiseProduct(dR[k].transpose() * v_rel)) * inv_m;
+  const Eigen::Matrix3d da_dv = -(R * drag.asDiagonal() * R.transpose()) * inv_m;
+
+  // The node of `value` and its operands (none active: a constant).
+  const auto node = [](double value, const auto& operands) {
+    Var out(value);
+    std::uint32_t any = 0;
+    for (const Operand& o : operands) any |= o.i;
+    if (any != 0)
+      out.i = record_operands(static_cast<int>(operands.size()), [&](int k) { return operands[static_cast<std::size_t>(k)]; });
+    return out;
+  };
+  const auto q = [&](int k) { return x(si::q + k).i; };
+  const auto w = [&](int k) { return x(si::w + k).i; };
+  const auto rotor = [&](int k) { return x(si::rotor + k).i; };
+  PlantState<Var> dx;
+  for (int j = 0; j < 3; ++j) dx(si::p + j) = x(si::v + j);  // p_dot = v, v's own node
+  for (int j = 0; j < 3; ++j) {
+    const double dT = R(j, 2) * 2.0 * inv_m;  // times thrust_gain_i Omega_i: d a_j / d Omega_i
+    dx(si::v + j) = node(f(si::v + j), std::array<Operand, 11>{
+        Operand{q(0), da_dq(j, 0)}, Operand{q(1), da_dq(j, 1)}, Operand{q(2), da_dq(j, 2)}, Operand{q(3), da_dq(j, 3)},
+        Operand{x(si::v).i, da_dv(j, 0)}, Operand{x(si::v + 1).i, da_dv(j, 1)}, Operand{x(si::v + 2).i, da_dv(j, 2)},
+        Operand{rotor(0), dT * thrust_gain(0) * Omega(0)}, Operand{rotor(1), dT * thrust_gain(1) * Omega(1)},
+        Operand{rotor(2), dT * thrust_gain(2) * Omega(2)}, Operand{rotor(3), dT * thrust_gain(3) * Omega(3)}});
+  }
+  const double w0 = xd(si::w), w1 = xd(si::w + 1), w2 = xd(si::w + 2);
+  dx(si::q) = node(f(si::q), std::array<Operand, 6>{Operand{q(1), -0.5 * w0}, Operand{q(2), -0.5 * w1},
+                                                     Operand{q(3), -0.5 * w2}, Operand{w(0), -0.5 * qx},
+                                                     Operand{w(1), -0.5 * qy}, Operand{w(2), -0.5 * qz}});
+  dx(si::q + 1) = node(f(si::q + 1), std::array<Operand, 6>{Operand{q(0), 0.5 * w0}, Operand{q(2), 0.5 * w2},
+                                                             Operand{q(3), -0.5 * w1}, Operand{w(0), 0.5 * qw},
+                                                             Operand{w(1), -0.5 * qz}, Operand{w(2), 0.5 * qy}});
+  dx(si::q + 2) = node(f(si::q + 2), std::array<Operand, 6>{Operand{q(0), 0.5 * w1}, Operand{q(3), 0.5 * w0},
+                                                             Operand{q(1), -0.5 * w2}, Operand{w(1), 0.5 * qw},
+                                                             Operand{w(0), 0.5 * qz}, Operand{w(2), -0.5 * qx}});
+  dx(si::q + 3) = node(f(si::q + 3), std::array<Operand, 6>{Operand{q(0), 0.5 * w2}, Operand{q(1), 0.5 * w1},
+                                                             Operand{q(2), -0.5 * w0}, Operand{w(2), 0.5 * qw},
+                                                             Operand{w(1), 0.5 * qx}, Operand{w(0), -0.5 * qy}});
+  const Eigen::Vector3d& I = model.inertia_kgm2;
+  const double Iw0 = w0 * I(0), Iw1 = w1 * I(1), Iw2 = w2 * I(2);
+  const auto moment = [&](int axis, int i) {  // d M_axis / d Omega_i
+    const double T_i = 2.0 * thrust_gain(i) * Omega(i);
+    return axis == 0 ? T_i * model.rotor_positions_B_m(1, i)
+           : axis == 1 ? -T_i * model.rotor_positions_B_m(0, i)
+                       : 2.0 * yaw_gain(i) * Omega(i);
+  };
+  // d (w x I w)_axis / d w_a and / d w_b, (a, b) the other two axes in cyclic order
+  const double gyro[3][2] = {{Iw2 - w2 * I(1), w1 * I(2) - Iw1}, {Iw0 - w0 * I(2), w2 * I(0) - Iw2},
+                             {Iw1 - w1 * I(0), w0 * I(1) - Iw0}};
+  for (int axis = 0; axis < 3; ++axis) {
+    const double inv_I = 1.0 / I(axis);
+    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+    dx(si::w + axis) = node(f(si::w + axis), std::array<Operand, 6>{
+        Operand{w(a), -gyro[axis][0] * inv_I}, Operand{w(b), -gyro[axis][1] * inv_I},
+        Operand{rotor(0), moment(axis, 0) * inv_I}, Operand{rotor(1), moment(axis, 1) * inv_I},
+        Operand{rotor(2), moment(axis, 2) * inv_I}, Operand{rotor(3), moment(axis, 3) * inv_I}});
+  }
+  for (int i = 0; i < 4; ++i) {
+    if (model.ideal_motors()) {
+      dx(si::rotor + i) = Var(0.0);
+      continue;
+    }
+    const Var& cmd = u.rotor_speed_cmd_radps(i);
+    const bool clipped = cmd.a < model.rotor_speed_min_radps || cmd.a > model.rotor_speed_max_radps;
+    const double inv_tau = 1.0 / model.motor_time_constants_s(i);
+    dx(si::rotor + i) = node(f(si::rotor + i), std::array<Operand, 2>{Operand{clipped ? 0u : cmd.i, inv_tau},
+                                                                       Operand{rotor(i), -inv_tau}});
+  }
+  return dx;
 }
 
 }  // namespace quadtune::reverse
