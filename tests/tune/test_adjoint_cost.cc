@@ -388,6 +388,17 @@ TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
           return std::vector<Var>{quadtune::gaussian_neuron<Var>(in[0], in[1], cx, cv, in[2])};
         },
         "neuron at (" + std::to_string(cx) + ", " + std::to_string(cv) + ")");
+  for (const double smoothing : {0.0, 0.05})
+    for (const double x : {0.37, -0.37, 0.0}) {
+      if (x == 0.0 && smoothing == 0.0) continue;  // 0 x: one node either way
+      const std::string what = "signed power of " + std::to_string(x) + ", smoothing " + std::to_string(smoothing);
+      expect_same(
+          {x, 0.6}, [&](const std::vector<Var>& in) { return std::vector<Var>{signed_power(in[0], in[1], smoothing)}; },
+          [&](const std::vector<Var>& in) {
+            return std::vector<Var>{quadtune::signed_power<Var>(in[0], in[1], smoothing)};
+          },
+          what);
+    }
   for (std::optional<double> constant : {std::optional<double>{}, std::optional<double>{1.0}}) {
     const std::string which = constant ? " with a constant entry" : "";
     expect_same(

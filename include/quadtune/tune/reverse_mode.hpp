@@ -384,6 +384,33 @@ inline void weight_step(NeuronVector<Var>& w, const Var& step, const NeuronVecto
   }
 }
 
+// sig(x)^p (core/smooth.hpp), exact or smoothed: one node of x and p instead of three to six.
+inline Var signed_power(const Var& x, const Var& p, double smoothing) {
+  Var out;
+  double dx, dp;
+  if (smoothing > 0.0) {  // x exp(h log r2), h = (p - 1) / 2, r2 = x^2 + eps^2
+    const double r2 = x.a * x.a + smoothing * smoothing, log_r2 = std::log(r2), h = 0.5 * (p.a - 1.0);
+    const double e = std::exp(h * log_r2);
+    out.a = x.a * e;
+    dx = e + out.a * h * (2.0 * x.a / r2);
+    dp = out.a * 0.5 * log_r2;
+  } else if (x.a > 0.0) {  // exp(p log x)
+    const double log_x = std::log(x.a);
+    out.a = std::exp(p.a * log_x);
+    dx = out.a * (p.a / x.a);
+    dp = out.a * log_x;
+  } else if (x.a < 0.0) {  // -exp(p log(-x))
+    const double log_x = std::log(-x.a);
+    out.a = -std::exp(p.a * log_x);
+    dx = out.a * (p.a / x.a);
+    dp = out.a * log_x;
+  } else {
+    return Var::unary(0.0 * x.a, x, 0.0);
+  }
+  if ((x.i | p.i) != 0) out.i = record(x.i, dx, p.i, dp);
+  return out;
+}
+
 // A Gaussian neuron e = exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv: one node of zx, zv and
 // s (two slots), instead of six.
 inline Var gaussian_neuron(const Var& zx, const Var& zv, double cx, double cv, const Var& s) {
