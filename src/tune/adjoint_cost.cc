@@ -1,6 +1,6 @@
 // The reverse-mode gradient of a training flight (tune/adjoint_cost.hpp, docs/cost.md §5.3).
 //
-// A whole flight's tape (about 1830 nodes a tick, 0.44 GB for 10 s at 1 kHz) would live in main
+// A whole flight's tape (about 1 050 slots a tick, 0.25 GB for 10 s at 1 kHz) would live in main
 // memory, and writing and reading it back would cost more than the arithmetic. So the flight is
 // flown in segments of kSegmentTicks ticks:
 //   prologue: theta -> gains -> controller, the plant's first state and the cost's sums, recorded
@@ -36,8 +36,9 @@ namespace {
 
 using reverse::Var;
 
-// About 59 000 nodes (1.4 MB) a segment: they stay in the cache between recording and sweeping.
-// 32 ticks measured 4 % faster than 16 and 8 % faster than 8; 64 the same as 32 (bench_tune).
+// About 34 000 slots (0.8 MB) a segment: they stay in the cache between recording and sweeping.
+// 32 ticks measured 4 % faster than 16 and 8 % faster than 8; 64 the same as 32 (bench_tune, with
+// 1 830 nodes a tick).
 constexpr long kSegmentTicks = 32;
 
 // adjoint, n zeros. As a memset: vector::assign, left out of line, filled them one by one here
@@ -251,7 +252,8 @@ FlightCost<double> flight_cost_with_gradient(const CostContext& ctx, const Scena
       if (j + 1 == checkpoints.size() && seg_sums->windows_closed() < ctx.windows()) seg_sums->close();
     } while (!segment_tape.complete());
     zero_adjoints(adjoint, segment_first + segment_tape.size());
-    for (const Var& r : residuals) adjoint[r.i] += r.a;  // r.i = 0 for those it does not close
+    for (const Var& r : residuals)  // r.i = 0 for those it does not close: no chain of updates of adjoint[0]
+      if (r.i != 0) adjoint[r.i] += r.a;
     if (j + 1 < checkpoints.size()) {
       SeedAdjoints seed(later_adjoints, adjoint, segment_first);
       visit_flight(seed, *seg_loop, *seg_controller, *seg_sums);
