@@ -95,7 +95,7 @@ void GradientAtGains(benchmark::State& state) {
   state.counters["gains"] = cost.dimension();
 }
 BENCHMARK(GradientAtGains)
-    ->Args({12, 0})->Args({12, 1})->Args({16, 0})->Args({16, 1})->Args({24, 0})->Args({24, 1})->Args({32, 0})->Args({32, 1})->Args({36, 0})->Args({36, 1})->Args({40, 0})->Args({40, 1})->Args({44, 0})->Args({44, 1})->Args({48, 0})->Args({48, 1})->Args({56, 0})->Args({56, 1})->Args({60, 0})->Args({60, 1})->Args({64, 0})->Args({64, 1})->Args({80, 0})->Args({80, 1})
+    ->Args({12, 0})->Args({12, 1})->Args({16, 0})->Args({16, 1})->Args({20, 0})->Args({20, 1})->Args({24, 0})->Args({24, 1})->Args({28, 0})->Args({28, 1})->Args({32, 0})->Args({32, 1})->Args({36, 0})->Args({36, 1})->Args({40, 0})->Args({40, 1})->Args({44, 0})->Args({44, 1})->Args({48, 0})->Args({48, 1})->Args({56, 0})->Args({56, 1})->Args({60, 0})->Args({60, 1})->Args({64, 0})->Args({64, 1})->Args({80, 0})->Args({80, 1})
     ->ArgNames({"gains", "reverse"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -1,6 +1,6 @@
 // The reverse-mode gradient of a training flight (tune/adjoint_cost.hpp, docs/cost.md §5.3).
 //
-// A whole flight's tape (about 1 050 slots a tick, 0.25 GB for 10 s at 1 kHz) would live in main
+// A whole flight's tape (about 990 slots a tick, 0.24 GB for 10 s at 1 kHz) would live in main
 // memory, and writing and reading it back would cost more than the arithmetic. So the flight is
 // flown in segments of kSegmentTicks ticks:
 //   prologue: theta -> gains -> controller, the plant's first state and the cost's sums, recorded
@@ -36,7 +36,7 @@ namespace {
 
 using reverse::Var;
 
-// About 34 000 slots (0.8 MB) a segment: they stay in the cache between recording and sweeping.
+// About 32 000 slots (0.76 MB) a segment: they stay in the cache between recording and sweeping.
 // 32 ticks measured 4 % faster than 16 and 8 % faster than 8; 64 the same as 32 (bench_tune, with
 // 1 830 nodes a tick).
 constexpr long kSegmentTicks = 32;

@@ -49,7 +49,7 @@ class AnncLaw final : public ChannelLaw<T> {
   }
   T compute(const ChannelGains<T>& g, const ChannelSignal<T>& y) override {
     using namespace annc_gain;
-    rbf_basis(s_, y.value, y.rate, g(rbf_width), g(rbf_scale_x), g(rbf_scale_v), phi_);
+    rbf_basis(s_, y.value, y.rate, rbf_inverse_two_width_squared(g(rbf_width)), g(rbf_scale_x), g(rbf_scale_v), phi_);
     const T e = channel_error(y), e_dot = y.rate - y.ref_rate;
     const T sv = e_dot + g(c) * e;
     const T u = T(m_.c_nominal) * (y.ref_accel - g(c) * e_dot) - neuron_dot(w_hat_, phi_) - g(K) * sv;

@@ -99,13 +99,18 @@ T gaussian_neuron(const T& zx, const T& zv, double cx, double cv, const T& inv_t
   return exp(-(dx * dx + dv * dv) * inv_two_b2);
 }
 
+// 1 / (2 b^2) of the RBF width b: the Gaussians' factor of the squared distance.
 template <typename T>
-void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& width, const T& scale_x,
+T rbf_inverse_two_width_squared(const T& width) {
+  return T(1.0) / (T(2.0) * width * width);
+}
+
+template <typename T>
+void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& inv_two_b2, const T& scale_x,
                const T& scale_v, NeuronVector<T>& phi) {
   int j = 0;
   if (s.constant_neuron) phi(j++) = T(1.0);
   const T zx = x / scale_x, zv = v / scale_v;
-  const T inv_two_b2 = T(1.0) / (T(2.0) * width * width);
   for (int ix = 0; ix < s.rbf_grid_x; ++ix)
     for (int iv = 0; iv < s.rbf_grid_v; ++iv)
       phi(j++) = gaussian_neuron(zx, zv, rbf_centre(s.rbf_grid_x, ix), rbf_centre(s.rbf_grid_v, iv), inv_two_b2);

@@ -57,13 +57,19 @@ class NntsmcLaw final : public ChannelLaw<T> {
     x_dot_f_ = T(0.0);
     u_applied_ = T(0.0);
     alpha_ = exp(-T(m_.dt) / g(lambda));  // the filters' pole: fixed with the gains
+    beta_f_ = T(1.0) - alpha_;
+    step_ = T(m_.dt) * g(Gamma);
+    inv_two_b2_ = rbf_inverse_two_width_squared(g(rbf_width));
+    inv_exponent_ = T(1.0) / g(exponent);
+    rate_exponent_ = T(2.0) - inv_exponent_;
+    beta_exponent_ = g(beta) * g(exponent);
     first_ = true;
   }
 
   T compute(const G& g, const ChannelSignal<T>& y) override {
     using namespace nntsmc_gain;
     using std::exp;
-    rbf_basis(s_, y.value, y.rate, g(rbf_width), g(rbf_scale_x), g(rbf_scale_v), phi_);
+    rbf_basis(s_, y.value, y.rate, inv_two_b2_, g(rbf_scale_x), g(rbf_scale_v), phi_);
     if (first_) {
       x_dot_f_ = y.rate;                 // starts as if x_dot had been constant: x_ddot_f(0) = 0
       u_applied_ = -neuron_dot(w_hat_, phi_);  // and as if the nominal law had been flying
@@ -75,12 +81,12 @@ class NntsmcLaw final : public ChannelLaw<T> {
     const T e_dot = y.rate - y.ref_rate;
     const T a = g(exponent);
     T k, u_eq;
-    if (s_.surface == SurfaceForm::ntsm) {
-      k = e + signed_power(e_dot, T(1.0) / a, s_.power_smoothing) / g(beta);
-      u_eq = c_hat_ * (y.ref_accel - g(beta) * a * signed_power(e_dot, T(2.0) - T(1.0) / a, s_.power_smoothing));
+    if (s_.surface == SurfaceForm::ntsm) {  // powers 1/a and 2 - 1/a, beta a: set by reset()
+      k = e + signed_power(e_dot, inv_exponent_, s_.power_smoothing) / g(beta);
+      u_eq = c_hat_ * (y.ref_accel - beta_exponent_ * signed_power(e_dot, rate_exponent_, s_.power_smoothing));
     } else {
       k = e_dot + g(beta) * signed_power(e, a, s_.power_smoothing);
-      u_eq = c_hat_ * (y.ref_accel - g(beta) * a * floored_power(e, a - T(1.0), g(error_floor)) * e_dot);
+      u_eq = c_hat_ * (y.ref_accel - beta_exponent_ * floored_power(e, a - T(1.0), g(error_floor)) * e_dot);
     }
     u_eq -= neuron_dot(w_hat_, phi_);
     const T u = u_eq - L_hat_ * switching(s_.switching, k, g(boundary_layer));
@@ -105,28 +111,31 @@ class NntsmcLaw final : public ChannelLaw<T> {
     v(x_dot_f_);
     v(u_applied_);
     v(alpha_);
+    v(beta_f_);
+    v(step_);
+    v(inv_two_b2_);
+    v(inv_exponent_);
+    v(rate_exponent_);
+    v(beta_exponent_);
   }
 
   void update_estimator(const G& g, const ChannelSignal<T>& y) {
     using namespace nntsmc_gain;
     using std::isfinite;
-    const T& alpha = alpha_;
-    const T beta_f = T(1.0) - alpha;
     const T x_dot_f_last = x_dot_f_;
-    x_dot_f_ = low_pass(x_dot_f_, alpha, beta_f, y.rate);
-    u_f_ = low_pass(u_f_, alpha, beta_f, u_applied_);
-    low_pass(phi_f_, alpha, beta_f, phi_);
+    x_dot_f_ = low_pass(x_dot_f_, alpha_, beta_f_, y.rate);
+    u_f_ = low_pass(u_f_, alpha_, beta_f_, u_applied_);
+    low_pass(phi_f_, alpha_, beta_f_, phi_);
     const T x_ddot_f = (x_dot_f_ - x_dot_f_last) / T(m_.dt);
 
     const T u_hat = c_hat_ * x_ddot_f - neuron_dot(w_hat_, phi_f_);
     const T e_u = u_f_ - u_hat;
     const T m_n = g(Delta) + x_ddot_f * x_ddot_f + squared_norm(phi_f_);
-    const T step = T(m_.dt) * g(Gamma);
-    const T c_next = c_hat_ + step * (x_ddot_f * e_u / m_n - g(sigma) * (c_hat_ - c_target_));
+    const T c_next = c_hat_ + step_ * (x_ddot_f * e_u / m_n - g(sigma) * (c_hat_ - c_target_));
     if (!isfinite(c_next)) return;  // keep the last estimate rather than pass a NaN on
     c_hat_ = clamp_value(c_next, g(c_min), g(c_max));
     // -w_hat follows the same law as the other entries of W_hat.
-    weight_step(w_hat_, step, phi_f_, e_u / m_n, g(sigma), w_target_);
+    weight_step(w_hat_, step_, phi_f_, e_u / m_n, g(sigma), w_target_);
     project_norm(w_hat_, g(w_max));
   }
 
@@ -149,7 +158,11 @@ class NntsmcLaw final : public ChannelLaw<T> {
   NeuronVector<T> phi_, phi_f_, w_hat_, w_target_;
   T c_hat_ = T(0.0), c_target_ = T(0.0), L_hat_ = T(0.0);
   T u_f_ = T(0.0), x_dot_f_ = T(0.0), u_applied_ = T(0.0);
-  T alpha_ = T(0.0);  // exp(-dt / lambda), set by reset()
+  // What depends on the gains alone (channel_law.hpp: compute() is called with reset()'s gains),
+  // set by reset(): the filters' pole alpha = exp(-dt / lambda) and 1 - alpha, the adaptation step
+  // dt Gamma, the RBF basis's 1 / (2 b^2), and the ntsm surface's powers 1/a, 2 - 1/a and beta a.
+  T alpha_ = T(0.0), beta_f_ = T(0.0), step_ = T(0.0), inv_two_b2_ = T(0.0);
+  T inv_exponent_ = T(0.0), rate_exponent_ = T(0.0), beta_exponent_ = T(0.0);
   bool first_ = true;
 };
 

@@ -13,10 +13,10 @@
 namespace quadtune {
 
 // The gradient-only stages take the Jet gradient up to this many gains and reverse mode beyond: the
-// measured crossover (bench_tune GradientAtGains, one thread, default problem, four runs: Jets in
-// 16-column blocks 180 to 185 ms at 32 gains, 222 to 234 at 36, 233 to 246 at 40; reverse mode 208
-// to 232, 206 to 230, 207 to 229 ms).
-inline constexpr int kReverseModeAboveGains = 32;
+// measured crossover (bench_tune GradientAtGains, one thread, default problem, medians of five in
+// each of two runs: Jets 177 and 186 ms at 24 gains, 198 and 213 at 28, 219 and 232 at 32; reverse
+// mode 194 and 205, 197 and 206, 195 and 209 ms).
+inline constexpr int kReverseModeAboveGains = 24;
 
 // Which segments' operands are checked for a scalar that a visit_state leaves out
 // (docs/cost.md §5.3): the flight's first and last, or (the tests) every one, which costs 6 % more.

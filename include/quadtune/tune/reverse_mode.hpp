@@ -2,13 +2,15 @@
 // Reverse-mode (adjoint) automatic differentiation for the training flight (docs/cost.md §5.3).
 // A reverse::Var is a value and the number of the tape node that made it. Every operation on an
 // active Var appends one node to the thread's tape: its value's partial derivatives with respect
-// to at most two operands. A backward sweep over the nodes then gives the derivative of one scalar
+// to its operands, two a slot (a node of more takes continuation slots before its own, below). A
+// backward sweep over the nodes then gives the derivative of one scalar
 // (the cost J) with respect to every input at once, however many gains there are
 // (tune/adjoint_cost.cc flies and sweeps a flight in segments). Number 0 stands for every
 // constant: operations on constants only are not recorded, and x + c or x - c (c a constant) is
 // x's own node, as the tape holds partial derivatives, not values.
 //
-// A few kernels of the flight are recorded whole (at the end of this file), in fewer nodes.
+// Kernels of the flight are recorded whole (at the end of this file), in fewer nodes: the tick of
+// the default problem takes 992 slots instead of 1 834 (docs/cost.md §5.3).
 //
 // Each operation computes its value as double does (a/b is a/b, not a * (1/b) as in ceres::Jet);
 // derivatives follow Jet's rules, but isfinite looks at the value only (a Jet also checks its
