@@ -17,8 +17,8 @@
 // derivative part, which a forward pass does not know yet).
 #include <Eigen/Core>
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
@@ -111,9 +111,9 @@ class ActiveTape {
   Recorder previous_;
 };
 
-// Appends a node. An operand that is a constant (or absent) points that slot at the node itself:
-// the sweep adds 0 to an adjoint it has already used, and no two nodes' updates wait on one slot.
-// `flag` is kContinuation for a continuation.
+// Appends a node, or with `flag` kContinuation a continuation. An operand that is a constant (or
+// absent) points that slot at the slot itself: the sweep adds to an adjoint it has already used
+// (or, in a continuation, one nothing reads), and no two nodes' updates wait on one slot.
 [[gnu::always_inline]] inline std::uint32_t record(std::uint32_t i0, double d0, std::uint32_t i1, double d1,
                                                    std::uint32_t flag = 0) {
   Recorder& r = recorder;
@@ -318,8 +318,8 @@ struct ScalarBinaryOpTraits<double, quadtune::reverse::Var, BinaryOp> {
 
 namespace quadtune::reverse {
 
-// Kernels of the flight, the same values as the generic code computes, in the same order, but
-// recorded in fewer nodes (docs/cost.md §5.3). Those of the RBF estimator (runtime/channel_law.hpp)
+// Kernels of the flight, the same values as the generic code computes, in the same order (but
+// rk4_slope: the double plant's), recorded in fewer nodes (docs/cost.md §5.3). Those of the RBF estimator (runtime/channel_law.hpp)
 // and of the RK4 step (plant/rk4.hpp) are found there by argument-dependent lookup; the rotation is
 // a specialisation of plant/quadrotor_state.hpp's template.
 
@@ -459,8 +459,8 @@ inline void rk4_combine(PlantState<Var>& x, const PlantState<Var>& k1, const Pla
 //   q_dot = 1/2 q (x) (0, w): of q and w;
 //   w_dot = I^-1 (M(Omega) + M_ext - w x I w): of w and Omega;
 //   Omega_dot_i = (clip(Omega_cmd_i) - Omega_i) / tau_i: of the command (unless clipped) and Omega_i.
-// 43 slots a slope instead of about 130. With the rotor aerodynamics on, or an external force,
-// torque or wind that is not a constant, the generic code's nodes.
+// 43 slots a slope instead of 141 (ReverseModeKernels.*). With the rotor aerodynamics on, or an
+// external force, torque or wind that is not a constant, the generic code's nodes.
 inline PlantState<Var> rk4_slope(const PlantModel& model, const PlantState<Var>& x, const PlantInput<Var>& u) {
   namespace si = state_index;
   const auto active = [](const auto& v) {
