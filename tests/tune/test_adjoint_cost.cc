@@ -10,9 +10,9 @@
 //   flown cost;
 //   its residuals are the double flight's, bit for bit; a crashed flight gives no gradient;
 //   each elementary function's derivative agrees with a central difference;
-//   the kernels recorded in fewer nodes (the RBF estimator's, the RK4 step's, the rotation) have
-//   the generic code's values and derivatives, and the RK4 slope the double plant's values and the
-//   generic code's derivatives;
+//   the kernels recorded in fewer nodes (the RBF estimator's, the law's, the measurement's, the
+//   mixer's, the RK4 step's, the rotation) have the generic code's values and derivatives, and the
+//   RK4 slope the double plant's values and the generic code's derivatives;
 //   beyond 16 gains the Jet Jacobian, taken in 16-column blocks, equals narrower Jets' columns.
 #include <gtest/gtest.h>
 
@@ -20,10 +20,12 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -31,6 +33,8 @@
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/plant/rk4.hpp"
+#include "quadtune/runtime/mixer.hpp"
+#include "quadtune/runtime/nntsmc_law.hpp"
 #include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 #include "quadtune/tune/reverse_mode.hpp"
@@ -321,11 +325,14 @@ std::vector<double> swept_adjoints(const reverse::Tape& tape, const reverse::Var
   return out;
 }
 
-// The reverse-mode kernels of the RBF estimator and of the RK4 step (tune/reverse_mode.hpp) against
-// the generic templates they stand in for (called qualified, with their template argument, so that
-// no overload is found): each output has the generic code's bits and its swept derivatives the
-// generic code's to rounding, in fewer nodes. Some operands are constants, as the constant neuron
-// and an ideal motor's rotor state are in flight.
+// The reverse-mode kernels of the RBF estimator, the NN-TSMC law, the measurement, the mixer and
+// the RK4 step (tune/reverse_mode.hpp) against the generic templates they stand in for (called
+// qualified, with their template argument, so that no overload is found): each output has the
+// generic code's bits and its swept derivatives the generic code's to rounding, in fewer nodes.
+// Some operands are constants, as the constant neuron, a reference and an ideal motor's rotor state
+// are in flight. A generic template that calls another kernel (the law's call sig(x)^p, the
+// regressor's norm the squared norm) gets that kernel by argument-dependent lookup: each kernel is
+// also tested here against its own generic code.
 TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
   using reverse::Var;
   struct Result {
@@ -350,7 +357,7 @@ TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
     return r;
   };
   const auto expect_same = [&](const std::vector<double>& at, const auto& fused, const auto& generic,
-                               const std::string& what) {
+                               const std::string& what, bool fewer_nodes = true) {
     const Result f = fly(at, fused), g = fly(at, generic);
     ASSERT_EQ(f.values.size(), g.values.size()) << what;
     for (std::size_t o = 0; o < g.values.size(); ++o) {
@@ -359,7 +366,9 @@ TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
         EXPECT_NEAR(f.derivatives[o][k], g.derivatives[o][k], 1e-14 * std::max(1.0, std::abs(g.derivatives[o][k])))
             << what << ", output " << o << ", input " << k;
     }
-    EXPECT_LT(f.nodes, g.nodes) << what;
+    std::printf("%s: %zu slots against %zu\n", what.c_str(), f.nodes - at.size(), g.nodes - at.size());
+    if (fewer_nodes) EXPECT_LT(f.nodes, g.nodes) << what;
+    else EXPECT_EQ(f.nodes, g.nodes) << what;
   };
   const auto values = [](int n, double scale, double phase) {
     std::vector<double> v;
@@ -380,14 +389,28 @@ TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
   };
   const auto entries = [](const auto& v) { return std::vector<Var>(v.data(), v.data() + v.size()); };
 
-  const std::vector<double> zeta = {0.35, -0.65, 2.0};  // zx, zv, s = 1 / (2 width^2)
-  for (const auto& [cx, cv] : {std::pair{-1.0, -1.0}, std::pair{0.0, 0.5}, std::pair{1.0, -1.0 / 3.0}})
-    expect_same(
-        zeta, [&](const std::vector<Var>& in) { return std::vector<Var>{gaussian_neuron(in[0], in[1], cx, cv, in[2])}; },
-        [&](const std::vector<Var>& in) {
-          return std::vector<Var>{quadtune::gaussian_neuron<Var>(in[0], in[1], cx, cv, in[2])};
-        },
-        "neuron at (" + std::to_string(cx) + ", " + std::to_string(cv) + ")");
+  // x, v, s = 1 / (2 width^2), scale_x, scale_v; grids with and without the constant neuron, one of
+  // a single centre, and one whose rate is a constant
+  for (const auto& grid : {std::tuple{3, 3, true, false}, std::tuple{2, 4, false, false}, std::tuple{1, 1, true, false},
+                           std::tuple{3, 2, true, true}}) {
+    const auto [grid_x, grid_v, constant_neuron, v_constant_] = grid;
+    const bool v_constant = v_constant_;
+    ControllerStructure structure;
+    structure.rbf_grid_x = grid_x;
+    structure.rbf_grid_v = grid_v;
+    structure.constant_neuron = constant_neuron;
+    const auto basis = [&](bool fused) {
+      return [&, fused](const std::vector<Var>& in) {
+        NeuronVector<Var> phi(neuron_count(structure));
+        const Var v = v_constant ? Var(-1.1) : in[1];
+        if (fused) rbf_basis(structure, in[0], v, in[2], in[3], in[4], phi);
+        else quadtune::rbf_basis<Var>(structure, in[0], v, in[2], in[3], in[4], phi);
+        return entries(phi);
+      };
+    };
+    expect_same({0.6, -1.1, 2.0, 1.7, 1.9}, basis(true), basis(false),
+                "RBF basis " + std::to_string(grid_x) + " x " + std::to_string(grid_v) + (v_constant ? ", v constant" : ""));
+  }
   for (const double smoothing : {0.0, 0.05})
     for (const double x : {0.37, -0.37, 0.0}) {
       if (x == 0.0 && smoothing == 0.0) continue;  // 0 x: one node either way
@@ -451,6 +474,128 @@ TEST(ReverseModeKernels, EstimatorAndRk4KernelsAreTheGenericCodeInFewerNodes) {
           return entries(w);
         },
         "weight step" + which);
+    // delta, x_ddot_f, then phi_f
+    expect_same(
+        join({{0.1, -0.8}, values(10, 0.6, 0.4)}),
+        [&](const std::vector<Var>& in) { return std::vector<Var>{regressor_norm(in[0], in[1], neurons(in, 2, constant))}; },
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{quadtune::regressor_norm<Var>(in[0], in[1], neurons(in, 2, constant))};
+        },
+        "regressor norm" + which);
+    expect_same(
+        values(10, 0.4, 0.1), [&](const std::vector<Var>& in) { return std::vector<Var>{weight_norm(neurons(in, 0, constant))}; },
+        [&](const std::vector<Var>& in) { return std::vector<Var>{quadtune::weight_norm<Var>(neurons(in, 0, constant))}; },
+        "weight norm" + which);
+    // w_max, then w: inside the ball (the squared norm unrecorded) and outside (the generic code)
+    for (const double w_max : {3.0, 0.5}) {
+      const bool projects = w_max < 1.0;
+      expect_same(
+          join({{w_max}, values(10, 0.4, 0.1)}),
+          [&](const std::vector<Var>& in) {
+            NeuronVector<Var> w = neurons(in, 1, constant);
+            project_norm(w, in[0]);
+            return entries(w);
+          },
+          [&](const std::vector<Var>& in) {
+            NeuronVector<Var> w = neurons(in, 1, constant);
+            quadtune::project_norm<Var>(w, in[0]);
+            return entries(w);
+          },
+          "projection onto " + std::to_string(w_max) + which, !projects);
+    }
+    // c, step, x_ddot_f, e_u, m_n, sigma, c_target (the last a constant, or active)
+    expect_same(
+        {1.7, 2e-3, -0.8, 0.45, 1.3, 0.05, 1.5},
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{estimate_step(in[0], in[1], in[2], in[3], in[4], in[5], constant ? Var(*constant) : in[6])};
+        },
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{
+              quadtune::estimate_step<Var>(in[0], in[1], in[2], in[3], in[4], in[5], constant ? Var(*constant) : in[6])};
+        },
+        "estimate step" + which);
+    // L, rho, k (a constant: in the dead zone, or active), kappa, L0
+    expect_same(
+        {0.8, 3.0, 0.35, 0.2, 0.5},
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{leaky_gain_step(in[0], 1e-3, in[1], constant ? Var(0.0) : in[2], in[3], in[4])};
+        },
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{quadtune::leaky_gain_step<Var>(in[0], 1e-3, in[1], constant ? Var(0.0) : in[2], in[3], in[4])};
+        },
+        "leaky gain step" + which);
+  }
+  for (const bool last_constant : {false, true})
+    expect_same(
+        {0.31, 0.29},
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{difference_quotient(in[0], last_constant ? Var(0.29) : in[1], 1e-3)};
+        },
+        [&](const std::vector<Var>& in) {
+          return std::vector<Var>{quadtune::difference_quotient<Var>(in[0], last_constant ? Var(0.29) : in[1], 1e-3)};
+        },
+        std::string("difference quotient") + (last_constant ? " of a constant" : ""), !last_constant);
+  // q, then w: a quaternion off the unit sphere, one whose pitch sine is clamped (s = 1.28), and one
+  // with a constant rate
+  for (const auto& [q, w_constant] : {std::pair{std::vector<double>{0.9, 0.2, -0.3, 0.25}, false},
+                                      std::pair{std::vector<double>{0.8, 0.0, 0.8, 0.0}, false},
+                                      std::pair{std::vector<double>{0.7, -0.4, 0.1, 0.5}, true}}) {
+    const bool constant_rate = w_constant;
+    const auto attitude = [&](bool fused) {
+      return [fused, constant_rate](const std::vector<Var>& in) {
+        const Vec4<Var> qv(in[0], in[1], in[2], in[3]);
+        const Vec3<Var> wv(in[4], constant_rate ? Var(-0.3) : in[5], in[6]);
+        Vec3<Var> euler, rate;
+        if (fused) euler_attitude(qv, wv, euler, rate);
+        else quadtune::euler_attitude<Var>(qv, wv, euler, rate);
+        return std::vector<Var>{euler(0), euler(1), euler(2), rate(0), rate(1), rate(2)};
+      };
+    };
+    expect_same(join({q, {0.4, -0.7, 1.1}}), attitude(true), attitude(false),
+                "Euler attitude of (" + std::to_string(q[0]) + ", " + std::to_string(q[1]) + ", " + std::to_string(q[2]) +
+                    ", " + std::to_string(q[3]) + ")" + (constant_rate ? ", a constant rate" : ""));
+  }
+  // The ntsm surface and equivalent control, both signs of e_dot, exact and smoothed powers: e,
+  // e_dot, 1/a, beta, then c_hat, beta a, 2 - 1/a (x_d_ddot a constant, as a reference's is)
+  for (const double smoothing : {0.0, 0.05})
+    for (const double e_dot : {0.42, -0.42}) {
+      const auto control = [&](bool fused) {
+        return [fused, smoothing](const std::vector<Var>& in) {
+          const Var ref_accel(-0.8);
+          if (fused)
+            return std::vector<Var>{ntsm_surface(in[0], in[1], in[2], in[3], smoothing),
+                                    ntsm_equivalent_control(in[4], ref_accel, in[5], in[1], in[6], smoothing)};
+          return std::vector<Var>{quadtune::ntsm_surface<Var>(in[0], in[1], in[2], in[3], smoothing),
+                                  quadtune::ntsm_equivalent_control<Var>(in[4], ref_accel, in[5], in[1], in[6], smoothing)};
+        };
+      };
+      expect_same({0.3, e_dot, 1.0 / 1.4, 2.5, 1.6, 3.5, 2.0 - 1.0 / 1.4}, control(true), control(false),
+                  "ntsm surface and control, e_dot " + std::to_string(e_dot) + ", smoothing " + std::to_string(smoothing));
+    }
+  // u_eq - L S(k): u_eq, L, k, boundary layer; inside and beyond sat's layer, tanh, sign
+  for (const auto& [kind, k] : {std::pair{SwitchingFunction::sat, 0.03}, std::pair{SwitchingFunction::sat, -0.3},
+                                std::pair{SwitchingFunction::tanh, 0.03}, std::pair{SwitchingFunction::sign, 0.03}}) {
+    const SwitchingFunction function = kind;
+    expect_same(
+        {1.2, 0.7, k, 0.05},
+        [function](const std::vector<Var>& in) { return std::vector<Var>{switched_input(in[0], in[1], function, in[2], in[3])}; },
+        [function](const std::vector<Var>& in) {
+          return std::vector<Var>{quadtune::switched_input<Var>(in[0], in[1], function, in[2], in[3])};
+        },
+        std::string("switched input, ") + to_string(function) + " of " + std::to_string(k));
+  }
+  // the mixer's M x, one entry of x constant (a clipped rotor) or none
+  Eigen::Matrix4d mixing;
+  mixing << 0.25, -1.5, 1.5, 7.0, 0.25, 1.5, -1.5, 7.0, 0.25, 1.5, 1.5, -7.0, 0.25, -1.5, -1.5, -7.0;
+  for (const bool clipped : {false, true}) {
+    const auto product = [&](bool fused) {
+      return [&, fused](const std::vector<Var>& in) {
+        const Vec4<Var> x(in[0], clipped ? Var(40.0) : in[1], in[2], in[3]);
+        return entries(fused ? constant_product(mixing, x) : quadtune::constant_product<Var>(mixing, x));
+      };
+    };
+    expect_same({12.0, -0.3, 0.2, 0.05}, product(true), product(false),
+                std::string("constant product") + (clipped ? ", an entry constant" : ""));
   }
   // x, k1 .. k4 of the RK4 step; the last four entries of each k constant (ideal motors)
   const std::vector<double> stages = join({values(kStateSize, 1.2, 0.3), values(kStateSize, 0.7, 1.1),

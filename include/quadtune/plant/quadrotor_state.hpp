@@ -7,6 +7,7 @@
 //   Omega rotor speeds                             [rad/s]   13..16
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace quadtune {
 
@@ -77,6 +78,26 @@ Vec3<T> euler_zyx(const Mat3<T>& R) {
   if (s > T(1.0)) s = T(1.0);
   if (s < T(-1.0)) s = T(-1.0);
   return Vec3<T>(atan2(R(2, 1), R(2, 2)), asin(s), atan2(R(1, 0), R(0, 0)));
+}
+
+// The Euler angles eta = (phi, theta, psi) of the attitude q (euler_zyx) and their rates of the
+// body rates w, eta_dot = K(eta) w (paper eq. 4):
+//   phi_dot = w_x + sin(phi) tan(theta) w_y + cos(phi) tan(theta) w_z
+//   theta_dot = cos(phi) w_y - sin(phi) w_z
+//   psi_dot = (sin(phi) w_y + cos(phi) w_z) / cos(theta)
+// The tuner's reverse mode records each angle in one node of q and each rate in one node of w and
+// the angles (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+void euler_attitude(const Vec4<T>& q, const Vec3<T>& w, Vec3<T>& euler, Vec3<T>& euler_rate) {
+  using std::cos;
+  using std::sin;
+  using std::tan;
+  euler = euler_zyx<T>(rotation_WB<T>(q));
+  const T sphi = sin(euler(0)), cphi = cos(euler(0));
+  const T ctheta = cos(euler(1)), ttheta = tan(euler(1));
+  euler_rate(0) = w(0) + sphi * ttheta * w(1) + cphi * ttheta * w(2);
+  euler_rate(1) = cphi * w(1) - sphi * w(2);
+  euler_rate(2) = (sphi * w(1) + cphi * w(2)) / ctheta;
 }
 
 // Unit quaternion (w, x, y, z) of R = Rz(psi) Ry(theta) Rx(phi).

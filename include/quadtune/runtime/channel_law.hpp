@@ -151,7 +151,42 @@ void weight_step(NeuronVector<T>& w, const T& step, const NeuronVector<T>& phi_f
   w += step * (-phi_f * e - sigma * (w - w_target));
 }
 
-// Projects w onto the ball ||w|| <= w_max.
+// The discrete derivative (now - last) / dt of a filtered signal. The tuner's reverse mode records
+// it in one node instead of two (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T difference_quotient(const T& now, const T& last, double dt) {
+  return (now - last) / T(dt);
+}
+
+// The normaliser m_n = Delta + x_ddot_f^2 + ||phi_f||^2 of eq. 23, the squared norm of the
+// regressor Phi = [x_ddot_f; phi_f] plus Delta. The tuner's reverse mode records it in one node of
+// the n + 2 operands instead of a product, two sums and the squared norm's node (tune/reverse_mode.hpp);
+// called unqualified, so that overload is found.
+template <typename T>
+T regressor_norm(const T& delta, const T& x_ddot_f, const NeuronVector<T>& phi_f) {
+  return delta + x_ddot_f * x_ddot_f + squared_norm(phi_f);
+}
+
+// One explicit Euler step of c_hat's law (eq. 23, the first entry of W_hat):
+// c <- c + step (x_ddot_f e_u / m_n - sigma (c - c_target)). The tuner's reverse mode records it in
+// one node instead of six (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T estimate_step(const T& c, const T& step, const T& x_ddot_f, const T& e_u, const T& m_n, const T& sigma,
+                const T& c_target) {
+  return c + step * (x_ddot_f * e_u / m_n - sigma * (c - c_target));
+}
+
+// One explicit Euler step of the switching gain's leakage law (eq. 43, docs/controller.md §5):
+// L <- L + dt rho (k - kappa (L - L0)), k the dead-zoned |k|. The tuner's reverse mode records it in
+// one node instead of five (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+template <typename T>
+T leaky_gain_step(const T& L, double dt, const T& rho, const T& k, const T& kappa, const T& L0) {
+  return L + T(dt) * (rho * (k - kappa * (L - L0)));
+}
+
+// Projects w onto the ball ||w|| <= w_max. The tuner's reverse mode records the squared norm only
+// when it projects, as the comparison alone has no derivative (tune/reverse_mode.hpp); called
+// unqualified, so that overload is found.
 template <typename T>
 void project_norm(NeuronVector<T>& w, const T& w_max) {
   using std::sqrt;
@@ -159,6 +194,8 @@ void project_norm(NeuronVector<T>& w, const T& w_max) {
   if (n2 > w_max * w_max) w *= w_max / sqrt(n2);
 }
 
+// ||w||, for the telemetry. The tuner's reverse mode records it in one node instead of two
+// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
 template <typename T>
 T weight_norm(const NeuronVector<T>& w) {
   using std::sqrt;

@@ -22,6 +22,18 @@ struct MixerOutput {
   bool tilt_floor_active = false;  // cos(phi) cos(theta) fell below the floor: U1 is under-compensated
 };
 
+// M x, M a constant matrix, each entry summed in index order from 0. The tuner's reverse mode
+// records each entry in one node of x instead of seven (tune/reverse_mode.hpp); called unqualified,
+// so that overload is found.
+template <typename T>
+Eigen::Matrix<T, 4, 1> constant_product(const Eigen::Matrix4d& M, const Eigen::Matrix<T, 4, 1>& x) {
+  using P = Passive<T>;
+  Eigen::Matrix<T, 4, 1> y = Eigen::Matrix<T, 4, 1>::Zero();
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) y(i) += x(j) * P(M(i, j));
+  return y;
+}
+
 class Mixer {
  public:
   Mixer(const VehicleParameters& v, double tilt_cos_floor)
@@ -64,10 +76,7 @@ class Mixer {
   template <typename T>
   void allocate_into(const Eigen::Matrix<T, 4, 1>& U, MixerOutput<T>& out) const {
     using std::sqrt;
-    using P = Passive<T>;
-    Eigen::Matrix<T, 4, 1> omega2 = Eigen::Matrix<T, 4, 1>::Zero();
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) omega2(i) += U(j) * P(inverse_(i, j));
+    const Eigen::Matrix<T, 4, 1> omega2 = constant_product(inverse_, U);
     Eigen::Matrix<T, 4, 1> omega2_applied;
     for (int i = 0; i < 4; ++i) {
       if (omega2(i) <= T(omega2_min_)) {  // constants: no derivative flows through a clipped rotor
@@ -83,9 +92,7 @@ class Mixer {
         out.rotor_speed_cmd_radps(i) = sqrt(omega2(i));
       }
     }
-    out.virtual_input_applied.setZero();
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) out.virtual_input_applied(i) += omega2_applied(j) * P(allocation_(i, j));
+    out.virtual_input_applied = constant_product(allocation_, omega2_applied);
   }
 
   Eigen::Matrix4d allocation_, inverse_;

@@ -27,6 +27,29 @@
 
 namespace quadtune {
 
+// The ntsm sliding variable k = e + (1/beta) sig(e_dot)^(1/a) (eq. 32's ntsm form, docs/controller.md
+// §4), inv_a = 1/a.
+template <typename T>
+T ntsm_surface(const T& e, const T& e_dot, const T& inv_a, const T& beta, double smoothing) {
+  return e + signed_power(e_dot, inv_a, smoothing) / beta;
+}
+
+// The ntsm equivalent control c_hat (x_d_ddot - beta a sig(e_dot)^(2 - 1/a)), beta_a = beta a and
+// rate_exponent = 2 - 1/a.
+template <typename T>
+T ntsm_equivalent_control(const T& c_hat, const T& ref_accel, const T& beta_a, const T& e_dot, const T& rate_exponent,
+                          double smoothing) {
+  return c_hat * (ref_accel - beta_a * signed_power(e_dot, rate_exponent, smoothing));
+}
+
+// The control u = u_eq - L_hat S(k) with the switching function S (core/smooth.hpp).
+template <typename T>
+T switched_input(const T& u_eq, const T& L_hat, SwitchingFunction kind, const T& k, const T& boundary_layer) {
+  return u_eq - L_hat * switching(kind, k, boundary_layer);
+}
+
+// The tuner's reverse mode records ntsm_surface, ntsm_equivalent_control and switched_input in one
+// node each (tune/reverse_mode.hpp); called unqualified, so those overloads are found.
 template <typename T>
 class NntsmcLaw final : public ChannelLaw<T> {
   using G = ChannelGains<T>;
@@ -82,14 +105,14 @@ class NntsmcLaw final : public ChannelLaw<T> {
     const T a = g(exponent);
     T k, u_eq;
     if (s_.surface == SurfaceForm::ntsm) {  // powers 1/a and 2 - 1/a, beta a: set by reset()
-      k = e + signed_power(e_dot, inv_exponent_, s_.power_smoothing) / g(beta);
-      u_eq = c_hat_ * (y.ref_accel - beta_exponent_ * signed_power(e_dot, rate_exponent_, s_.power_smoothing));
+      k = ntsm_surface(e, e_dot, inv_exponent_, g(beta), s_.power_smoothing);
+      u_eq = ntsm_equivalent_control(c_hat_, y.ref_accel, beta_exponent_, e_dot, rate_exponent_, s_.power_smoothing);
     } else {
       k = e_dot + g(beta) * signed_power(e, a, s_.power_smoothing);
       u_eq = c_hat_ * (y.ref_accel - beta_exponent_ * floored_power(e, a - T(1.0), g(error_floor)) * e_dot);
     }
     u_eq -= neuron_dot(w_hat_, phi_);
-    const T u = u_eq - L_hat_ * switching(s_.switching, k, g(boundary_layer));
+    const T u = switched_input(u_eq, L_hat_, s_.switching, k, g(boundary_layer));
     update_switching_gain(g, k);
 
     return this->report(e, e_dot, k, c_hat_, weight_norm(w_hat_), L_hat_, u);
@@ -126,12 +149,12 @@ class NntsmcLaw final : public ChannelLaw<T> {
     x_dot_f_ = low_pass(x_dot_f_, alpha_, beta_f_, y.rate);
     u_f_ = low_pass(u_f_, alpha_, beta_f_, u_applied_);
     low_pass(phi_f_, alpha_, beta_f_, phi_);
-    const T x_ddot_f = (x_dot_f_ - x_dot_f_last) / T(m_.dt);
+    const T x_ddot_f = difference_quotient(x_dot_f_, x_dot_f_last, m_.dt);
 
     const T u_hat = c_hat_ * x_ddot_f - neuron_dot(w_hat_, phi_f_);
     const T e_u = u_f_ - u_hat;
-    const T m_n = g(Delta) + x_ddot_f * x_ddot_f + squared_norm(phi_f_);
-    const T c_next = c_hat_ + step_ * (x_ddot_f * e_u / m_n - g(sigma) * (c_hat_ - c_target_));
+    const T m_n = regressor_norm(g(Delta), x_ddot_f, phi_f_);
+    const T c_next = estimate_step(c_hat_, step_, x_ddot_f, e_u, m_n, g(sigma), c_target_);
     if (!isfinite(c_next)) return;  // keep the last estimate rather than pass a NaN on
     c_hat_ = clamp_value(c_next, g(c_min), g(c_max));
     // -w_hat follows the same law as the other entries of W_hat.
@@ -141,15 +164,15 @@ class NntsmcLaw final : public ChannelLaw<T> {
 
   void update_switching_gain(const G& g, const T& k) {
     using namespace nntsmc_gain;
-    T rate;
     const T abs_k = abs_value(k);
+    T L_next;
     if (s_.adaptation == SwitchingAdaptation::paper) {
-      rate = g(rho) * (k + abs_k);
+      L_next = L_hat_ + T(m_.dt) * (g(rho) * (k + abs_k));
     } else {
       const T k_dz = abs_k < g(dead_zone) ? T(0.0) : abs_k;
-      rate = g(rho) * (k_dz - g(kappa) * (L_hat_ - g(L0)));
+      L_next = leaky_gain_step(L_hat_, m_.dt, g(rho), k_dz, g(kappa), g(L0));
     }
-    L_hat_ = clamp_value(L_hat_ + T(m_.dt) * rate, g(L_min), g(L_max));
+    L_hat_ = clamp_value(L_next, g(L_min), g(L_max));
   }
 
   ControllerStructure s_;

@@ -30,22 +30,13 @@
 namespace quadtune {
 
 // The flight computer's view of the state: Euler angles and their rates from the body rates,
-// eta_dot = K(eta) w (paper eq. 4).
+// eta_dot = K(eta) w (paper eq. 4; plant/quadrotor_state.hpp).
 template <typename T>
 Measurement<T> measure(const PlantState<T>& x) {
-  using std::cos;
-  using std::sin;
-  using std::tan;
   Measurement<T> y;
   y.position_W_m = position_W(x);
   y.velocity_W_mps = velocity_W(x);
-  y.euler_rad = euler_zyx<T>(rotation_WB<T>(quaternion_WB(x)));
-  const T sphi = sin(y.euler_rad(0)), cphi = cos(y.euler_rad(0));
-  const T ctheta = cos(y.euler_rad(1)), ttheta = tan(y.euler_rad(1));
-  const Vec3<T> w = rates_B(x);
-  y.euler_rate_radps(0) = w(0) + sphi * ttheta * w(1) + cphi * ttheta * w(2);
-  y.euler_rate_radps(1) = cphi * w(1) - sphi * w(2);
-  y.euler_rate_radps(2) = (sphi * w(1) + cphi * w(2)) / ctheta;
+  euler_attitude(Vec4<T>(quaternion_WB(x)), Vec3<T>(rates_B(x)), y.euler_rad, y.euler_rate_radps);
   return y;
 }
 

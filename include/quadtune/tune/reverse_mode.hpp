@@ -20,12 +20,14 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <limits>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
 
 #include "quadtune/core/passive_scalar.hpp"
+#include "quadtune/core/smooth.hpp"
 #include "quadtune/plant/quadrotor_dynamics.hpp"
 #include "quadtune/plant/quadrotor_state.hpp"
 #include "quadtune/runtime/channel_law.hpp"
@@ -145,6 +147,25 @@ template <typename OperandAt>
   const Operand b = operand(k + 1);
   return record(a.i, a.d, b.i, b.d);
 }
+
+// The operands of a node, at most N, the constants among them left out: a constant takes a place in
+// a slot and adds nothing to the sweep.
+template <int N>
+class ActiveOperands {
+ public:
+  [[gnu::always_inline]] void add(std::uint32_t i, double d) {
+    if (i != 0) operands_[static_cast<std::size_t>(count_++)] = Operand{i, d};
+  }
+  // The node of the operands added, or 0 (a constant) if none was active.
+  [[gnu::always_inline]] std::uint32_t record_node() const {
+    if (count_ == 0) return 0;
+    return record_operands(count_, [&](int k) { return operands_[static_cast<std::size_t>(k)]; });
+  }
+
+ private:
+  std::array<Operand, N> operands_;
+  int count_ = 0;
+};
 
 // Sweeps `tape` backward: each node, from the last, adds its adjoint times its partials to its
 // operands' adjoints (adjoint[number], numbers below the tape's first included, seeded before).
@@ -323,17 +344,22 @@ namespace quadtune::reverse {
 // and of the RK4 step (plant/rk4.hpp) are found there by argument-dependent lookup; the rotation is
 // a specialisation of plant/quadrotor_state.hpp's template.
 
-// ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars: one node of the n
-// neurons (partials 2 v_k), instead of a product and a sum a neuron.
+// The value of ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars.
+inline double squared_norm_value(const NeuronVector<Var>& v) {
+  const Eigen::Index n = v.size();
+  if (n == 0) return 0.0;
+  double sum = v(0).a * v(0).a;
+  for (Eigen::Index k = 1; k < n; ++k) sum = sum + v(k).a * v(k).a;
+  return sum;
+}
+
+// ||v||^2: one node of the n neurons (partials 2 v_k), instead of a product and a sum a neuron.
 inline Var squared_norm(const NeuronVector<Var>& v) {
   const int n = static_cast<int>(v.size());
   if (n == 0) return Var(0.0);
-  Var sum(v(0).a * v(0).a);
-  std::uint32_t active = v(0).i;
-  for (int k = 1; k < n; ++k) {
-    sum.a = sum.a + v(k).a * v(k).a;
-    active |= v(k).i;
-  }
+  Var sum(squared_norm_value(v));
+  std::uint32_t active = 0;
+  for (int k = 0; k < n; ++k) active |= v(k).i;
   if (active != 0) sum.i = record_operands(n, [&](int k) { return Operand{v(k).i, 2.0 * v(k).a}; });
   return sum;
 }
@@ -369,60 +395,207 @@ inline void low_pass(NeuronVector<Var>& y, const Var& alpha, const Var& beta, co
 }
 
 // w <- w + step (-phi_f e - sigma (w - w_target)), entry by entry in the generic code's order of
-// operations: one node of six operands (three slots) a weight, instead of seven.
+// operations. Each weight is w_k - phi_k (step e) - (step sigma) (w_k - t_k): one node of w_k, phi_k,
+// the two products (a node each, shared by all weights) and t_k if active, two slots a weight
+// (three with an active target) instead of seven.
 inline void weight_step(NeuronVector<Var>& w, const Var& step, const NeuronVector<Var>& phi_f, const Var& e,
                         const Var& sigma, const NeuronVector<Var>& w_target) {
+  const double step_e = step.a * e.a, step_sigma = step.a * sigma.a;
+  const std::uint32_t step_e_node = (step.i | e.i) != 0 ? record(step.i, e.a, e.i, step.a) : 0;
+  const std::uint32_t step_sigma_node = (step.i | sigma.i) != 0 ? record(step.i, sigma.a, sigma.i, step.a) : 0;
   for (Eigen::Index k = 0; k < w.size(); ++k) {
     const Var &wk = w(k), &p = phi_f(k), &t = w_target(k);
     const double pe = -p.a * e.a, offset = wk.a - t.a, rate = pe - sigma.a * offset;
     Var out(wk.a + step.a * rate);
-    if ((wk.i | p.i | e.i | sigma.i | step.i | t.i) != 0) {
-      const double step_sigma = step.a * sigma.a;
-      record(wk.i, 1.0 - step_sigma, p.i, -(step.a * e.a), kContinuation);
-      record(e.i, -step.a * p.a, sigma.i, -step.a * offset, kContinuation);
-      out.i = record(step.i, rate, t.i, step_sigma);
-    }
+    ActiveOperands<5> operands;
+    operands.add(wk.i, 1.0 - step_sigma);
+    operands.add(p.i, -step_e);
+    operands.add(step_e_node, -p.a);
+    operands.add(step_sigma_node, -offset);
+    operands.add(t.i, step_sigma);
+    out.i = operands.record_node();
     w(k) = out;
   }
 }
 
-// sig(x)^p (core/smooth.hpp), exact or smoothed: one node of x and p instead of three to six.
-inline Var signed_power(const Var& x, const Var& p, double smoothing) {
-  Var out;
-  double dx, dp;
-  if (smoothing > 0.0) {  // x exp(h log r2), h = (p - 1) / 2, r2 = x^2 + eps^2
-    const double r2 = x.a * x.a + smoothing * smoothing, log_r2 = std::log(r2), h = 0.5 * (p.a - 1.0);
-    const double e = std::exp(h * log_r2);
-    out.a = x.a * e;
-    dx = e + out.a * h * (2.0 * x.a / r2);
-    dp = out.a * 0.5 * log_r2;
-  } else if (x.a > 0.0) {  // exp(p log x)
-    const double log_x = std::log(x.a);
-    out.a = std::exp(p.a * log_x);
-    dx = out.a * (p.a / x.a);
-    dp = out.a * log_x;
-  } else if (x.a < 0.0) {  // -exp(p log(-x))
-    const double log_x = std::log(-x.a);
-    out.a = -std::exp(p.a * log_x);
-    dx = out.a * (p.a / x.a);
-    dp = out.a * log_x;
-  } else {
-    return Var::unary(0.0 * x.a, x, 0.0);
-  }
-  if ((x.i | p.i) != 0) out.i = record(x.i, dx, p.i, dp);
+// (now - last) / dt: one node of the two instead of two.
+inline Var difference_quotient(const Var& now, const Var& last, double dt) {
+  Var out((now.a - last.a) / dt);
+  const double inv_dt = 1.0 / dt;
+  if ((now.i | last.i) != 0) out.i = record(now.i, inv_dt, last.i, -inv_dt);
   return out;
 }
 
-// A Gaussian neuron e = exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv: one node of zx, zv and
-// s (two slots), instead of six.
-inline Var gaussian_neuron(const Var& zx, const Var& zv, double cx, double cv, const Var& s) {
-  const double dx = zx.a - cx, dv = zv.a - cv, r2 = dx * dx + dv * dv;
-  const double e = std::exp(-r2 * s.a), de_dr2 = -e * s.a;
-  Var out(e);
-  if ((zx.i | zv.i) == 0) return Var::unary(e, s, -e * r2);
-  record(zx.i, 2.0 * dx * de_dr2, zv.i, 2.0 * dv * de_dr2, kContinuation);
-  out.i = record(s.i, -e * r2, 0, 0.0);
+// delta + x^2 + ||phi||^2 in the generic code's order: one node of the n + 2 (partials 1, 2 x, 2 phi_k).
+inline Var regressor_norm(const Var& delta, const Var& x_ddot_f, const NeuronVector<Var>& phi_f) {
+  Var out(delta.a + x_ddot_f.a * x_ddot_f.a + squared_norm_value(phi_f));
+  ActiveOperands<kMaxNeurons + 2> operands;
+  operands.add(delta.i, 1.0);
+  operands.add(x_ddot_f.i, 2.0 * x_ddot_f.a);
+  for (Eigen::Index k = 0; k < phi_f.size(); ++k) operands.add(phi_f(k).i, 2.0 * phi_f(k).a);
+  out.i = operands.record_node();
   return out;
+}
+
+// c + step (x e / m - sigma (c - c_target)) in the generic code's order: one node of the seven.
+inline Var estimate_step(const Var& c, const Var& step, const Var& x_ddot_f, const Var& e_u, const Var& m_n,
+                         const Var& sigma, const Var& c_target) {
+  const double q = x_ddot_f.a * e_u.a / m_n.a, offset = c.a - c_target.a, rate = q - sigma.a * offset;
+  Var out(c.a + step.a * rate);
+  const double step_sigma = step.a * sigma.a, step_over_m = step.a / m_n.a;
+  ActiveOperands<7> operands;
+  operands.add(c.i, 1.0 - step_sigma);
+  operands.add(step.i, rate);
+  operands.add(x_ddot_f.i, step_over_m * e_u.a);
+  operands.add(e_u.i, step_over_m * x_ddot_f.a);
+  operands.add(m_n.i, -step_over_m * q);
+  operands.add(sigma.i, -step.a * offset);
+  operands.add(c_target.i, step_sigma);
+  out.i = operands.record_node();
+  return out;
+}
+
+// L + dt rho (k - kappa (L - L0)) in the generic code's order: one node of the five.
+inline Var leaky_gain_step(const Var& L, double dt, const Var& rho, const Var& k, const Var& kappa, const Var& L0) {
+  const double offset = L.a - L0.a, drive = k.a - kappa.a * offset;
+  Var out(L.a + dt * (rho.a * drive));
+  const double dt_rho = dt * rho.a;
+  ActiveOperands<5> operands;
+  operands.add(L.i, 1.0 - dt_rho * kappa.a);
+  operands.add(rho.i, dt * drive);
+  operands.add(k.i, dt_rho);
+  operands.add(kappa.i, -dt_rho * offset);
+  operands.add(L0.i, dt_rho * kappa.a);
+  out.i = operands.record_node();
+  return out;
+}
+
+// The projection onto ||w|| <= w_max: the generic code when it projects; otherwise w is unchanged
+// and the squared norm, which only the comparison reads, is not recorded.
+inline void project_norm(NeuronVector<Var>& w, const Var& w_max) {
+  if (squared_norm_value(w) > w_max.a * w_max.a) quadtune::project_norm<Var>(w, w_max);
+}
+
+// sqrt(||w||^2 + 1e-300): one node of the n (partials w_k / ||w||) instead of two.
+inline Var weight_norm(const NeuronVector<Var>& w) {
+  const double norm = std::sqrt(squared_norm_value(w) + 1e-300);
+  Var out(norm);
+  ActiveOperands<kMaxNeurons> operands;
+  for (Eigen::Index k = 0; k < w.size(); ++k) operands.add(w(k).i, w(k).a / norm);
+  out.i = operands.record_node();
+  return out;
+}
+
+// sig(x)^p (core/smooth.hpp), exact or smoothed, in its generic code's operations, and its partials in x and p.
+struct PowerPartials {
+  double value, dx, dp;
+};
+inline PowerPartials signed_power_partials(double x, double p, double smoothing) {
+  if (smoothing > 0.0) {  // x exp(h log r2), h = (p - 1) / 2, r2 = x^2 + eps^2
+    const double r2 = x * x + smoothing * smoothing, log_r2 = std::log(r2), h = 0.5 * (p - 1.0);
+    const double e = std::exp(h * log_r2), value = x * e;
+    return {value, e + value * h * (2.0 * x / r2), value * 0.5 * log_r2};
+  }
+  if (x > 0.0) {  // exp(p log x)
+    const double log_x = std::log(x), value = std::exp(p * log_x);
+    return {value, value * (p / x), value * log_x};
+  }
+  if (x < 0.0) {  // -exp(p log(-x))
+    const double log_x = std::log(-x), value = -std::exp(p * log_x);
+    return {value, value * (p / x), value * log_x};
+  }
+  return {0.0 * x, 0.0, 0.0};
+}
+
+// sig(x)^p: one node of x and p instead of three to six.
+inline Var signed_power(const Var& x, const Var& p, double smoothing) {
+  const PowerPartials power = signed_power_partials(x.a, p.a, smoothing);
+  Var out(power.value);
+  if ((x.i | p.i) != 0) out.i = record(x.i, power.dx, p.i, power.dp);
+  return out;
+}
+
+// e + sig(e_dot)^(1/a) / beta (runtime/nntsmc_law.hpp) in the generic code's order: one node of the
+// four instead of three.
+inline Var ntsm_surface(const Var& e, const Var& e_dot, const Var& inv_a, const Var& beta, double smoothing) {
+  const PowerPartials power = signed_power_partials(e_dot.a, inv_a.a, smoothing);
+  const double q = power.value / beta.a;
+  Var out(e.a + q);
+  ActiveOperands<4> operands;
+  operands.add(e.i, 1.0);
+  operands.add(e_dot.i, power.dx / beta.a);
+  operands.add(inv_a.i, power.dp / beta.a);
+  operands.add(beta.i, -q / beta.a);
+  out.i = operands.record_node();
+  return out;
+}
+
+// c_hat (x_d_ddot - beta a sig(e_dot)^(2 - 1/a)) (runtime/nntsmc_law.hpp) in the generic code's
+// order: one node of the five instead of four.
+inline Var ntsm_equivalent_control(const Var& c_hat, const Var& ref_accel, const Var& beta_a, const Var& e_dot,
+                                   const Var& rate_exponent, double smoothing) {
+  const PowerPartials power = signed_power_partials(e_dot.a, rate_exponent.a, smoothing);
+  const double drive = ref_accel.a - beta_a.a * power.value, c_beta_a = c_hat.a * beta_a.a;
+  Var out(c_hat.a * drive);
+  ActiveOperands<5> operands;
+  operands.add(c_hat.i, drive);
+  operands.add(ref_accel.i, c_hat.a);
+  operands.add(beta_a.i, -c_hat.a * power.value);
+  operands.add(e_dot.i, -c_beta_a * power.dx);
+  operands.add(rate_exponent.i, -c_beta_a * power.dp);
+  out.i = operands.record_node();
+  return out;
+}
+
+// u_eq - L S(k) (runtime/nntsmc_law.hpp), S the switching function (core/smooth.hpp): one node of
+// the four instead of three (S inside its boundary layer) or two.
+inline Var switched_input(const Var& u_eq, const Var& L, SwitchingFunction kind, const Var& k, const Var& boundary_layer) {
+  const double S = quadtune::switching<double>(kind, k.a, boundary_layer.a);
+  const double r = k.a / boundary_layer.a;
+  // sign, and sat beyond its layer, are constants
+  const bool flows = kind == SwitchingFunction::tanh || (kind == SwitchingFunction::sat && r >= -1.0 && r <= 1.0);
+  const double dS_dr = kind == SwitchingFunction::tanh ? 1.0 - S * S : 1.0;
+  const double dS_dk = dS_dr / boundary_layer.a, dS_dlayer = -dS_dr * r / boundary_layer.a;
+  Var out(u_eq.a - L.a * S);
+  ActiveOperands<4> operands;
+  operands.add(u_eq.i, 1.0);
+  operands.add(L.i, -S);
+  if (flows) {
+    operands.add(k.i, -L.a * dS_dk);
+    operands.add(boundary_layer.i, -L.a * dS_dlayer);
+  }
+  out.i = operands.record_node();
+  return out;
+}
+
+// The RBF basis: zeta = (x / scale_x, v / scale_v) as the generic code computes it, and each
+// Gaussian exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv, with gaussian_neuron's value. A
+// Gaussian's exponent is a_i + b_j, a_i = -dx_i^2 s of its column of centres and b_j = -dv_j^2 s of
+// its row: one node for each a_i (of zx and s) and b_j (of zv and s), then one a Gaussian (of its
+// a_i and b_j, partials e): grid_x + grid_v + grid_x grid_v slots instead of six a Gaussian.
+inline void rbf_basis(const ControllerStructure& s, const Var& x, const Var& v, const Var& inv_two_b2,
+                      const Var& scale_x, const Var& scale_v, NeuronVector<Var>& phi) {
+  int j = 0;
+  if (s.constant_neuron) phi(j++) = Var(1.0);
+  const Var zx = x / scale_x, zv = v / scale_v;
+  const double width = inv_two_b2.a;
+  std::array<std::uint32_t, kMaxNeurons> column{}, row{};  // the nodes of a_i and b_j
+  for (int ix = 0; ix < s.rbf_grid_x; ++ix) {
+    const double dx = zx.a - rbf_centre(s.rbf_grid_x, ix);
+    if ((zx.i | inv_two_b2.i) != 0) column[static_cast<std::size_t>(ix)] = record(zx.i, -2.0 * dx * width, inv_two_b2.i, -dx * dx);
+  }
+  for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
+    const double dv = zv.a - rbf_centre(s.rbf_grid_v, iv);
+    if ((zv.i | inv_two_b2.i) != 0) row[static_cast<std::size_t>(iv)] = record(zv.i, -2.0 * dv * width, inv_two_b2.i, -dv * dv);
+  }
+  for (int ix = 0; ix < s.rbf_grid_x; ++ix)
+    for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
+      const double dx = zx.a - rbf_centre(s.rbf_grid_x, ix), dv = zv.a - rbf_centre(s.rbf_grid_v, iv);
+      Var e(std::exp(-(dx * dx + dv * dv) * width));
+      const std::uint32_t a = column[static_cast<std::size_t>(ix)], b = row[static_cast<std::size_t>(iv)];
+      if ((a | b) != 0) e.i = record(a, e.a, b, e.a);
+      phi(j++) = e;
+    }
 }
 
 // x + h k, entry by entry: one node an entry instead of two (an entry of k constant is x's).
@@ -450,6 +623,83 @@ inline void rk4_combine(PlantState<Var>& x, const PlantState<Var>& k1, const Pla
     }
     x(j) = out;
   }
+}
+
+// dR/dq_k, k = w, x, y, z, of rotation_WB's entries (plant/quadrotor_state.hpp).
+inline std::array<Eigen::Matrix3d, 4> rotation_partials(const Eigen::Vector4d& q) {
+  const double qw = q(0), qx = q(1), qy = q(2), qz = q(3);
+  std::array<Eigen::Matrix3d, 4> dR;
+  dR[0] << 0.0, -2.0 * qz, 2.0 * qy, 2.0 * qz, 0.0, -2.0 * qx, -2.0 * qy, 2.0 * qx, 0.0;
+  dR[1] << 0.0, 2.0 * qy, 2.0 * qz, 2.0 * qy, -4.0 * qx, -2.0 * qw, 2.0 * qz, 2.0 * qw, -4.0 * qx;
+  dR[2] << -4.0 * qy, 2.0 * qx, 2.0 * qw, 2.0 * qx, 0.0, 2.0 * qz, -2.0 * qw, 2.0 * qz, -4.0 * qy;
+  dR[3] << -4.0 * qz, -2.0 * qw, 2.0 * qx, 2.0 * qw, -4.0 * qz, 2.0 * qy, 2.0 * qx, 2.0 * qy, 0.0;
+  return dR;
+}
+
+// The Euler angles of q and their rates of w (plant/quadrotor_state.hpp), their values
+// euler_attitude<double>'s (the generic code's: the rotation's specialisation below has the double
+// rotation's bits), with partials taken by hand: each angle one node of q (roll = atan2(R21, R22),
+// pitch = asin(-R20) unless clamped, yaw = atan2(R10, R00)), each rate one node of w and the
+// angles: 13 slots instead of 42.
+inline void euler_attitude(const Vec4<Var>& q, const Vec3<Var>& w, Vec3<Var>& euler, Vec3<Var>& euler_rate) {
+  const Eigen::Vector4d qd(q(0).a, q(1).a, q(2).a, q(3).a);
+  const Eigen::Vector3d wd(w(0).a, w(1).a, w(2).a);
+  Eigen::Vector3d angle, rate;
+  quadtune::euler_attitude<double>(qd, wd, angle, rate);
+  const Eigen::Matrix3d R = rotation_WB<double>(qd);
+  const std::array<Eigen::Matrix3d, 4> dR = rotation_partials(qd);
+  // atan2(y, x) of entries (yi, yj) and (xi, xj): partials x / r2 and -y / r2
+  const auto atan2_node = [&](double value, int yi, int yj, int xi, int xj) {
+    const double y = R(yi, yj), x = R(xi, xj), r2 = x * x + y * y;
+    ActiveOperands<4> operands;
+    for (int k = 0; k < 4; ++k) operands.add(q(k).i, (x * dR[static_cast<std::size_t>(k)](yi, yj) - y * dR[static_cast<std::size_t>(k)](xi, xj)) / r2);
+    Var out(value);
+    out.i = operands.record_node();
+    return out;
+  };
+  euler(0) = atan2_node(angle(0), 2, 1, 2, 2);
+  euler(1) = Var(angle(1));
+  const double s = -R(2, 0);
+  if (s <= 1.0 && s >= -1.0) {  // euler_zyx's clamp: a clamped sine is a constant
+    const double d_asin = 1.0 / std::sqrt(1.0 - s * s);
+    ActiveOperands<4> operands;
+    for (int k = 0; k < 4; ++k) operands.add(q(k).i, -d_asin * dR[static_cast<std::size_t>(k)](2, 0));
+    euler(1).i = operands.record_node();
+  }
+  euler(2) = atan2_node(angle(2), 1, 0, 0, 0);
+
+  const double sphi = std::sin(angle(0)), cphi = std::cos(angle(0));
+  const double ctheta = std::cos(angle(1)), ttheta = std::tan(angle(1));
+  const double w1 = wd(1), w2 = wd(2), lateral = sphi * w1 + cphi * w2, turn = cphi * w1 - sphi * w2;
+  const std::uint32_t phi = euler(0).i, theta = euler(1).i;
+  const auto rate_node = [](double value, std::initializer_list<Operand> list) {
+    ActiveOperands<5> operands;
+    for (const Operand& o : list) operands.add(o.i, o.d);
+    Var out(value);
+    out.i = operands.record_node();
+    return out;
+  };
+  euler_rate(0) = rate_node(rate(0), {{w(0).i, 1.0}, {w(1).i, sphi * ttheta}, {w(2).i, cphi * ttheta},
+                                      {phi, turn * ttheta}, {theta, lateral * (1.0 + ttheta * ttheta)}});
+  euler_rate(1) = rate_node(rate(1), {{w(1).i, cphi}, {w(2).i, -sphi}, {phi, -lateral}});
+  euler_rate(2) = rate_node(rate(2), {{w(1).i, sphi / ctheta}, {w(2).i, cphi / ctheta}, {phi, turn / ctheta},
+                                      {theta, rate(2) * std::sin(angle(1)) / ctheta}});
+}
+
+// M x, each entry in the generic code's order: one node of the four (partials M_ij) instead of seven.
+inline Vec4<Var> constant_product(const Eigen::Matrix4d& M, const Vec4<Var>& x) {
+  Vec4<Var> y;
+  for (int i = 0; i < 4; ++i) {
+    double sum = 0.0;
+    ActiveOperands<4> operands;
+    for (int j = 0; j < 4; ++j) {
+      sum = sum + x(j).a * M(i, j);
+      operands.add(x(j).i, M(i, j));
+    }
+    y(i) = Var(sum);
+    y(i).i = operands.record_node();
+  }
+  return y;
 }
 
 // x_dot = f(x, u) (plant/quadrotor_dynamics.hpp, docs/plant.md §2), its values
@@ -485,11 +735,7 @@ inline PlantState<Var> rk4_slope(const PlantModel& model, const PlantState<Var>&
 
   const double qw = xd(si::q), qx = xd(si::q + 1), qy = xd(si::q + 2), qz = xd(si::q + 3);
   const Eigen::Matrix3d R = rotation_WB<double>(Eigen::Vector4d(qw, qx, qy, qz));
-  Eigen::Matrix3d dR[4];  // dR/dq_k, k = w, x, y, z, of rotation_WB's entries
-  dR[0] << 0.0, -2.0 * qz, 2.0 * qy, 2.0 * qz, 0.0, -2.0 * qx, -2.0 * qy, 2.0 * qx, 0.0;
-  dR[1] << 0.0, 2.0 * qy, 2.0 * qz, 2.0 * qy, -4.0 * qx, -2.0 * qw, 2.0 * qz, 2.0 * qw, -4.0 * qx;
-  dR[2] << -4.0 * qy, 2.0 * qx, 2.0 * qw, 2.0 * qx, 0.0, 2.0 * qz, -2.0 * qw, 2.0 * qz, -4.0 * qy;
-  dR[3] << -4.0 * qz, -2.0 * qw, 2.0 * qx, 2.0 * qw, -4.0 * qz, 2.0 * qy, 2.0 * qx, 2.0 * qy, 0.0;
+  const std::array<Eigen::Matrix3d, 4> dR = rotation_partials(Eigen::Vector4d(qw, qx, qy, qz));
   const Eigen::Vector3d v_rel = xd.segment<3>(si::v) - ud.wind_W_mps;
   const Eigen::Vector3d& drag = model.drag_coefficient_B_Nspm;
   const Eigen::Vector4d Omega = xd.segment<4>(si::rotor);
@@ -503,7 +749,10 @@ inline PlantState<Var> rk4_slope(const PlantModel& model, const PlantState<Var>&
   const Eigen::Vector3d f_B = -drag.cwiseProduct(R.transpose() * v_rel) + Eigen::Vector3d(0.0, 0.0, thrust);
   const double inv_m = 1.0 / model.mass_kg;
   Eigen::Matrix<double, 3, 4> da_dq;
-  for (int k = 0; k < 4; ++k) da_dq.col(k) = (dR[k] * f_B - R * drag.cwiseProduct(dR[k].transpose() * v_rel)) * inv_m;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Matrix3d& dR_k = dR[static_cast<std::size_t>(k)];
+    da_dq.col(k) = (dR_k * f_B - R * drag.cwiseProduct(dR_k.transpose() * v_rel)) * inv_m;
+  }
   const Eigen::Matrix3d da_dv = -(R * drag.asDiagonal() * R.transpose()) * inv_m;
 
   // The node of `value` and its operands (none active: a constant).
