@@ -579,21 +579,20 @@ inline void rbf_basis(const ControllerStructure& s, const Var& x, const Var& v, 
   if (s.constant_neuron) phi(j++) = Var(1.0);
   const Var zx = x / scale_x, zv = v / scale_v;
   const double width = inv_two_b2.a;
+  std::array<double, kMaxNeurons> dx{}, dv{};           // the scaled inputs' offsets from each column and row
   std::array<std::uint32_t, kMaxNeurons> column{}, row{};  // the nodes of a_i and b_j
   for (int ix = 0; ix < s.rbf_grid_x; ++ix) {
-    const double dx = zx.a - rbf_centre(s.rbf_grid_x, ix);
-    if ((zx.i | inv_two_b2.i) != 0) column[static_cast<std::size_t>(ix)] = record(zx.i, -2.0 * dx * width, inv_two_b2.i, -dx * dx);
+    const double d = dx[static_cast<std::size_t>(ix)] = zx.a - rbf_centre(s.rbf_grid_x, ix);
+    if ((zx.i | inv_two_b2.i) != 0) column[static_cast<std::size_t>(ix)] = record(zx.i, -2.0 * d * width, inv_two_b2.i, -d * d);
   }
   for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
-    const double dv = zv.a - rbf_centre(s.rbf_grid_v, iv);
-    if ((zv.i | inv_two_b2.i) != 0) row[static_cast<std::size_t>(iv)] = record(zv.i, -2.0 * dv * width, inv_two_b2.i, -dv * dv);
+    const double d = dv[static_cast<std::size_t>(iv)] = zv.a - rbf_centre(s.rbf_grid_v, iv);
+    if ((zv.i | inv_two_b2.i) != 0) row[static_cast<std::size_t>(iv)] = record(zv.i, -2.0 * d * width, inv_two_b2.i, -d * d);
   }
-  for (int ix = 0; ix < s.rbf_grid_x; ++ix)
-    for (int iv = 0; iv < s.rbf_grid_v; ++iv) {
-      const double dx = zx.a - rbf_centre(s.rbf_grid_x, ix), dv = zv.a - rbf_centre(s.rbf_grid_v, iv);
-      Var e(std::exp(-(dx * dx + dv * dv) * width));
-      const std::uint32_t a = column[static_cast<std::size_t>(ix)], b = row[static_cast<std::size_t>(iv)];
-      if ((a | b) != 0) e.i = record(a, e.a, b, e.a);
+  for (std::size_t ix = 0; ix < static_cast<std::size_t>(s.rbf_grid_x); ++ix)
+    for (std::size_t iv = 0; iv < static_cast<std::size_t>(s.rbf_grid_v); ++iv) {
+      Var e(std::exp(-(dx[ix] * dx[ix] + dv[iv] * dv[iv]) * width));
+      if ((column[ix] | row[iv]) != 0) e.i = record(column[ix], e.a, row[iv], e.a);
       phi(j++) = e;
     }
 }
@@ -636,17 +635,20 @@ inline std::array<Eigen::Matrix3d, 4> rotation_partials(const Eigen::Vector4d& q
   return dR;
 }
 
-// The Euler angles of q and their rates of w (plant/quadrotor_state.hpp), their values
-// euler_attitude<double>'s (the generic code's: the rotation's specialisation below has the double
-// rotation's bits), with partials taken by hand: each angle one node of q (roll = atan2(R21, R22),
+// The Euler angles of q and their rates of w (plant/quadrotor_state.hpp), their values computed as
+// the generic code computes them (the rotation's specialisation below has the double rotation's
+// bits), with partials taken by hand: each angle one node of q (roll = atan2(R21, R22),
 // pitch = asin(-R20) unless clamped, yaw = atan2(R10, R00)), each rate one node of w and the
 // angles: 13 slots instead of 42.
 inline void euler_attitude(const Vec4<Var>& q, const Vec3<Var>& w, Vec3<Var>& euler, Vec3<Var>& euler_rate) {
   const Eigen::Vector4d qd(q(0).a, q(1).a, q(2).a, q(3).a);
-  const Eigen::Vector3d wd(w(0).a, w(1).a, w(2).a);
-  Eigen::Vector3d angle, rate;
-  quadtune::euler_attitude<double>(qd, wd, angle, rate);
   const Eigen::Matrix3d R = rotation_WB<double>(qd);
+  const Eigen::Vector3d angle = euler_zyx<double>(R);
+  const double sphi = std::sin(angle(0)), cphi = std::cos(angle(0));
+  const double ctheta = std::cos(angle(1)), ttheta = std::tan(angle(1));
+  const double w0 = w(0).a, w1 = w(1).a, w2 = w(2).a;
+  const Eigen::Vector3d rate(w0 + sphi * ttheta * w1 + cphi * ttheta * w2, cphi * w1 - sphi * w2,
+                             (sphi * w1 + cphi * w2) / ctheta);
   const std::array<Eigen::Matrix3d, 4> dR = rotation_partials(qd);
   // atan2(y, x) of entries (yi, yj) and (xi, xj): partials x / r2 and -y / r2
   const auto atan2_node = [&](double value, int yi, int yj, int xi, int xj) {
@@ -668,9 +670,7 @@ inline void euler_attitude(const Vec4<Var>& q, const Vec3<Var>& w, Vec3<Var>& eu
   }
   euler(2) = atan2_node(angle(2), 1, 0, 0, 0);
 
-  const double sphi = std::sin(angle(0)), cphi = std::cos(angle(0));
-  const double ctheta = std::cos(angle(1)), ttheta = std::tan(angle(1));
-  const double w1 = wd(1), w2 = wd(2), lateral = sphi * w1 + cphi * w2, turn = cphi * w1 - sphi * w2;
+  const double lateral = sphi * w1 + cphi * w2, turn = cphi * w1 - sphi * w2;
   const std::uint32_t phi = euler(0).i, theta = euler(1).i;
   const auto rate_node = [](double value, std::initializer_list<Operand> list) {
     ActiveOperands<5> operands;
@@ -683,7 +683,7 @@ inline void euler_attitude(const Vec4<Var>& q, const Vec3<Var>& w, Vec3<Var>& eu
                                       {phi, turn * ttheta}, {theta, lateral * (1.0 + ttheta * ttheta)}});
   euler_rate(1) = rate_node(rate(1), {{w(1).i, cphi}, {w(2).i, -sphi}, {phi, -lateral}});
   euler_rate(2) = rate_node(rate(2), {{w(1).i, sphi / ctheta}, {w(2).i, cphi / ctheta}, {phi, turn / ctheta},
-                                      {theta, rate(2) * std::sin(angle(1)) / ctheta}});
+                                      {theta, rate(2) * ttheta}});
 }
 
 // M x, each entry in the generic code's order: one node of the four (partials M_ij) instead of seven.
