@@ -14,9 +14,9 @@ namespace quadtune {
 
 // The gradient-only stages take the Jet gradient up to this many gains and reverse mode beyond: the
 // measured crossover (bench_tune GradientAtGains, one thread, default problem, medians of five in
-// each of two runs: Jets 177 and 186 ms at 24 gains, 198 and 213 at 28, 219 and 232 at 32; reverse
-// mode 194 and 205, 197 and 206, 195 and 209 ms).
-inline constexpr int kReverseModeAboveGains = 24;
+// each of two runs: Jets 139 and 132 ms at 20 gains, 145 and 143 at 24 (a 16-wide and an 8-wide
+// flight, as at 21 to 23); reverse mode 136 and 137, 141 and 133 ms).
+inline constexpr int kReverseModeAboveGains = 20;
 
 // Which segments' operands are checked for a scalar that a visit_state leaves out
 // (docs/cost.md §5.3): the flight's first and last, or (the tests) every one, which costs 6 % more.

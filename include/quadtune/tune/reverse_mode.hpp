@@ -10,7 +10,7 @@
 // x's own node, as the tape holds partial derivatives, not values.
 //
 // Kernels of the flight are recorded whole (at the end of this file), in fewer nodes: the tick of
-// the default problem takes 992 slots instead of 1 834 (docs/cost.md §5.3).
+// the default problem takes 835 slots instead of 1 834 (docs/cost.md §5.3).
 //
 // Each operation computes its value as double does (a/b is a/b, not a * (1/b) as in ceres::Jet);
 // derivatives follow Jet's rules, but isfinite looks at the value only (a Jet also checks its
