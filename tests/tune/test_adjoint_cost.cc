@@ -193,6 +193,8 @@ TEST(ReverseModeGradient, EqualsTheJetGradientForEveryControllerTypeAndMode) {
       {"paper", "paper_pid", {"kp", "kp_rate", "ki_rate"}, 7e-12},
       {"crazyflie2_circle", "crazyflie2_nntsmc", {}, 1.1e-10},  // position mode: the outer loop
       {"crazyflie2_circle_se3", "crazyflie2_se3", {}, 2e-13},
+      // linear drag, wind gusts and motor lags through the RK4 slope's kernel (tune/reverse_mode.hpp)
+      {"x500_figure_eight", "x500_nntsmc", {}, 4.5e-11},
   };
   for (const Case& c : cases) {
     json space;

@@ -178,7 +178,7 @@ T estimate_step(const T& c, const T& step, const T& x_ddot_f, const T& e_u, cons
 
 // One explicit Euler step of the switching gain's leakage law (eq. 43, docs/controller.md §5):
 // L <- L + dt rho (k - kappa (L - L0)), k the dead-zoned |k|. The tuner's reverse mode records it in
-// one node instead of five (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// one node instead of six (tune/reverse_mode.hpp); called unqualified, so that overload is found.
 template <typename T>
 T leaky_gain_step(const T& L, double dt, const T& rho, const T& k, const T& kappa, const T& L0) {
   return L + T(dt) * (rho * (k - kappa * (L - L0)));

@@ -27,6 +27,9 @@
 
 namespace quadtune {
 
+// The kernels of the law's tick: the tuner's reverse mode records each in one node
+// (tune/reverse_mode.hpp); called unqualified, so those overloads are found.
+//
 // The ntsm sliding variable k = e + (1/beta) sig(e_dot)^(1/a) (eq. 32's ntsm form, docs/controller.md
 // §4), inv_a = 1/a.
 template <typename T>
@@ -48,8 +51,6 @@ T switched_input(const T& u_eq, const T& L_hat, SwitchingFunction kind, const T&
   return u_eq - L_hat * switching(kind, k, boundary_layer);
 }
 
-// The tuner's reverse mode records ntsm_surface, ntsm_equivalent_control and switched_input in one
-// node each (tune/reverse_mode.hpp); called unqualified, so those overloads are found.
 template <typename T>
 class NntsmcLaw final : public ChannelLaw<T> {
   using G = ChannelGains<T>;

@@ -418,7 +418,7 @@ inline void weight_step(NeuronVector<Var>& w, const Var& step, const NeuronVecto
   }
 }
 
-// (now - last) / dt: one node of the two instead of two.
+// (now - last) / dt: one node of now and last instead of two nodes.
 inline Var difference_quotient(const Var& now, const Var& last, double dt) {
   Var out((now.a - last.a) / dt);
   const double inv_dt = 1.0 / dt;
@@ -437,7 +437,8 @@ inline Var regressor_norm(const Var& delta, const Var& x_ddot_f, const NeuronVec
   return out;
 }
 
-// c + step (x e / m - sigma (c - c_target)) in the generic code's order: one node of the seven.
+// c + step (x e / m - sigma (c - c_target)) in the generic code's order: one node of the seven
+// operands instead of six nodes.
 inline Var estimate_step(const Var& c, const Var& step, const Var& x_ddot_f, const Var& e_u, const Var& m_n,
                          const Var& sigma, const Var& c_target) {
   const double q = x_ddot_f.a * e_u.a / m_n.a, offset = c.a - c_target.a, rate = q - sigma.a * offset;
@@ -455,7 +456,8 @@ inline Var estimate_step(const Var& c, const Var& step, const Var& x_ddot_f, con
   return out;
 }
 
-// L + dt rho (k - kappa (L - L0)) in the generic code's order: one node of the five.
+// L + dt rho (k - kappa (L - L0)) in the generic code's order: one node of the five operands
+// instead of six nodes.
 inline Var leaky_gain_step(const Var& L, double dt, const Var& rho, const Var& k, const Var& kappa, const Var& L0) {
   const double offset = L.a - L0.a, drive = k.a - kappa.a * offset;
   Var out(L.a + dt * (rho.a * drive));
@@ -516,7 +518,7 @@ inline Var signed_power(const Var& x, const Var& p, double smoothing) {
 }
 
 // e + sig(e_dot)^(1/a) / beta (runtime/nntsmc_law.hpp) in the generic code's order: one node of the
-// four instead of three.
+// four operands instead of three nodes.
 inline Var ntsm_surface(const Var& e, const Var& e_dot, const Var& inv_a, const Var& beta, double smoothing) {
   const PowerPartials power = signed_power_partials(e_dot.a, inv_a.a, smoothing);
   const double q = power.value / beta.a;
@@ -531,7 +533,7 @@ inline Var ntsm_surface(const Var& e, const Var& e_dot, const Var& inv_a, const 
 }
 
 // c_hat (x_d_ddot - beta a sig(e_dot)^(2 - 1/a)) (runtime/nntsmc_law.hpp) in the generic code's
-// order: one node of the five instead of four.
+// order: one node of the five operands instead of four nodes.
 inline Var ntsm_equivalent_control(const Var& c_hat, const Var& ref_accel, const Var& beta_a, const Var& e_dot,
                                    const Var& rate_exponent, double smoothing) {
   const PowerPartials power = signed_power_partials(e_dot.a, rate_exponent.a, smoothing);
@@ -548,7 +550,8 @@ inline Var ntsm_equivalent_control(const Var& c_hat, const Var& ref_accel, const
 }
 
 // u_eq - L S(k) (runtime/nntsmc_law.hpp), S the switching function (core/smooth.hpp): one node of
-// the four instead of three (S inside its boundary layer) or two.
+// u_eq and L, and of k and the boundary layer where S has a derivative (tanh, sat inside its
+// layer), instead of two to four nodes.
 inline Var switched_input(const Var& u_eq, const Var& L, SwitchingFunction kind, const Var& k, const Var& boundary_layer) {
   const double S = quadtune::switching<double>(kind, k.a, boundary_layer.a);
   const double r = k.a / boundary_layer.a;
@@ -662,7 +665,7 @@ inline void euler_attitude(const Vec4<Var>& q, const Vec3<Var>& w, Vec3<Var>& eu
   euler(0) = atan2_node(angle(0), 2, 1, 2, 2);
   euler(1) = Var(angle(1));
   const double s = -R(2, 0);
-  if (s <= 1.0 && s >= -1.0) {  // euler_zyx's clamp: a clamped sine is a constant
+  if (!(s > 1.0) && !(s < -1.0)) {  // euler_zyx's clamp: a clamped sine is a constant
     const double d_asin = 1.0 / std::sqrt(1.0 - s * s);
     ActiveOperands<4> operands;
     for (int k = 0; k < 4; ++k) operands.add(q(k).i, -d_asin * dR[static_cast<std::size_t>(k)](2, 0));
