@@ -35,7 +35,7 @@ for ranks in 2 3; do
   same_tuning "$work/t1" "$work/mpi$ranks" "one process and $ranks MPI ranks"
 done
 
-# Beyond 44 searched gains the gradient is taken in reverse mode (docs/cost.md §5.3): 68 untied
+# Beyond 20 searched gains the gradient is taken in reverse mode (docs/cost.md §5.3): 68 untied
 # gains, LD_LBFGS alone, the same bytes on one process and on 2 MPI ranks (shares of 2 and 1).
 reverse_problem="$work/reverse.json"
 shortened_problem "$src/problems/paper.json" "$reverse_problem" '
