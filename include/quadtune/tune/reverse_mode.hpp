@@ -20,7 +20,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <initializer_list>
 #include <limits>
 #include <stdexcept>
 #include <type_traits>
@@ -343,6 +342,16 @@ namespace quadtune::reverse {
 // rk4_slope: the double plant's), recorded in fewer nodes (docs/cost.md §5.3). Those of the RBF estimator (runtime/channel_law.hpp)
 // and of the RK4 step (plant/rk4.hpp) are found there by argument-dependent lookup; the rotation is
 // a specialisation of plant/quadrotor_state.hpp's template.
+
+// The Var of `value` whose node has the active ones among `operands` (a constant if none is).
+template <std::size_t N>
+[[gnu::always_inline]] inline Var node_of(double value, const std::array<Operand, N>& operands) {
+  ActiveOperands<static_cast<int>(N)> active;
+  for (const Operand& o : operands) active.add(o.i, o.d);
+  Var out(value);
+  out.i = active.record_node();
+  return out;
+}
 
 // The value of ||v||^2 summed in index order, as Eigen sums the squares of a vector of Vars.
 inline double squared_norm_value(const NeuronVector<Var>& v) {
@@ -675,18 +684,12 @@ inline void euler_attitude(const Vec4<Var>& q, const Vec3<Var>& w, Vec3<Var>& eu
 
   const double lateral = sphi * w1 + cphi * w2, turn = cphi * w1 - sphi * w2;
   const std::uint32_t phi = euler(0).i, theta = euler(1).i;
-  const auto rate_node = [](double value, std::initializer_list<Operand> list) {
-    ActiveOperands<5> operands;
-    for (const Operand& o : list) operands.add(o.i, o.d);
-    Var out(value);
-    out.i = operands.record_node();
-    return out;
-  };
-  euler_rate(0) = rate_node(rate(0), {{w(0).i, 1.0}, {w(1).i, sphi * ttheta}, {w(2).i, cphi * ttheta},
-                                      {phi, turn * ttheta}, {theta, lateral * (1.0 + ttheta * ttheta)}});
-  euler_rate(1) = rate_node(rate(1), {{w(1).i, cphi}, {w(2).i, -sphi}, {phi, -lateral}});
-  euler_rate(2) = rate_node(rate(2), {{w(1).i, sphi / ctheta}, {w(2).i, cphi / ctheta}, {phi, turn / ctheta},
-                                      {theta, rate(2) * ttheta}});
+  euler_rate(0) = node_of(rate(0), std::array<Operand, 5>{{{w(0).i, 1.0}, {w(1).i, sphi * ttheta},
+                                                            {w(2).i, cphi * ttheta}, {phi, turn * ttheta},
+                                                            {theta, lateral * (1.0 + ttheta * ttheta)}}});
+  euler_rate(1) = node_of(rate(1), std::array<Operand, 3>{{{w(1).i, cphi}, {w(2).i, -sphi}, {phi, -lateral}}});
+  euler_rate(2) = node_of(rate(2), std::array<Operand, 4>{{{w(1).i, sphi / ctheta}, {w(2).i, cphi / ctheta},
+                                                            {phi, turn / ctheta}, {theta, rate(2) * ttheta}}});
 }
 
 // M x, each entry in the generic code's order: one node of the four (partials M_ij) instead of seven.
@@ -758,15 +761,7 @@ inline PlantState<Var> rk4_slope(const PlantModel& model, const PlantState<Var>&
   }
   const Eigen::Matrix3d da_dv = -(R * drag.asDiagonal() * R.transpose()) * inv_m;
 
-  // The node of `value` and its operands (none active: a constant).
-  const auto node = [](double value, const auto& operands) {
-    Var out(value);
-    std::uint32_t any = 0;
-    for (const Operand& o : operands) any |= o.i;
-    if (any != 0)
-      out.i = record_operands(static_cast<int>(operands.size()), [&](int k) { return operands[static_cast<std::size_t>(k)]; });
-    return out;
-  };
+  const auto node = [](double value, const auto& operands) { return node_of(value, operands); };
   const auto q = [&](int k) { return x(si::q + k).i; };
   const auto w = [&](int k) { return x(si::w + k).i; };
   const auto rotor = [&](int k) { return x(si::rotor + k).i; };
