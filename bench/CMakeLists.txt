@@ -19,3 +19,8 @@ quadtune_bench(robust_tune robust_tune.cc)
 target_link_libraries(robust_tune PRIVATE quadtune::io)
 quadtune_bench(bench_loaders bench_loaders.cc)
 target_link_libraries(bench_loaders PRIVATE quadtune::io benchmark::benchmark_main)
+
+if(QUADTUNE_BUILD_TESTS)  # their command lines: tests/cli/test_bench_args.sh
+  add_test(NAME cli_bench_args COMMAND ${QUADTUNE_SOURCE_DIR}/tests/cli/test_bench_args.sh $<TARGET_FILE:robust_tune>
+           ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:optimizer_race> $<TARGET_FILE:compare_se3>)
+endif()

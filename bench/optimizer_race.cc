@@ -2,21 +2,28 @@
 // cost found on the default problem (problems/paper.json), all starting from its starting gains:
 //   nlopt GN_CRS2_LM (global), nlopt LN_BOBYQA (local), nlopt LD_LBFGS (exact gradient),
 //   ceres levenberg_marquardt with Jet Jacobians, and the shipped pipeline (CRS2, then Ceres).
-// Usage: optimizer_race [problem.json] [threads]
+// Usage: kUsage.
 #include <cstdio>
 #include <string>
 
+#include "bench_args.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/tune/tuner.hpp"
 
 using namespace quadtune;
 
-int main(int argc, char** argv) {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: optimizer_race [PROBLEM.json] [threads]   (default: problems/paper.json, the problem's threads)\n";
+
+int run(int argc, char** argv) {
+  if (argc > 3) throw bench::UsageError("at most two arguments");
   const std::string path = argc > 1 ? argv[1] : QUADTUNE_SOURCE_DIR "/problems/paper.json";
   TunableProblem tunable = load_tunable_problem(path);
   const Problem& problem = tunable.problem;
   const TuningSpec& spec = tunable.tuning;
-  const int threads = argc > 2 ? std::stoi(argv[2]) : spec.threads;
+  const int threads = argc > 2 ? bench::parse_int(argv[2], "threads", 1, 1024) : spec.threads;
   const TuningCost cost(problem, spec, threads);
 
   auto nlopt = [](const char* algorithm, long evaluations) {
@@ -69,4 +76,10 @@ int main(int argc, char** argv) {
       std::printf("%-32s %12.6g %14s %12s %10.1f\n", races[i].name, results[i].best.cost, "never", "-", results[i].wall_s);
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return bench::bench_main(argc, argv, kUsage, [&] { return run(argc, argv); });
 }

@@ -2,17 +2,7 @@
 // on 2 cores, to a cost no worse than with 2 scenarios on the held-out validation set). Tunes a
 // problem with its own stages and seed on S training scenarios (common random numbers: the same S
 // scenarios at every evaluation) for each S given, then evaluates each tuned theta with the same
-// cost over the problem's validation scenarios (held out: their own name and seed).
-//
-// Usage: robust_tune [options] [threads] [S...]      (default: 2 threads, S = 2 8 32)
-//   --problem=FILE          the problem (default problems/paper.json)
-//   --line-search=L         every Ceres stage's line_search: cubic, quadratic or bisection (docs/cost.md §5.2)
-//   --first-stage-on=K      the first stage on the first K training scenarios only, the later stages on
-//                           all S from its best point
-//   --warm-start=K          every stage on K, then the stages after the first on all S from there
-//   --held-out=N            the first N validation samples instead of the problem's count
-//   --shared-normalisers    tune with the held-out starting flights' normalisers (docs/cost.md §3.1)
-// Options in this order.
+// cost over the problem's validation scenarios (held out: their own name and seed). Options: kUsage.
 // Each tune after the first is also compared with the first on the held-out scenarios, scenario by
 // scenario (common random numbers): the mean paired difference of their costs J_s and its standard
 // error, both relative to the first tune's held-out cost. A difference within about two standard
@@ -20,18 +10,36 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/sim/parallel_for.hpp"
 #include "quadtune/tune/flight_cost.hpp"
 #include "quadtune/tune/tuner.hpp"
 
 using namespace quadtune;
+using bench::parse_int;
+using bench::UsageError;
 
-int main(int argc, char** argv) {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: robust_tune [options] [threads] [S...]      (default: 2 threads, S = 2 8 32)\n"
+    "  --problem=FILE          the problem (default problems/paper.json)\n"
+    "  --line-search=L         every Ceres stage's line_search: cubic, quadratic or bisection (docs/cost.md §5.2)\n"
+    "  --first-stage-on=K      the first stage on the first K training scenarios only, the later stages on\n"
+    "                          all S from its best point\n"
+    "  --warm-start=K          every stage on K, then the stages after the first on all S from there\n"
+    "  --held-out=N            the first N validation samples instead of the problem's count\n"
+    "  --shared-normalisers    tune with the held-out starting flights' normalisers (docs/cost.md §3.1)\n"
+    "Options in this order, before the threads and counts.\n";
+
+constexpr int kMaxScenarios = 100000;
+
+int run(int argc, char** argv) {
   int first = 1;
   std::string problem_file = QUADTUNE_SOURCE_DIR "/problems/paper.json";
   if (argc > first && std::string(argv[first]).rfind("--problem=", 0) == 0) {
@@ -45,7 +53,7 @@ int main(int argc, char** argv) {
     const CeresLineSearch line_search = choice == "cubic"       ? CeresLineSearch::cubic
                                         : choice == "quadratic" ? CeresLineSearch::quadratic
                                         : choice == "bisection" ? CeresLineSearch::bisection
-                                                                : throw std::invalid_argument("--line-search: " + choice);
+                                                                : throw UsageError("--line-search: \"" + choice + "\" is none of cubic, quadratic, bisection");
     for (StageSpec& stage : tunable.tuning.stages)
       if (stage.kind == OptimizerKind::ceres) stage.line_search = line_search;
     ++first;
@@ -55,16 +63,16 @@ int main(int argc, char** argv) {
   int first_on = 0;
   bool warm_start = false;
   if (argc > first && std::string(argv[first]).rfind("--first-stage-on=", 0) == 0) {
-    first_on = std::stoi(std::string(argv[first]).substr(17));
+    first_on = parse_int(std::string_view(argv[first]).substr(17), "--first-stage-on", 1, kMaxScenarios);
     ++first;
   } else if (argc > first && std::string(argv[first]).rfind("--warm-start=", 0) == 0) {
-    first_on = std::stoi(std::string(argv[first]).substr(13));
+    first_on = parse_int(std::string_view(argv[first]).substr(13), "--warm-start", 1, kMaxScenarios);
     warm_start = true;
     ++first;
   }
   int held_out_count = 0;  // 0: the problem's validation count
   if (argc > first && std::string(argv[first]).rfind("--held-out=", 0) == 0) {
-    held_out_count = std::stoi(std::string(argv[first]).substr(11));
+    held_out_count = parse_int(std::string_view(argv[first]).substr(11), "--held-out", 1, kMaxScenarios);
     ++first;
   }
   bool shared_normalisers = false;  // train on the held-out flights' normalisers (docs/cost.md §3.1)
@@ -72,9 +80,12 @@ int main(int argc, char** argv) {
     shared_normalisers = true;
     ++first;
   }
-  const int threads = argc > first ? std::stoi(argv[first]) : 2;
+  for (int i = first; i < argc; ++i)
+    if (std::string_view(argv[i]).rfind("--", 0) == 0)
+      throw UsageError(std::string(argv[i]) + ": not an option, or one out of order");
+  const int threads = argc > first ? parse_int(argv[first], "threads", 1, 1024) : 2;
   std::vector<int> counts;
-  for (int i = first + 1; i < argc; ++i) counts.push_back(std::stoi(argv[i]));
+  for (int i = first + 1; i < argc; ++i) counts.push_back(parse_int(argv[i], "training scenarios", 1, kMaxScenarios));
   if (counts.empty()) counts = {2, 8, 32};
   if (!problem.validation) {
     std::fprintf(stderr, "robust_tune: the problem has no validation section\n");
@@ -162,4 +173,10 @@ int main(int argc, char** argv) {
     compare_with_first(s, r.best_theta);
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return bench::bench_main(argc, argv, kUsage, [&] { return run(argc, argv); });
 }

@@ -102,6 +102,11 @@ add_test(NAME architecture_isa_isolation COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_isa_isolation.py ${CMAKE_BINARY_DIR} ${isa_flags})
 add_test(NAME architecture_isa_isolation_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_isa_isolation.py ${CMAKE_BINARY_DIR} --self-test)
+# Every citation of README.md's sections and docs/*.md's numbered sections points at one that exists.
+add_test(NAME architecture_doc_citations COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_doc_citations.py ${QUADTUNE_SOURCE_DIR})
+add_test(NAME architecture_doc_citations_self_test COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_doc_citations.py ${QUADTUNE_SOURCE_DIR} --self-test)
 add_test(NAME architecture_startup_libraries COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_startup_libraries.sh
          $<TARGET_FILE:quadtune> ${QUADTUNE_STATIC_SOLVERS})
 

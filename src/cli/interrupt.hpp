@@ -1,8 +1,8 @@
 #pragma once
-// Ctrl-C (SIGINT) and SIGTERM during tune and validate (README "Interrupting a run"): the handler
-// only sets a flag; the run looks at it between evaluations or flights, stops, writes what it
-// keeps and exits with 128 + the signal's number (130 for SIGINT, 143 for SIGTERM). A second
-// signal ends the process at once (the default action is restored by the first).
+// Ctrl-C (SIGINT) and SIGTERM during tune and validate (README "Interrupting and resuming a tune"):
+// the handler only sets a flag; the run looks at it between evaluations or flights, stops, writes
+// what it keeps and exits with 128 + the signal's number (130 for SIGINT, 143 for SIGTERM). A
+// second signal ends the process at once (the default action is restored by the first).
 #include <atomic>
 #include <csignal>
 #include <stdexcept>
