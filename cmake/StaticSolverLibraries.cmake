@@ -1,4 +1,4 @@
-# Ceres' solver stack linked from its static archives (README.md, "Performance": start-up). Debian's
+# Ceres' solver stack linked from its static archives (docs/performance.md §3: start-up). Debian's
 # Ceres::ceres is already libceres.a, but its link interface names the shared glog, gflags,
 # SuiteSparse, CXSparse, LAPACK, BLAS and ATLAS, which with the Fortran runtime are 16 of the 28
 # shared libraries every quadtune process maps at start, `simulate` as much as `tune`. Their static

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# What every quadtune process maps at start (README.md, "Performance"): no Open MPI (it is the module
+# What every quadtune process maps at start (docs/performance.md §3): no Open MPI (it is the module
 # quadtune_mpi.so, loaded only under mpirun: cli/mpi_module.hpp), and, with QUADTUNE_STATIC_SOLVERS,
 # none of Ceres' shared solver libraries. Then the module's own paths: under mpirun it is found
 # beside the executable; without it, an mpirun-launched process stops with a message naming it.

@@ -62,7 +62,7 @@ struct FlightMetrics {
 // times; of the references, the first and the last tenth of the ticks (where the step must rest).
 // Memory touched for the first time costs about 10 us a page on this project's VM; this saves a
 // `simulate` of the default problem about 270 such pages, and keeping only the references' last
-// tenth 75 more (README.md "One tick, and `simulate`").
+// tenth 75 more (docs/performance.md §3).
 class MetricSeries {
  public:
   MetricSeries(FlightMode mode, long ticks, double hover_thrust_N);  // room for `ticks` + 1 ticks

@@ -12,7 +12,7 @@ namespace quadtune {
 
 inline constexpr int kJetSizes[] = {4, 8, 12, 16};
 // The widest Jet: more gains take one flight per 16 columns. A 32-wide Jet cost 16 plain
-// evaluations at 24 and 32 gains, 16-column blocks 7.5 and 9.3 (README.md "Performance").
+// evaluations at 24 and 32 gains, 16-column blocks 7.5 and 9.3 (docs/performance.md §1).
 inline constexpr int kMaxJetGains = 16;
 
 // residuals: residual_count(); jacobian: residual_count() x space.size(), row-major. More than
