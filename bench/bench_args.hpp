@@ -1,10 +1,9 @@
 #pragma once
-// Command-line arguments of the bench commands (robust_tune, optimizer_race): a count is read whole or
-// refused, an option they do not know is refused, so a typo ends with a message naming the argument
-// and exit status 2 (bench_main), never with an uncaught exception.
+// Command-line arguments of the bench commands (robust_tune, optimizer_race, compare_se3): a count is
+// read whole or refused, an option they do not know is refused, so a typo ends with a message naming
+// the argument and exit status 2 (bench_main), never with an uncaught exception.
 #include <charconv>
 #include <cstdio>
-#include <exception>
 #include <stdexcept>
 #include <string>
 #include <string_view>
