@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -102,6 +103,31 @@ PathSample WaypointPath::at(double t) const {
   return out;
 }
 
+namespace {
+
+// The index k of the interval [t_k, t_k+1) holding t (the last interval from the last time on).
+std::size_t interval_of(const std::vector<double>& times, double t) {
+  const auto next = std::upper_bound(times.begin(), times.end(), t);
+  const std::size_t k = static_cast<std::size_t>(next - times.begin());
+  return std::min(k == 0 ? 0 : k - 1, times.size() - 2);
+}
+
+// A spline through timed points rests on its first point up to its first time and on its last
+// from its last time on: that sample there, nothing between.
+std::optional<PathSample> resting_outside(const std::vector<double>& time_s, const std::vector<Eigen::Vector3d>& p_W_m,
+                                          double t) {
+  PathSample out;
+  if (t <= time_s.front())
+    out.p_W_m = p_W_m.front();
+  else if (t >= time_s.back())
+    out.p_W_m = p_W_m.back();
+  else
+    return std::nullopt;
+  return out;
+}
+
+}  // namespace
+
 SplinePath::SplinePath(std::vector<double> time_s, std::vector<Eigen::Vector3d> p_W_m)
     : time_s_(std::move(time_s)), p_W_m_(std::move(p_W_m)) {
   const std::size_t n = time_s_.size();
@@ -131,17 +157,9 @@ SplinePath::SplinePath(std::vector<double> time_s, std::vector<Eigen::Vector3d> 
 }
 
 PathSample SplinePath::at(double t) const {
+  if (const std::optional<PathSample> rest = resting_outside(time_s_, p_W_m_, t)) return *rest;
   PathSample out;
-  if (t <= time_s_.front()) {
-    out.p_W_m = p_W_m_.front();
-    return out;
-  }
-  if (t >= time_s_.back()) {
-    out.p_W_m = p_W_m_.back();
-    return out;
-  }
-  const std::size_t k = static_cast<std::size_t>(std::upper_bound(time_s_.begin(), time_s_.end(), t) -
-                                                 time_s_.begin()) - 1;
+  const std::size_t k = interval_of(time_s_, t);
   // On [t_k, t_k+1] with h = t_k+1 - t_k, A = (t_k+1 - t) / h, B = (t - t_k) / h:
   //   S   = A p_k + B p_k+1 + ((A^3 - A) M_k + (B^3 - B) M_k+1) h^2 / 6
   //   S'  = (p_k+1 - p_k) / h - (3 A^2 - 1) h M_k / 6 + (3 B^2 - 1) h M_k+1 / 6
@@ -173,13 +191,6 @@ void check_times(const std::vector<double>& t, const char* who) {
   if (t.size() < 2) throw std::invalid_argument(std::string(who) + ": needs at least 2 points");
   for (std::size_t k = 1; k < t.size(); ++k)
     if (!(t[k] > t[k - 1])) throw std::invalid_argument(std::string(who) + ": times must increase strictly");
-}
-
-// The index k of the interval [t_k, t_k+1) holding t (the last interval from the last time on).
-std::size_t interval_of(const std::vector<double>& times, double t) {
-  const auto next = std::upper_bound(times.begin(), times.end(), t);
-  const std::size_t k = static_cast<std::size_t>(next - times.begin());
-  return std::min(k == 0 ? 0 : k - 1, times.size() - 2);
 }
 
 }  // namespace
@@ -378,15 +389,8 @@ QuinticSplinePath::QuinticSplinePath(std::vector<double> time_s, std::vector<Eig
 }
 
 PathSample QuinticSplinePath::at(double t) const {
+  if (const std::optional<PathSample> rest = resting_outside(time_s_, p_W_m_, t)) return *rest;
   PathSample out;
-  if (t <= time_s_.front()) {
-    out.p_W_m = p_W_m_.front();
-    return out;
-  }
-  if (t >= time_s_.back()) {
-    out.p_W_m = p_W_m_.back();
-    return out;
-  }
   const std::size_t k = interval_of(time_s_, t);
   const double h = time_s_[k + 1] - time_s_[k], tau = (t - time_s_[k]) / h;
   const Eigen::Vector3d D = p_W_m_[k + 1] - p_W_m_[k];
