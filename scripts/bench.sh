@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+source scripts/build-env.sh  # the compiler cache, as scripts/test.sh configures build/ (no rebuild between them)
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${QUADTUNE_LAUNCHER[@]}" > /dev/null
 cmake --build build -j"$(nproc)" --target bench_plant bench_tune bench_tick optimizer_race
 ./build/bench_plant --benchmark_min_time=0.5
 ./build/bench_tune --benchmark_min_time=2
