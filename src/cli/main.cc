@@ -1,6 +1,7 @@
 // quadtune: tune, validate and deploy NN-TSMC gains for quadrotors. See README.md.
 #include <iostream>
 #include <optional>
+#include <string>
 
 #include "cli/commands.hpp"
 #include "cli/mpi_world.hpp"
@@ -18,6 +19,10 @@ int main(int argc, char** argv) {
   quadtune::cli::set_mpi_world(&world);
   CLI::App app{"quadtune: tune, validate and deploy the gains of an NN-TSMC quadrotor controller"};
   app.require_subcommand(1);
+  // CLI11's own refusals (an option's type, range or set, a missing option) begin as ours do.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return "quadtune: error: " + std::string(e.what()) + "\nRun with --help for more information.\n";
+  });
   quadtune::cli::Action run;
   quadtune::cli::add_simulate_command(app, run);
   quadtune::cli::add_init_gains_command(app, run);

@@ -30,6 +30,10 @@ expect_rejected "--rate" --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --rate -5
 expect_rejected "--integrator" --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --integrator euler
+# CLI11's refusals begin as quadtune's own do.
+expect_rejected "quadtune: error: --integrator: euler not in {rk4,cvode}" --airframe \
+  "$src/problems/airframes/x500.json" --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --integrator euler
+expect_rejected "quadtune: error: --seed:" --problem "$src/problems/paper.json" --seed abc
 
 # Every numeric option is finite and in range or refused with exit status 2 (issue 12: NaN passed
 # CLI11's range checks). Each command's own writer must leave nothing behind.
