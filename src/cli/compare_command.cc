@@ -261,9 +261,9 @@ void add_compare_command(CLI::App& app, Action& run) {
   cmd->add_option("--controllers", o->controllers, "Comma-separated controllers (default: all the problem names)");
   cmd->add_option("--set", o->set_file, "Disturbance set to validate on (default: the problem's validation section)");
   cmd->add_option("--count", o->count, "Validate on the first N scenarios only");
-  cmd->add_option("--threads", o->threads, "Threads (tuning and validation)")->check(CLI::Range(1, 256));
+  cmd->add_option("--threads", o->threads, "Threads (tuning and validation)")->check(whole_number_in(1, 256));
   cmd->add_option("--seed", o->seed, "Seed of every controller's optimizers instead of the problem's")
-      ->check(CLI::Range(0L, 1L << 53));
+      ->check(whole_number_in(0L, 1L << 53));
   auto* evaluations = cmd->add_option("--max-evaluations", o->max_evaluations,
                                       "Evaluation budget of each NLopt stage, for every controller [1, 1e7]");
   cmd->add_option("--out", o->out_dir, "Output directory (default results/compare_<problem>)");

@@ -238,10 +238,10 @@ void add_export_command(CLI::App& app, Action& run) {
   cmd->add_option("--problem", o->problem_file,
                   "Problem whose tuning cost prices the odd ratios (default: the validation record's problem)");
   cmd->add_flag("--snap", o->snap, "Export the best odd ratio h/n of each channel's exponent (NN-TSMC)");
-  cmd->add_option("--odd-max", o->odd_max, "Largest n of the odd ratios h/n [99]")->check(CLI::Range(3, 9999));
+  cmd->add_option("--odd-max", o->odd_max, "Largest n of the odd ratios h/n [99]")->check(whole_number_in(3, 9999));
   cmd->add_option("--namespace", o->name, "Namespace of the C++ header [quadtune_gains]");
   cmd->add_option("--node", o->node, "ROS 2 node name of the parameter file [quadtune_controller]");
-  cmd->add_option("--threads", o->threads, "Threads pricing the odd ratios")->check(CLI::Range(1, 256));
+  cmd->add_option("--threads", o->threads, "Threads pricing the odd ratios")->check(whole_number_in(1, 256));
   cmd->add_option("--out", o->out_file, "File to write")->required();
   cmd->add_flag("--force", o->force, "Export without a passing validation record (recorded as forced), overwrite --out");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");

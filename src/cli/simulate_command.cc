@@ -343,14 +343,14 @@ void add_simulate_command(CLI::App& app, Action& run) {
       "simulate", "Fly a problem in closed loop (trace CSV, metrics JSON, figures), or replay rotor commands open loop");
   cmd->add_option("--problem", o->problem_file, "Problem file (problems/*.json): closed-loop flight");
   cmd->add_option("--gains", o->gains_file, "Gain set to fly instead of the problem's starting gain set");
-  cmd->add_option("--seed", o->seed, "Scenario seed instead of the problem's")->check(CLI::Range(0L, 1L << 53));
+  cmd->add_option("--seed", o->seed, "Scenario seed instead of the problem's")->check(whole_number_in(0L, 1L << 53));
   cmd->add_flag("--nominal", o->nominal, "Fly the nominal plant: no parameter errors, no disturbances");
   cmd->add_option("--set", o->set_file, "Disturbance set (problems/disturbances/*.json) to draw the scenario from");
   cmd->add_option("--scenario", o->set_scenario, "Index k of the set's scenario to fly, from 0")
-      ->check(CLI::Range(0L, 1000000L));
+      ->check(whole_number_in(0L, 1000000L));
   cmd->add_option("--validation-sample", o->validation_sample,
                   "Fly sample K of the problem's validation section (as quadtune validate flew it), from 0")
-      ->check(CLI::Range(0L, 1000000L));
+      ->check(whole_number_in(0L, 1000000L));
   auto* airframe = cmd->add_option("--airframe", o->airframe_file, "Open-loop replay: airframe file (problems/airframes/*.json)");
   auto* rotor_commands = cmd->add_option("--rotor-commands", o->rotor_commands_file,
                   "Open-loop replay: CSV time_s,omega1_radps..omega4_radps (docs/formats.md §10.2). Each row's time must "

@@ -250,8 +250,8 @@ void add_tune_command(CLI::App& app, Action& run) {
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
   cmd->add_option("--resume", o->resume_dir,
                   "Continue the interrupted run in DIR: replay DIR/tuning_journal.bin, then fly on (same result bytes)");
-  cmd->add_option("--seed", o->seed, "Seed of the optimizers instead of the problem's")->check(CLI::Range(0L, 1L << 53));
-  cmd->add_option("--threads", o->threads, "Threads evaluating training scenarios")->check(CLI::Range(1, 256));
+  cmd->add_option("--seed", o->seed, "Seed of the optimizers instead of the problem's")->check(whole_number_in(0L, 1L << 53));
+  cmd->add_option("--threads", o->threads, "Threads evaluating training scenarios")->check(whole_number_in(1, 256));
   // Checked by StageSpec::validate, the rules of the problem file's own stages.
   auto* algorithm = cmd->add_option("--algorithm", o->algorithm,
                                     "NLopt algorithm for the NLopt stages (e.g. GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");

@@ -65,6 +65,9 @@ struct ValidationJob {
 
 ValidationJob load_job(const ValidateOptions& o) {
   if (o.worst_case) check_worst_case_algorithm(o.worst.algorithm);
+  if (const RuleCheck broken = o.worst.validate())  // CLI11's Range lets NaN through
+    throw InputError((broken->field == "initial_step" ? "--worst-case-step: " : "--worst-case-evaluations: ") +
+                     broken->message);
   ValidationJob job;
   job.problem = load_problem(o.problem_file);
   Problem& p = job.problem;
@@ -372,17 +375,16 @@ void add_validate_command(CLI::App& app, Action& run) {
   cmd->add_option("--requirements", o->requirements_file,
                   "Requirements file (quadtune.requirements); default: the problem's validation requirements");
   cmd->add_option("--threads", o->threads, "Threads flying scenarios (default: every core; the bytes do not depend on it)")
-      ->check(CLI::Range(1, 256));
+      ->check(whole_number_in(1, 256));
   cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
   cmd->add_flag("--worst-case", o->worst_case,
                 "Then search the set's parameter box from the worst scenario for a worse one (NLopt)");
   cmd->add_option("--worst-case-evaluations", o->worst.max_evaluations, "Flights the worst-case search may use [200]")
-      ->check(CLI::Range(2, 100000));
+      ->check(whole_number_in(2, 100000));
   cmd->add_option("--worst-case-algorithm", o->worst.algorithm,
                   "NLopt derivative-free algorithm of the search (LN_* or GN_*) [LN_SBPLX]");
   cmd->add_option("--worst-case-step", o->worst.initial_step,
-                  "First step of the search, as a fraction of each parameter's box, (0, 0.5] [0.02]")
-      ->check(CLI::Range(1e-6, 0.5));
+                  "First step of the search, as a fraction of each parameter's box, [1e-6, 0.5] [0.02]");
   cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)");
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (or shard file)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");

@@ -39,6 +39,11 @@ void check_worst_case_algorithm(const std::string& algorithm) {
                      "\" is not an NLopt derivative-free algorithm (LN_* or GN_*, e.g. LN_BOBYQA, LN_SBPLX, GN_CRS2_LM)");
 }
 
+RuleCheck WorstCaseOptions::validate() const {
+  if (auto v = check_integer("max_evaluations", max_evaluations, 2, 100000)) return v;
+  return check_number("initial_step", initial_step, Range::closed(1e-6, 0.5));
+}
+
 BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vector<double>&)>& f,
                                      const std::vector<double>& x0, const std::string& algorithm,
                                      int max_evaluations, double initial_step, std::uint64_t seed) {
@@ -72,6 +77,8 @@ BoxSearchResult minimise_in_unit_box(const std::function<double(const std::vecto
 
 WorstCase search_worst_case(const Problem& problem, const GainSet& gains, const ScenarioSource& source, int start,
                             const std::vector<Requirement>& requirements, const WorstCaseOptions& options) {
+  if (const RuleCheck broken = options.validate())
+    throw std::invalid_argument("search_worst_case: " + broken->field + ": " + broken->message);
   WorstCase w;
   w.start = start;
   w.box = source.search_box(start);

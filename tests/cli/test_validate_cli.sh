@@ -102,6 +102,11 @@ expect_rejected "--shard: \"4/3\" must be I/N" validate "${common[@]}" --shard 4
 expect_rejected "--worst-case: searches the parameter box of a disturbance set" validate --problem "$problem" --worst-case
 expect_rejected "--worst-case-algorithm: \"LD_LBFGS\" is not an NLopt derivative-free algorithm" validate \
   "${common[@]}" --worst-case --worst-case-algorithm LD_LBFGS
+for bad in nan inf -inf 0.6; do  # NaN passes CLI11's Range: the search's own rules refuse it
+  expect_rejected "--worst-case-step: value $bad is out of range: must be in [1e-06, 0.5]" validate \
+    "${common[@]}" --worst-case --worst-case-step "$bad"
+done
+expect_rejected '--threads: "2.5" is not a whole number in [1, 256]' validate "${common[@]}" --threads 2.5
 expect_rejected "no_such_set.json" validate --problem "$problem" --set "$work/no_such_set.json"
 printf '{"format": "quadtune.requirements", "version": 1, "name": "x", "description": "",
   "requirements": [{"metric": "rms_error.x", "percentile": 95, "max": 1}]}' > "$work/bad_req.json"

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "quadtune/core/rules.hpp"
 #include "quadtune/sim/monte_carlo.hpp"
 #include "quadtune/sim/requirements.hpp"
 
@@ -51,6 +52,10 @@ struct WorstCaseOptions {
   int max_evaluations = 200;
   double initial_step = 0.02;  // of each parameter's box
   std::uint64_t seed = 1;
+
+  // The numbers' rules (core/rules.hpp): max_evaluations in [2, 100000], initial_step finite in
+  // [1e-6, 0.5]; the algorithm is check_worst_case_algorithm's.
+  RuleCheck validate() const;
 };
 
 WorstCase search_worst_case(const Problem& problem, const GainSet& gains, const ScenarioSource& source, int start,
