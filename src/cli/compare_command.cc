@@ -36,9 +36,9 @@ namespace {
 
 struct CompareOptions {
   std::string problem_file, controllers, set_file, out_dir;
-  long count = -1, seed = -1, max_evaluations = -1;
+  long count = 0, seed = -1, max_evaluations = -1;
   int threads = 0;
-  bool figures = true, quiet = false, force = false, has_max_evaluations = false;
+  bool figures = true, quiet = false, force = false, has_count = false, has_max_evaluations = false;
 };
 
 // One controller to tune: its starting gain set and search space.
@@ -123,7 +123,7 @@ int run_compare(const CompareOptions& o) {
     scenarios = {{"kind", "problem_validation"}, {"file", problem.file}, {"sha256", problem.sha256}};
   }
   int count = source->size();
-  if (o.count >= 0) {
+  if (o.has_count) {
     if (o.count < 1 || o.count > source->size())
       throw InputError("--count: value " + std::to_string(o.count) + " is out of range: the scenarios hold 1.." +
                        std::to_string(source->size()));
@@ -260,7 +260,7 @@ void add_compare_command(CLI::App& app, Action& run) {
   cmd->add_option("--problem", o->problem_file, "Problem file with tuning and comparison sections")->required();
   cmd->add_option("--controllers", o->controllers, "Comma-separated controllers (default: all the problem names)");
   cmd->add_option("--set", o->set_file, "Disturbance set to validate on (default: the problem's validation section)");
-  cmd->add_option("--count", o->count, "Validate on the first N scenarios only");
+  auto* count = cmd->add_option("--count", o->count, "Validate on the first N scenarios only");
   cmd->add_option("--threads", o->threads, "Threads (tuning and validation)")->check(whole_number_in(1, 256));
   cmd->add_option("--seed", o->seed, "Seed of every controller's optimizers instead of the problem's")
       ->check(whole_number_in(0L, 1L << 53));
@@ -270,7 +270,8 @@ void add_compare_command(CLI::App& app, Action& run) {
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
-  cmd->callback([&run, o, evaluations] {
+  cmd->callback([&run, o, count, evaluations] {
+    o->has_count = count->count() > 0;
     o->has_max_evaluations = evaluations->count() > 0;
     run = [o] { return run_compare_interruptible(*o); };
   });

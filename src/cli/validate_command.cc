@@ -45,7 +45,8 @@ const std::string kTool = tool_description();
 
 struct ValidateOptions {
   std::string problem_file, gains_file, set_file, requirements_file, out_dir, shard;
-  long count = -1;
+  long count = 0;
+  bool has_count = false;  // --count given (or a merge's shards name theirs): any value of it is checked
   int threads = 0;
   bool figures = true, quiet = false, force = false;
   bool worst_case = false;
@@ -91,7 +92,7 @@ ValidationJob load_job(const ValidateOptions& o) {
     job.inputs["scenarios"] = {{"kind", "problem_validation"}, {"file", p.file}, {"sha256", p.sha256}};
   }
   job.count = job.source->size();
-  if (o.count >= 0) {
+  if (o.has_count) {
     if (o.count < 1 || o.count > job.source->size())
       throw InputError("--count: value " + std::to_string(o.count) + " is out of range: the scenarios hold 1.." +
                        std::to_string(job.source->size()));
@@ -346,6 +347,7 @@ int run_merge(const std::vector<std::string>& files, const ValidateOptions& merg
     if (in.at("requirements").at("kind") == "file")
       o.requirements_file = in.at("requirements").at("file").get<std::string>();
     o.count = in.at("count").get<long>();
+    o.has_count = true;
   } catch (const nlohmann::json::exception&) {
     throw InputError(shards.front().file + ": /inputs: must name the problem, gain set, scenarios, count and requirements");
   }
@@ -371,7 +373,7 @@ void add_validate_command(CLI::App& app, Action& run) {
   cmd->add_option("--gains", o->gains_file, "Gain set to validate (default: the problem's starting gain set)");
   cmd->add_option("--set", o->set_file, "Disturbance set (problems/disturbances/*.json); default: the problem's "
                                         "validation section");
-  cmd->add_option("--count", o->count, "Fly only the first N scenarios");
+  auto* count = cmd->add_option("--count", o->count, "Fly only the first N scenarios");
   cmd->add_option("--requirements", o->requirements_file,
                   "Requirements file (quadtune.requirements); default: the problem's validation requirements");
   cmd->add_option("--threads", o->threads, "Threads flying scenarios (default: every core; the bytes do not depend on it)")
@@ -389,7 +391,10 @@ void add_validate_command(CLI::App& app, Action& run) {
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (or shard file)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
-  cmd->callback([&run, o] { run = [o] { return run_validate(*o); }; });
+  cmd->callback([&run, o, count] {
+    o->has_count = count->count() > 0;
+    run = [o] { return run_validate(*o); };
+  });
 
   auto files = std::make_shared<std::vector<std::string>>();
   auto merge = std::make_shared<ValidateOptions>();

@@ -118,6 +118,7 @@ rejected="$work/rejected"
 expect_exit_2 "--controllers: \"lqr\" is not in the comparison of $problem: one of nntsmc, smc, annc, pid" "$rejected" \
   compare --problem "$problem" --controllers nntsmc,lqr --out "$rejected"
 expect_exit_2 "--count: value 0 is out of range" "$rejected" compare --problem "$problem" --count 0 --out "$rejected"
+expect_exit_2 "--count: value -2 is out of range" "$rejected" compare --problem "$problem" --count -2 --out "$rejected"
 expect_exit_2 "--max-evaluations: value 0 is out of range" "$rejected" compare --problem "$problem" --max-evaluations 0 \
   --out "$rejected"
 expect_exit_2 "--seed" "$rejected" compare --problem "$problem" --seed -1 --out "$rejected"

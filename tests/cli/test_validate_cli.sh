@@ -97,6 +97,7 @@ PY
 
 expect_rejected() { expect_exit_2 "$1" "$work/rejected" "${@:2}" --out "$work/rejected"; }  # <fragment> <command args...>
 expect_rejected "--count: value 0 is out of range" validate "${base[@]}" --count 0
+expect_rejected "--count: value -1 is out of range" validate "${base[@]}" --count -1  # was taken as "not given"
 expect_rejected "--count: value 100000 is out of range" validate "${base[@]}" --count 100000
 expect_rejected "--shard: \"4/3\" must be I/N" validate "${common[@]}" --shard 4/3
 expect_rejected "--worst-case: searches the parameter box of a disturbance set" validate --problem "$problem" --worst-case
