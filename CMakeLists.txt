@@ -63,6 +63,14 @@ endmacro()
 
 quadtune_require(Eigen3 libeigen3-dev 3.4 CONFIG)
 quadtune_require(nlohmann_json nlohmann-json3-dev 3.11 CONFIG)
+# SUNDIALS' CMake config calls find_dependency(OpenMP): name OpenMP's package, not SUNDIALS', when
+# it is OpenMP that is missing (clang-14's is libomp-14-dev, GCC's comes with it).
+string(REGEX MATCH "^[0-9]+" quadtune_compiler_major "${CMAKE_CXX_COMPILER_VERSION}")
+set(quadtune_openmp_package libgcc-${quadtune_compiler_major}-dev)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(quadtune_openmp_package libomp-${quadtune_compiler_major}-dev)
+endif()
+quadtune_require(OpenMP ${quadtune_openmp_package})
 quadtune_require(SUNDIALS libsundials-dev 6.4 CONFIG COMPONENTS cvode)
 quadtune_require(NLopt libnlopt-cxx-dev 2.7 CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
 quadtune_require(Ceres libceres-dev 2.1 CONFIG)

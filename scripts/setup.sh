@@ -21,6 +21,7 @@ packages=(
   python3-yaml           # the export test parses the ROS 2 parameter file (tests/cli/test_export_cli.sh)
   libopenmpi-dev openmpi-bin   # Open MPI: mpirun -n K quadtune validate
   clang-14 libclang-rt-14-dev  # libFuzzer and its sanitizer runtimes: the harnesses of tests/fuzz (scripts/fuzz.sh)
+  libomp-14-dev          # clang's OpenMP: SUNDIALS' CMake config asks for OpenMP (the clang-14 fuzz build)
 )
 
 if dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | grep -vq '^install ok installed$' \
