@@ -2,8 +2,7 @@
 
 #include <cstdint>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <filesystem>
 #include <stdexcept>
 
 #include "quadtune/core/strict_json.hpp"
@@ -120,22 +119,19 @@ JournalEntry decode(const std::string& payload) {
 }  // namespace
 
 JournalRecord read_journal(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw InputError(path + ": cannot read the tuning journal (is this a tune's output directory?)");
-  std::stringstream buffer;
-  buffer << file.rdbuf();
-  const std::string bytes = buffer.str();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw InputError(path + ": cannot read the tuning journal (is this a tune's output directory?)");
+  // The loaders' rules (core/strict_json.hpp): a regular file, at most kMaxJournalBytes.
+  const std::string bytes = read_input_file(path, kMaxJournalBytes);
   const std::size_t line1 = bytes.find('\n');
   if (line1 == std::string::npos || bytes.compare(0, line1, kMagic) != 0)
     throw InputError(path + ": not a tuning journal: the first line must be \"" + std::string(kMagic) + "\"");
   const std::size_t line2 = bytes.find('\n', line1 + 1);
   if (line2 == std::string::npos) throw InputError(path + ": line 2: the journal's fingerprint is missing");
   JournalRecord record;
-  try {
-    record.fingerprint = nlohmann::json::parse(bytes.substr(line1 + 1, line2 - line1 - 1));
-  } catch (const nlohmann::json::exception&) {
-    throw InputError(path + ": line 2: the journal's fingerprint is not JSON");
-  }
+  // The strict reader: its nesting cap and its messages (the file, the pointer, the position).
+  record.fingerprint = parse_json_text(bytes.substr(line1 + 1, line2 - line1 - 1), path + " (line 2, the fingerprint)");
   if (!record.fingerprint.is_object()) throw InputError(path + ": line 2: the fingerprint must be a JSON object");
   std::size_t at = line2 + 1;
   while (at < bytes.size()) {

@@ -4,6 +4,7 @@
 // temporaries of this process are not committed; the journal gives back every entry bit for bit
 // and ends at a record cut short or failing its checksum.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -170,6 +171,30 @@ TEST_F(OutputFiles, TheJournalGivesBackEveryEntryBitForBit) {
   EXPECT_THROW(read_journal(at("absent.bin")), InputError);
   EXPECT_EQ(fingerprint_difference(fingerprint, {{"problem_sha256", "ab"}, {"options_sha256", "ce"}}), "options_sha256");
   EXPECT_EQ(fingerprint_difference(fingerprint, fingerprint), "");
+}
+
+// A journal is an input too: the loaders' rules hold for it (docs/formats.md §9). A FIFO would block
+// the read forever, a link to /dev/zero would be read without end, a fingerprint nested 200 000
+// arrays deep overflowed the stack of the JSON library's recursive parser.
+TEST_F(OutputFiles, TheJournalIsReadByTheLoadersRules) {
+  const auto refusal = [](const std::string& path) -> std::string {
+    try {
+      read_journal(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  const std::string fifo = at("fifo.bin");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(refusal(fifo).find("not a regular file"), std::string::npos) << refusal(fifo);
+  const std::string zero = at("zero.bin");
+  fs::create_symlink("/dev/zero", zero);
+  EXPECT_NE(refusal(zero).find("not a regular file"), std::string::npos) << refusal(zero);
+  const std::string deep = at("deep.bin");
+  write(deep, "quadtune tuning journal v1\n" + std::string(200000, '[') + std::string(200000, ']') + "\n");
+  EXPECT_NE(refusal(deep).find("nested deeper than"), std::string::npos) << refusal(deep);
+  EXPECT_NE(refusal(deep).find("deep.bin (line 2, the fingerprint)"), std::string::npos) << refusal(deep);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 // the problem file, the starting gain set, the training set and the effective options), then one
 // record per evaluation: 'R', a little-endian u32 payload length, the payload, its u64 FNV-1a
 // checksum. A record cut short by a kill (or failing its checksum) ends the journal there.
+#include <cstddef>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -18,6 +19,8 @@
 namespace quadtune {
 
 inline constexpr const char* kJournalFile = "tuning_journal.bin";
+// The largest journal --resume reads (docs/formats.md §9): a regular file of at most 1 GiB.
+inline constexpr std::size_t kMaxJournalBytes = std::size_t{1} << 30;
 
 // An earlier run's journal, read whole. Throws InputError naming the file when it is not a journal.
 struct JournalRecord {
