@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "quadtune/core/strict_json.hpp"
+
 namespace quadtune {
 
 bool on_control_grid(double time_s, double rate_hz) {
@@ -24,7 +26,13 @@ long FlightTiming::ticks() const { return std::lround(duration_s * control_rate_
 
 RuleCheck FlightTiming::validate() const {
   if (auto v = check_number("control_rate_hz", control_rate_hz, kControlRateRangeHz)) return v;
-  return check_number("duration_s", duration_s, kDuration);
+  if (auto v = check_number("duration_s", duration_s, kDuration)) return v;
+  // A flight of no tick is no flight: it would pass every requirement and cost nothing.
+  if (ticks() < 1)
+    return RuleViolation{"duration_s", "value " + describe_value(duration_s) + " is shorter than one control period (" +
+                                           describe_value(period_s()) + " s at " + describe_value(control_rate_hz) +
+                                           " Hz): the flight would have no tick"};
+  return std::nullopt;
 }
 
 PlantState<double> fly_open_loop(const PlantState<double>& initial_state, const RotorCommandSchedule& commands,

@@ -70,6 +70,14 @@ TEST(ProblemFile, RejectsBadValidationSections) {
             ": /validation/requirements: must be an array of objects, got object");
 }
 
+// A flight shorter than one control period has no tick: it passed every requirement and cost nothing.
+TEST(ProblemFile, RefusesAFlightOfNoTick) {
+  EXPECT_EQ(rejection([](json& j) { j["flight"]["duration_s"] = 1e-9; }),
+            ": /flight/duration_s: value 1e-09 is shorter than one control period (0.001 s at 1000 Hz): the flight "
+            "would have no tick");
+  EXPECT_EQ(rejection([](json& j) { j["flight"]["duration_s"] = 0.001; }), "accepted");
+}
+
 TEST(ProblemFile, ReadsTheFlightStart) {
   const auto start_of = [](const char* value) {
     json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
