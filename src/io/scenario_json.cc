@@ -125,7 +125,15 @@ FormatPtr make_scenario_format() {
   return share(ObjectFormat("A scenario: parameter errors and disturbances (sim/scenario.hpp).", "scenario")
                    .non_empty_string("name", "Name of the scenario.")
                    .integer("seed", 0, kMaxScenarioSeed, "Seed of the drawn values.")
+                   .number("mass_scale", kGeometryScale,
+                           "Fixed scale of the mass (true m = m_nom mass_scale (1 + U(-mass_error, mass_error))). "
+                           "Absent: 1.")
+                   .optional()
                    .number("mass_error", Range::closed(0.0, 0.9), "Relative mass error bound.")
+                   .numbers("inertia_scale", 3, kGeometryScale,
+                            "Fixed scale of each principal moment of inertia (the drawn error multiplies it). "
+                            "Absent: 1.")
+                   .optional()
                    .number("inertia_error", Range::closed(0.0, 0.9), "Relative inertia error bound.")
                    .numbers("com_offset_m", 3, Range::closed(-1.0, 1.0),
                             "Centre of mass offset from the rotors' centre, body frame, m. Absent: 0.")
@@ -317,7 +325,9 @@ ScenarioSpec read_scenario_spec(JsonReader& reader) {
   ScenarioSpec s;
   s.name = r.string("name");
   s.seed = static_cast<std::uint64_t>(r.integer("seed"));
+  if (r.has("mass_scale")) s.mass_scale = r.number("mass_scale");
   s.mass_error = r.number("mass_error");
+  if (r.has("inertia_scale")) s.inertia_scale = vector3(r, "inertia_scale");
   s.inertia_error = r.number("inertia_error");
   ParameterErrors& e = s.parameter_errors;
   if (r.has("com_offset_m")) e.com_offset_B_m = vector3(r, "com_offset_m");

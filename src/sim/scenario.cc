@@ -292,8 +292,9 @@ Scenario Scenario::realise(const ScenarioSpec& spec) {
   ScenarioRng rng(spec.seed);
   // Fixed draw order (scenario.hpp): mass, Ix, Iy, Iz, then the disturbances, then one random-walk
   // seed per sensor (last, so every draw before it is as it was before random walks).
-  s.mass_scale_ = draw_scale(spec.mass_error, rng);
-  for (int i = 0; i < 3; ++i) s.inertia_scale_(i) = draw_scale(spec.inertia_error, rng);
+  // A fixed scale of 1 (the default) multiplies the drawn one by 1: the same bits as without it.
+  s.mass_scale_ = spec.mass_scale * draw_scale(spec.mass_error, rng);
+  for (int i = 0; i < 3; ++i) s.inertia_scale_(i) = spec.inertia_scale(i) * draw_scale(spec.inertia_error, rng);
   for (const DisturbanceSpec& d : spec.disturbances)
     s.disturbances_.push_back(std::visit([&rng](const auto& kind) { return realise_disturbance(kind, rng); }, d));
   for (Disturbance& d : s.disturbances_)

@@ -121,6 +121,30 @@ TEST(Scenario, TruePlantCarriesTheDrawnScales) {
   EXPECT_NE(s.inertia_scale()(0), s.inertia_scale()(1));  // independent draws
 }
 
+// A fixed offset (a payload: mass_scale 1.15) multiplies the drawn error of the same seed, whose
+// draws it leaves as they were: the same bits as scaling the scenario without it.
+TEST(Scenario, FixedMassAndInertiaScalesMultiplyTheDrawnOnes) {
+  const PlantModel nominal = PlantModel::from_airframe(test::synthetic_airframe());
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    json j = spec_json();
+    j["seed"] = seed;
+    const Scenario drawn = Scenario::realise(spec(seed));
+    j["mass_scale"] = 1.15;
+    j["inertia_scale"] = {1.0, 0.8, 1.25};
+    JsonReader r(j, "scenario.json");
+    const Scenario offset = Scenario::realise(read_scenario_spec(r));
+    EXPECT_EQ(offset.mass_scale(), 1.15 * drawn.mass_scale());
+    EXPECT_EQ(offset.inertia_scale(), Eigen::Vector3d(1.0, 0.8, 1.25).cwiseProduct(drawn.inertia_scale()));
+    EXPECT_EQ(offset.true_plant(nominal).mass_kg, nominal.mass_kg * (1.15 * drawn.mass_scale()));
+    EXPECT_EQ(bounded(offset).phase_rad, bounded(drawn).phase_rad);  // every later draw as it was
+  }
+  json j = spec_json();
+  j["mass_error"] = 0.0;
+  j["mass_scale"] = 1.15;
+  JsonReader r(j, "scenario.json");
+  EXPECT_EQ(Scenario::realise(read_scenario_spec(r)).true_plant(nominal).mass_kg, nominal.mass_kg * 1.15);
+}
+
 TEST(Scenario, ApplyAddsMassAndInertiaTimesTheChannelDisturbance) {
   const Scenario s = Scenario::realise(spec(11));
   const PlantModel truth = s.true_plant(PlantModel::from_airframe(test::synthetic_airframe()));
@@ -194,6 +218,10 @@ TEST(ScenarioJson, RejectsBadSpecs) {
   EXPECT_EQ(rejection([](json& j) { j["mass_error"] = 0.95; }),
             "scenario.json: /scenario/mass_error: value 0.95 is out of range: must be in [0, 0.9]");
   EXPECT_EQ(rejection([](json& j) { j["name"] = ""; }), "scenario.json: /scenario/name: must not be empty");
+  EXPECT_EQ(rejection([](json& j) { j["mass_scale"] = 2.5; }),
+            "scenario.json: /scenario/mass_scale: value 2.5 is out of range: must be in [0.5, 2]");
+  EXPECT_EQ(rejection([](json& j) { j["inertia_scale"] = {1.0, 1.0}; }),
+            "scenario.json: /scenario/inertia_scale: must have exactly 3 elements, got 2");
   EXPECT_EQ(rejection([](json& j) { j["disturbances"][0]["type"] = "hurricane"; }),
             "scenario.json: /scenario/disturbances/0/type: value \"hurricane\" is not allowed: must be one of "
             "\"bounded_channel\", \"wind\", \"external_load\", \"gust\", \"dryden\", \"motor_fault\", \"thrust_decay\", \"sensor\", "

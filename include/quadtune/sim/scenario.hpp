@@ -146,8 +146,13 @@ struct ParameterErrors {
 struct ScenarioSpec {
   std::string name;
   std::uint64_t seed = 0;
-  double mass_error = 0.0;     // true mass = m_nom (1 + U(-mass_error, mass_error)), in [0, 0.9]
-  double inertia_error = 0.0;  // each principal moment independently, same form, in [0, 0.9]
+  // true mass = m_nom mass_scale (1 + U(-mass_error, mass_error)): a fixed scale (for example 1.15
+  // for a payload, or drawn by a disturbance set from any distribution) and a drawn error.
+  double mass_scale = 1.0;     // [0.5, 2]
+  double mass_error = 0.0;     // [0, 0.9]
+  // Each principal moment i: I_i inertia_scale_i (1 + U(-inertia_error, inertia_error)), independently.
+  Eigen::Vector3d inertia_scale = Eigen::Vector3d::Ones();  // each [0.5, 2]
+  double inertia_error = 0.0;                               // [0, 0.9]
   ParameterErrors parameter_errors;
   std::vector<DisturbanceSpec> disturbances;
 };
@@ -359,7 +364,7 @@ class Scenario {
   bool is_sample() const { return origin_.index >= 0; }
   std::uint64_t sample_base_seed() const { return origin_.base_seed; }
   int sample_index() const { return origin_.index; }
-  double mass_scale() const { return mass_scale_; }
+  double mass_scale() const { return mass_scale_; }  // true over nominal: the fixed scale times the drawn one
   const Eigen::Vector3d& inertia_scale() const { return inertia_scale_; }
   const ParameterErrors& parameter_errors() const { return parameter_errors_; }
   const std::vector<Disturbance>& disturbances() const { return disturbances_; }
