@@ -3,6 +3,7 @@
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <random>
 
@@ -16,6 +17,10 @@ struct Trampoline {
   TuningRun* run = nullptr;
   nlopt::opt* opt = nullptr;
   bool out_of_time = false;
+  // A stop asked for by time or a signal. NLopt's CRS2 does not look at force_stop inside its initial
+  // population (crs/crs.c crs_init), so every point it asks for after the stop is answered at once
+  // with HUGE_VAL, which cannot become its best, and nothing is flown or recorded.
+  bool stopped = false;
   // The stage's evaluation budget is ours too: NLopt's maxeval lets some algorithms overrun it
   // (CRS2 by up to 10 %, LBFGS by 1-2 in the shipped runs), which would break the equal budget of a
   // comparison. After the evaluation that reaches it, NLopt is stopped; an algorithm that asks
@@ -32,6 +37,10 @@ struct Trampoline {
 double objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   Trampoline& t = *static_cast<Trampoline*>(data);
   const bool gradient = !grad.empty();  // derivative-free algorithms pass an empty vector (NLopt's C++ API)
+  if (t.stopped) {
+    std::fill(grad.begin(), grad.end(), 0.0);
+    return HUGE_VAL;
+  }
   if (t.at_budget) {
     std::fill(grad.begin(), grad.end(), 0.0);
     return t.last_cost;
@@ -48,7 +57,7 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
   // The time budget is ours, not NLopt's maxtime: every process of a job must stop at the same
   // evaluation (TuningRun::time_up).
   if (t.run->time_up()) {
-    t.out_of_time = true;
+    t.out_of_time = t.stopped = true;
     t.opt->force_stop();
   }
   t.last_cost = e.cost;
@@ -56,7 +65,10 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
     t.at_budget = true;
     t.opt->force_stop();
   }
-  if (t.run->interrupted()) t.opt->force_stop();  // a signal (TuningRun::interrupted)
+  if (t.run->interrupted()) {  // a signal (TuningRun::interrupted)
+    t.stopped = true;
+    t.opt->force_stop();
+  }
   return e.cost;
 }
 
@@ -89,8 +101,11 @@ StageResult run_nlopt_stage(TuningRun& run, const StageSpec& spec, std::uint64_t
     double value = 0.0;
     try {
       const nlopt::result code = opt.optimize(x, value);
-      result.stop_reason =
-          trampoline.at_budget ? "MAXEVAL_REACHED" : nlopt_result_to_string(static_cast<nlopt_result>(code));
+      // A stop NLopt did not look at (CRS2's population then ends on NLopt's own maxeval).
+      result.stop_reason = run.interrupted()         ? kInterrupted
+                           : trampoline.out_of_time ? "MAXTIME_REACHED"
+                           : trampoline.at_budget   ? "MAXEVAL_REACHED"
+                                                    : nlopt_result_to_string(static_cast<nlopt_result>(code));
     } catch (const nlopt::roundoff_limited&) {
       result.stop_reason = "ROUNDOFF_LIMITED";
     } catch (const nlopt::forced_stop&) {

@@ -60,6 +60,14 @@ same_tuning "$work/r1" "$work/rmpi2" "reverse mode on one process and 2 MPI rank
 timeout 300 mpirun -n 2 "$quadtune" tune --problem "$problem" --max-time 0.2 --no-figures --quiet --threads 1 \
   --out "$work/timed" > "$work/mpi.log" 2>&1 || fail "a time-limited mpirun tune failed or hung: $(tail -5 "$work/mpi.log")"
 grep -q '"stop_reason": "MAXTIME_REACHED' "$work/timed/report.json" || fail "no stage reports MAXTIME_REACHED"
+# A time budget inside CRS2's initial population, which NLopt does not stop on force_stop: the
+# stage ends at the evaluation that ran out of time (one or a few), not after 60 more flights.
+"$quadtune" tune --problem "$problem" --algorithm GN_CRS2_LM --max-evaluations 60 --max-time 0.05 --no-figures \
+  --quiet --threads 1 --out "$work/crs_timed" || fail "a time-limited CRS2 tune failed"
+crs_rows=$(awk -F, '$2 == 1' "$work/crs_timed/history.csv" | wc -l)
+[ "$crs_rows" -ge 1 ] && [ "$crs_rows" -lt 30 ] ||
+  fail "CRS2's stage flew $crs_rows evaluations after its 0.05 s budget ran out (it must stop at once)"
+grep -q '"stop_reason": "MAXTIME_REACHED"' "$work/crs_timed/report.json" || fail "the CRS2 stage's stop reason is not MAXTIME_REACHED"
 
 timeout 300 mpirun -n 2 "$quadtune" tune --problem "$problem" --max-evaluations 0 --out "$work/rejected" > "$work/mpi.log" 2>&1
 status=$?
