@@ -1,6 +1,7 @@
 #include "quadtune/io/problem_file.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <tuple>
@@ -88,7 +89,8 @@ FormatPtr make_problem_format() {
       "gain set is for the problem's mode, and control_rate_hz equals the gain set's.");
   f.constant("format", "quadtune.problem", "File format tag.")
       .integer("version", kProblemFormatVersion, kProblemFormatVersion, "Format version.")
-      .non_empty_string("name", "Name of the problem; names the results directory.")
+      .non_empty_string("name", "Name of the problem; names the results directory: letters, digits, '_', '.' and '-' "
+                                "(a rule the loader checks), not \".\" or \"..\".")
       .string("description", "Free text for people.")
       .string("airframe", "The airframe file, relative to this file.")
       .choice("mode", {"attitude", "position"}, "The flight mode.")
@@ -191,8 +193,14 @@ ProblemSections read_problem_file(const std::string& path) {
   r.string("format");
   r.integer("version");
   p.name = r.string("name");
-  if (p.name.find_first_of("/\\ ") != std::string::npos || p.name == "." || p.name == "..")
-    r.fail("name", "must be a non-empty name without spaces or slashes, not \".\" or \"..\" (it names the results directory)");
+  // The name is a path component (results/<name>): a newline or a NUL in it made a directory no
+  // shell names easily, or failed only when the results were written.
+  const bool portable = std::all_of(p.name.begin(), p.name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
+  });
+  if (!portable || p.name == "." || p.name == "..")
+    r.fail("name", "must be a non-empty name of letters, digits, '_', '.' and '-', not \".\" or \"..\" (it names the "
+                   "results directory)");
   p.description = r.string("description");
   p.airframe_file = resolve_path(path, r.string("airframe"));
   p.airframe = load_airframe(p.airframe_file);

@@ -77,15 +77,16 @@ expect_refused "$work/merged exists and is not empty: give --force" merge "$work
 # compare checks its --out before it tunes anything.
 expect_refused "$work/old exists and is not empty: give --force" compare --problem "$src/problems/paper_compare.json" --out "$work/old"
 
-# A problem's name is a path component (results/<name>): "." and ".." are refused by the loader.
-for name in . ..; do
-  /usr/bin/python3 - "$problem" "$work/named.json" "$name" <<'PY' || fail "could not write the named problem"
+# A problem's name is a path component (results/<name>): ".", "..", a newline, a NUL, a space or a
+# slash are refused by the loader (names are letters, digits, '_', '.' and '-').
+for i in 0 1 2 3 4 5; do
+  /usr/bin/python3 - "$problem" "$work/named.json" "$i" <<'PY' || fail "could not write the named problem"
 import json, sys
 p = json.load(open(sys.argv[1]))
-p["name"] = sys.argv[3]
+p["name"] = [".", "..", "a\nb", "a\u0000b", "a b", "a/b"][int(sys.argv[3])]
 json.dump(p, open(sys.argv[2], "w"))
 PY
-  expect_refused "$work/named.json: /name: must be a non-empty name without spaces or slashes, not \".\" or \"..\"" \
+  expect_refused "$work/named.json: /name: must be a non-empty name of letters, digits, '_', '.' and '-', not \".\" or \"..\"" \
     tune --problem "$work/named.json" --no-figures
 done
 echo "cli_output_dir: ok"
