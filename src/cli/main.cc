@@ -1,4 +1,5 @@
 // quadtune: tune, validate and deploy NN-TSMC gains for quadrotors. See README.md.
+#include <csignal>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -8,6 +9,9 @@
 #include "quadtune/core/strict_json.hpp"
 
 int main(int argc, char** argv) {
+  // A closed terminal pipe (`quadtune tune ... 2>&1 | head -1`) must not kill a run before it writes
+  // its results: a failed write to the terminal is then only a failed write (iostreams set badbit).
+  std::signal(SIGPIPE, SIG_IGN);
   std::optional<quadtune::cli::MpiWorld> started;  // one rank unless started by mpirun
   try {
     started.emplace(argc, argv);

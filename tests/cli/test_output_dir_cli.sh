@@ -89,4 +89,11 @@ PY
   expect_refused "$work/named.json: /name: must be a non-empty name of letters, digits, '_', '.' and '-', not \".\" or \"..\"" \
     tune --problem "$work/named.json" --no-figures
 done
+# A reader that goes away (| head -1): SIGPIPE killed tune with exit 141, nothing written and the
+# staging directory left behind. Now the terminal output is lost and the run ends as it would.
+"$quadtune" "${tune[@]}" --out "$work/piped" 2>&1 | head -1 > /dev/null
+status=${PIPESTATUS[0]}
+[ "$status" -eq 0 ] || fail "tune whose reader went away exited with $status, not 0"
+[ -s "$work/piped/gains.json" ] || fail "tune whose reader went away wrote no gains.json"
+! ls -a "$work" | grep -q '\.tmp\.' || fail "tune whose reader went away left a temporary: $(ls -a "$work")"
 echo "cli_output_dir: ok"
