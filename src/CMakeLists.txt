@@ -7,7 +7,8 @@
 #   tune     the simulation as a cost, searched by NLopt and Ceres (sim)
 #   io       every file format, read and written (tune, sim)
 #   report   figures (io)
-#   the quadtune command line (cli/) parses options and calls the layers.
+#   workflow the commands' runs (tune, compare) as functions returning result structs (report)
+#   the quadtune command line (cli/) parses options, calls the workflow and prints.
 function(quadtune_layer name)
   add_library(quadtune_${name} ${ARGN})
   add_library(quadtune::${name} ALIAS quadtune_${name})
@@ -111,6 +112,12 @@ target_link_libraries(quadtune_io PUBLIC quadtune::tune PRIVATE NLopt::nlopt_cxx
 quadtune_layer(report report/figures.cc report/validation_report.cc report/comparison.cc)
 target_link_libraries(quadtune_report PUBLIC quadtune::io)
 
+quadtune_layer(workflow
+  workflow/tune.cc
+  workflow/compare.cc
+)
+target_link_libraries(quadtune_workflow PUBLIC quadtune::report)
+
 add_executable(quadtune
   cli/main.cc
   cli/simulate_command.cc
@@ -122,7 +129,7 @@ add_executable(quadtune
   cli/export_command.cc
   cli/schema_command.cc
 )
-target_link_libraries(quadtune PRIVATE quadtune::report CLI11::CLI11 ${CMAKE_DL_LIBS})
+target_link_libraries(quadtune PRIVATE quadtune::workflow CLI11::CLI11 ${CMAKE_DL_LIBS})
 target_include_directories(quadtune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(quadtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # Open MPI in a module of its own, loaded beside the executable only under mpirun (cli/mpi_module.hpp).

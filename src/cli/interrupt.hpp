@@ -5,8 +5,8 @@
 // second signal ends the process at once (the default action is restored by the first).
 #include <atomic>
 #include <csignal>
-#include <stdexcept>
-#include <string>
+
+#include "quadtune/workflow/interruption.hpp"
 
 namespace quadtune::cli {
 
@@ -22,15 +22,11 @@ extern "C" inline void quadtune_on_interrupt(int signal) {
 // The exit status of a run a signal stopped.
 inline int interrupted_status(int signal) { return 128 + signal; }
 
-// Thrown where a run stops for a signal; the command catches it and returns interrupted_status.
-struct Interrupted : std::runtime_error {
-  explicit Interrupted(int s) : std::runtime_error("interrupted by signal " + std::to_string(s)), signal(s) {}
-  int signal;
-};
+// Thrown where a run stops for a signal (quadtune/workflow/interruption.hpp); the command catches
+// it and returns interrupted_status.
+using quadtune::Interrupted;
 
-inline void throw_if_interrupted() {
-  if (const int s = g_interrupt.load()) throw Interrupted(s);
-}
+inline void throw_if_interrupted() { quadtune::throw_if_interrupted(&g_interrupt); }
 
 // Installs the handler for SIGINT and SIGTERM while in scope, and restores what was there.
 class InterruptHandler {

@@ -20,7 +20,8 @@ BELOW = {
     "tune": ["core", "plant", "runtime", "sim"],
     "io": ["core", "plant", "runtime", "sim", "tune"],
     "report": ["core", "plant", "runtime", "sim", "tune", "io"],
-    "cli": ["core", "plant", "runtime", "sim", "tune", "io", "report"],
+    "workflow": ["core", "plant", "runtime", "sim", "tune", "io", "report"],
+    "cli": ["core", "plant", "runtime", "sim", "tune", "io", "report", "workflow"],
 }
 # Third-party headers a layer may include (the standard library is allowed everywhere). The runtime
 # is what a vehicle links: Eigen and nlohmann-json only. MPI stays in the command line (cli/mpi_module,
@@ -33,6 +34,7 @@ THIRD_PARTY = {
     "tune": ["Eigen", "nlohmann", "ceres", "nlopt.h", "nlopt.hpp"],
     "io": ["Eigen", "nlohmann", "nlopt.h", "sys", "unistd.h", "fcntl.h"],
     "report": ["Eigen", "nlohmann", "sys", "unistd.h"],
+    "workflow": ["Eigen", "nlohmann"],
     "cli": ["Eigen", "nlohmann", "CLI", "cli", "csignal", "unistd.h", "sys", "mpi.h", "dlfcn.h"],
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
