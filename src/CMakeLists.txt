@@ -7,7 +7,7 @@
 #   tune     the simulation as a cost, searched by NLopt and Ceres (sim)
 #   io       every file format, read and written (tune, sim)
 #   report   figures (io)
-#   workflow the commands' runs (tune, compare) as functions returning result structs (report)
+#   workflow the commands' runs (tune, compare, ...) as functions returning result structs (report)
 #   the quadtune command line (cli/) parses options, calls the workflow and prints.
 function(quadtune_layer name)
   add_library(quadtune_${name} ${ARGN})
@@ -113,6 +113,9 @@ quadtune_layer(report report/figures.cc report/validation_report.cc report/compa
 target_link_libraries(quadtune_report PUBLIC quadtune::io)
 
 quadtune_layer(workflow
+  workflow/flight_inputs.cc
+  workflow/simulate.cc
+  workflow/validate.cc
   workflow/tune.cc
   workflow/compare.cc
 )

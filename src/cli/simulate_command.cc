@@ -3,20 +3,16 @@
 //                 --validation-sample K]
 //   open loop:    --airframe FILE --rotor-commands FILE [--position --velocity --attitude --body-rates
 //                 --rotor-speeds]  (replay of commanded rotor speeds, docs/formats.md §10.2)
-// An option the chosen flight does not use is refused, never ignored.
-#include <chrono>
+// An option the chosen flight does not use is refused, never ignored. The flights and what they
+// write are quadtune/workflow/simulate.hpp's; the command checks the options, calls it and prints.
 #include <cmath>
-#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
-#include "cli/flight_inputs.hpp"
+#include "cli/warnings.hpp"
 #include "quadtune/io/airframe_file.hpp"
-#include "quadtune/io/disturbance_set.hpp"
 #include "quadtune/io/csv.hpp"
-#include "quadtune/io/flight_files.hpp"
-#include "quadtune/io/scenario_json.hpp"
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/problem_file.hpp"
@@ -25,6 +21,7 @@
 #include "quadtune/report/figures.hpp"
 #include "quadtune/sim/open_loop.hpp"
 #include "quadtune/sim/simulation.hpp"
+#include "quadtune/workflow/simulate.hpp"
 
 namespace quadtune::cli {
 namespace {
@@ -63,18 +60,6 @@ const Range kInitialVelocityRange = Range::closed(-100.0, 100.0);  // m/s
 const Range kRollYawRange = Range::closed(-M_PI, M_PI);            // rad
 const Range kPitchRange = Range::closed(-M_PI / 2, M_PI / 2);      // rad
 const Range kInitialRateRange = Range::closed(-100.0, 100.0);      // rad/s
-
-nlohmann::json state_json(const PlantState<double>& x) {
-  const Eigen::Vector3d euler = euler_zyx<double>(rotation_WB<double>(quaternion_WB(x)));
-  auto vec = [](auto v) {
-    nlohmann::json a = nlohmann::json::array();
-    for (int i = 0; i < v.size(); ++i) a.push_back(v(i));
-    return a;
-  };
-  return {{"position_W_m", vec(position_W(x))},  {"velocity_W_mps", vec(velocity_W(x))},
-          {"quaternion_WB", vec(quaternion_WB(x))}, {"euler_zyx_rad", vec(euler)},
-          {"rates_B_radps", vec(rates_B(x))},    {"rotor_speeds_radps", vec(rotor_speeds(x))}};
-}
 
 // The options that override a field of FlightTiming or IntegratorOptions, whose validate() rules
 // the command line shares with the problem file.
@@ -121,19 +106,8 @@ void warn_rk4_step(const IntegratorOptions& integrator, double rate_hz, double t
             << ": give --substeps " << needed << " or more, or --integrator cvode\n";
 }
 
-nlohmann::ordered_json integrator_json(const IntegratorOptions& o, const IntegratorStats& s) {
-  return {{"method", to_string(o.method)},     {"rk4_substeps", o.rk4_substeps}, {"cvode_rtol", o.cvode_rtol},
-          {"cvode_atol", o.cvode_atol},        {"steps", s.steps},               {"rhs_evaluations", s.rhs_evaluations}};
-}
-
-int run_closed_loop(const SimulateOptions& o) {
-  if (!o.replay_options_given.empty())
-    throw InputError(o.replay_options_given.front() +
-                     ": an option of the open-loop replay (--airframe, --rotor-commands); --problem flies a closed loop "
-                     "and does not use it");
-  const NumberFormat trace_format = parse_number_format(o.trace_precision);
-  Problem problem = load_problem(o.problem_file);
-  const GainSet gains = gains_to_fly(problem, o.gains_file, false);
+// The problem as flown: the gain set's control rate, the duration and integrator options given.
+void apply_flight_overrides(const SimulateOptions& o, Problem& problem, const GainSet& gains) {
   if (o.has_rate && o.control_rate_hz != gains.control_rate_hz)
     throw InputError("--rate: the gain set was made for " + describe_value(gains.control_rate_hz) +
                      " Hz; a controller flies at the rate it was tuned for");
@@ -143,81 +117,36 @@ int run_closed_loop(const SimulateOptions& o) {
   enforce_options(problem.timing, problem.integrator);
   warn_rk4_step(problem.integrator, problem.timing.control_rate_hz, problem.airframe.motor_time_constant_s,
                 problem.airframe_file);
-  if (!o.set_file.empty() && (o.seed >= 0 || o.nominal || o.validation_sample >= 0))
-    throw InputError("--set: flies scenario --scenario K of a disturbance set; do not give --seed, --nominal or "
-                     "--validation-sample with it");
-  if (o.validation_sample >= 0 && (o.seed >= 0 || o.nominal))
-    throw InputError("--validation-sample: flies sample K of the problem's validation section; do not give --seed or "
-                     "--nominal with it");
-  if (o.set_file.empty() != (o.set_scenario < 0))
-    throw InputError("--set FILE and --scenario K go together: give both or neither");
-  ScenarioSpec spec = problem.scenario;
-  if (o.seed >= 0) spec.seed = static_cast<std::uint64_t>(o.seed);
-  Scenario scenario = o.nominal ? Scenario::nominal() : Scenario::realise(spec);
-  nlohmann::json set_record;
-  if (!o.set_file.empty()) {
-    const DisturbanceSet set = load_disturbance_set(o.set_file);
-    if (o.set_scenario >= set.size())
-      throw InputError("--scenario: value " + std::to_string(o.set_scenario) + " is out of range: " + o.set_file +
-                       " holds scenarios 0.." + std::to_string(set.size() - 1));
-    DrawnScenario drawn = set.draw(static_cast<int>(o.set_scenario));
-    scenario = std::move(drawn.scenario);
-    set_record = std::move(drawn.record);
-  }
-  if (o.validation_sample >= 0) {
-    if (!problem.validation) throw InputError(problem.file + ": /validation: the problem has no validation section");
-    const ValidationSamples samples(problem.name, problem.validation->scenario, problem.validation->count);
-    if (o.validation_sample >= samples.size())
-      throw InputError("--validation-sample: value " + std::to_string(o.validation_sample) + " is out of range: " +
-                       problem.file + " validates samples 0.." + std::to_string(samples.size() - 1));
-    DrawnScenario drawn = samples.draw(static_cast<int>(o.validation_sample));
-    scenario = std::move(drawn.scenario);
-    set_record = std::move(drawn.record);
-  }
+}
 
-  // The trace is written as the flight goes on (memory bounded whatever its length) and appears
-  // under its name only once the flight has ended.
+int run_closed_loop(const SimulateOptions& o) {
+  if (!o.replay_options_given.empty())
+    throw InputError(o.replay_options_given.front() +
+                     ": an option of the open-loop replay (--airframe, --rotor-commands); --problem flies a closed loop "
+                     "and does not use it");
+  const NumberFormat trace_format = parse_number_format(o.trace_precision);
+  Problem problem = load_problem(o.problem_file);
+  const GainSet gains = gains_to_fly(problem, o.gains_file, stderr_warnings(false));
+  apply_flight_overrides(o, problem, gains);
+  const ChosenScenario chosen =
+      choose_scenario(problem, {o.seed, o.nominal, o.set_file, o.set_scenario, o.validation_sample});
   const std::string out = o.out_dir.empty() ? "results/" + problem.name + "/simulate" : o.out_dir;
-  const bool out_existed = std::filesystem::exists(out);
-  ensure_directory(out);
-  const auto start = std::chrono::steady_clock::now();
-  StreamedFlight result;
-  try {
-    FlightTraceStream trace(out + "/trace.csv", gains.mode, gains.type, trace_format);
-    result = simulate_flight_streamed(problem, gains, scenario, [&](const Tick<double>& tick) { trace.write(tick); });
-    trace.commit();
-  } catch (...) {  // the stream has removed its temporary; a directory made for this run goes too
-    std::error_code ignored;
-    if (!out_existed) std::filesystem::remove(out, ignored);
-    throw;
-  }
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-  nlohmann::ordered_json report;
-  report["problem"] = problem.name;
-  report["problem_file"] = problem.file;
-  report["problem_sha256"] = problem.sha256;
-  report["gain_set_file"] = o.gains_file.empty() ? problem.gain_set_file : o.gains_file;
-  report["controller"] = to_string(gains.type);
-  report["mode"] = to_string(gains.mode);
-  report["control_rate_hz"] = problem.timing.control_rate_hz;
-  if (!set_record.is_null())
-    report[o.set_file.empty() ? "validation_sample" : "disturbance_set"] = nlohmann::ordered_json::parse(set_record.dump());
-  report["scenario"] = nlohmann::ordered_json::parse(scenario_to_json(scenario).dump());
-  report["integrator"] = integrator_json(problem.integrator, result.integrator);
-  report["metrics"] = metrics_to_json(result.metrics);
-
+  const TracedFlight traced = fly_traced(problem, gains, chosen.scenario, out, trace_format);
+  const std::string gain_set_file = o.gains_file.empty() ? problem.gain_set_file : o.gains_file;
+  const nlohmann::ordered_json report = flight_report(problem, gain_set_file, gains, chosen, !o.set_file.empty(), traced);
   write_file_atomically(out + "/metrics.json", report.dump(2) + "\n");
   std::vector<std::string> written = {"trace.csv", "metrics.json"};
   if (o.figures) {
-    const FigureSet figures =
-        write_flight_figures(out + "/trace.csv", out, problem.name + ", " + to_string(gains.type) + ", " + scenario.name());
+    const FigureSet figures = write_flight_figures(out + "/trace.csv", out, problem.name + ", " + to_string(gains.type) +
+                                                                                ", " + chosen.scenario.name());
     written.push_back(std::to_string(figures.files.size()) + " figures");
   }
   if (!o.quiet) {
-    std::cerr << "quadtune simulate: " << problem.name << " with " << to_string(gains.type) << " under " << scenario.name()
-              << ": " << (result.metrics.crashed ? "CRASHED (" + result.metrics.crash_reason + ")" : "flown") << " and traced in "
-              << wall_s * 1e3 << " ms; position RMS error " << result.metrics.position_rms_error_m << " m; wrote";
+    const FlightMetrics& m = traced.flight.metrics;
+    std::cerr << "quadtune simulate: " << problem.name << " with " << to_string(gains.type) << " under "
+              << chosen.scenario.name() << ": " << (m.crashed ? "CRASHED (" + m.crash_reason + ")" : "flown")
+              << " and traced in " << traced.wall_s * 1e3 << " ms; position RMS error " << m.position_rms_error_m
+              << " m; wrote";
     for (const auto& w : written) std::cerr << " " << w;
     std::cerr << " to " << out << "\n";
   }
@@ -291,46 +220,15 @@ int run_replay(const SimulateOptions& o) {
   const PlantState<double> x0 = replay_initial_state(o, airframe, commands);
   warn_rk4_step(integrator_options, timing.control_rate_hz, airframe.motor_time_constant_s, o.airframe_file);
 
-  const PlantModel model = PlantModel::from_airframe(airframe);
-  auto integrator = make_integrator(model, integrator_options);
-
   const std::string out = o.out_dir.empty() ? "results/simulate" : o.out_dir;
-  const bool out_existed = std::filesystem::exists(out);
-  ensure_directory(out);
-  PlantState<double> x_end;
-  double wall_s = 0.0;
-  try {
-    // The trace is streamed as the flight goes (docs/formats.md §10.3): nothing of it is kept.
-    CsvWriter trace(out + "/trace.csv", trace_format);
-    trace.header(open_loop_trace_columns());
-    std::vector<double> row;
-    const auto start = std::chrono::steady_clock::now();
-    x_end = fly_open_loop(x0, commands, timing, *integrator,
-                          [&](double t, const PlantState<double>& x, const Eigen::Vector4d& cmd) {
-                            open_loop_trace_row(t, x, cmd, row);
-                            trace.row(row);
-                          });
-    wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    trace.commit();
-  } catch (...) {
-    std::error_code ec;
-    if (!out_existed) std::filesystem::remove(out, ec);  // only if empty: nothing left behind
-    throw;
-  }
-
-  nlohmann::ordered_json summary;
-  summary["airframe"] = airframe.name;
-  summary["airframe_file"] = o.airframe_file;
-  summary["rotor_commands_file"] = o.rotor_commands_file;
-  summary["control_rate_hz"] = timing.control_rate_hz;
-  summary["duration_s"] = timing.duration_s;
-  summary["ticks"] = timing.ticks();
-  summary["integrator"] = integrator_json(integrator_options, integrator->stats());
-  summary["final_state"] = nlohmann::ordered_json::parse(state_json(x_end).dump());
+  const ReplayedFlight replayed =
+      fly_replay_traced(airframe, commands, timing, integrator_options, x0, out, trace_format);
+  const nlohmann::ordered_json summary =
+      replay_summary(airframe, o.airframe_file, o.rotor_commands_file, timing, integrator_options, replayed);
   write_file_atomically(out + "/flight.json", summary.dump(2) + "\n");
   if (!o.quiet)
     std::cerr << "quadtune simulate: replayed " << timing.ticks() << " ticks of " << airframe.name << " with "
-              << to_string(integrator_options.method) << " in " << wall_s * 1e3 << " ms; wrote " << out
+              << to_string(integrator_options.method) << " in " << replayed.wall_s * 1e3 << " ms; wrote " << out
               << "/trace.csv and flight.json\n";
   return 0;
 }

@@ -9,34 +9,28 @@
 // fails, 2 bad input (docs/formats.md §7), 130/143 stopped by SIGINT/SIGTERM (cli/interrupt.hpp:
 // nothing is written then; an existing output directory stays as it was). The output directory is
 // checked before anything is flown and replaced whole (io/output_files.hpp, docs/formats.md §0.1).
+// The loading, judging and writing are quadtune/workflow/validate.hpp's; the command parses the
+// options, flies the scenarios (with its progress, on threads, shards or MPI ranks) and prints.
 #include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <mutex>
 #include <thread>
 
 #include "cli/commands.hpp"
 #include "cli/tool_identity.hpp"
-#include "cli/flight_inputs.hpp"
 #include "cli/interrupt.hpp"
 #include "cli/mpi_world.hpp"
 #include "cli/progress.hpp"
+#include "cli/warnings.hpp"
 #include "quadtune/core/strict_json.hpp"
-#include "quadtune/io/disturbance_set.hpp"
-#include "quadtune/io/flight_files.hpp"
 #include "quadtune/io/output_files.hpp"
-#include "quadtune/io/problem_file.hpp"
-#include "quadtune/io/requirements_file.hpp"
 #include "quadtune/io/scenario_json.hpp"
-#include "quadtune/io/sha256.hpp"
 #include "quadtune/io/validation_files.hpp"
-#include "quadtune/report/figures.hpp"
 #include "quadtune/report/validation_report.hpp"
-#include "quadtune/sim/simulation.hpp"
-#include "quadtune/tune/worst_case.hpp"
+#include "quadtune/workflow/validate.hpp"
 
 namespace quadtune::cli {
 namespace {
@@ -44,73 +38,13 @@ namespace {
 const std::string kTool = tool_description();
 
 struct ValidateOptions {
-  std::string problem_file, gains_file, set_file, requirements_file, out_dir, shard;
-  long count = 0;
-  bool has_count = false;  // --count given (or a merge's shards name theirs): any value of it is checked
+  ValidationRequest request;
+  std::string out_dir, shard;
   int threads = 0;
   bool figures = true, quiet = false, force = false;
-  bool worst_case = false;
-  WorstCaseOptions worst;
 };
 
-// Everything a validation reads, loaded and checked before anything is flown or written.
-struct ValidationJob {
-  Problem problem;
-  GainSet gains;
-  std::unique_ptr<ScenarioSource> source;
-  const DisturbanceSet* set = nullptr;  // the source, when it is a disturbance set
-  std::vector<Requirement> requirements;
-  ValidationInputs inputs;
-  int count = 0;
-};
-
-ValidationJob load_job(const ValidateOptions& o) {
-  if (o.worst_case) check_worst_case_algorithm(o.worst.algorithm);
-  if (const RuleCheck broken = o.worst.validate())  // CLI11's Range lets NaN through
-    throw InputError((broken->field == "initial_step" ? "--worst-case-step: " : "--worst-case-evaluations: ") +
-                     broken->message);
-  ValidationJob job;
-  job.problem = load_problem(o.problem_file);
-  Problem& p = job.problem;
-  job.gains = gains_to_fly(p, o.gains_file, o.quiet);
-  p.timing.control_rate_hz = job.gains.control_rate_hz;
-  const std::string gains_file = o.gains_file.empty() ? p.gain_set_file : o.gains_file;
-  job.inputs["problem"] = {{"file", p.file}, {"sha256", p.sha256}, {"name", p.name}};
-  job.inputs["gain_set"] = {{"file", gains_file}, {"sha256", sha256_hex(read_file_bytes(gains_file))},
-                            {"controller", to_string(job.gains.type)}, {"mode", to_string(job.gains.mode)}};
-  if (!o.set_file.empty()) {
-    auto set = std::make_unique<DisturbanceSet>(load_disturbance_set(o.set_file));
-    job.inputs["scenarios"] = {{"kind", "disturbance_set"}, {"file", set->file}, {"sha256", set->sha256}, {"name", set->name}};
-    job.set = set.get();
-    job.source = std::move(set);
-  } else {
-    if (!p.validation)
-      throw InputError(p.file + ": /validation: the problem has no validation section; give --set FILE");
-    if (o.worst_case)
-      throw InputError("--worst-case: searches the parameter box of a disturbance set's generator; give --set FILE");
-    job.source = std::make_unique<ValidationSamples>(p.name, p.validation->scenario, p.validation->count);
-    job.inputs["scenarios"] = {{"kind", "problem_validation"}, {"file", p.file}, {"sha256", p.sha256}};
-  }
-  job.count = job.source->size();
-  if (o.has_count) {
-    if (o.count < 1 || o.count > job.source->size())
-      throw InputError("--count: value " + std::to_string(o.count) + " is out of range: the scenarios hold 1.." +
-                       std::to_string(job.source->size()));
-    job.count = static_cast<int>(o.count);
-  }
-  job.inputs["count"] = job.count;
-  if (!o.requirements_file.empty()) {
-    RequirementsFile r = load_requirements_file(o.requirements_file, p.mode);
-    job.requirements = r.requirements;
-    job.inputs["requirements"] = {{"kind", "file"}, {"file", r.file}, {"sha256", r.sha256}, {"name", r.name}};
-  } else {
-    if (!p.validation)
-      throw InputError(p.file + ": /validation: the problem states no requirements; give --requirements FILE");
-    job.requirements = p.validation->requirements;
-    job.inputs["requirements"] = {{"kind", "problem"}, {"file", p.file}, {"sha256", p.sha256}};
-  }
-  return job;
-}
+ValidationJob load_job(const ValidateOptions& o) { return load_validation_job(o.request, stderr_warnings(o.quiet)); }
 
 // "I/N" with 1 <= I <= N <= 100000.
 std::pair<int, int> parse_shard(const std::string& text) {
@@ -157,67 +91,18 @@ std::vector<ScenarioOutcome> fly(const ValidationJob& job, int first, int last, 
                        });
 }
 
-// The worst scenario flown again, with its trace and flight figures.
-void write_worst_scenario(const ValidationJob& job, int k, const std::string& dir, const std::string& title) {
-  ensure_directory(dir);
-  const DrawnScenario drawn = job.source->draw(k);
-  const SimulationResult r = simulate_flight(job.problem, job.gains, drawn.scenario);
-  write_file_atomically(dir + "/trace.csv", flight_trace_csv(r.record, job.gains.type));
-  write_flight_figures(dir + "/trace.csv", dir, title + ", worst scenario " + std::to_string(k));
-}
-
-// --worst-case: the search from the worst Monte Carlo scenario, written under out/worst_case/
-// (worst_case.json, worst_case_set.json for simulate, and the flight's trace and figures); returns
-// the summary that validation.json carries.
+// --worst-case: the search from the worst Monte Carlo scenario, written under out/worst_case/;
+// returns the summary that validation.json carries.
 nlohmann::ordered_json write_worst_case(const ValidationJob& job, const ValidateOptions& o, int start,
                                         const std::string& out, const std::string& title, const std::string& shown) {
-  const WorstCase w = search_worst_case(job.problem, job.gains, *job.source, start, job.requirements, o.worst);
-  const std::string dir = out + "/worst_case";
-  ensure_directory(dir);
-  const ReplaySet replay = job.set->replay_set_with(
-      start, w.values, "The worst case quadtune validate --worst-case found from scenario " + std::to_string(start) +
-                           " of " + job.set->file + " for " + job.inputs["gain_set"]["file"].get<std::string>() +
-                           " (worst_case.json names the scenario to fly).");
-  write_file_atomically(dir + "/worst_case_set.json", replay.set.dump(2) + "\n");
-  nlohmann::ordered_json s;
-  s["algorithm"] = o.worst.algorithm;
-  s["initial_step"] = o.worst.initial_step;
-  s["evaluations"] = w.search.evaluations;
-  s["stop_reason"] = w.search.stop_reason;
-  s["start_scenario"] = start;
-  s["start_score"] = w.start_margin;
-  s["score"] = w.search.best_value;
-  s["worse_than_every_scenario_flown"] = w.search.best_value < w.start_margin;
-  s["replay"] = {{"set", "worst_case/worst_case_set.json"}, {"scenario", replay.index}};
-  s["parameters"] = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < w.box.size(); ++i)
-    s["parameters"].push_back({{"path", w.box[i].path}, {"low", w.box[i].low}, {"high", w.box[i].high},
-                               {"drawn", w.box[i].drawn}, {"worst", w.values[i]}});
-  bool holds = true;
-  s["requirements"] = nlohmann::ordered_json::array();
-  for (const Requirement& r : job.requirements) {
-    const RequirementResult result = evaluate(r, {{0, &w.metrics}});
-    holds = holds && result.holds;
-    s["requirements"].push_back(requirement_json(result));
-  }
-  s["holds"] = holds;
-  s["metrics"] = metrics_to_json(w.metrics);
-  s["history"] = w.search.values;  // every flight's severity score, in the order flown
-  write_file_atomically(dir + "/worst_case.json", s.dump(2) + "\n");
-  if (o.figures) {
-    const SimulationResult r = simulate_flight(job.problem, job.gains, job.set->draw_with(start, w.values).scenario);
-    write_file_atomically(dir + "/trace.csv", flight_trace_csv(r.record, job.gains.type));
-    write_flight_figures(dir + "/trace.csv", dir, title + ", worst case found");
-  }
+  const WorstCaseOutcome w = quadtune::write_worst_case(job, o.request.worst, start, out, title, o.figures);
   if (!o.quiet)
-    std::cout << "worst case: severity score " << w.search.best_value << " after " << w.search.evaluations
-              << " flights (scenario " << start << ", the worst flown, scored " << w.start_margin << "); requirements "
-              << (holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --problem " << job.problem.file
-              << " --gains " << job.inputs["gain_set"]["file"].get<std::string>() << " --set " << shown
-              << "/worst_case/worst_case_set.json --scenario " << replay.index << "\n";
-  s.erase("metrics");
-  s.erase("history");
-  return s;
+    std::cout << "worst case: severity score " << w.found.search.best_value << " after " << w.found.search.evaluations
+              << " flights (scenario " << start << ", the worst flown, scored " << w.found.start_margin
+              << "); requirements " << (w.holds ? "hold" : "do NOT hold") << " there; fly it: quadtune simulate --problem "
+              << job.problem.file << " --gains " << job.inputs["gain_set"]["file"].get<std::string>() << " --set "
+              << shown << "/worst_case/worst_case_set.json --scenario " << w.replay_index << "\n";
+  return w.summary;
 }
 
 // The outputs of a whole validation (a single run or merged shards) into the staging directory,
@@ -225,23 +110,12 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
 int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& outcomes, OutputDirectory& staging,
                   const ValidateOptions& o) {
   const std::string& out = staging.path();
-  const ValidationVerdict verdict = judge(outcomes, job.requirements, job.problem.mode, job.problem.timing.duration_s);
-  const std::string title = job.problem.name + ", " + to_string(job.gains.type) + ", " + std::to_string(job.count) +
-                            " scenarios";
-  write_file_atomically(out + "/scenarios.json", scenarios_json(job.inputs, outcomes));
-  write_file_atomically(out + "/scenarios.csv", scenarios_csv(outcomes, job.problem.mode));
-  write_file_atomically(out + "/aggregates.csv", aggregates_csv(verdict));
-  if (o.figures) {
-    std::vector<std::string> pngs = write_validation_figures(outcomes, verdict, job.problem.mode, out, title);
-    throw_if_interrupted();
-    write_worst_scenario(job, verdict.worst_scenario, out + "/worst_scenario", title);
-    throw_if_interrupted();
-    pngs.push_back(out + "/worst_scenario/tracking_error.png");
-    write_file_atomically(out + "/report.html", validation_html(job.inputs, verdict, job.problem.mode, title, kTool, pngs));
-  }
+  const ValidationVerdict verdict = write_validation_files(job, outcomes, out, o.figures, kTool, &g_interrupt);
   if (!o.quiet) std::cout << validation_summary(verdict, job.problem.mode, job.count);
   const nlohmann::ordered_json worst_case =
-      o.worst_case ? write_worst_case(job, o, verdict.worst_scenario, out, title, staging.target()) : nlohmann::ordered_json();
+      o.request.worst_case
+          ? write_worst_case(job, o, verdict.worst_scenario, out, validation_title(job), staging.target())
+          : nlohmann::ordered_json();
   throw_if_interrupted();
   // The verdict last: a validation.json present means every other file is complete.
   write_file_atomically(out + "/validation.json", validation_json(job.inputs, verdict, kTool, worst_case));
@@ -341,13 +215,14 @@ int run_merge(const std::vector<std::string>& files, const ValidateOptions& merg
   o.quiet = merge_options.quiet;
   o.figures = merge_options.figures;
   try {
-    o.problem_file = in.at("problem").at("file").get<std::string>();
-    o.gains_file = in.at("gain_set").at("file").get<std::string>();
-    if (in.at("scenarios").at("kind") == "disturbance_set") o.set_file = in.at("scenarios").at("file").get<std::string>();
+    ValidationRequest& r = o.request;
+    r.problem_file = in.at("problem").at("file").get<std::string>();
+    r.gains_file = in.at("gain_set").at("file").get<std::string>();
+    if (in.at("scenarios").at("kind") == "disturbance_set") r.set_file = in.at("scenarios").at("file").get<std::string>();
     if (in.at("requirements").at("kind") == "file")
-      o.requirements_file = in.at("requirements").at("file").get<std::string>();
-    o.count = in.at("count").get<long>();
-    o.has_count = true;
+      r.requirements_file = in.at("requirements").at("file").get<std::string>();
+    r.count = in.at("count").get<long>();
+    r.has_count = true;
   } catch (const nlohmann::json::exception&) {
     throw InputError(shards.front().file + ": /inputs: must name the problem, gain set, scenarios, count and requirements");
   }
@@ -369,30 +244,31 @@ void add_validate_command(CLI::App& app, Action& run) {
   auto o = std::make_shared<ValidateOptions>();
   CLI::App* cmd = app.add_subcommand(
       "validate", "Fly a gain set through a disturbance set and judge its requirements (exit 0 pass, 1 fail, 2 bad input)");
-  cmd->add_option("--problem", o->problem_file, "Problem file (problems/*.json)")->required();
-  cmd->add_option("--gains", o->gains_file, "Gain set to validate (default: the problem's starting gain set)");
-  cmd->add_option("--set", o->set_file, "Disturbance set (problems/disturbances/*.json); default: the problem's "
+  ValidationRequest& r = o->request;
+  cmd->add_option("--problem", r.problem_file, "Problem file (problems/*.json)")->required();
+  cmd->add_option("--gains", r.gains_file, "Gain set to validate (default: the problem's starting gain set)");
+  cmd->add_option("--set", r.set_file, "Disturbance set (problems/disturbances/*.json); default: the problem's "
                                         "validation section");
-  auto* count = cmd->add_option("--count", o->count, "Fly only the first N scenarios");
-  cmd->add_option("--requirements", o->requirements_file,
+  auto* count = cmd->add_option("--count", r.count, "Fly only the first N scenarios");
+  cmd->add_option("--requirements", r.requirements_file,
                   "Requirements file (quadtune.requirements); default: the problem's validation requirements");
   cmd->add_option("--threads", o->threads, "Threads flying scenarios (default: every core; the bytes do not depend on it)")
       ->check(whole_number_in(1, 256));
   cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
-  cmd->add_flag("--worst-case", o->worst_case,
+  cmd->add_flag("--worst-case", r.worst_case,
                 "Then search the set's parameter box from the worst scenario for a worse one (NLopt)");
-  cmd->add_option("--worst-case-evaluations", o->worst.max_evaluations, "Flights the worst-case search may use [200]")
+  cmd->add_option("--worst-case-evaluations", r.worst.max_evaluations, "Flights the worst-case search may use [200]")
       ->check(whole_number_in(2, 100000));
-  cmd->add_option("--worst-case-algorithm", o->worst.algorithm,
+  cmd->add_option("--worst-case-algorithm", r.worst.algorithm,
                   "NLopt derivative-free algorithm of the search (LN_* or GN_*) [LN_SBPLX]");
-  cmd->add_option("--worst-case-step", o->worst.initial_step,
+  cmd->add_option("--worst-case-step", r.worst.initial_step,
                   "First step of the search, as a fraction of each parameter's box, [1e-6, 0.5] [0.02]");
   cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)");
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (or shard file)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
   cmd->callback([&run, o, count] {
-    o->has_count = count->count() > 0;
+    o->request.has_count = count->count() > 0;
     run = [o] { return run_validate(*o); };
   });
 
