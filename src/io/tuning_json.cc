@@ -150,93 +150,112 @@ const FormatPtr& tuning_format() {
   return format;
 }
 
+namespace {
+
+// The entry's gain and channels: the gain must be one of the controller's (of the outer loop, or at
+// the same place of every channel named). Returns the gain's table entry.
+const GainInfo& read_searched_gain(JsonReader& e, SearchParameter& p, const GainSet& start) {
+  const auto names = inner_channel_names();
+  p.gain = e.string("gain");
+  p.channels = e.strings("channels");
+  p.outer_loop = p.channels.size() == 1 && p.channels[0] == "outer_loop";
+  // The table of the first channel named; the others must have the gain at the same place (checked below).
+  const auto first = std::find(names.begin(), names.end(), p.channels[0]);
+  const auto info_table =
+      p.outer_loop ? outer_loop_gain_table(start.type)
+                   : channel_gain_table(start.type, first == names.end() ? 0 : static_cast<std::size_t>(first - names.begin()));
+  const auto it = std::find_if(info_table.begin(), info_table.end(), [&](const GainInfo& g) { return p.gain == g.name; });
+  if (it == info_table.end()) {
+    std::string list;
+    for (const GainInfo& g : info_table) list += (list.empty() ? "" : ", ") + std::string(g.name);
+    e.fail("gain", "\"" + p.gain + "\" is not a gain of " +
+                       (p.outer_loop ? std::string("the outer loop")
+                        : start.type == ControllerType::se3 ? std::string("se3 in channel ") + p.channels[0]
+                                                            : std::string(to_string(start.type))) +
+                       ": one of " + list);
+  }
+  p.gain_index = static_cast<int>(it - info_table.begin());
+  if (p.outer_loop && start.mode != FlightMode::position)
+    e.fail("channels", "the outer loop exists in position mode only");
+  if (!p.outer_loop) {
+    for (std::size_t i = 0; i < p.channels.size(); ++i) {
+      const auto c = std::find(names.begin(), names.end(), p.channels[i]);
+      if (c == names.end())
+        e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
+                  "\"" + p.channels[i] + "\" is not a channel: one of z, roll, pitch, yaw (or outer_loop alone)");
+      p.channel_indices.push_back(static_cast<int>(c - names.begin()));
+      const auto own = channel_gain_table(start.type, static_cast<std::size_t>(c - names.begin()));
+      if (own[static_cast<std::size_t>(p.gain_index)].name != p.gain)
+        e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
+                  "\"" + p.gain + "\" is not a gain of " + to_string(start.type) + " in channel " + p.channels[i]);
+    }
+  }
+  return *it;
+}
+
+// The entry's bounds and scale, within the gain's own range.
+void read_search_bounds(JsonReader& e, SearchParameter& p, const GainInfo& info, const GainSet& start) {
+  const auto bounds = e.numbers("bounds");
+  p.lo = bounds[0];
+  p.hi = bounds[1];
+  const Range allowed{info.min, info.max, info.min_inclusive, info.max_inclusive};
+  if (!allowed.contains(p.lo) || !allowed.contains(p.hi))
+    e.fail("bounds", "[" + describe_value(p.lo) + ", " + describe_value(p.hi) + "] must lie within the range of " +
+                         p.gain + ": " + allowed.describe());
+  if (!(p.hi > p.lo)) e.fail("bounds", "the upper bound must be greater than the lower bound");
+  p.log_scale = e.choice("scale") == 1;
+  if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
+  const bool gamma = !p.outer_loop && p.gain == "Gamma";
+  if (gamma) {
+    // The loader's rule Gamma dt (1 + sigma) < 2 with the starting sigma; a candidate whose
+    // searched sigma breaks it anyway is given the crash penalty (tune/tuning_cost.cc).
+    const int sigma_index =
+        start.type == ControllerType::annc ? static_cast<int>(annc_gain::sigma) : static_cast<int>(nntsmc_gain::sigma);
+    double sigma = 0.0;
+    for (int c : p.channel_indices) sigma = std::max(sigma, start.gains.channel[static_cast<std::size_t>(c)](sigma_index));
+    const double dt = 1.0 / start.control_rate_hz;
+    const double step = p.hi * dt * (1.0 + sigma);
+    if (step >= 2.0)
+      e.fail("bounds", "Gamma up to " + describe_value(p.hi) + " gives Gamma * dt * (1 + sigma) = " +
+                           describe_value(step) +
+                           " with the starting sigma at the gain set's rate: must stay < 2");
+  }
+}
+
+// Each gain searched once; the starting gains inside the box, tied channels equal.
+void check_searched_start(JsonReader& e, const SearchParameter& p, const GainSet& start,
+                          std::vector<std::pair<bool, int>>& claimed) {
+  for (int c : p.outer_loop ? std::vector<int>{0} : p.channel_indices) {
+    const std::pair<bool, int> slot{p.outer_loop, p.gain_index * 4 + c};
+    if (std::find(claimed.begin(), claimed.end(), slot) != claimed.end())
+      e.fail("channels", p.label() + " is searched twice");
+    claimed.push_back(slot);
+  }
+  std::vector<double> values;
+  if (p.outer_loop) values.push_back(start.gains.outer(p.gain_index));
+  for (int c : p.channel_indices) values.push_back(start.gains.channel[static_cast<std::size_t>(c)](p.gain_index));
+  for (double v : values) {
+    if (v < p.lo || v > p.hi)
+      e.fail("bounds", "the starting gain set's " + p.label() + " = " + describe_value(v) + " lies outside [" +
+                           describe_value(p.lo) + ", " + describe_value(p.hi) + "]");
+    if (v != values[0])
+      e.fail("channels", "tied channels must start equal: the starting gain set has " + describe_value(values[0]) +
+                             " and " + describe_value(v) + " for " + p.gain);
+  }
+}
+
+}  // namespace
+
 SearchSpace read_search_space(JsonReader& problem, const std::string& key, const GainSet& start) {
   SearchSpace space;
-  const auto outer_table = outer_loop_gain_table(start.type);
-  const auto names = inner_channel_names();
-  const double dt = 1.0 / start.control_rate_hz;
   std::vector<std::pair<bool, int>> claimed;  // (outer, gain * 4 + channel) already searched
   const auto entries = problem.objects(key);
   for (JsonReader e : entries) {
     SearchParameter p;
-    p.gain = e.string("gain");
-    p.channels = e.strings("channels");
-    p.outer_loop = p.channels.size() == 1 && p.channels[0] == "outer_loop";
-    // The table of the first channel named; the others must have the gain at the same place (checked below).
-    const auto first = std::find(names.begin(), names.end(), p.channels[0]);
-    const auto info_table =
-        p.outer_loop ? outer_table
-                     : channel_gain_table(start.type, first == names.end() ? 0 : static_cast<std::size_t>(first - names.begin()));
-    const auto it = std::find_if(info_table.begin(), info_table.end(), [&](const GainInfo& g) { return p.gain == g.name; });
-    if (it == info_table.end()) {
-      std::string list;
-      for (const GainInfo& g : info_table) list += (list.empty() ? "" : ", ") + std::string(g.name);
-      e.fail("gain", "\"" + p.gain + "\" is not a gain of " +
-                         (p.outer_loop ? std::string("the outer loop")
-                          : start.type == ControllerType::se3 ? std::string("se3 in channel ") + p.channels[0]
-                                                              : std::string(to_string(start.type))) +
-                         ": one of " + list);
-    }
-    const GainInfo& info = *it;
-    p.gain_index = static_cast<int>(it - info_table.begin());
-    if (p.outer_loop && start.mode != FlightMode::position)
-      e.fail("channels", "the outer loop exists in position mode only");
-    if (!p.outer_loop) {
-      for (std::size_t i = 0; i < p.channels.size(); ++i) {
-        const auto c = std::find(names.begin(), names.end(), p.channels[i]);
-        if (c == names.end())
-          e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
-                    "\"" + p.channels[i] + "\" is not a channel: one of z, roll, pitch, yaw (or outer_loop alone)");
-        p.channel_indices.push_back(static_cast<int>(c - names.begin()));
-        const auto own = channel_gain_table(start.type, static_cast<std::size_t>(c - names.begin()));
-        if (own[static_cast<std::size_t>(p.gain_index)].name != p.gain)
-          e.fail_at(e.pointer("channels") + "/" + std::to_string(i),
-                    "\"" + p.gain + "\" is not a gain of " + to_string(start.type) + " in channel " + p.channels[i]);
-      }
-    }
-    const auto bounds = e.numbers("bounds");
-    p.lo = bounds[0];
-    p.hi = bounds[1];
-    const Range allowed{info.min, info.max, info.min_inclusive, info.max_inclusive};
-    if (!allowed.contains(p.lo) || !allowed.contains(p.hi))
-      e.fail("bounds", "[" + describe_value(p.lo) + ", " + describe_value(p.hi) + "] must lie within the range of " +
-                           p.gain + ": " + allowed.describe());
-    if (!(p.hi > p.lo)) e.fail("bounds", "the upper bound must be greater than the lower bound");
-    p.log_scale = e.choice("scale") == 1;
-    if (p.log_scale && !(p.lo > 0.0)) e.fail("scale", "a log scale needs a positive lower bound");
-    const bool gamma = !p.outer_loop && p.gain == "Gamma";
-    if (gamma) {
-      // The loader's rule Gamma dt (1 + sigma) < 2 with the starting sigma; a candidate whose
-      // searched sigma breaks it anyway is given the crash penalty (tune/tuning_cost.cc).
-      const int sigma_index =
-          start.type == ControllerType::annc ? static_cast<int>(annc_gain::sigma) : static_cast<int>(nntsmc_gain::sigma);
-      double sigma = 0.0;
-      for (int c : p.channel_indices) sigma = std::max(sigma, start.gains.channel[static_cast<std::size_t>(c)](sigma_index));
-      const double step = p.hi * dt * (1.0 + sigma);
-      if (step >= 2.0)
-        e.fail("bounds", "Gamma up to " + describe_value(p.hi) + " gives Gamma * dt * (1 + sigma) = " +
-                             describe_value(step) +
-                             " with the starting sigma at the gain set's rate: must stay < 2");
-    }
+    const GainInfo& info = read_searched_gain(e, p, start);
+    read_search_bounds(e, p, info, start);
     e.finish();
-    for (int c : p.outer_loop ? std::vector<int>{0} : p.channel_indices) {
-      const std::pair<bool, int> slot{p.outer_loop, p.gain_index * 4 + c};
-      if (std::find(claimed.begin(), claimed.end(), slot) != claimed.end())
-        e.fail("channels", p.label() + " is searched twice");
-      claimed.push_back(slot);
-    }
-    // The starting gains must be inside the box, tied channels equal.
-    std::vector<double> values;
-    if (p.outer_loop) values.push_back(start.gains.outer(p.gain_index));
-    for (int c : p.channel_indices) values.push_back(start.gains.channel[static_cast<std::size_t>(c)](p.gain_index));
-    for (double v : values) {
-      if (v < p.lo || v > p.hi)
-        e.fail("bounds", "the starting gain set's " + p.label() + " = " + describe_value(v) + " lies outside [" +
-                             describe_value(p.lo) + ", " + describe_value(p.hi) + "]");
-      if (v != values[0])
-        e.fail("channels", "tied channels must start equal: the starting gain set has " + describe_value(values[0]) +
-                               " and " + describe_value(v) + " for " + p.gain);
-    }
+    check_searched_start(e, p, start, claimed);
     space.parameters.push_back(p);
   }
   return space;

@@ -145,6 +145,69 @@ struct DrawData {
 
 std::string cell_text(double v) { return std::isfinite(v) ? format_number(v) : "nan"; }
 
+// The envelope of the trace's columns, one bucket of rows at a time: each column's finite min and
+// max in the bucket and the rows where they occur.
+class Envelope {
+ public:
+  explicit Envelope(std::size_t columns) : lo_(columns), hi_(columns), lo_at_(columns), hi_at_(columns) { reset(); }
+
+  void add(std::size_t j, double v, std::size_t row) {
+    if (!(v >= lo_[j])) lo_[j] = v, lo_at_[j] = row;
+    if (!(v <= hi_[j])) hi_[j] = v, hi_at_[j] = row;
+  }
+  // One more row in the bucket; its rows are written out when there are `stride` of them.
+  void row_done(std::size_t stride, std::string& csv) {
+    ++in_bucket_;
+    if (in_bucket_ == stride) flush(csv);
+  }
+  // Two rows per bucket, each column's extremes in the order they occurred; time_s's are the
+  // bucket's first and last times, so the drawn line passes through both extremes.
+  void flush(std::string& csv) {
+    if (in_bucket_ == 0) return;
+    for (int pass = 0; pass < (in_bucket_ > 1 ? 2 : 1); ++pass) {
+      for (std::size_t j = 0; j < lo_.size(); ++j) {
+        const bool min_first = lo_at_[j] <= hi_at_[j];
+        const double v = (pass == 0) == min_first ? lo_[j] : hi_[j];
+        if (j > 0) csv += ',';
+        csv += cell_text(v);
+      }
+      csv += "\n";
+    }
+    reset();
+  }
+
+ private:
+  void reset() {
+    std::fill(lo_.begin(), lo_.end(), std::numeric_limits<double>::quiet_NaN());
+    std::fill(hi_.begin(), hi_.end(), std::numeric_limits<double>::quiet_NaN());
+    in_bucket_ = 0;
+  }
+  std::vector<double> lo_, hi_;
+  std::vector<std::size_t> lo_at_, hi_at_;
+  std::size_t in_bucket_ = 0;
+};
+
+// The values of the drawn columns (`source`: their indices in the trace) on one data line.
+void parse_row(const TraceHeader& h, const std::string& text, std::size_t line_number,
+               const std::vector<std::string>& columns, const std::vector<std::size_t>& source,
+               std::vector<double>& values) {
+  const std::vector<std::string> cells = split_cells(text);
+  if (cells.size() != h.names.size()) {
+    throw InputError(h.path + ": line " + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
+                     " cells, the header has " + std::to_string(h.names.size()));
+  }
+  for (std::size_t j = 0; j < columns.size(); ++j) {
+    const std::string& cell = cells[source[j]];
+    char* end = nullptr;
+    const double v = std::strtod(cell.c_str(), &end);
+    if (cell.empty() || *end != '\0') {
+      throw InputError(h.path + ": line " + std::to_string(line_number) + ": column " + columns[j] + ": \"" + cell +
+                       "\" is not a number");
+    }
+    values[j] = v;
+  }
+}
+
 DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& columns,
                         const std::vector<std::string>& path_columns) {
   DrawData d;
@@ -162,32 +225,7 @@ DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& co
 
   std::string envelope = csv_header(columns) + "\n";
   std::string path = csv_header(path_columns) + "\n";
-  // The current bucket: each column's finite min and max and the rows where they occur.
-  std::vector<double> lo(n_cols), hi(n_cols);
-  std::vector<std::size_t> lo_at(n_cols), hi_at(n_cols);
-  std::size_t in_bucket = 0;
-  const auto reset_bucket = [&] {
-    std::fill(lo.begin(), lo.end(), kNaN);
-    std::fill(hi.begin(), hi.end(), kNaN);
-    in_bucket = 0;
-  };
-  // Two rows per bucket, each column's extremes in the order they occurred; time_s's are the
-  // bucket's first and last times, so the drawn line passes through both extremes.
-  const auto flush_bucket = [&] {
-    if (in_bucket == 0) return;
-    for (int pass = 0; pass < (in_bucket > 1 ? 2 : 1); ++pass) {
-      for (std::size_t j = 0; j < n_cols; ++j) {
-        const bool min_first = lo_at[j] <= hi_at[j];
-        const double v = (pass == 0) == min_first ? lo[j] : hi[j];
-        if (j > 0) envelope += ',';
-        envelope += cell_text(v);
-      }
-      envelope += "\n";
-    }
-    reset_bucket();
-  };
-  reset_bucket();
-
+  Envelope bucket(n_cols);
   std::ifstream in(h.path);
   if (!in) throw InputError(h.path + ": cannot open the trace file");
   std::string line;
@@ -202,29 +240,16 @@ DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& co
       header_skipped = true;
       continue;
     }
-    const std::vector<std::string> cells = split_cells(text);
-    if (cells.size() != h.names.size()) {
-      throw InputError(h.path + ": line " + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
-                       " cells, the header has " + std::to_string(h.names.size()));
-    }
+    parse_row(h, text, line_number, columns, source, values);
     for (std::size_t j = 0; j < n_cols; ++j) {
-      const std::string& cell = cells[source[j]];
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || *end != '\0') {
-        throw InputError(h.path + ": line " + std::to_string(line_number) + ": column " + columns[j] + ": \"" + cell +
-                         "\" is not a number");
-      }
-      values[j] = v;
+      const double v = values[j];
       if (!std::isfinite(v)) continue;
       auto& [mn, mx] = d.range[columns[j]];
       if (!(v >= mn)) mn = v;  // NaN-safe: the first finite value sets both ends
       if (!(v <= mx)) mx = v;
-      if (!(v >= lo[j])) lo[j] = v, lo_at[j] = row;
-      if (!(v <= hi[j])) hi[j] = v, hi_at[j] = row;
+      bucket.add(j, v, row);
     }
-    ++in_bucket;
-    if (in_bucket == stride) flush_bucket();
+    bucket.row_done(stride, envelope);
     if (!path_columns.empty() && (row % stride == 0 || row + 1 == h.rows)) {
       for (std::size_t k = 0; k < path_pick.size(); ++k) {
         if (k > 0) path += ',';
@@ -235,7 +260,7 @@ DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& co
     }
     ++row;
   }
-  flush_bucket();
+  bucket.flush(envelope);
   d.envelope_csv = std::move(envelope);
   d.path_csv = std::move(path);
   return d;
