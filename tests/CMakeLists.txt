@@ -94,6 +94,12 @@ add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_S
 add_test(NAME architecture_layers_self_test COMMAND Python3::Interpreter
          ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.py ${QUADTUNE_SOURCE_DIR} --self-test)
 
+# No function in src/ is longer than 80 lines (and the checker catches a planted one of 81).
+add_test(NAME architecture_function_length COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_function_length.py ${QUADTUNE_SOURCE_DIR} --limit 80)
+add_test(NAME architecture_function_length_self_test COMMAND Python3::Interpreter
+         ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_function_length.py ${QUADTUNE_SOURCE_DIR} --limit 80 --self-test)
+
 set(isa_flags)
 if(QUADTUNE_JET_AVX2 AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
   set(isa_flags --expect-avx)
