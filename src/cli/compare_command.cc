@@ -92,13 +92,14 @@ void add_compare_command(CLI::App& app, Action& run) {
   cmd->add_option("--problem", r.problem_file, "Problem file with tuning and comparison sections")->required();
   cmd->add_option("--controllers", r.controllers, "Comma-separated controllers (default: all the problem names)");
   cmd->add_option("--set", r.set_file, "Disturbance set to validate on (default: the problem's validation section)");
-  auto* count = cmd->add_option("--count", r.count, "Validate on the first N scenarios only");
+  auto* count = cmd->add_option("--count", r.count, "Validate on the first N scenarios only")->check(whole_number());
   cmd->add_option("--threads", r.threads, "Threads (tuning and validation)")->check(whole_number_in(1, 256));
   cmd->add_option("--seed", r.seed, "Seed of every controller's optimizers instead of the problem's")
       ->check(whole_number_in(0L, 1L << 53));
   auto* evaluations = cmd->add_option("--max-evaluations", r.max_evaluations,
-                                      "Evaluation budget of each NLopt stage, for every controller [1, 1e7]");
-  cmd->add_option("--out", o->out_dir, "Output directory (default results/compare_<problem>)");
+                                      "Evaluation budget of each NLopt stage, for every controller [1, 1e7]")
+                          ->check(whole_number());
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/compare_<problem>)")->check(non_empty_path());
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");

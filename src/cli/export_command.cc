@@ -157,8 +157,9 @@ int run_export(const ExportOptions& o) {
   if (o.scalar.size() && o.format != "c-header")
     throw InputError("--scalar: applies to --format c-header only (JSON and ROS 2 parameters hold doubles)");
   const ExportScalar scalar = o.scalar == "float" ? ExportScalar::float32 : ExportScalar::float64;
-  if (o.format == "c-header" && (!is_identifier(o.name) || o.name == "quadtune"))
-    throw InputError("--namespace: \"" + o.name + "\" must be a C++ identifier of at most 64 characters other than quadtune");
+  if (o.format == "c-header" && !is_namespace_name(o.name))
+    throw InputError("--namespace: \"" + o.name + "\" must be a C++ identifier of at most 64 characters that is no "
+                     "keyword, not std, posix or quadtune and not reserved (a leading _, a __)");
   if (o.format == "ros2-params" && !is_identifier(o.node))
     throw InputError("--node: \"" + o.node + "\" must be a ROS 2 node name (letters, digits, underscores)");
   const std::string bytes = read_file_bytes(o.gains_file);
@@ -242,7 +243,7 @@ void add_export_command(CLI::App& app, Action& run) {
   cmd->add_option("--namespace", o->name, "Namespace of the C++ header [quadtune_gains]");
   cmd->add_option("--node", o->node, "ROS 2 node name of the parameter file [quadtune_controller]");
   cmd->add_option("--threads", o->threads, "Threads pricing the odd ratios")->check(whole_number_in(1, 256));
-  cmd->add_option("--out", o->out_file, "File to write")->required();
+  cmd->add_option("--out", o->out_file, "File to write")->check(non_empty_path())->required();
   cmd->add_flag("--force", o->force, "Export without a passing validation record (recorded as forced), overwrite --out");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
   cmd->callback([&run, o] { run = [o] { return run_export(*o); }; });

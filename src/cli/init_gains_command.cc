@@ -21,8 +21,8 @@ void add_init_gains_command(CLI::App& app, Action& run) {
   cmd->add_option("--controller", o->controller, "nntsmc, smc, annc, pid or se3 (position mode only)")
       ->capture_default_str()->check(CLI::IsMember({"nntsmc", "smc", "annc", "pid", "se3"}));
   cmd->add_option("--mode", o->mode, "attitude or position")->capture_default_str()->check(CLI::IsMember({"attitude", "position"}));
-  cmd->add_option("--rate", o->rate, "Control rate in Hz, [10, 1e5]")->capture_default_str();
-  cmd->add_option("--out", o->out, "Gain-set file to write")->required();
+  cmd->add_option("--rate", o->rate, "Control rate in Hz, [10, 1e5]")->capture_default_str()->check(decimal_number());
+  cmd->add_option("--out", o->out, "Gain-set file to write")->check(non_empty_path())->required();
   cmd->callback([&run, o] {
     run = [o] {
       if (const RuleCheck broken = check_number("control_rate_hz", o->rate, kControlRateRangeHz))

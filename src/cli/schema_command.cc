@@ -51,7 +51,7 @@ void add_schema_command(CLI::App& app, Action& run) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("schema", "Print the JSON Schema of a file format (or check a file against its loader)");
   cmd->add_option("--format", o->format, "airframe, gainset, problem, disturbance_set or requirements")->required();
-  cmd->add_option("--out", o->out, "Write the schema to this file instead of standard output");
+  cmd->add_option("--out", o->out, "Write the schema to this file instead of standard output")->check(non_empty_path());
   cmd->add_option("--check", o->check, "Load this file with the format's loader instead: exit 0 if it is accepted, 2 if not");
   cmd->callback([&run, o] {
     run = [o] {

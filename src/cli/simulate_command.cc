@@ -255,33 +255,41 @@ void add_simulate_command(CLI::App& app, Action& run) {
                   "be a whole number of control periods (within 1e-3 of a period): the row takes effect at that tick "
                   "and is held until the next row's; the last row's time ends the flight (its speeds are not flown "
                   "unless --duration goes beyond it); speeds in the airframe's [speed_min, speed_max]");
-  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/simulate, or results/simulate)");
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/simulate, or results/simulate)")->check(non_empty_path());
   // The numeric options obey the problem file's rules (FlightTiming and IntegratorOptions::validate).
-  auto* rate = cmd->add_option("--rate", o->control_rate_hz, "Replay: control (zero-order-hold) rate in Hz, [10, 1e5] [1000]");
+  auto* rate = cmd->add_option("--rate", o->control_rate_hz, "Replay: control (zero-order-hold) rate in Hz, [10, 1e5] [1000]")
+                   ->check(decimal_number());
   auto* duration = cmd->add_option("--duration", o->duration_s,
-                                   "Flight duration in s, (0, 3600] (default: the problem's, or the last command row's time)");
+                                   "Flight duration in s, (0, 3600] (default: the problem's, or the last command row's time)")
+                       ->check(decimal_number());
   auto* integrator = cmd->add_option("--integrator", o->integrator, "rk4 (fixed step) or cvode (adaptive)")
                          ->check(CLI::IsMember({"rk4", "cvode"}));
-  auto* substeps = cmd->add_option("--substeps", o->substeps, "RK4 steps per control period, [1, 1000]");
-  auto* rtol = cmd->add_option("--rtol", o->rtol, "CVODE relative tolerance, [1e-14, 1e-2]");
-  auto* atol = cmd->add_option("--atol", o->atol, "CVODE absolute tolerance, [1e-16, 1]");
+  auto* substeps =
+      cmd->add_option("--substeps", o->substeps, "RK4 steps per control period, [1, 1000]")->check(whole_number());
+  auto* rtol = cmd->add_option("--rtol", o->rtol, "CVODE relative tolerance, [1e-14, 1e-2]")->check(decimal_number());
+  auto* atol = cmd->add_option("--atol", o->atol, "CVODE absolute tolerance, [1e-16, 1]")->check(decimal_number());
   auto* position =
       cmd->add_option("--position", o->initial_position_m, "Replay: initial position x y z in m (world, z up), each in [-1e4, 1e4] [0 0 0]")
-          ->expected(3);
+          ->expected(3)
+          ->check(decimal_number());
   auto* velocity = cmd->add_option("--velocity", o->initial_velocity_mps,
                                    "Replay: initial velocity vx vy vz in m/s (world), each in [-100, 100] [0 0 0]")
-                       ->expected(3);
+                       ->expected(3)
+          ->check(decimal_number());
   auto* attitude = cmd->add_option("--attitude", o->initial_attitude_rad,
                                    "Replay: initial attitude roll pitch yaw in rad (Z-Y-X: R = Rz(yaw) Ry(pitch) Rx(roll)), "
                                    "roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2] [0 0 0]")
-                       ->expected(3);
+                       ->expected(3)
+          ->check(decimal_number());
   auto* body_rates = cmd->add_option("--body-rates", o->initial_rates_radps,
                                      "Replay: initial body rates p q r in rad/s, each in [-100, 100] [0 0 0]")
-                         ->expected(3);
+                         ->expected(3)
+          ->check(decimal_number());
   auto* rotor_speeds = cmd->add_option("--rotor-speeds", o->initial_rotor_speeds_radps,
                                        "Replay: initial rotor speeds w1 w2 w3 w4 in rad/s, each in the airframe's "
                                        "[speed_min, speed_max] [the first command row's]")
-                           ->expected(4);
+                           ->expected(4)
+          ->check(decimal_number());
   cmd->add_option("--trace-precision", o->trace_precision,
                   "Numbers of trace.csv: 10 (printf %.10g, the default) or full (shortest text that reads back to the "
                   "same double)")

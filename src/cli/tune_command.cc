@@ -140,7 +140,7 @@ void add_tune_command(CLI::App& app, Action& run) {
   auto o = std::make_shared<TuneOptions>();
   CLI::App* cmd = app.add_subcommand("tune", "Search a problem's gains with its optimizer pipeline");
   cmd->add_option("--problem", o->problem_file, "Problem file (problems/*.json) with a tuning section")->required();
-  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>, or DIR of --resume)");
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>, or DIR of --resume)")->check(non_empty_path());
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (the whole of it)");
   cmd->add_option("--resume", o->resume_dir,
                   "Continue the interrupted run in DIR: replay DIR/tuning_journal.bin, then fly on (same result bytes)");
@@ -150,8 +150,10 @@ void add_tune_command(CLI::App& app, Action& run) {
   // Checked by StageSpec::validate, the rules of the problem file's own stages.
   auto* algorithm = cmd->add_option("--algorithm", v.algorithm,
                                     "NLopt algorithm for the NLopt stages (e.g. GN_CRS2_LM, LN_BOBYQA, LD_LBFGS)");
-  auto* evaluations = cmd->add_option("--max-evaluations", v.max_evaluations, "Evaluation budget of each NLopt stage [1, 1e7]");
-  auto* time = cmd->add_option("--max-time", v.max_time_s, "Time budget of each stage in s (0, 86400]");
+  auto* evaluations = cmd->add_option("--max-evaluations", v.max_evaluations, "Evaluation budget of each NLopt stage [1, 1e7]")
+                          ->check(whole_number());
+  auto* time = cmd->add_option("--max-time", v.max_time_s, "Time budget of each stage in s (0, 86400]")
+                   ->check(decimal_number());
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or fly the before/after flights");
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
   cmd->callback([&run, o, algorithm, evaluations, time] {

@@ -42,16 +42,26 @@ struct ValidateOptions {
   std::string out_dir, shard;
   int threads = 0;
   bool figures = true, quiet = false, force = false;
+  bool has_shard = false;  // given, even as ""
 };
 
 ValidationJob load_job(const ValidateOptions& o) { return load_validation_job(o.request, stderr_warnings(o.quiet)); }
 
-// "I/N" with 1 <= I <= N <= 100000.
+// "I/N" with 1 <= I <= N <= 100000, both decimal digits only: sscanf's %d took "" for not given and
+// wrapped 4294967297 to 1.
 std::pair<int, int> parse_shard(const std::string& text) {
-  int i = 0, n = 0;
-  char slash = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n < 1 || n > 100000 ||
-      i < 1 || i > n)
+  const auto number = [&text](std::size_t begin, std::size_t end) {
+    int value = 0;
+    const char* first = text.data() + begin;
+    const char* last = text.data() + end;
+    const auto [stop, error] = std::from_chars(first, last, value);
+    const bool digits = first != last && *first >= '0' && *first <= '9' && stop == last && error == std::errc();
+    return digits ? value : -1;
+  };
+  const std::size_t slash = text.find('/');
+  const int i = slash == std::string::npos ? -1 : number(0, slash);
+  const int n = slash == std::string::npos ? -1 : number(slash + 1, text.size());
+  if (n < 1 || n > 100000 || i < 1 || i > n)
     throw InputError("--shard: \"" + text + "\" must be I/N with 1 <= I <= N <= 100000 (e.g. 3/8)");
   return {i, n};
 }
@@ -130,7 +140,7 @@ int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardwa
 // what a single process writes; every rank returns rank 0's exit status.
 int run_validate_ranks(const ValidationJob& job, const ValidateOptions& o, const std::string& out, int threads) {
   const MpiWorld& world = mpi_world();
-  if (!o.shard.empty()) throw InputError("--shard: under mpirun the ranks share the scenarios already; give one of them");
+  if (o.has_shard) throw InputError("--shard: under mpirun the ranks share the scenarios already; give one of them");
   const auto [first, last] = shard_range(world.rank() + 1, world.size(), job.count);
   OutputDirectory::check(out, o.force, "--out");
   std::unique_ptr<OutputDirectory> staging;
@@ -167,7 +177,7 @@ int interruptible(const char* command, Body body) {
 }
 
 int run_validate_alone(const ValidationJob& job, const ValidateOptions& o, const std::string& out, int threads) {
-  if (!o.shard.empty()) {
+  if (o.has_shard) {
     // A shard is one file in a directory the shards share: that file is never overwritten
     // without --force (docs/formats.md §0.1).
     const auto [i, n] = parse_shard(o.shard);
@@ -249,12 +259,12 @@ void add_validate_command(CLI::App& app, Action& run) {
   cmd->add_option("--gains", r.gains_file, "Gain set to validate (default: the problem's starting gain set)");
   cmd->add_option("--set", r.set_file, "Disturbance set (problems/disturbances/*.json); default: the problem's "
                                         "validation section");
-  auto* count = cmd->add_option("--count", r.count, "Fly only the first N scenarios");
+  auto* count = cmd->add_option("--count", r.count, "Fly only the first N scenarios")->check(whole_number());
   cmd->add_option("--requirements", r.requirements_file,
                   "Requirements file (quadtune.requirements); default: the problem's validation requirements");
   cmd->add_option("--threads", o->threads, "Threads flying scenarios (default: every core; the bytes do not depend on it)")
       ->check(whole_number_in(1, 256));
-  cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
+  auto* shard = cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
   cmd->add_flag("--worst-case", r.worst_case,
                 "Then search the set's parameter box from the worst scenario for a worse one (NLopt)");
   cmd->add_option("--worst-case-evaluations", r.worst.max_evaluations, "Flights the worst-case search may use [200]")
@@ -262,13 +272,15 @@ void add_validate_command(CLI::App& app, Action& run) {
   cmd->add_option("--worst-case-algorithm", r.worst.algorithm,
                   "NLopt derivative-free algorithm of the search (LN_* or GN_*) [LN_SBPLX]");
   cmd->add_option("--worst-case-step", r.worst.initial_step,
-                  "First step of the search, as a fraction of each parameter's box, [1e-6, 0.5] [0.02]");
-  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)");
+                  "First step of the search, as a fraction of each parameter's box, [1e-6, 0.5] [0.02]")
+      ->check(decimal_number());
+  cmd->add_option("--out", o->out_dir, "Output directory (default results/<problem>/validate)")->check(non_empty_path());
   cmd->add_flag("--force", o->force, "Replace an existing, non-empty output directory (or shard file)");
   cmd->add_flag("!--no-figures", o->figures, "Do not draw figures or report.html");
   cmd->add_flag("--quiet", o->quiet, "Print nothing but errors");
-  cmd->callback([&run, o, count] {
+  cmd->callback([&run, o, count, shard] {
     o->request.has_count = count->count() > 0;
+    o->has_shard = shard->count() > 0;
     run = [o] { return run_validate(*o); };
   });
 
@@ -276,7 +288,7 @@ void add_validate_command(CLI::App& app, Action& run) {
   auto merge = std::make_shared<ValidateOptions>();
   CLI::App* m = app.add_subcommand("merge", "Combine the shards of quadtune validate --shard into the outputs of one run");
   m->add_option("shards", *files, "shard-I-of-N.json files, all N of them")->required();
-  m->add_option("--out", merge->out_dir, "Output directory (default results/<problem>/validate)");
+  m->add_option("--out", merge->out_dir, "Output directory (default results/<problem>/validate)")->check(non_empty_path());
   m->add_flag("--force", merge->force, "Replace an existing, non-empty output directory");
   m->add_flag("!--no-figures", merge->figures, "Do not draw figures or report.html");
   m->add_flag("--quiet", merge->quiet, "Print nothing but errors");

@@ -47,7 +47,12 @@ const std::set<std::string>& cpp_keywords() {
       "extern", "false", "float", "for", "friend", "goto", "if", "inline", "int", "long", "mutable",
       "namespace", "new", "not", "operator", "or", "private", "protected", "public", "register", "return",
       "short", "signed", "sizeof", "static", "struct", "switch", "template", "this", "throw", "true", "try",
-      "typedef", "typename", "union", "unsigned", "using", "virtual", "void", "volatile", "while", "xor"};
+      "typedef", "typename", "union", "unsigned", "using", "virtual", "void", "volatile", "while", "xor",
+      // C++11 to C++20, and the alternative tokens the list above lacked
+      "and_eq", "bitand", "bitor", "char8_t", "char16_t", "char32_t", "co_await", "co_return", "co_yield", "compl",
+      "concept", "const_cast", "consteval", "constinit", "decltype", "dynamic_cast", "noexcept", "not_eq", "nullptr",
+      "or_eq", "reinterpret_cast", "requires", "static_assert", "static_cast", "thread_local", "typeid", "wchar_t",
+      "xor_eq"};
   return words;
 }
 
@@ -228,6 +233,13 @@ bool is_identifier(const std::string& name) {
   return true;
 }
 
+bool is_namespace_name(const std::string& name) {
+  if (!is_identifier(name) || cpp_keywords().count(name) || name == "quadtune" || name == "posix") return false;
+  // Reserved to the implementation: std and stdN, a leading underscore (at global scope), a "__".
+  const bool std_n = name.rfind("std", 0) == 0 && name.find_first_not_of("0123456789", 3) == std::string::npos;
+  return !std_n && name[0] != '_' && name.find("__") == std::string::npos;
+}
+
 nlohmann::ordered_json ExportRecord::to_json() const {
   Json j;
   j["tool"] = tool;
@@ -254,7 +266,7 @@ GainSet rounded_to(const GainSet& set, ExportScalar scalar) {
 }
 
 std::string c_header_text(const GainSet& set, ExportScalar scalar, const std::string& name) {
-  if (!is_identifier(name) || cpp_keywords().count(name)) throw std::logic_error("export: bad namespace " + name);
+  if (!is_namespace_name(name)) throw std::logic_error("export: bad namespace " + name);
   GainSet copy = rounded_to(set, scalar);
   copy.provenance.tuning_json.clear();  // the tuning record stays in the JSON; the header keeps its hashes
   const Json json = gain_set_to_json(copy);

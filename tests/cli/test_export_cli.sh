@@ -32,6 +32,12 @@ expect_exit_2 "--scalar: applies to --format c-header only" "$work/out.json" exp
   --scalar float --validation "$work/valid/validation.json" --out "$work/out.json"
 expect_exit_2 "--snap: a pid gain set has no exponent" "$work/out.json" export --gains "$src/problems/gainsets/paper_pid.json" \
   --format json --snap --force --out "$work/out.json"
+# The header's namespace: std, a keyword (passed on to the writer, which failed with exit 1) or a
+# name reserved to the implementation are refused by name.
+for bad in std class requires _gains a__b std2 posix; do
+  expect_exit_2 "--namespace: \"$bad\" must be a C++ identifier" "$work/ns.hpp" export --gains "$other" \
+    --format c-header --force --namespace "$bad" --out "$work/ns.hpp"
+done
 
 # Passing record: JSON, header and ROS 2 parameters.
 "$quadtune" export --gains "$gains" --format json --validation "$work/valid/validation.json" --problem "$problem" \

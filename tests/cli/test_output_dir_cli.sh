@@ -77,6 +77,8 @@ expect_refused "$work/merged exists and is not empty: give --force" merge "$work
 # compare checks its --out before it tunes anything.
 expect_refused "$work/old exists and is not empty: give --force" compare --problem "$src/problems/paper_compare.json" --out "$work/old"
 
+expect_refused "--out: an empty path" "${tune[@]}" --out ''  # was taken for the default results/<problem>
+
 # A problem's name is a path component (results/<name>): ".", "..", a newline, a NUL, a space or a
 # slash are refused by the loader (names are letters, digits, '_', '.' and '-').
 for i in 0 1 2 3 4 5; do

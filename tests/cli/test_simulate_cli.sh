@@ -45,6 +45,15 @@ for bad in nan inf -inf; do
   expect_rejected "--atol" "${replay[@]}" --integrator cvode --atol "$bad"
 done
 expect_rejected "--duration" --problem "$src/problems/paper.json" --duration nan
+# An empty value was taken for 0 and hex read as a number (CLI11's conversions): refused by name.
+for option in --position --velocity --attitude --body-rates; do
+  for bad in '' 0x10 1e; do
+    expect_rejected "$option: \"$bad\" is not a decimal number" "${replay[@]}" "$option" 0 "$bad" 0
+  done
+done
+expect_rejected '--rotor-speeds: "" is not a decimal number' "${replay[@]}" --rotor-speeds 900 900 900 ''
+expect_rejected '--duration: "0x1" is not a decimal number' "${replay[@]}" --duration 0x1
+expect_rejected '--substeps: "0x2" is not a whole number' "${replay[@]}" --substeps 0x2
 expect_rejected "--seed" --problem "$src/problems/paper.json" --seed nan
 expect_rejected_command() {  # expect_rejected_command <message fragment> <path that must not appear> <args...>
   local fragment=$1 out=$2; shift 2

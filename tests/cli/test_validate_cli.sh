@@ -100,6 +100,11 @@ expect_rejected "--count: value 0 is out of range" validate "${base[@]}" --count
 expect_rejected "--count: value -1 is out of range" validate "${base[@]}" --count -1  # was taken as "not given"
 expect_rejected "--count: value 100000 is out of range" validate "${base[@]}" --count 100000
 expect_rejected "--shard: \"4/3\" must be I/N" validate "${common[@]}" --shard 4/3
+# "" was taken for "not given" and flew the whole validation; sscanf wrapped 2^32 + 1 to 1/1.
+expect_rejected "--shard: \"\" must be I/N" validate "${common[@]}" --shard ''
+expect_rejected "--shard: \"4294967297/4294967297\" must be I/N" validate "${common[@]}" --shard 4294967297/4294967297
+expect_rejected "--shard: \"+1/2\" must be I/N" validate "${common[@]}" --shard +1/2
+expect_rejected '--count: "0x2" is not a whole number' validate "${base[@]}" --count 0x2  # CLI11 read hex
 expect_rejected "--worst-case: searches the parameter box of a disturbance set" validate --problem "$problem" --worst-case
 expect_rejected "--worst-case-algorithm: \"LD_LBFGS\" is not an NLopt derivative-free algorithm" validate \
   "${common[@]}" --worst-case --worst-case-algorithm LD_LBFGS

@@ -47,5 +47,8 @@ std::string ros2_params_text(const GainSet& set, const std::string& node);
 
 // Whether `name` is a C++ identifier that is not a keyword we would break (namespace or node names).
 bool is_identifier(const std::string& name);
+// Whether `name` may name the header's namespace: an identifier that is no C++ keyword, not std
+// (nor stdN), posix or quadtune (the runtime's own), and not reserved (a leading '_', a "__").
+bool is_namespace_name(const std::string& name);
 
 }  // namespace quadtune
