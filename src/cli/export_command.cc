@@ -184,8 +184,8 @@ int run_export(const ExportOptions& o) {
                      o.gains_file + " --out DIR` and pass --validation DIR/validation.json, or give --force (the "
                      "export then records \"forced\")");
   record.forced = !gate.passes;
-  if (std::filesystem::exists(o.out_file) && !o.force)
-    throw InputError("--out: " + o.out_file + " exists; give --force to overwrite it");
+  if (!o.problem_file.empty()) require_regular_file(o.problem_file);  // an input: --out must not be it
+  check_output_file(o.out_file, o.force, "--out");
 
   GainSet exported = set;
   if (set.type == ControllerType::nntsmc) {
@@ -214,9 +214,7 @@ int run_export(const ExportOptions& o) {
   } else {
     text = ros2_params_text(exported, o.node);
   }
-  const std::filesystem::path parent = std::filesystem::path(o.out_file).parent_path();
-  if (!parent.empty()) ensure_directory(parent.string());
-  write_file_atomically(o.out_file, text);
+  write_output_file(o.out_file, text);
   if (!o.quiet)
     std::cerr << "quadtune export: wrote " << o.out_file << " (" << o.format << ", validation " << record.verdict
               << (record.forced ? ", FORCED" : "") << (record.snapped ? ", snapped" : "") << ")\n";

@@ -47,11 +47,13 @@ const FileFormat& file_format(const std::string& name) {
 void add_schema_command(CLI::App& app, Action& run) {
   struct Options {
     std::string format, out, check;
+    bool force = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("schema", "Print the JSON Schema of a file format (or check a file against its loader)");
   cmd->add_option("--format", o->format, "airframe, gainset, problem, disturbance_set or requirements")->required();
   cmd->add_option("--out", o->out, "Write the schema to this file instead of standard output")->check(non_empty_path());
+  cmd->add_flag("--force", o->force, "Overwrite an existing --out file");
   cmd->add_option("--check", o->check, "Load this file with the format's loader instead: exit 0 if it is accepted, 2 if not");
   cmd->callback([&run, o] {
     run = [o] {
@@ -61,9 +63,10 @@ void add_schema_command(CLI::App& app, Action& run) {
         f.load(o->check);
         return 0;
       }
+      if (!o->out.empty()) check_output_file(o->out, o->force, "--out");
       const std::string text = json_schema_text(f.format(), f.title);
       if (o->out.empty()) std::cout << text;
-      else write_file_atomically(o->out, text);
+      else write_output_file(o->out, text);
       return 0;
     };
   });

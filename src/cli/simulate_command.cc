@@ -131,6 +131,7 @@ int run_closed_loop(const SimulateOptions& o) {
   const ChosenScenario chosen =
       choose_scenario(problem, {o.seed, o.nominal, o.set_file, o.set_scenario, o.validation_sample});
   const std::string out = o.out_dir.empty() ? "results/" + problem.name + "/simulate" : o.out_dir;
+  check_output_place(out, "--out");
   const TracedFlight traced = fly_traced(problem, gains, chosen.scenario, out, trace_format);
   const std::string gain_set_file = o.gains_file.empty() ? problem.gain_set_file : o.gains_file;
   const nlohmann::ordered_json report = flight_report(problem, gain_set_file, gains, chosen, !o.set_file.empty(), traced);
@@ -221,6 +222,7 @@ int run_replay(const SimulateOptions& o) {
   warn_rk4_step(integrator_options, timing.control_rate_hz, airframe.motor_time_constant_s, o.airframe_file);
 
   const std::string out = o.out_dir.empty() ? "results/simulate" : o.out_dir;
+  check_output_place(out, "--out");
   const ReplayedFlight replayed =
       fly_replay_traced(airframe, commands, timing, integrator_options, x0, out, trace_format);
   const nlohmann::ordered_json summary =

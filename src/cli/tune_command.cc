@@ -109,12 +109,15 @@ int run_tune(const TuneOptions& o) {
     throw InputError("--resume: not under mpirun: resume the run in one process (it replays alone)");
   const std::string out = !o.out_dir.empty() ? o.out_dir : !o.resume_dir.empty() ? o.resume_dir : "results/" + problem.name;
   const bool resuming_in_place = !o.resume_dir.empty() && o.out_dir.empty();
-  OutputDirectory::check(out, o.force, "--out", resuming_in_place);
+  // Resumed in place, DIR's journal is read whole and written anew: the one input DIR may hold.
+  const std::string carried_over = resuming_in_place ? out + "/" + kJournalFile : std::string();
+  OutputDirectory::check(out, o.force, "--out", resuming_in_place, carried_over);
   const nlohmann::json fingerprint = journal_fingerprint(problem, spec, tool_description());
   JournalRecord earlier;
   if (!o.resume_dir.empty()) earlier = journal_to_resume(o.resume_dir, fingerprint);
   std::unique_ptr<OutputDirectory> staging;  // rank 0 writes
-  if (world.rank() == 0) staging = std::make_unique<OutputDirectory>(out, o.force, "--out", resuming_in_place);
+  if (world.rank() == 0)
+    staging = std::make_unique<OutputDirectory>(out, o.force, "--out", resuming_in_place, carried_over);
   const std::string dir = world.rank() == 0 ? staging->path() : std::string();
   const long replayable = static_cast<long>(earlier.entries.size());
   std::unique_ptr<JournalFile> journal;

@@ -183,13 +183,10 @@ int run_validate_alone(const ValidationJob& job, const ValidateOptions& o, const
     const auto [i, n] = parse_shard(o.shard);
     const auto [first, last] = shard_range(i, n, job.count);
     const std::string file = out + "/shard-" + std::to_string(i) + "-of-" + std::to_string(n) + ".json";
+    check_output_place(out, "--out");
     check_output_file(file, o.force, "--out");
-    const std::filesystem::path parent(out);
-    if (std::filesystem::exists(parent) && !std::filesystem::is_directory(parent))
-      throw InputError("--out: " + out + " is not a directory");
     const auto outcomes = fly(job, first, last, threads, o.quiet);
-    ensure_directory(out);
-    write_file_atomically(file, shard_json(job.inputs, i, n, outcomes));
+    write_output_file(file, shard_json(job.inputs, i, n, outcomes));
     if (!o.quiet) std::cerr << "quadtune validate: shard " << i << "/" << n << ": scenarios " << first << ".." << last - 1
                             << " flown; wrote " << file << "\n";
     return 0;

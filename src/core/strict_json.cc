@@ -1,5 +1,6 @@
 #include "quadtune/core/strict_json.hpp"
 
+#include "quadtune/core/input_files.hpp"
 #include "quadtune/core/json_format.hpp"
 
 #include <fcntl.h>
@@ -11,8 +12,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <iterator>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 namespace quadtune {
@@ -134,9 +137,29 @@ struct stat stat_or_fail(const std::string& path) {
 }
 }  // namespace
 
+namespace {
+std::mutex g_inputs_mutex;
+std::vector<std::string> g_inputs;  // canonical paths, each once
+
+// Remembers an input file that was found regular (input_files_read).
+void note_input_file(const std::string& path) {
+  std::error_code ec;
+  const std::string canonical = std::filesystem::canonical(path, ec).string();
+  if (ec) return;
+  const std::lock_guard<std::mutex> lock(g_inputs_mutex);
+  if (std::find(g_inputs.begin(), g_inputs.end(), canonical) == g_inputs.end()) g_inputs.push_back(canonical);
+}
+}  // namespace
+
+std::vector<std::string> input_files_read() {
+  const std::lock_guard<std::mutex> lock(g_inputs_mutex);
+  return g_inputs;
+}
+
 void require_regular_file(const std::string& path) {
   const struct stat st = stat_or_fail(path);
   if (!S_ISREG(st.st_mode)) fail_kind(path, st.st_mode);
+  note_input_file(path);
 }
 
 std::string read_input_file(const std::string& path, std::size_t max_bytes) {
@@ -160,6 +183,7 @@ std::string read_input_file(const std::string& path, std::size_t max_bytes) {
   } closer{fd};
   struct stat opened {};
   if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) fail_kind(path, opened.st_mode);
+  note_input_file(path);
   std::string bytes;
   bytes.reserve(static_cast<std::size_t>(opened.st_size));
   char buffer[1 << 16];

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "quadtune/core/input_files.hpp"
 #include "quadtune/core/strict_json.hpp"
 
 namespace quadtune {
@@ -44,9 +45,72 @@ fs::path normalised_target(const std::string& target, const std::string& option)
   return fs::path(raw).lexically_normal();
 }
 
+// The nearest of `path` and its parents that exists ("." for a relative path none of whose
+// components exist).
+fs::path existing_ancestor(fs::path path) {
+  for (;;) {
+    if (path.empty()) return ".";
+    if (kind_of(path.string(), true) != Kind::missing || path == path.parent_path()) return path;
+    path = path.parent_path();
+  }
+}
+
+// The place an output goes (`parent`, or the nearest of its parents that exists: the missing ones
+// are made) must be a directory this process may write in.
+void check_writable_place(const fs::path& parent, const std::string& target, const std::string& option) {
+  const fs::path place = existing_ancestor(parent);
+  if (kind_of(place.string(), true) != Kind::directory)
+    throw InputError(option + ": " + target + ": " + place.string() + " is not a directory");
+  if (::access(place.c_str(), W_OK | X_OK) != 0)
+    throw InputError(option + ": " + target + ": cannot write in " + place.string() + ": " + std::strerror(errno) +
+                     " (the output's place must be writable)");
+}
+
+// A directory another file system (or a bind mount) is mounted on: rename(2) cannot replace it
+// (EBUSY), so the run could not put its results there at the end.
+bool is_mount_point(const fs::path& dir) {
+#ifdef STATX_ATTR_MOUNT_ROOT
+  struct statx sx {};
+  if (::statx(AT_FDCWD, dir.c_str(), 0, STATX_BASIC_STATS, &sx) == 0 && (sx.stx_attributes_mask & STATX_ATTR_MOUNT_ROOT))
+    return (sx.stx_attributes & STATX_ATTR_MOUNT_ROOT) != 0;
+#endif
+  struct stat here {}, parent {};  // a kernel before 5.8: another device than the parent's
+  return ::stat(dir.c_str(), &here) == 0 && ::stat((dir / "..").c_str(), &parent) == 0 && here.st_dev != parent.st_dev;
+}
+
+// The first input file of this run (input_files_read) inside the directory `dir`, other than
+// `carried_over`; "" when there is none.
+std::string input_inside(const fs::path& dir, const std::string& carried_over) {
+  std::error_code ec;
+  const std::string prefix = fs::canonical(dir, ec).string() + "/";
+  const std::string kept = carried_over.empty() ? std::string() : fs::weakly_canonical(carried_over, ec).string();
+  if (prefix == "/") return "";
+  for (const std::string& input : input_files_read())
+    if (input.compare(0, prefix.size(), prefix) == 0 && input != kept) return input;
+  return "";
+}
+
+// The rules of an existing target directory t (docs/formats.md §0.1).
+void check_existing_directory(const fs::path& t, const std::string& target, bool force, const std::string& option,
+                              bool replaceable, const std::string& carried_over) {
+  if (is_mount_point(t))
+    throw InputError(option + ": " + target + " is a mount point: it cannot be replaced; give a directory inside it "
+                     "(docs/formats.md §0.1)");
+  std::error_code ec;
+  const bool empty = fs::is_empty(t, ec);
+  if (ec) throw InputError(option + ": " + target + ": cannot read the directory: " + ec.message());
+  if (!empty && !force && !replaceable)
+    throw InputError(option + ": " + target + " exists and is not empty: give --force to replace it (the whole "
+                     "directory is replaced by the new run's; docs/formats.md §0.1)");
+  if (const std::string input = input_inside(t, carried_over); !input.empty())
+    throw InputError(option + ": " + target + " holds " + input + ", an input of this run, which replacing the "
+                     "directory would delete: give another directory (docs/formats.md §0.1)");
+}
+
 // The directory the target resolves to (a symbolic link to a directory is followed), after the
 // rules of docs/formats.md §0.1. Returns "" when it does not exist.
-fs::path checked_target(const std::string& target, bool force, const std::string& option, bool replaceable) {
+fs::path checked_target(const std::string& target, bool force, const std::string& option, bool replaceable,
+                        const std::string& carried_over) {
   fs::path t = normalised_target(target, option);
   Kind k = kind_of(t.string(), false);
   if (k == Kind::symlink) {
@@ -71,12 +135,7 @@ fs::path checked_target(const std::string& target, bool force, const std::string
     default:
       break;
   }
-  std::error_code ec;
-  const bool empty = fs::is_empty(t, ec);
-  if (ec) throw InputError(option + ": " + target + ": cannot read the directory: " + ec.message());
-  if (!empty && !force && !replaceable)
-    throw InputError(option + ": " + target + " exists and is not empty: give --force to replace it (the whole "
-                     "directory is replaced by the new run's; docs/formats.md §0.1)");
+  check_existing_directory(t, target, force, option, replaceable, carried_over);
   return t;
 }
 
@@ -123,26 +182,54 @@ void ensure_directory(const std::string& path) {
 }
 
 void check_output_file(const std::string& path, bool force, const std::string& option) {
+  if (path.empty()) throw InputError(option + ": an empty path: give the file to write");
+  if (path.back() == '/') throw InputError(option + ": " + path + " names a directory: give a file's path");
   const Kind k = kind_of(path, true);
-  if (k == Kind::missing) {
-    if (kind_of(path, false) == Kind::symlink)
-      throw InputError(option + ": " + path + " is a symbolic link to nothing: remove it or give another path");
-    return;
-  }
+  if (k == Kind::missing && kind_of(path, false) == Kind::symlink)
+    throw InputError(option + ": " + path + " is a symbolic link to nothing: remove it or give another path");
   if (k == Kind::special)
     throw InputError(option + ": " + path + " is a special file (FIFO, device or socket) or a link to one: give a "
                      "regular file's path (docs/formats.md §0.1)");
   if (k == Kind::directory) throw InputError(option + ": " + path + " is a directory, not a file");
-  if (!force) throw InputError(option + ": " + path + " exists; give --force to overwrite it (docs/formats.md §0.1)");
+  if (k == Kind::regular) {
+    std::error_code ec;
+    for (const std::string& input : input_files_read())
+      if (fs::equivalent(path, input, ec))
+        throw InputError(option + ": " + path + " is an input of this run (" + input + "): give another path");
+    if (!force) throw InputError(option + ": " + path + " exists; give --force to overwrite it (docs/formats.md §0.1)");
+  }
+  check_writable_place(fs::path(path).parent_path(), path, option);
 }
 
-void OutputDirectory::check(const std::string& target, bool force, const std::string& option, bool replaceable) {
-  checked_target(target, force, option, replaceable);
+void write_output_file(const std::string& path, const std::string& content) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) ensure_directory(parent.string());
+  write_file_atomically(path, content);
 }
 
-OutputDirectory::OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable)
+void check_output_place(const std::string& dir, const std::string& option) {
+  if (dir.empty()) throw InputError(option + ": an empty path: give the output directory");
+  const Kind k = kind_of(dir, true);
+  if (k == Kind::missing && kind_of(dir, false) == Kind::symlink)
+    throw InputError(option + ": " + dir + " is a symbolic link to nothing: give a directory");
+  if (k == Kind::special)
+    throw InputError(option + ": " + dir + " is a special file (FIFO, device or socket) or a link to one: give a "
+                     "directory (docs/formats.md §0.1)");
+  if (k == Kind::regular)
+    throw InputError(option + ": " + dir + " is a file (or a link to one), not a directory: give a directory "
+                     "(docs/formats.md §0.1)");
+  check_writable_place(k == Kind::directory ? fs::path(dir) : fs::path(dir).parent_path(), dir, option);
+}
+
+void OutputDirectory::check(const std::string& target, bool force, const std::string& option, bool replaceable,
+                            const std::string& carried_over) {
+  checked_target(target, force, option, replaceable, carried_over);
+}
+
+OutputDirectory::OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable,
+                                 const std::string& carried_over)
     : target_(target) {
-  const fs::path real = checked_target(target, force, option, replaceable);
+  const fs::path real = checked_target(target, force, option, replaceable, carried_over);
   const fs::path t = real.empty() ? normalised_target(target, option) : real;
   real_target_ = t.string();
   fs::path parent = t.parent_path();

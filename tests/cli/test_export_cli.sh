@@ -38,6 +38,22 @@ for bad in std class requires _gains a__b std2 posix; do
   expect_exit_2 "--namespace: \"$bad\" must be a C++ identifier" "$work/ns.hpp" export --gains "$other" \
     --format c-header --force --namespace "$bad" --out "$work/ns.hpp"
 done
+# --force overwrites a file, never a device, a FIFO or the gain set it exports (it was renamed over:
+# as root, /dev/null. A device of the test's own, where it may make one, so that old code run
+# here breaks nothing).
+if mknod "$work/null" c 1 3 2> /dev/null; then
+  expect_exit_2 "--out: $work/null is a special file" - export --gains "$other" --format json --force --out "$work/null"
+  [ -c "$work/null" ] || fail "export --force replaced a device"
+fi
+mkfifo "$work/fifo"
+expect_exit_2 "--out: $work/fifo is a special file" - export --gains "$other" --format json --force --out "$work/fifo"
+[ -p "$work/fifo" ] || fail "export --force replaced a FIFO"
+expect_exit_2 "--out: $work/other_gains.json is an input of this run" - export --gains "$other" --format json --force \
+  --out "$work/other_gains.json"
+cmp -s "$other" "$work/other_copy.json" || fail "export --force overwrote the gain set it exports"
+echo x > "$work/plain"
+expect_exit_2 "--out: $work/plain/g.json: $work/plain is not a directory" - export --gains "$other" --format json \
+  --force --out "$work/plain/g.json"
 
 # Passing record: JSON, header and ROS 2 parameters.
 "$quadtune" export --gains "$gains" --format json --validation "$work/valid/validation.json" --problem "$problem" \

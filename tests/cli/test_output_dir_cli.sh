@@ -77,6 +77,69 @@ expect_refused "$work/merged exists and is not empty: give --force" merge "$work
 # compare checks its --out before it tunes anything.
 expect_refused "$work/old exists and is not empty: give --force" compare --problem "$src/problems/paper_compare.json" --out "$work/old"
 
+# A directory that holds an input of the run: --force would have deleted it (docs/formats.md §0.1).
+mkdir "$work/holds"
+cp "$problem" "$work/holds/problem.json"
+expect_refused "--out: $work/holds holds $work/holds/problem.json, an input of this run" \
+  tune --problem "$work/holds/problem.json" --max-evaluations 3 --no-figures --force --out "$work/holds"
+"$quadtune" init-gains --airframe "$src/problems/airframes/x500.json" --out "$work/holds/gains.json" ||
+  fail "init-gains into a directory failed"
+expect_refused "holds $work/holds/gains.json, an input of this run" validate --problem "$problem" \
+  --gains "$work/holds/gains.json" --count 1 --force --out "$work/holds"
+expect_refused "holds $work/holds/problem.json, an input of this run" validate --problem "$work/holds/problem.json" \
+  --count 1 --force --out "$work"
+[ -s "$work/holds/problem.json" ] && [ -s "$work/holds/gains.json" ] || fail "a refused run deleted its inputs"
+
+# An empty mount point cannot be replaced by rename (EBUSY): the run flew, then lost everything. In
+# a private mount namespace, where one can mount (skipped where it cannot be made).
+if unshare -rm true 2> /dev/null; then
+  mkdir -p "$work/mounted" "$work/bound"
+  unshare -rm bash -c 'mount -t tmpfs none "$1/mounted" && mount --bind "$1/bound" "$1/bound" &&
+    for target in mounted bound; do
+      "${@:2}" --out "$1/$target" > "$1/stdout" 2> "$1/stderr.$target"; echo $? > "$1/status.$target"
+    done' - "$work" "$quadtune" "${tune[@]}"
+  for target in mounted bound; do
+    [ "$(cat "$work/status.$target")" -eq 2 ] || fail "a mount point as --out: exit $(cat "$work/status.$target"), not 2"
+    grep -qF "$work/$target is a mount point" "$work/stderr.$target" || fail "stderr: $(cat "$work/stderr.$target")"
+    ! grep -q "training scenarios" "$work/stderr.$target" || fail "work was done before refusing a mount point"
+  done
+else
+  echo "cli_output_dir: no mount namespace here: the mount point is not tried"
+fi
+
+# Output files (init-gains, schema, export, a shard) and simulate's directory: the same rules, exit 2
+# before the work (they were written over, or failed with exit 1).
+airframe="$src/problems/airframes/x500.json"
+cp "$airframe" "$work/airframe.json"
+# A device of the test's own where it may make one (old code, as root, made /dev/null a file).
+mknod "$work/null" c 1 3 2> /dev/null || ln -s "$work/fifo" "$work/null"
+echo old > "$work/old.json"
+for command in "init-gains --airframe $work/airframe.json" "schema --format gainset"; do
+  read -ra run <<< "$command"
+  expect_refused "--out: $work/old.json exists; give --force" "${run[@]}" --out "$work/old.json"
+  [ "$(cat "$work/old.json")" = old ] || fail "${run[0]} overwrote a file without --force"
+  expect_refused "--out: $work/null is a special file" "${run[@]}" --force --out "$work/null"
+  [ -c "$work/null" ] || [ -L "$work/null" ] || fail "${run[0]} replaced a device"
+  expect_refused "--out: $work/fifo is a special file" "${run[@]}" --force --out "$work/fifo"
+  [ -p "$work/fifo" ] || fail "${run[0]} replaced a FIFO"
+  expect_refused "--out: $work/plain/x.json: $work/plain is not a directory" "${run[@]}" --out "$work/plain/x.json"
+  expect_refused "--out: $work/old is a directory" "${run[@]}" --out "$work/old"
+  expect_refused "--out: an empty path" "${run[@]}" --out ''
+  "$quadtune" "${run[@]}" --force --out "$work/old.json" || fail "${run[0]} --force failed"
+  [ "$(cat "$work/old.json")" != old ] || fail "${run[0]} --force did not overwrite"
+  echo old > "$work/old.json"
+done
+expect_refused "--out: $work/airframe.json is an input of this run" init-gains --airframe "$work/airframe.json" \
+  --force --out "$work/airframe.json"
+cmp -s "$airframe" "$work/airframe.json" || fail "init-gains overwrote its own airframe"
+expect_refused "--out: $work/plain is a file" validate --problem "$problem" --count 2 --shard 1/2 --out "$work/plain"
+expect_refused "--out: $work/plain/sub: $work/plain is not a directory" validate --problem "$problem" --count 2 \
+  --shard 1/2 --out "$work/plain/sub"
+replay=(simulate --airframe "$airframe" --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --no-figures)
+expect_refused "--out: $work/plain is a file" "${replay[@]}" --out "$work/plain"
+expect_refused "--out: $work/null is a special file" "${replay[@]}" --out "$work/null"
+expect_refused "--out: $work/plain/sub: $work/plain is not a directory" simulate --problem "$problem" --no-figures \
+  --out "$work/plain/sub"
 expect_refused "--out: an empty path" "${tune[@]}" --out ''  # was taken for the default results/<problem>
 
 # A problem's name is a path component (results/<name>): ".", "..", a newline, a NUL, a space or a

@@ -23,7 +23,7 @@ def main():
         return 0
     print(f"FAIL {rel} differs from what the loader's format table generates. If the change to the table "
           f"is meant, regenerate it from the source directory:\n"
-          f"    ./build/quadtune schema --format {kind} --out {rel}\n"
+          f"    ./build/quadtune schema --format {kind} --out {rel} --force\n"
           f"and check it in with the change. The difference (checked in -> generated):")
     diff = difflib.unified_diff(checked_in.decode().splitlines(), run.stdout.decode().splitlines(),
                                 rel, "generated", lineterm="", n=2)

@@ -5,7 +5,8 @@
 // A command's output directory (--out of tune, validate, merge and compare) follows the rules of
 // docs/formats.md §0.1, checked before any work is done: it must name a directory, not ".", ".."
 // or "/"; an existing one that is not empty is replaced only with --force; a special file (FIFO,
-// device, socket), a regular file or a symbolic link to one of them is refused. The run writes
+// device, socket), a regular file or a symbolic link to one of them is refused, and so are a mount
+// point and a directory that holds an input of the run, even with --force. The run writes
 // into a staging directory beside the target (".<name>.tmp.<pid>") and commit() swaps it in whole,
 // so nothing of an older run survives beside the new files and an interrupted run leaves the old
 // directory as it was.
@@ -18,19 +19,33 @@ void write_file_atomically(const std::string& path, const std::string& content);
 // Creates the directory (and parents) if needed; an error names it.
 void ensure_directory(const std::string& path);
 
-// The target of an output file that must not be overwritten without --force (a shard file):
-// refused (InputError, naming `option` and the path) when it exists and force is false, or when
-// it is a directory or a special file.
+// The target of an output file (init-gains, schema, export, a shard), checked before the work
+// (docs/formats.md §0.1): refused (InputError, naming `option` and the path) when it is empty,
+// ends in '/', is a directory, a special file or a dangling link, is an input of this run
+// (core/strict_json.hpp input_files_read, even with force), exists and force is false, or when
+// its place (the nearest existing parent) is not a directory this process may write in.
 void check_output_file(const std::string& path, bool force, const std::string& option);
+// Writes a file checked by check_output_file: its missing parents are made, then it is written
+// by temporary and rename.
+void write_output_file(const std::string& path, const std::string& content);
+// A directory a command writes its files into in place (simulate): refused when it is empty, a
+// file, a special file or a dangling link, or when it (or the nearest existing parent) is not a
+// directory this process may write in.
+void check_output_place(const std::string& dir, const std::string& option);
 
 class OutputDirectory {
  public:
   // Checks `target` (the rules above; InputError naming `option`, the path and the rule) and
   // creates the staging directory beside it, which also proves the place writable. replaceable:
   // the target may be replaced without --force (tune --resume DIR continues the run in DIR).
-  OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable = false);
+  // A target that holds an input of this run (core/strict_json.hpp input_files_read) is refused,
+  // even with --force, but for `carried_over`, the input the run has read whole and writes anew
+  // (DIR/tuning_journal.bin of tune --resume DIR); so is a mount point (rename cannot replace it).
+  OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable = false,
+                  const std::string& carried_over = "");
   // Checks only, creating nothing: every process of an MPI job agrees before rank 0 creates.
-  static void check(const std::string& target, bool force, const std::string& option, bool replaceable = false);
+  static void check(const std::string& target, bool force, const std::string& option, bool replaceable = false,
+                    const std::string& carried_over = "");
   ~OutputDirectory();  // an uncommitted staging directory is removed with everything in it
   OutputDirectory(const OutputDirectory&) = delete;
   OutputDirectory& operator=(const OutputDirectory&) = delete;
