@@ -22,6 +22,16 @@ namespace {
 
 std::string pid_suffix() { return ".tmp." + std::to_string(::getpid()); }
 
+// The hidden sibling ".<name><tag>.tmp.<pid>" of the target t (the staging directory, or the old
+// target moved aside).
+std::string hidden_sibling(const fs::path& t, const char* tag) {
+  std::string name = ".";
+  name += t.filename().string();
+  name += tag;
+  name += pid_suffix();
+  return (t.parent_path() / name).string();
+}
+
 // What lstat/stat say a path is.
 enum class Kind { missing, directory, regular, symlink, special };
 Kind kind_of(const std::string& path, bool follow) {
@@ -228,7 +238,7 @@ void OutputDirectory::check(const std::string& target, bool force, const std::st
 
 OutputDirectory::OutputDirectory(const std::string& target, bool force, const std::string& option, bool replaceable,
                                  const std::string& carried_over)
-    : target_(target) {
+    : target_(target), replace_(force || replaceable) {
   const fs::path real = checked_target(target, force, option, replaceable, carried_over);
   const fs::path t = real.empty() ? normalised_target(target, option) : real;
   real_target_ = t.string();
@@ -248,7 +258,7 @@ OutputDirectory::OutputDirectory(const std::string& target, bool force, const st
   }
   if (kind_of(parent.string(), true) != Kind::directory)
     throw InputError(option + ": " + target + ": " + parent.string() + " is not a directory");
-  staging_ = (parent / ("." + t.filename().string() + pid_suffix())).string();
+  staging_ = hidden_sibling(parent / t.filename(), "");
   std::error_code ec;
   fs::remove_all(staging_, ec);  // a leftover of a killed process that had our pid
   if (::mkdir(staging_.c_str(), 0777) != 0) {
@@ -269,31 +279,48 @@ OutputDirectory::~OutputDirectory() {
 void OutputDirectory::commit() {
   if (committed_) return;
   remove_own_temporaries(staging_);
-  if (kind_of(real_target_, false) == Kind::directory) {
-    // An atomic exchange where the file system offers it (Linux renameat2), else two renames.
-    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, real_target_.c_str(), RENAME_EXCHANGE) != 0) {
-      const fs::path t(real_target_);
-      const std::string old = (t.parent_path() / ("." + t.filename().string() + ".old" + pid_suffix())).string();
-      if (::rename(real_target_.c_str(), old.c_str()) != 0)
-        throw std::runtime_error("cannot move " + target_ + " aside to " + old + ": " + std::strerror(errno));
-      if (::rename(staging_.c_str(), real_target_.c_str()) != 0) {
-        const std::string why = std::strerror(errno);
-        ::rename(old.c_str(), real_target_.c_str());
-        throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + why);
-      }
-      committed_ = true;
-      std::error_code ec;
-      fs::remove_all(old, ec);
-      return;
-    }
+  if (replace_ && kind_of(real_target_, false) == Kind::directory) {
+    exchange_into_target();
+    return;
+  }
+  // rename(2) replaces an empty directory only: a target another run filled while this one ran
+  // (two runs on one new --out) stays as it is, and this run's results go beside it.
+  if (::rename(staging_.c_str(), real_target_.c_str()) == 0) {
     committed_ = true;
-    std::error_code ec;
+    return;
+  }
+  const int error = errno;
+  if (error != ENOTEMPTY && error != EEXIST && error != ENOTDIR)
+    throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + std::strerror(error));
+  keep_beside_target();
+}
+
+void OutputDirectory::exchange_into_target() {
+  // An atomic exchange where the file system offers it (Linux renameat2), else two renames.
+  std::error_code ec;
+  if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, real_target_.c_str(), RENAME_EXCHANGE) == 0) {
+    committed_ = true;
     fs::remove_all(staging_, ec);  // now the old run's directory
     return;
   }
-  if (::rename(staging_.c_str(), real_target_.c_str()) != 0)
-    throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + std::strerror(errno));
+  const std::string old = hidden_sibling(real_target_, ".old");
+  if (::rename(real_target_.c_str(), old.c_str()) != 0)
+    throw std::runtime_error("cannot move " + target_ + " aside to " + old + ": " + std::strerror(errno));
+  if (::rename(staging_.c_str(), real_target_.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    ::rename(old.c_str(), real_target_.c_str());
+    throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + why);
+  }
   committed_ = true;
+  fs::remove_all(old, ec);
+}
+
+void OutputDirectory::keep_beside_target() {
+  const std::string kept = real_target_ + "." + std::to_string(::getpid());
+  const bool moved = ::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, kept.c_str(), RENAME_NOREPLACE) == 0;
+  committed_ = true;  // the results stay, wherever they are
+  throw std::runtime_error(target_ + " was filled by another run while this one ran; it is left as it is and this "
+                           "run's results are in " + (moved ? kept : staging_) + " (docs/formats.md §0.1)");
 }
 
 }  // namespace quadtune

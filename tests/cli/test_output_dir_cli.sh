@@ -107,6 +107,27 @@ else
   echo "cli_output_dir: no mount namespace here: the mount point is not tried"
 fi
 
+# Two runs on one new --out: the later must not replace the other's results. The first is held
+# (SIGSTOP) while the second writes; then it finds the directory filled, leaves it and keeps its
+# own beside it (exit 1).
+"$quadtune" "${tune[@]}" --quiet --out "$work/same" 2> "$work/first.err" &
+first=$!
+for _ in $(seq 1 600); do
+  [ -d "$work/.same.tmp.$first" ] && break
+  sleep 0.01
+done
+kill -STOP "$first"
+"$quadtune" "${tune[@]}" --quiet --out "$work/same" 2> /dev/null || fail "the second run on one --out failed"
+cp "$work/same/gains.json" "$work/second_gains.json"
+kill -CONT "$first"
+wait "$first"
+status=$?
+[ "$status" -eq 1 ] || fail "the first run on a --out filled meanwhile exited $status, not 1: $(cat "$work/first.err")"
+grep -qF "this run's results are in $work/same.$first" "$work/first.err" || fail "stderr: $(cat "$work/first.err")"
+cmp -s "$work/same/gains.json" "$work/second_gains.json" || fail "the first run replaced the second's gains"
+[ -s "$work/same.$first/gains.json" ] || fail "the first run's results were not kept"
+! ls -a "$work" | grep -q '\.tmp\.' || fail "a temporary survived: $(ls -a "$work")"
+
 # Output files (init-gains, schema, export, a shard) and simulate's directory: the same rules, exit 2
 # before the work (they were written over, or failed with exit 1).
 airframe="$src/problems/airframes/x500.json"

@@ -55,12 +55,19 @@ class OutputDirectory {
   // Where they will be: the target as given, for messages.
   const std::string& target() const { return target_; }
   // Removes stray temporaries of this process (*.tmp.<pid>), then puts the staging directory in
-  // the target's place (an existing target is exchanged atomically and then removed).
+  // the target's place. With force or replaceable an existing target is exchanged atomically and
+  // then removed; else only a missing or empty target is replaced: one that another run filled
+  // meanwhile stays, this run's directory is renamed to "<target>.<pid>" beside it and
+  // std::runtime_error says so.
   void commit();
 
  private:
+  void exchange_into_target();
+  [[noreturn]] void keep_beside_target();
+
   std::string target_, real_target_, staging_;
   std::vector<std::string> created_parents_;
+  bool replace_ = false;
   bool committed_ = false;
 };
 
