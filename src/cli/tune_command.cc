@@ -75,12 +75,13 @@ void print_start(const TuneOptions& o, const Problem& problem, const TuningSpec&
 }
 
 // A run a signal stopped: what was written, and how to go on.
-int print_stopped(int stopped, const TuningResult& result, const Problem& problem, const std::string& out) {
+int print_stopped(int stopped, const TuningResult& result, const Problem& problem, const std::string& out,
+                  bool figures) {
   std::cerr << "quadtune tune: interrupted by signal " << stopped << " after " << result.history.size()
             << " evaluations; wrote " << out << "/gains.json"
             << (result.interrupted ? " (the best so far, marked incomplete); continue with quadtune tune --problem " +
                                          problem.file + " --resume " + out
-                                   : " (complete; the figures were not drawn)")
+                                   : figures ? " (complete; the figures were not drawn)" : " (complete)")
             << "\n";
   return interrupted_status(stopped);
 }
@@ -132,7 +133,7 @@ int run_tune(const TuneOptions& o) {
   if (world.rank() != 0) return tuned.result.interrupted ? interrupted_status(tuned.result.interrupted) : 0;
   const int stopped = write_tuning(problem, spec, cost, tuned, tool_identity(), dir, out, o.figures, &g_interrupt);
   staging->commit();
-  if (stopped) return print_stopped(stopped, tuned.result, problem, out);
+  if (stopped) return print_stopped(stopped, tuned.result, problem, out, o.figures);
   print_done(o, tuned, problem, cost, out);
   return 0;
 }

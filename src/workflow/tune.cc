@@ -149,7 +149,15 @@ int write_tuning(const Problem& problem, const TuningSpec& spec, const TuningCos
                         csv_text(history_columns(cost.space()), history_rows(result, cost.space())));
   write_file_atomically(dir + "/report.json", report.dump(2) + "\n");
   if (result.interrupted) return result.interrupted;
-  return figures ? write_figures(problem, tuned, report, dir, interrupt) : 0;
+  if (figures) return write_figures(problem, tuned, report, dir, interrupt);
+  // --no-figures: a signal after the search (during the sensitivity or the writing) still ends
+  // the run with 128 + the signal; the search is complete and report.json says so.
+  const int stopped = interrupt != nullptr ? interrupt->load() : 0;
+  if (stopped) {
+    report["interrupted"] = {{"signal", stopped}, {"incomplete", false}};
+    write_file_atomically(dir + "/report.json", report.dump(2) + "\n");
+  }
+  return stopped;
 }
 
 }  // namespace quadtune

@@ -4,8 +4,8 @@
 # incomplete, history.csv the evaluations made, and no temporary is left; `tune --resume DIR` then
 # ends on the very bytes of an uninterrupted run (gains.json with cmp, history.csv but for its
 # wall_s column), whether the search was stopped in an NLopt or in the Ceres stage; a journal of
-# another run is refused; a signal during the figures keeps the complete search; a signal during
-# validate writes nothing.
+# another run is refused; a signal after the search (during the figures, or with --no-figures)
+# keeps the complete search; a signal during validate writes nothing.
 source "$(dirname "$0")/cli_support.sh"
 
 # The paper's problem, shortened to 3 s and 3 training scenarios, a Ceres stage of 8 iterations.
@@ -98,6 +98,14 @@ grep -q '"stop_reason": "INTERRUPTED"' "$work/term/report.json" || fail "the Cer
 "$quadtune" "${common[@]}" --quiet --resume "$work/term" --out "$work/term_resumed" || fail "tune --resume --out failed"
 cmp "$work/full/gains.json" "$work/term_resumed/gains.json" || fail "gains.json resumed from the Ceres stage differs"
 [ "$(history "$work/full")" = "$(history "$work/term_resumed")" ] || fail "the history resumed from Ceres differs"
+
+# A signal after the search with --no-figures (during the sensitivity, once the journal holds every
+# evaluation): the complete search is written and the exit status says the signal came (it was 0).
+interrupt "$work/late" INT all "$((rows - 1))" "${common[@]}" --resume "$work/term"
+[ "$status" -eq 130 ] || fail "SIGINT after the search: exit status $status, not 130: $(cat "$work/stderr")"
+no_temporaries "SIGINT after the search"
+cmp "$work/full/gains.json" "$work/late/gains.json" || fail "a signal after the search changed gains.json"
+grep -q '"incomplete": false' "$work/late/report.json" || fail "report.json does not record the late signal"
 
 # A signal during the figures: the search is complete (the same gains), the figures are not kept.
 "$quadtune" tune --problem "$problem" --max-evaluations 20 --threads 1 --out "$work/fig" > "$work/stdout" 2> "$work/stderr" &
