@@ -5,6 +5,7 @@
 // second signal ends the process at once (the default action is restored by the first).
 #include <atomic>
 #include <csignal>
+#include <iostream>
 
 #include "quadtune/workflow/interruption.hpp"
 
@@ -50,5 +51,21 @@ class InterruptHandler {
  private:
   struct sigaction old_int_ {}, old_term_ {};
 };
+
+// Runs `body` with the handler installed: a signal stops it at the next look at the flag (any
+// exception while the flag is set: a gnuplot killed by the same Ctrl-C fails too), the command
+// says so and what it leaves (`left`), and the exit status is 128 + the signal.
+template <typename Body>
+int run_interruptible(const char* command, const char* left, Body body) {
+  InterruptHandler handler;
+  try {
+    return body();
+  } catch (const std::exception&) {
+    const int signal = g_interrupt.load();
+    if (signal == 0) throw;
+    std::cerr << "quadtune " << command << ": interrupted by signal " << signal << "; " << left << "\n";
+    return interrupted_status(signal);
+  }
+}
 
 }  // namespace quadtune::cli

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/interrupt.hpp"
 #include "cli/warnings.hpp"
 #include "quadtune/io/airframe_file.hpp"
 #include "quadtune/io/csv.hpp"
@@ -132,7 +133,7 @@ int run_closed_loop(const SimulateOptions& o) {
       choose_scenario(problem, {o.seed, o.nominal, o.set_file, o.set_scenario, o.validation_sample});
   const std::string out = o.out_dir.empty() ? "results/" + problem.name + "/simulate" : o.out_dir;
   check_output_place(out, "--out");
-  const TracedFlight traced = fly_traced(problem, gains, chosen.scenario, out, trace_format);
+  const TracedFlight traced = fly_traced(problem, gains, chosen.scenario, out, trace_format, &g_interrupt);
   const std::string gain_set_file = o.gains_file.empty() ? problem.gain_set_file : o.gains_file;
   const nlohmann::ordered_json report = flight_report(problem, gain_set_file, gains, chosen, !o.set_file.empty(), traced);
   write_file_atomically(out + "/metrics.json", report.dump(2) + "\n");
@@ -142,6 +143,7 @@ int run_closed_loop(const SimulateOptions& o) {
                                                                                 ", " + chosen.scenario.name());
     written.push_back(std::to_string(figures.files.size()) + " figures");
   }
+  throw_if_interrupted();  // a signal after the flight: the files are whole, the status says it came
   if (!o.quiet) {
     const FlightMetrics& m = traced.flight.metrics;
     std::cerr << "quadtune simulate: " << problem.name << " with " << to_string(gains.type) << " under "
@@ -224,7 +226,7 @@ int run_replay(const SimulateOptions& o) {
   const std::string out = o.out_dir.empty() ? "results/simulate" : o.out_dir;
   check_output_place(out, "--out");
   const ReplayedFlight replayed =
-      fly_replay_traced(airframe, commands, timing, integrator_options, x0, out, trace_format);
+      fly_replay_traced(airframe, commands, timing, integrator_options, x0, out, trace_format, &g_interrupt);
   const nlohmann::ordered_json summary =
       replay_summary(airframe, o.airframe_file, o.rotor_commands_file, timing, integrator_options, replayed);
   write_file_atomically(out + "/flight.json", summary.dump(2) + "\n");
@@ -309,7 +311,12 @@ void add_simulate_command(CLI::App& app, Action& run) {
     o->has_substeps = substeps->count() > 0;
     o->has_rtol = rtol->count() > 0;
     o->has_atol = atol->count() > 0;
-    run = [o] { return o->problem_file.empty() ? run_replay(*o) : run_closed_loop(*o); };
+    // Ctrl-C or SIGTERM stops the flight at the next control period: no partial trace is left.
+    run = [o] {
+      return run_interruptible("simulate", "no partial file left", [&o] {
+        return o->problem_file.empty() ? run_replay(*o) : run_closed_loop(*o);
+      });
+    };
   });
 }
 

@@ -160,22 +160,6 @@ int run_validate_ranks(const ValidationJob& job, const ValidateOptions& o, const
   return world.broadcast_from_root(status);
 }
 
-// Runs `body` with the signal handler installed: a signal stops it at the next look at the flag,
-// nothing is committed (the staging directory goes) and the exit status is 128 + the signal.
-template <typename Body>
-int interruptible(const char* command, Body body) {
-  InterruptHandler handler;
-  try {
-    return body();
-  } catch (const std::exception&) {
-    // Stopped by a signal (a gnuplot killed by the same Ctrl-C fails too).
-    const int signal = g_interrupt.load();
-    if (signal == 0) throw;
-    std::cerr << "quadtune " << command << ": interrupted by signal " << signal << "; nothing written\n";
-    return interrupted_status(signal);
-  }
-}
-
 int run_validate_alone(const ValidationJob& job, const ValidateOptions& o, const std::string& out, int threads) {
   if (o.has_shard) {
     // A shard is one file in a directory the shards share: that file is never overwritten
@@ -208,7 +192,8 @@ int run_validate(const ValidateOptions& given) {
   const std::string out = o.out_dir.empty() ? "results/" + job.problem.name + "/validate" : o.out_dir;
   const int threads = o.threads > 0 ? o.threads : default_threads();
   if (mpi_world().size() > 1) return run_validate_ranks(job, o, out, threads);  // mpirun handles signals
-  return interruptible("validate", [&] { return run_validate_alone(job, o, out, threads); });
+  // A signal stops the run before the commit: the staging directory goes, nothing is written.
+  return run_interruptible("validate", "nothing written", [&] { return run_validate_alone(job, o, out, threads); });
 }
 
 // merge: the shards name their inputs; they are loaded again and must still have the SHA-256
@@ -239,7 +224,7 @@ int run_merge(const std::vector<std::string>& files, const ValidateOptions& merg
                      "or content differs): validate again");
   const std::string out =
       merge_options.out_dir.empty() ? "results/" + job.problem.name + "/validate" : merge_options.out_dir;
-  return interruptible("merge", [&] {
+  return run_interruptible("merge", "nothing written", [&] {
     OutputDirectory staging(out, merge_options.force, "--out");
     return write_outputs(job, outcomes, staging, o);
   });

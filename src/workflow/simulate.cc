@@ -9,6 +9,7 @@
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/scenario_json.hpp"
 #include "quadtune/sim/monte_carlo.hpp"
+#include "quadtune/workflow/interruption.hpp"
 
 namespace quadtune {
 namespace {
@@ -84,13 +85,15 @@ ChosenScenario choose_scenario(const Problem& problem, const ScenarioChoice& c) 
 }
 
 TracedFlight fly_traced(const Problem& problem, const GainSet& gains, const Scenario& scenario, const std::string& out,
-                        NumberFormat trace_format) {
+                        NumberFormat trace_format, const std::atomic<int>* interrupt) {
   TracedFlight traced;
   in_output_directory(out, [&] {
     const auto start = std::chrono::steady_clock::now();
     FlightTraceStream trace(out + "/trace.csv", gains.mode, gains.type, trace_format);
-    traced.flight =
-        simulate_flight_streamed(problem, gains, scenario, [&](const Tick<double>& tick) { trace.write(tick); });
+    traced.flight = simulate_flight_streamed(problem, gains, scenario, [&](const Tick<double>& tick) {
+      throw_if_interrupted(interrupt);
+      trace.write(tick);
+    });
     trace.commit();
     traced.wall_s = seconds_since(start);
   });
@@ -117,7 +120,8 @@ nlohmann::ordered_json flight_report(const Problem& problem, const std::string& 
 
 ReplayedFlight fly_replay_traced(const Airframe& airframe, const RotorCommandSchedule& commands,
                                  const FlightTiming& timing, const IntegratorOptions& integrator_options,
-                                 const PlantState<double>& x0, const std::string& out, NumberFormat trace_format) {
+                                 const PlantState<double>& x0, const std::string& out, NumberFormat trace_format,
+                                 const std::atomic<int>* interrupt) {
   const PlantModel model = PlantModel::from_airframe(airframe);
   auto integrator = make_integrator(model, integrator_options);
   ReplayedFlight replayed;
@@ -129,6 +133,7 @@ ReplayedFlight fly_replay_traced(const Airframe& airframe, const RotorCommandSch
     const auto start = std::chrono::steady_clock::now();
     replayed.final_state = fly_open_loop(x0, commands, timing, *integrator,
                                          [&](double t, const PlantState<double>& x, const Eigen::Vector4d& cmd) {
+                                           throw_if_interrupted(interrupt);
                                            open_loop_trace_row(t, x, cmd, row);
                                            trace.row(row);
                                          });

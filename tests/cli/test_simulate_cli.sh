@@ -74,6 +74,24 @@ expect_rejected_command "--threads" "$work/tuned" tune --problem "$src/problems/
 expect_rejected_command "--max-evaluations" "$work/tuned" tune --problem "$src/problems/paper.json" \
   --max-evaluations nan --out "$work/tuned"
 
+# Ctrl-C during a flight: simulate had no handler and left its partial trace.csv.tmp.<pid> (200 MB
+# for an hour's replay); now the flight stops at the next control period, exit 130, nothing left.
+# Job control on (set -m): the background job takes SIGINT as from a terminal, not ignored.
+set -m
+"$quadtune" simulate "${replay[@]}" --duration 3600 --no-figures --out "$work/stopped" 2> "$work/stderr" &
+pid=$!
+set +m
+for _ in $(seq 1 600); do
+  [ -s "$work/stopped/trace.csv.tmp.$pid" ] && break
+  sleep 0.01
+done
+kill -INT "$pid" 2> /dev/null || fail "the hour's replay ended before the signal"
+wait "$pid"
+status=$?
+[ "$status" -eq 130 ] || fail "simulate stopped by SIGINT exited $status, not 130"
+grep -qF "quadtune simulate: interrupted by signal 2" "$work/stderr" || fail "stderr: $(cat "$work/stderr")"
+[ ! -e "$work/stopped" ] || fail "an interrupted simulate left $(ls -a "$work/stopped")"
+
 # Input files: a directory, a FIFO (never blocks: timeout fails the test) and a value that overflows
 # a double each exit 2 naming the file.
 mkdir "$work/a_directory.json"

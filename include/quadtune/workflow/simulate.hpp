@@ -4,6 +4,7 @@
 // streamed to <out>/trace.csv as it goes (memory bounded whatever its length; the file appears
 // under its name only once the flight has ended), and the record of what was flown: metrics.json
 // of a closed-loop flight, flight.json of a replay.
+#include <atomic>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -41,9 +42,11 @@ struct TracedFlight {
 };
 
 // Flies the scenario and streams its trace to out/trace.csv; `out` is created, and removed again
-// when it was made for this flight and the flight fails.
+// when it was made for this flight and the flight fails. A signal (`interrupt`, looked at each
+// control period; workflow/interruption.hpp) stops the flight with Interrupted, and no trace is
+// left.
 TracedFlight fly_traced(const Problem& problem, const GainSet& gains, const Scenario& scenario, const std::string& out,
-                        NumberFormat trace_format);
+                        NumberFormat trace_format, const std::atomic<int>* interrupt = nullptr);
 
 // metrics.json: the problem, the gain set flown (gain_set_file), the scenario and its draw, the
 // integrator and the metrics. from_set: the draw came from a disturbance set (else, when not null,
@@ -58,10 +61,12 @@ struct ReplayedFlight {
 };
 
 // The open-loop replay from x0, its trace streamed to out/trace.csv (docs/formats.md §10.3); `out`
-// is created, and removed again when it was made for this flight and the flight fails.
+// is created, and removed again when it was made for this flight and the flight fails; a signal
+// stops it as it does fly_traced.
 ReplayedFlight fly_replay_traced(const Airframe& airframe, const RotorCommandSchedule& commands,
                                  const FlightTiming& timing, const IntegratorOptions& integrator,
-                                 const PlantState<double>& x0, const std::string& out, NumberFormat trace_format);
+                                 const PlantState<double>& x0, const std::string& out, NumberFormat trace_format,
+                                 const std::atomic<int>* interrupt = nullptr);
 
 // flight.json: the airframe, the commands, the timing, the integrator and the final state.
 nlohmann::ordered_json replay_summary(const Airframe& airframe, const std::string& airframe_file,
