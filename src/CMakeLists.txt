@@ -129,6 +129,7 @@ add_executable(quadtune
   cli/validate_command.cc
   cli/compare_command.cc
   cli/mpi_world.cc
+  cli/mpi_deadline.cc
   cli/export_command.cc
   cli/schema_command.cc
 )

@@ -18,6 +18,7 @@
 #include "cli/tool_identity.hpp"
 #include "cli/mpi_world.hpp"
 #include "cli/interrupt.hpp"
+#include "cli/mpi_deadline.hpp"
 #include "cli/progress.hpp"
 #include "quadtune/core/strict_json.hpp"
 #include "quadtune/io/output_files.hpp"
@@ -126,12 +127,20 @@ int run_tune(const TuneOptions& o) {
 
   const bool quiet = o.quiet || world.rank() != 0;
   InterruptHandler handler;
+  std::unique_ptr<SigkillDeadline> deadline;  // mpirun's SIGKILL follows its SIGTERM (cli/mpi_deadline.hpp)
+  if (staging && world.size() > 1)
+    deadline = std::make_unique<SigkillDeadline>(
+        *staging, SigkillDeadline::Settle::commit, g_interrupt,
+        "quadtune tune: mpirun is ending the job: " + out + " holds the journal of the evaluations made; continue "
+        "with quadtune tune --problem " + problem.file + " --resume " + out);
   TuningCost cost(problem, spec, spec.threads, &world);
   StderrProgress progress(quiet);
   if (!quiet) print_start(o, problem, spec, cost, earlier, replayable, world.size());
   const TuneOutcome tuned = tune_gains(cost, problem, spec, &progress, &g_interrupt, std::move(journal));
   if (world.rank() != 0) return tuned.result.interrupted ? interrupted_status(tuned.result.interrupted) : 0;
-  const int stopped = write_tuning(problem, spec, cost, tuned, tool_identity(), dir, out, o.figures, &g_interrupt);
+  // Settled by the watchdog, the staging directory is the target now: the files go there.
+  const std::string written = !deadline || deadline->finish() ? dir : out;
+  const int stopped = write_tuning(problem, spec, cost, tuned, tool_identity(), written, out, o.figures, &g_interrupt);
   staging->commit();
   if (stopped) return print_stopped(stopped, tuned.result, problem, out, o.figures);
   print_done(o, tuned, problem, cost, out);

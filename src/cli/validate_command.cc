@@ -22,6 +22,7 @@
 #include "cli/commands.hpp"
 #include "cli/tool_identity.hpp"
 #include "cli/interrupt.hpp"
+#include "cli/mpi_deadline.hpp"
 #include "cli/mpi_world.hpp"
 #include "cli/progress.hpp"
 #include "cli/warnings.hpp"
@@ -144,12 +145,18 @@ int run_validate_ranks(const ValidationJob& job, const ValidateOptions& o, const
   const auto [first, last] = shard_range(world.rank() + 1, world.size(), job.count);
   OutputDirectory::check(out, o.force, "--out");
   std::unique_ptr<OutputDirectory> staging;
-  if (world.rank() == 0) staging = std::make_unique<OutputDirectory>(out, o.force, "--out");
+  std::unique_ptr<SigkillDeadline> deadline;  // mpirun's SIGKILL follows its SIGTERM (cli/mpi_deadline.hpp)
+  if (world.rank() == 0) {
+    staging = std::make_unique<OutputDirectory>(out, o.force, "--out");
+    deadline = std::make_unique<SigkillDeadline>(*staging, SigkillDeadline::Settle::discard, g_interrupt,
+                                                 "quadtune validate: mpirun is ending the job; nothing written");
+  }
   const auto mine = fly(job, first, last, threads, o.quiet || world.rank() > 0);
   const std::vector<std::string> parts =
       world.gather_to_root(shard_json(job.inputs, world.rank() + 1, world.size(), mine));
   int status = 0;
   if (world.rank() == 0) {
+    if (!deadline->finish()) throw_if_interrupted();  // the watchdog removed the staging directory
     std::vector<Shard> shards;
     for (std::size_t r = 0; r < parts.size(); ++r) shards.push_back(shard_from_text(parts[r], "MPI rank " + std::to_string(r)));
     if (!o.quiet)
@@ -191,7 +198,13 @@ int run_validate(const ValidateOptions& given) {
   const ValidationJob job = load_job(o);
   const std::string out = o.out_dir.empty() ? "results/" + job.problem.name + "/validate" : o.out_dir;
   const int threads = o.threads > 0 ? o.threads : default_threads();
-  if (mpi_world().size() > 1) return run_validate_ranks(job, o, out, threads);  // mpirun handles signals
+  if (mpi_world().size() > 1) {
+    const int status =
+        run_interruptible("validate", "nothing written", [&] { return run_validate_ranks(job, o, out, threads); });
+    // An interrupted rank must not leave the others waiting in the gather: the job ends with it.
+    if (g_interrupt.load() != 0 && status == interrupted_status(g_interrupt.load())) mpi_world().abort(status);
+    return status;
+  }
   // A signal stops the run before the commit: the staging directory goes, nothing is written.
   return run_interruptible("validate", "nothing written", [&] { return run_validate_alone(job, o, out, threads); });
 }

@@ -269,15 +269,18 @@ OutputDirectory::OutputDirectory(const std::string& target, bool force, const st
   }
 }
 
-OutputDirectory::~OutputDirectory() {
-  if (committed_) return;
+OutputDirectory::~OutputDirectory() { discard(); }
+
+void OutputDirectory::discard() {
+  if (settled_) return;
+  settled_ = true;
   std::error_code ec;
   fs::remove_all(staging_, ec);
   for (auto it = created_parents_.rbegin(); it != created_parents_.rend(); ++it) fs::remove(*it, ec);  // if empty
 }
 
 void OutputDirectory::commit() {
-  if (committed_) return;
+  if (settled_) return;
   remove_own_temporaries(staging_);
   if (replace_ && kind_of(real_target_, false) == Kind::directory) {
     exchange_into_target();
@@ -286,7 +289,7 @@ void OutputDirectory::commit() {
   // rename(2) replaces an empty directory only: a target another run filled while this one ran
   // (two runs on one new --out) stays as it is, and this run's results go beside it.
   if (::rename(staging_.c_str(), real_target_.c_str()) == 0) {
-    committed_ = true;
+    settled_ = true;
     return;
   }
   const int error = errno;
@@ -299,7 +302,7 @@ void OutputDirectory::exchange_into_target() {
   // An atomic exchange where the file system offers it (Linux renameat2), else two renames.
   std::error_code ec;
   if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, real_target_.c_str(), RENAME_EXCHANGE) == 0) {
-    committed_ = true;
+    settled_ = true;
     fs::remove_all(staging_, ec);  // now the old run's directory
     return;
   }
@@ -311,14 +314,14 @@ void OutputDirectory::exchange_into_target() {
     ::rename(old.c_str(), real_target_.c_str());
     throw std::runtime_error("cannot rename " + staging_ + " to " + target_ + ": " + why);
   }
-  committed_ = true;
+  settled_ = true;
   fs::remove_all(old, ec);
 }
 
 void OutputDirectory::keep_beside_target() {
   const std::string kept = real_target_ + "." + std::to_string(::getpid());
   const bool moved = ::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, kept.c_str(), RENAME_NOREPLACE) == 0;
-  committed_ = true;  // the results stay, wherever they are
+  settled_ = true;  // the results stay, wherever they are
   throw std::runtime_error(target_ + " was filled by another run while this one ran; it is left as it is and this "
                            "run's results are in " + (moved ? kept : staging_) + " (docs/formats.md §0.1)");
 }

@@ -73,6 +73,28 @@ timeout 300 mpirun -n 2 "$quadtune" tune --problem "$problem" --max-evaluations 
 status=$?
 [ "$status" -eq 2 ] || fail "bad input under mpirun exited with $status, not 2"
 [ ! -e "$work/rejected" ] || fail "bad input under mpirun wrote $work/rejected"
+# Ctrl-C under mpirun reaches mpirun, which sends the ranks SIGTERM and, one second later (Open MPI's
+# odls_base_sigkill_timeout), SIGKILL: an evaluation in flight longer than that (hour-long flights)
+# left nothing but rank 0's staging directory. Rank 0 now commits it, with the journal of the
+# evaluations made, before the SIGKILL: tune --resume continues it. The exit status is mpirun's.
+shortened_problem "$src/problems/paper.json" "$work/slow.json" '
+p["flight"]["duration_s"] = 3600.0
+p["tuning"]["training_scenarios"]["count"] = 2'
+timeout 300 mpirun -n 2 "$quadtune" tune --problem "$work/slow.json" --no-figures --threads 1 --out "$work/killed" \
+  > "$work/mpi.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 1500); do
+  ls -a "$work" | grep -q '^\.killed\.tmp\.' && break
+  sleep 0.02
+done
+kill -INT "$pid" 2> /dev/null || fail "the hour-long tune under mpirun ended before Ctrl-C"
+wait "$pid"
+[ "$(head -1 "$work/killed/tuning_journal.bin")" = "quadtune tuning journal v1" ] ||
+  fail "Ctrl-C under mpirun kept no journal: $(ls -a "$work/killed" 2>&1) $(tail -3 "$work/mpi.log")"
+grep -qF "quadtune tune --problem $work/slow.json --resume $work/killed" "$work/mpi.log" ||
+  fail "Ctrl-C under mpirun does not say how to resume: $(tail -3 "$work/mpi.log")"
+! ls -a "$work" | grep -q '\.tmp\.' || fail "Ctrl-C under mpirun left a temporary: $(ls -a "$work")"
+
 # The SMC gain set and search space of paper_compare.json, 2 s flights, one training scenario.
 shortened_problem "$src/problems/paper_compare.json" "$work/smc.json" '
 smc = next(c for c in p["comparison"]["controllers"] if c["gain_set"].endswith("paper_smc.json"))

@@ -36,6 +36,18 @@ mpirun -n 2 "$quadtune" validate "${base[@]}" --count 0 --out "$work/mpi_rejecte
 status=$?
 [ "$status" -eq 2 ] || fail "bad input under mpirun exited with $status, not 2"
 [ ! -e "$work/mpi_rejected" ] || fail "bad input under mpirun wrote $work/mpi_rejected"
+# Ctrl-C under mpirun: mpirun sends the ranks SIGTERM, which killed rank 0 at once and left its
+# staging directory; now each rank stops after its flight in the air and nothing is left.
+mpirun -n 2 "$quadtune" validate "${base[@]}" --threads 1 --no-figures --out "$work/mpi_stopped" > "$work/mpi.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 1500); do
+  ls -a "$work" | grep -q '^\.mpi_stopped\.tmp\.' && break
+  sleep 0.02
+done
+kill -INT "$pid" 2> /dev/null || fail "validate under mpirun ended before Ctrl-C"
+wait "$pid"
+[ ! -e "$work/mpi_stopped" ] || fail "validate stopped under mpirun wrote $work/mpi_stopped"
+! ls -a "$work" | grep -q '\.tmp\.' || fail "validate stopped under mpirun left a temporary: $(ls -a "$work")"
 grep -q 'src="data:image/png;base64,' "$work/t1/report.html" || fail "report.html embeds no figure"
 ! grep -q 'src="[^d]' "$work/t1/report.html" || fail "report.html refers to a file outside itself"
 

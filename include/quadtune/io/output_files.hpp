@@ -46,7 +46,9 @@ class OutputDirectory {
   // Checks only, creating nothing: every process of an MPI job agrees before rank 0 creates.
   static void check(const std::string& target, bool force, const std::string& option, bool replaceable = false,
                     const std::string& carried_over = "");
-  ~OutputDirectory();  // an uncommitted staging directory is removed with everything in it
+  ~OutputDirectory();  // discard()
+  // Removes an uncommitted staging directory with everything in it (and the parents made for it).
+  void discard();
   OutputDirectory(const OutputDirectory&) = delete;
   OutputDirectory& operator=(const OutputDirectory&) = delete;
 
@@ -68,7 +70,7 @@ class OutputDirectory {
   std::string target_, real_target_, staging_;
   std::vector<std::string> created_parents_;
   bool replace_ = false;
-  bool committed_ = false;
+  bool settled_ = false;
 };
 
 }  // namespace quadtune
