@@ -2,6 +2,7 @@
 // Helpers shared by the tests: shipped file paths and small synthetic airframes whose physics is
 // easy to reason about.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <string>
@@ -15,10 +16,12 @@ namespace quadtune::test {
 const char* source_dir();
 inline std::string source_path(const std::string& relative) { return std::string(source_dir()) + "/" + relative; }
 
-// A path in the test temporary directory unique to the running test (ctest runs the tests of one
-// binary in parallel processes): <TempDir>/<test name>_<name>.
+// A path in the test temporary directory unique to the running test and process (ctest runs the
+// tests of one binary in parallel processes, and two checkouts may run the same test at once):
+// <TempDir>/<test name>_<pid>_<name>.
 inline std::string temp_path(const std::string& name) {
-  return testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
+  return testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+         std::to_string(::getpid()) + "_" + name;
 }
 
 // problems/paper.json with its airframe and gain-set paths made absolute, so that an edited copy
@@ -40,14 +43,24 @@ inline std::string write_temp_file(const std::string& name, const std::string& t
   return path;
 }
 
-// The message of the InputError that `f` throws, or "" (with a test failure) if it throws none.
+// The message of the InputError that `f` throws, less `prefix` where it begins with it (the path of
+// a file the test wrote), or "accepted" if it throws none: EXPECT_EQ(rejection(...), "<message>").
 template <class F>
-std::string input_error_message(F&& f) {
+std::string rejection(F&& f, const std::string& prefix = "") {
   try {
     f();
   } catch (const InputError& e) {
-    return e.what();
+    const std::string message = e.what();
+    return message.rfind(prefix, 0) == 0 ? message.substr(prefix.size()) : message;
   }
+  return "accepted";
+}
+
+// The message of the InputError that `f` throws, or "" (with a test failure) if it throws none.
+template <class F>
+std::string input_error_message(F&& f) {
+  const std::string message = rejection(f);
+  if (message != "accepted") return message;
   ADD_FAILURE() << "expected an InputError, none was thrown";
   return "";
 }

@@ -46,7 +46,7 @@ void read_shape(const json& j) {
   r.finish();
 }
 
-std::string rejection(const json& j) { return test::input_error_message([&] { read_shape(j); }); }
+std::string rejection(const json& j) { return test::rejection([&] { read_shape(j); }); }
 
 TEST(JsonFormat, ABoundReaderAppliesTheTablesRulesWithTheirMessages) {
   EXPECT_NO_THROW(read_shape(circle()));

@@ -2,7 +2,6 @@
 // file, the JSON path, the value and the rule.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <functional>
 
 #include "quadtune/io/airframe_file.hpp"
@@ -33,12 +32,7 @@ json paper_json() { return JsonReader::parse_file(test::source_path("problems/ai
 std::string rejection(const std::function<void(json&)>& edit) {
   json j = paper_json();
   edit(j);
-  try {
-    read_airframe(j, "edited.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::rejection([&] { read_airframe(j, "edited.json"); });
 }
 
 TEST(AirframeFile, RejectsUnknownKeys) {
@@ -101,8 +95,7 @@ TEST(AirframeFile, RejectsSpinsWithoutYawAuthority) {
 
 TEST(AirframeFile, ReportsMissingFilesAndBadJson) {
   EXPECT_THROW(load_airframe("/nonexistent/airframe.json"), InputError);
-  const std::string path = testing::TempDir() + "/broken_airframe.json";
-  std::ofstream(path) << "{ \"mass_kg\": 1.0, ";
+  const std::string path = test::write_temp_file("broken_airframe.json", "{ \"mass_kg\": 1.0, ");
   try {
     load_airframe(path);
     FAIL() << "accepted broken JSON";

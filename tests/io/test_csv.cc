@@ -19,14 +19,7 @@
 namespace quadtune {
 namespace {
 
-// One file per test and process: ctest runs this binary's tests in parallel processes, and two
-// checkouts may run it at once.
-std::string write_temp(const std::string& name, const std::string& content) {
-  const std::string path = testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() +
-                           "_" + std::to_string(::getpid()) + "_" + name;
-  std::ofstream(path, std::ios::binary) << content;
-  return path;
-}
+using test::write_temp_file;
 
 const std::string kHeader = "time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\n";
 
@@ -40,7 +33,7 @@ RotorCommandLimits x500_limits(double rate_hz = 1000.0) {
 }
 
 TEST(RotorCommandCsv, LoadsAndHoldsEachRowUntilTheNext) {
-  const auto path = write_temp("good.csv", "# comment\n" + kHeader + "0,1,2,3,4\n\n0.5, 5, 6, 7, 8\r\n+1.5e0,9,10,11,12\r\n");
+  const auto path = write_temp_file("good.csv", "# comment\n" + kHeader + "0,1,2,3,4\n\n0.5, 5, 6, 7, 8\r\n+1.5e0,9,10,11,12\r\n");
   const RotorCommandSchedule s = load_rotor_commands_csv(path, x500_limits());
   ASSERT_EQ(s.time_s.size(), 3u);
   EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d(1, 2, 3, 4));
@@ -59,13 +52,8 @@ TEST(RotorCommandCsv, ShippedReplaysLoad) {
 }
 
 std::string rejection(const std::string& content, const RotorCommandLimits& limits = x500_limits()) {
-  const auto path = write_temp("bad.csv", content);
-  std::string message = "accepted";
-  try {
-    load_rotor_commands_csv(path, limits);
-  } catch (const InputError& e) {
-    message = std::string(e.what()).substr(path.size());
-  }
+  const std::string path = write_temp_file("bad.csv", content);
+  const std::string message = test::rejection([&] { load_rotor_commands_csv(path, limits); }, path);
   std::remove(path.c_str());
   return message;
 }
@@ -115,7 +103,7 @@ TEST(RotorCommandCsv, RefusesEveryNonDecimalFormStrtodTakes) {
 }
 
 TEST(RotorCommandCsv, AcceptsEveryDecimalForm) {
-  const auto path = write_temp("forms.csv", kHeader + "0,1,+2,.5,4.\n0.001,1e2,1E+2,2.5e-1,1e-400\n");
+  const auto path = write_temp_file("forms.csv", kHeader + "0,1,+2,.5,4.\n0.001,1e2,1E+2,2.5e-1,1e-400\n");
   const RotorCommandSchedule s = load_rotor_commands_csv(path, x500_limits());
   EXPECT_EQ(s.speed_radps[0], Eigen::Vector4d(1, 2, 0.5, 4));
   EXPECT_EQ(s.speed_radps[1], Eigen::Vector4d(100, 100, 0.25, 0));  // an underflow reads as 0
@@ -127,7 +115,7 @@ TEST(RotorCommandCsv, ByteOrderMarkAndLineEndings) {
   // CRLF is accepted (above); a lone CR (classic Mac line endings) is refused.
   EXPECT_EQ(rejection("time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r0,1,2,3,4\r"),
             ": line 1: a carriage return inside the line: line endings must be LF or CRLF");
-  const auto crlf = write_temp("crlf.csv", "# c\r\ntime_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r\n0,1,2,3,4\r\n");
+  const auto crlf = write_temp_file("crlf.csv", "# c\r\ntime_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r\n0,1,2,3,4\r\n");
   EXPECT_EQ(load_rotor_commands_csv(crlf, x500_limits()).speed_radps.at(0), Eigen::Vector4d(1, 2, 3, 4));
 }
 
@@ -147,12 +135,12 @@ TEST(RotorCommandCsv, AHugeCellIsCutInTheMessage) {
 // The row → tick mapping (§10.2): a row takes effect at the tick nearest its time when within 1e-3 of
 // a period of it; farther off the grid, or two rows on one tick, is refused naming the line.
 TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
-  const auto late = write_temp("late.csv", kHeader + "0,1,1,1,1\n0.0010004,2,2,2,2\n0.002,3,3,3,3\n");
+  const auto late = write_temp_file("late.csv", kHeader + "0,1,1,1,1\n0.0010004,2,2,2,2\n0.002,3,3,3,3\n");
   const RotorCommandSchedule s = load_rotor_commands_csv(late, x500_limits());
   EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d::Constant(1));
   EXPECT_EQ(s.at_tick(1, 1000.0), Eigen::Vector4d::Constant(2));  // 0.4 us late: tick 1, not 2
   EXPECT_EQ(s.at_tick(2, 1000.0), Eigen::Vector4d::Constant(3));
-  const auto early = write_temp("early.csv", kHeader + "0,1,1,1,1\n0.0009996,2,2,2,2\n");
+  const auto early = write_temp_file("early.csv", kHeader + "0,1,1,1,1\n0.0009996,2,2,2,2\n");
   EXPECT_EQ(load_rotor_commands_csv(early, x500_limits()).at_tick(1, 1000.0), Eigen::Vector4d::Constant(2));
   EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d::Constant(1));
 
@@ -164,13 +152,13 @@ TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
   EXPECT_EQ(rejection(kHeader + "0,1,1,1,1\n# c\n0.001,2,2,2,2\n0.0010005,3,3,3,3\n"),
             ": line 5: column time_s: 0.0010005 s falls on control tick 1 as line 4 does: one row per tick at 1000 Hz");
   // 300 Hz: times written with 10 significant digits stay on the grid.
-  const auto thirds = write_temp("thirds.csv", kHeader + "0,1,1,1,1\n0.003333333333,2,2,2,2\n3000.003333,3,3,3,3\n");
+  const auto thirds = write_temp_file("thirds.csv", kHeader + "0,1,1,1,1\n0.003333333333,2,2,2,2\n3000.003333,3,3,3,3\n");
   EXPECT_EQ(load_rotor_commands_csv(thirds, x500_limits(300.0)).time_s.size(), 3u);
 }
 
 TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
   auto refusal = [](const std::string& content) -> std::string {
-    const auto path = write_temp("path.csv", content);
+    const auto path = write_temp_file("path.csv", content);
     try {
       read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
     } catch (const InputError& e) {
@@ -197,7 +185,7 @@ TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
 // kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line
 // 1), so memory stays bounded.
 TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
-  const std::string path = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "many.csv";
+  const std::string path = test::temp_path("many.csv");
   {
     std::FILE* f = std::fopen(path.c_str(), "wb");
     ASSERT_NE(f, nullptr);
@@ -345,7 +333,7 @@ TEST(CsvWriter, FullPrecisionReadsBackToTheSameDouble) {
 }
 
 TEST(CsvWriter, AFileIsWholeOrNotThere) {
-  const std::string path = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "writer.csv";
+  const std::string path = test::temp_path("writer.csv");
   std::remove(path.c_str());
   CsvWriter text;
   {
@@ -369,7 +357,7 @@ TEST(CsvWriter, AFileIsWholeOrNotThere) {
   EXPECT_TRUE(written == text.text()) << "the file is not the text";  // (no diff of megabytes)
   EXPECT_EQ(text.text(), csv_header({"a", "b"}) + text.text().substr(4));
 
-  const std::string abandoned = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "abandoned.csv";
+  const std::string abandoned = test::temp_path("abandoned.csv");
   std::remove(abandoned.c_str());
   {
     CsvWriter file(abandoned);

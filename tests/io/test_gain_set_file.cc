@@ -137,8 +137,8 @@ TEST(GainSetFile, FlightFromTheLoadedFileIsBitwiseTheInMemoryFlight) {
       GainSet set = starting_gain_set(paper, type, mode, 1000.0);
       // Values with long decimal expansions, so that a lossy writer would show.
       for (auto& channel : set.gains.channel) channel *= 1.0 + 1.0 / 3.0 * 1e-3;
-      const std::string path = testing::TempDir() + "/gainset_" + to_string(type) + "_" + to_string(mode) + ".json";
-      std::ofstream(path) << gain_set_to_string(set);
+      const std::string path =
+          test::write_temp_file(std::string(to_string(type)) + "_" + to_string(mode) + ".json", gain_set_to_string(set));
       const GainSet loaded = load_gain_set(path);
       const Reference& reference = mode == FlightMode::attitude ? static_cast<const Reference&>(attitude_ref)
                                                                 : static_cast<const Reference&>(position_ref);
@@ -162,12 +162,7 @@ std::string rejection(const std::function<void(json&)>& edit, ControllerType typ
                       FlightMode mode = FlightMode::attitude) {
   json j = base_json(type, mode);
   edit(j);
-  try {
-    read_gain_set(j, "edited.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::rejection([&] { read_gain_set(j, "edited.json"); });
 }
 
 TEST(GainSetFileRejects, NothingInTheUneditedFiles) {
@@ -438,13 +433,7 @@ TEST(GainSetFileRejects, SingularSpinOnRealAirframes) {
              {"cw", "cw", "cw", "cw"}, {"ccw", "ccw", "ccw", "ccw"}}) {
       json j = json::parse(gain_set_to_string(set));
       j["nominal_vehicle"]["rotors"]["spin"] = spin;
-      std::string message = "accepted";
-      try {
-        read_gain_set(j, "edited.json");
-      } catch (const InputError& e) {
-        message = e.what();
-      }
-      EXPECT_EQ(message, singular) << airframe << " " << spin[0] << " x 4";
+      EXPECT_EQ(test::rejection([&] { read_gain_set(j, "edited.json"); }), singular) << airframe << " " << spin[0] << " x 4";
     }
   }
 }
@@ -475,8 +464,7 @@ TEST(GainSetFile, ReportsMissingFilesAndBadJson) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), "/nonexistent/gains.json: cannot open the file: No such file or directory");
   }
-  const std::string path = testing::TempDir() + "/broken_gainset.json";
-  std::ofstream(path) << "{ \"format\": \"quadtune.gainset\", ";
+  const std::string path = test::write_temp_file("broken_gainset.json", "{ \"format\": \"quadtune.gainset\", ");
   try {
     load_gain_set(path);
     FAIL() << "accepted broken JSON";

@@ -2,7 +2,6 @@
 // wind disturbance are read strictly.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <functional>
 
 #include "quadtune/io/problem_file.hpp"
@@ -33,22 +32,11 @@ TEST(ProblemFile, ShippedProblemsLoadWithValidationAndTuning) {
 
 // Edits the paper problem (with absolute paths) and returns the loader's message.
 std::string rejection(const std::function<void(json&)>& edit) {
-  json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
-  j["airframe"] = test::source_path("problems/airframes/paper.json");
-  j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
+  json j = test::paper_problem_json();
   edit(j);
-  // One file per test and call: ctest runs the tests of this binary in parallel processes.
-  static int calls = 0;
-  const std::string path = testing::TempDir() + "/edited_problem_" +
-                           testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
-                           std::to_string(++calls) + ".json";
-  std::ofstream(path) << j.dump(2);
-  try {
-    load_problem(path);
-  } catch (const InputError& e) {
-    return std::string(e.what()).substr(path.size());
-  }
-  return "accepted";
+  static int calls = 0;  // one file per call
+  const std::string path = test::write_temp_file("edited_" + std::to_string(++calls) + ".json", j.dump(2));
+  return test::rejection([&] { load_problem(path); }, path);
 }
 
 TEST(ProblemFile, RejectsBadValidationSections) {
@@ -82,11 +70,9 @@ TEST(ProblemFile, ReadsTheFlightStart) {
   const auto start_of = [](const char* value) {
     json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
     if (value) j["flight"]["start"] = value;
-    const std::string path = testing::TempDir() + "/start_" + (value ? value : "absent") + ".json";
     j["airframe"] = test::source_path("problems/airframes/paper.json");
     j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
-    std::ofstream(path) << j.dump(2);
-    return load_problem(path).start;
+    return load_problem(test::write_temp_file(std::string("start_") + (value ? value : "absent") + ".json", j.dump(2))).start;
   };
   EXPECT_EQ(start_of(nullptr), FlightStart::at_rest);
   EXPECT_EQ(start_of("at_rest"), FlightStart::at_rest);

@@ -5,8 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <thread>
 
 #include "quadtune/core/strict_json.hpp"
@@ -48,9 +46,7 @@ json set_json() {
 }
 
 std::string write_temp(const json& j, const std::string& name) {
-  const auto path = std::filesystem::temp_directory_path() / ("quadtune_test_" + name + ".json");
-  std::ofstream(path) << j.dump(2);
-  return path.string();
+  return test::write_temp_file(name + ".json", j.dump(2));
 }
 
 // The record (less the file name) and the realised scenario's drawn values.
@@ -465,14 +461,13 @@ TEST(DisturbanceSet, AKeyGivenTwiceIsRefusedWithItsPointer) {
   const std::size_t at = text.find("\"name\"");
   ASSERT_NE(at, std::string::npos);
   text.insert(at, "\"name\": \"first\",\n  ");
-  const auto path = std::filesystem::temp_directory_path() / "quadtune_test_duplicate_key.json";
-  std::ofstream(path) << text;
+  const std::string path = test::write_temp_file("duplicate_key.json", text);
   try {
-    load_disturbance_set(path.string());
+    load_disturbance_set(path);
     ADD_FAILURE() << "a duplicate key was accepted";
   } catch (const InputError& e) {
     const std::string m = e.what();
-    EXPECT_NE(m.find(path.string()), std::string::npos) << m;
+    EXPECT_NE(m.find(path), std::string::npos) << m;
     EXPECT_NE(m.find("/name"), std::string::npos) << m;
     EXPECT_NE(m.find("duplicate key \"name\""), std::string::npos) << m;
   }

@@ -196,13 +196,10 @@ TEST(Scenario, ZeroErrorsGiveTheNominalPlant) {
 std::string rejection(const std::function<void(json&)>& edit) {
   json j = spec_json();
   edit(j);
-  try {
+  return test::rejection([&] {
     JsonReader r(j, "scenario.json", "/scenario");
     read_scenario_spec(r);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "accepted";
+  });
 }
 
 TEST(ScenarioJson, RejectsBadSpecs) {

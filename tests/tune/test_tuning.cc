@@ -15,7 +15,6 @@
 #include <cstdio>
 #include <cstring>
 #include <tuple>
-#include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -36,11 +35,8 @@ using nlohmann::json;
 // problems/paper.json with its relative paths made absolute, so that a copy loads from anywhere.
 json paper_json() { return test::paper_problem_json(); }
 
-// Each test writes its own file: ctest may run the tests of this binary in parallel.
 std::string write_problem(const json& j, const std::string& name) {
-  const std::string path = testing::TempDir() + "/quadtune_test_tuning_" + name + ".json";
-  std::ofstream(path) << j.dump(2);
-  return path;
+  return test::write_temp_file(name + ".json", j.dump(2));
 }
 
 // load_tunable_problem must refuse the file at `path` with a message naming it and saying `words`.
