@@ -33,6 +33,9 @@ inline nlohmann::json paper_problem_json() {
   return j;
 }
 
+// JSON text of `depth` nested empty arrays: "[[...]]".
+inline std::string nested_arrays(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
+
 // Writes `text` (bytes, as given) to temp_path(name) and returns the path.
 inline std::string write_temp_file(const std::string& name, const std::string& text) {
   const std::string path = temp_path(name);

@@ -2,6 +2,7 @@
 // file, the JSON path, the value and the rule.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <functional>
 
 #include "quadtune/io/airframe_file.hpp"
@@ -102,6 +103,17 @@ TEST(AirframeFile, ReportsMissingFilesAndBadJson) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(path + ": not valid JSON"), std::string::npos) << e.what();
   }
+}
+
+// The airframe loader reads through the strict parse (tests/core/test_strict_json.cc).
+TEST(StrictJson, TheAirframeLoaderRefusesDuplicatesAndOversizedFiles) {
+  const std::string frame = read_input_file(test::source_path("problems/airframes/paper.json"));
+  const std::string dup_frame = test::write_temp_file("dup_frame.json", "{\"mass_kg\": 2," + frame.substr(1));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_airframe(dup_frame); }, dup_frame + ": /mass_kg: duplicate key \"mass_kg\"");
+  const std::string huge = test::write_temp_file("huge.json", "[]");
+  std::filesystem::resize_file(huge, kMaxInputFileBytes + (1 << 20));  // sparse: nothing written
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_airframe(huge); }, huge + ": the file is 17 MiB");
+  std::filesystem::remove(huge);
 }
 
 }  // namespace

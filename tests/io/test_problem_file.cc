@@ -2,6 +2,7 @@
 // wind disturbance are read strictly.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <functional>
 
 #include "quadtune/io/problem_file.hpp"
@@ -161,6 +162,34 @@ TEST(Wind, IsTheMeanPlusBoundedSeededGustsAndActsThroughDrag) {
   }
   EXPECT_LE(max_dev, 1.5 + 1e-12);
   EXPECT_GT(max_dev, 1.49);
+}
+
+// The paper problem with absolute paths, as text whose first key is `first_key_text`.
+std::string paper_problem_with(const std::string& first_key_text) {
+  return "{" + first_key_text + test::paper_problem_json().dump(2).substr(1);
+}
+
+// The problem loader reads through the strict parse (tests/core/test_strict_json.cc).
+TEST(StrictJson, TheProblemLoaderRefusesDuplicatesDepthAndOverflow) {
+  const std::string ok = test::write_temp_file("ok.json", paper_problem_with(""));
+  EXPECT_NO_THROW(load_problem(ok));
+  const std::string dup = test::write_temp_file("dup.json", paper_problem_with("\"name\": \"first\",\n"));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(dup); }, dup + ": /name: duplicate key \"name\"",
+                              "first at line 1, column 2");
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(dup); }, dup + ": /name: duplicate key");
+  const std::string deep = test::write_temp_file("deep.json", paper_problem_with("\"x\": " + test::nested_arrays(100000) + ",\n"));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(deep); }, deep + ": /x/0/0", "nested deeper than 64");
+  json j = json::parse(paper_problem_with(""));
+  std::string text = j.dump(2);
+  const std::string key = "\"duration_s\": ";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at + key.size(), text.find_first_of(",\n}", at + key.size()) - at - key.size(), "1e400");
+  const std::string big = test::write_temp_file("big.json", text);
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(big); }, big + ": /flight/duration_s: number 1e400");
+  const std::string dir = test::temp_path("a_directory.json");
+  std::filesystem::create_directories(dir);
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(dir); }, dir + ": is a directory");
 }
 
 }  // namespace

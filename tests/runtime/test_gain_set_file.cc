@@ -473,5 +473,32 @@ TEST(GainSetFile, ReportsMissingFilesAndBadJson) {
   }
 }
 
+// The gain-set loader reads through the strict parse (tests/core/test_strict_json.cc), and its
+// messages name the key a misspelt one probably means.
+TEST(StrictJson, TheGainSetLoaderRefusesDuplicatesDepthAndDevices) {
+  const std::string gains = read_input_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  const std::string dup = test::write_temp_file("dup_gains.json", "{\"mode\": \"attitude\"," + gains.substr(1));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_gain_set(dup); }, dup + ": /mode: duplicate key \"mode\"");
+  std::string deep_text = gains;
+  const std::string tuning = "\"tuning\": null";
+  ASSERT_NE(deep_text.find(tuning), std::string::npos);
+  deep_text.replace(deep_text.find(tuning), tuning.size(), "\"tuning\": {\"a\": " + test::nested_arrays(100000) + "}");
+  const std::string deep = test::write_temp_file("deep_gains.json", deep_text);
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_gain_set(deep); }, deep + ": /provenance/tuning/a/0/0",
+                              "nested deeper than 64");
+  QUADTUNE_EXPECT_INPUT_ERROR([] { load_gain_set("/dev/zero"); }, "/dev/zero: is a character device");
+}
+
+TEST(StrictJson, AMisspeltKeyIsNamedWithTheKeyItProbablyMeans) {
+  nlohmann::json j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  j["structure"]["tilt_cos_flor"] = j["structure"]["tilt_cos_floor"];
+  j["structure"].erase("tilt_cos_floor");
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); },
+                              "edited.json: /structure/tilt_cos_floor: missing required key (is \"tilt_cos_flor\" a misspelling of it?)");
+  j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  j["structure"]["switching"] = "satt";
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); }, "did you mean \"sat\"?");
+}
+
 }  // namespace
 }  // namespace quadtune

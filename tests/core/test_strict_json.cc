@@ -1,6 +1,8 @@
 // The one strict, bounded JSON parse behind every loader (docs/formats.md, section 0): duplicate
 // keys, nesting depth, number overflow, input size and non-regular files are each an InputError
-// naming the file, the JSON pointer and the position; no message echoes a large value whole.
+// naming the file, the JSON pointer and the position; no message echoes a large value whole. That
+// each loader reads through it is tested beside the loader (tests/io/test_problem_file.cc,
+// tests/io/test_airframe_file.cc, tests/runtime/test_gain_set_file.cc).
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -10,20 +12,16 @@
 #include <future>
 
 #include "quadtune/core/strict_json.hpp"
-#include "quadtune/io/airframe_file.hpp"
-#include "quadtune/io/problem_file.hpp"
-#include "quadtune/runtime/gain_set_file.hpp"
 #include "test_support.hpp"
 
 namespace quadtune {
 namespace {
 
 using nlohmann::json;
+using test::nested_arrays;
 using test::write_temp_file;
 
 json parse_text(const std::string& text) { return parse_json_text(text, "t.json"); }
-
-std::string nested_arrays(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
 // ---- duplicate keys --------------------------------------------------------------------------
 
@@ -123,7 +121,6 @@ TEST(StrictJson, RefusesADirectoryNamingIt) {
   const std::string dir = test::temp_path("a_directory.json");
   std::filesystem::create_directories(dir);
   QUADTUNE_EXPECT_INPUT_ERROR([&] { JsonReader::parse_file(dir); }, dir + ": is a directory, not a regular file");
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(dir); }, dir + ": is a directory");
 }
 
 TEST(StrictJson, RefusesAFifoWithoutBlocking) {
@@ -144,17 +141,13 @@ TEST(StrictJson, RefusesAFifoWithoutBlocking) {
 
 TEST(StrictJson, RefusesADeviceWithoutReadingIt) {
   QUADTUNE_EXPECT_INPUT_ERROR([] { JsonReader::parse_file("/dev/zero"); }, "/dev/zero: is a character device");
-  QUADTUNE_EXPECT_INPUT_ERROR([] { load_gain_set("/dev/zero"); }, "/dev/zero: is a character device");
 }
 
 TEST(StrictJson, RefusesAnOversizedFileBeforeReadingIt) {
-  const std::string path = test::temp_path("huge.json");
-  { std::ofstream(path) << "[]"; }
+  const std::string path = write_temp_file("huge.json", "[]");
   std::filesystem::resize_file(path, kMaxInputFileBytes + 1);  // sparse: nothing written
   QUADTUNE_EXPECT_INPUT_ERROR([&] { JsonReader::parse_file(path); }, path + ": the file is 16 MiB",
                               "more than the limit of 16 MiB");
-  std::filesystem::resize_file(path, kMaxInputFileBytes + (1 << 20));
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_airframe(path); }, path + ": the file is 17 MiB");
   std::filesystem::remove(path);
   // At the limit a file is read (and here fails as JSON, which it is not).
   const std::string small = write_temp_file("small.json", "[1, 2, 3]");
@@ -195,59 +188,7 @@ TEST(StrictJson, DescribeValueCutsHugeAndDeepValues) {
   EXPECT_LE(describe_value(json(utf8)).size(), 60u);
 }
 
-// ---- every loader goes through it ------------------------------------------------------------
-
-// The paper problem with absolute paths, as text whose first key is `first_key_text`.
-std::string paper_problem_with(const std::string& first_key_text) {
-  json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
-  j["airframe"] = test::source_path("problems/airframes/paper.json");
-  j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
-  return "{" + first_key_text + j.dump(2).substr(1);
-}
-
-TEST(StrictJson, TheProblemLoaderRefusesDuplicatesDepthAndOverflow) {
-  const std::string ok = write_temp_file("ok.json", paper_problem_with(""));
-  EXPECT_NO_THROW(load_problem(ok));
-  const std::string dup = write_temp_file("dup.json", paper_problem_with("\"name\": \"first\",\n"));
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(dup); }, dup + ": /name: duplicate key \"name\"",
-                              "first at line 1, column 2");
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(dup); }, dup + ": /name: duplicate key");
-  const std::string deep = write_temp_file("deep.json", paper_problem_with("\"x\": " + nested_arrays(100000) + ",\n"));
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(deep); }, deep + ": /x/0/0", "nested deeper than 64");
-  json j = json::parse(paper_problem_with(""));
-  std::string text = j.dump(2);
-  const std::string key = "\"duration_s\": ";
-  const std::size_t at = text.find(key);
-  ASSERT_NE(at, std::string::npos);
-  text.replace(at + key.size(), text.find_first_of(",\n}", at + key.size()) - at - key.size(), "1e400");
-  const std::string big = write_temp_file("big.json", text);
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(big); }, big + ": /flight/duration_s: number 1e400");
-}
-
-TEST(StrictJson, TheGainSetAndAirframeLoadersRefuseDuplicatesAndDepth) {
-  const std::string gains = read_input_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
-  const std::string dup = write_temp_file("dup_gains.json", "{\"mode\": \"attitude\"," + gains.substr(1));
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_gain_set(dup); }, dup + ": /mode: duplicate key \"mode\"");
-  std::string deep_text = gains;
-  const std::string tuning = "\"tuning\": null";
-  ASSERT_NE(deep_text.find(tuning), std::string::npos);
-  deep_text.replace(deep_text.find(tuning), tuning.size(), "\"tuning\": {\"a\": " + nested_arrays(100000) + "}");
-  const std::string deep = write_temp_file("deep_gains.json", deep_text);
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_gain_set(deep); }, deep + ": /provenance/tuning/a/0/0",
-                              "nested deeper than 64");
-
-  const std::string frame = read_input_file(test::source_path("problems/airframes/paper.json"));
-  const std::string dup_frame = write_temp_file("dup_frame.json", "{\"mass_kg\": 2," + frame.substr(1));
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_airframe(dup_frame); }, dup_frame + ": /mass_kg: duplicate key \"mass_kg\"");
-}
-
-}  // namespace
-}  // namespace quadtune
-
-namespace quadtune {
-namespace {
-
-// "Did you mean": the nearest spelling within a few edits, and the loaders' messages that use it.
+// "Did you mean": the nearest spelling within a few edits.
 TEST(StrictJson, NearestSpellingAllowsAFewEditsByLength) {
   const std::vector<std::string> keys = {"mass_kg", "inertia_kgm2", "gravity_mps2", "rotors"};
   EXPECT_EQ(nearest_spelling("mas_kg", keys), "mass_kg");          // one deletion
@@ -256,17 +197,6 @@ TEST(StrictJson, NearestSpellingAllowsAFewEditsByLength) {
   EXPECT_EQ(nearest_spelling("rtr", keys), "");                    // three edits in 3 characters: no guess
   EXPECT_EQ(nearest_spelling("colour", keys), "");
   EXPECT_EQ(nearest_spelling("sinsu", {"sines", "hold", "step"}), "sines");
-}
-
-TEST(StrictJson, AMisspeltKeyIsNamedWithTheKeyItProbablyMeans) {
-  nlohmann::json j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
-  j["structure"]["tilt_cos_flor"] = j["structure"]["tilt_cos_floor"];
-  j["structure"].erase("tilt_cos_floor");
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); },
-                              "edited.json: /structure/tilt_cos_floor: missing required key (is \"tilt_cos_flor\" a misspelling of it?)");
-  j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
-  j["structure"]["switching"] = "satt";
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); }, "did you mean \"sat\"?");
 }
 
 }  // namespace
