@@ -10,6 +10,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string_view>
@@ -96,30 +98,68 @@ std::optional<double> parse_decimal(std::string_view s) {
   return v;
 }
 
+// What a trace writes for a number that is not finite (std::to_chars, docs/formats.md §10.3).
+std::optional<double> parse_non_finite(std::string_view s) {
+  if (s == "nan" || s == "-nan") return std::numeric_limits<double>::quiet_NaN();
+  if (s == "inf") return std::numeric_limits<double>::infinity();
+  if (s == "-inf") return -std::numeric_limits<double>::infinity();
+  return std::nullopt;
+}
+
 std::string column_names(const std::vector<CsvColumn>& columns) {
   std::string out;
   for (std::size_t i = 0; i < columns.size(); ++i) out += (i ? "," : "") + columns[i].name;
   return out;
 }
 
-// Reads `path` row by row (docs/formats.md §10.1) and hands each data row's values to on_row(line,
-// values, fail). Every rule of the format is checked here; on_row adds the caller's own.
-template <typename OnRow>
-void parse_time_series(const std::string& path, const std::vector<CsvColumn>& columns, double min_time_step_s,
-                       OnRow&& on_row) {
+// What a reader checks beyond the rules every CSV file is read by (docs/formats.md §10.1).
+struct CsvRules {
+  double min_time_step_s = 0.0;  // consecutive times at least this far apart, when positive
+  long max_rows = kMaxCsvRows;
+  bool non_finite = false;  // nan, -nan, inf and -inf are numbers too after time_s (a trace read back)
+};
+
+// The value of the cell in `column`, or fail(message). A non-finite value, where accepted, is in
+// any range.
+template <typename Fail>
+double cell_value(std::string_view cell, const CsvColumn& column, bool non_finite, Fail&& fail) {
+  std::optional<double> v = parse_decimal(cell);
+  if (!v && non_finite) {
+    v = parse_non_finite(cell);
+    if (v) return *v;
+  }
+  if (!v) {
+    std::string message = "column " + column.name + ": " + quoted(cell) +
+                          (non_finite ? " is not a number" : " is not a finite number");
+    std::string_view unsigned_cell = cell;
+    if (!unsigned_cell.empty() && (unsigned_cell[0] == '+' || unsigned_cell[0] == '-')) unsigned_cell.remove_prefix(1);
+    if (unsigned_cell.size() > 1 && unsigned_cell[0] == '0' && (unsigned_cell[1] == 'x' || unsigned_cell[1] == 'X'))
+      message += ": hexadecimal is not accepted, write it in decimal (e.g. 757.5 or 7.575e2)";
+    fail(message);
+  }
+  if (!column.range.contains(*v))
+    fail("column " + column.name + ": value " + cut(cell) + " is out of range: " + column.range.describe() +
+         (column.note.empty() ? "" : " " + column.note));
+  return *v;
+}
+
+// Reads `path` row by row (docs/formats.md §10.1): on_header(cells, fail) checks the header's
+// cells and returns the columns, then on_row(line, values, fail) gets each data row's values.
+// Every rule of the format is checked here; the callbacks add the caller's own.
+template <typename OnHeader, typename OnRow>
+void parse_time_series(const std::string& path, const CsvRules& rules, OnHeader&& on_header, OnRow&& on_row) {
   require_regular_file(path);  // a directory or FIFO: a message, never a block
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the file");
   std::string line;
   long line_number = 0, rows = 0;
-  bool header_seen = false;
   double previous_time = 0.0;
   auto fail = [&](const std::string& message) {
     throw InputError(path + ": line " + std::to_string(line_number) + ": " + message);
   };
-  const std::size_t n = columns.size();
+  std::vector<CsvColumn> columns;  // empty until the header
   std::vector<std::string_view> cells;
-  std::vector<double> values(n);
+  std::vector<double> values;
   while (std::getline(in, line)) {
     ++line_number;
     if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
@@ -130,44 +170,38 @@ void parse_time_series(const std::string& path, const std::vector<CsvColumn>& co
     std::string_view text = line;
     if (trim(text).empty() || text[0] == '#') continue;
     split(text, cells);
-    if (!header_seen) {
-      bool same = cells.size() == n;
-      for (std::size_t c = 0; same && c < n; ++c) same = cells[c] == columns[c].name;
-      if (!same) fail("the header must be exactly \"" + column_names(columns) + "\"");
-      header_seen = true;
+    if (columns.empty()) {
+      columns = on_header(cells, fail);
+      values.resize(columns.size());
       continue;
     }
-    if (++rows > kMaxCsvRows)
-      fail("more than " + std::to_string(kMaxCsvRows) + " data rows, the limit of a CSV input (docs/formats.md §10.1)");
+    if (++rows > rules.max_rows)
+      fail("more than " + std::to_string(rules.max_rows) + " data rows, the limit of a CSV input (docs/formats.md §10.1)");
+    const std::size_t n = columns.size();
     if (cells.size() != n) fail("expected " + std::to_string(n) + " columns, got " + std::to_string(cells.size()));
-    for (std::size_t c = 0; c < n; ++c) {
-      const std::string& name = columns[c].name;
-      const std::optional<double> v = parse_decimal(cells[c]);
-      if (!v) {
-        std::string message = "column " + name + ": " + quoted(cells[c]) + " is not a finite number";
-        std::string_view unsigned_cell = cells[c];
-        if (!unsigned_cell.empty() && (unsigned_cell[0] == '+' || unsigned_cell[0] == '-')) unsigned_cell.remove_prefix(1);
-        if (unsigned_cell.size() > 1 && unsigned_cell[0] == '0' && (unsigned_cell[1] == 'x' || unsigned_cell[1] == 'X'))
-          message += ": hexadecimal is not accepted, write it in decimal (e.g. 757.5 or 7.575e2)";
-        fail(message);
-      }
-      if (!columns[c].range.contains(*v))
-        fail("column " + name + ": value " + cut(cells[c]) + " is out of range: " + columns[c].range.describe() +
-             (columns[c].note.empty() ? "" : " " + columns[c].note));
-      values[c] = *v;
-    }
+    for (std::size_t c = 0; c < n; ++c) values[c] = cell_value(cells[c], columns[c], rules.non_finite && c > 0, fail);
     if (rows == 1 && values[0] != 0.0) fail("column time_s: the first row must be at time 0");
     if (rows > 1 && values[0] <= previous_time)
       fail("column time_s: times must increase strictly (" + cut(cells[0]) + " follows " + format_number(previous_time) +
            ")");
-    if (rows > 1 && values[0] - previous_time < min_time_step_s)
-      fail("column time_s: rows must be at least " + format_number(min_time_step_s) + " s apart (" + cut(cells[0]) +
-           " follows " + format_number(previous_time) + ")");
+    if (rows > 1 && values[0] - previous_time < rules.min_time_step_s)
+      fail("column time_s: rows must be at least " + format_number(rules.min_time_step_s) + " s apart (" +
+           cut(cells[0]) + " follows " + format_number(previous_time) + ")");
     previous_time = values[0];
     on_row(line_number, values, fail);
   }
   if (in.bad()) throw InputError(path + ": read error");
-  if (!header_seen) throw InputError(path + ": no header line: the file is empty");
+  if (columns.empty()) throw InputError(path + ": no header line: the file is empty");
+}
+
+// The header check of a file whose columns are given: exactly their names.
+auto exactly(const std::vector<CsvColumn>& columns) {
+  return [&columns](const std::vector<std::string_view>& cells, auto&& fail) {
+    bool same = cells.size() == columns.size();
+    for (std::size_t c = 0; same && c < columns.size(); ++c) same = cells[c] == columns[c].name;
+    if (!same) fail("the header must be exactly \"" + column_names(columns) + "\"");
+    return columns;
+  };
 }
 
 }  // namespace
@@ -175,7 +209,9 @@ void parse_time_series(const std::string& path, const std::vector<CsvColumn>& co
 TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<CsvColumn>& columns,
                                    double min_time_step_s) {
   TimeSeriesCsv table;
-  parse_time_series(path, columns, min_time_step_s, [&](long, const std::vector<double>& values, auto&&) {
+  CsvRules rules;
+  rules.min_time_step_s = min_time_step_s;
+  parse_time_series(path, rules, exactly(columns), [&](long, const std::vector<double>& values, auto&&) {
     table.time_s.push_back(values[0]);
     table.rows.emplace_back(values.begin() + 1, values.end());
   });
@@ -201,7 +237,7 @@ RotorCommandSchedule load_rotor_commands_csv(const std::string& path, const Roto
                        std::isfinite(limits.speed_max_radps) ? note : ""});
   RotorCommandSchedule schedule;
   long previous_line = 0, previous_tick = -1;
-  parse_time_series(path, columns, 0.0, [&](long line, const std::vector<double>& v, auto&& fail) {
+  parse_time_series(path, CsvRules{}, exactly(columns), [&](long line, const std::vector<double>& v, auto&& fail) {
     // The row → tick mapping of docs/formats.md §10.2: the nearest tick, if the time is on the grid.
     const double ticks = v[0] * limits.control_rate_hz;
     if (!on_control_grid(v[0], limits.control_rate_hz))
@@ -221,6 +257,33 @@ RotorCommandSchedule load_rotor_commands_csv(const std::string& path, const Roto
   });
   if (schedule.time_s.empty()) throw InputError(path + ": no command rows after the header");
   return schedule;
+}
+
+void read_named_csv(const std::string& path, const std::function<void(const std::vector<std::string>&)>& on_header,
+                    const std::function<void(const std::vector<double>&)>& on_row) {
+  CsvRules rules;
+  rules.max_rows = std::numeric_limits<long>::max();  // as long as the flight; nothing is kept here
+  rules.non_finite = true;
+  const auto named = [&](const std::vector<std::string_view>& cells, auto&& fail) {
+    std::vector<CsvColumn> columns;
+    std::vector<std::string> names;
+    for (std::string_view cell : cells) {
+      const std::string name(cell);
+      if (name.empty()) fail("the header has an empty column name");
+      if (std::find(names.begin(), names.end(), name) != names.end()) fail("the header repeats the column " + name);
+      names.push_back(name);
+      columns.push_back({name, Range::any(), ""});
+    }
+    if (names[0] != "time_s") fail("the header's first column must be time_s");
+    on_header(names);
+    return columns;
+  };
+  long rows = 0;
+  parse_time_series(path, rules, named, [&](long, const std::vector<double>& values, auto&&) {
+    ++rows;
+    on_row(values);
+  });
+  if (rows == 0) throw InputError(path + ": no data rows after the header");
 }
 
 // ---- Writing ---------------------------------------------------------------------------------

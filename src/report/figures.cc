@@ -68,23 +68,6 @@ const std::array<const char*, 4> kChannelColours = {"#1f77b4", "#ff7f0e", "#2ca0
 // ---------------------------------------------------------------------------------------------
 // Reading the trace.
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
-std::vector<std::string> split_cells(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream in(line);
-  std::string cell;
-  while (std::getline(in, cell, ',')) cells.push_back(trim(cell));
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
-}
-
-bool is_data_line(const std::string& text) { return !text.empty() && text[0] != '#'; }
-
 struct TraceHeader {
   std::string path;
   std::vector<std::string> names;  // in file order
@@ -93,32 +76,15 @@ struct TraceHeader {
   bool has(const std::string& column) const { return index.count(column) > 0; }
 };
 
-// The header, and the number of data rows. Lines starting with '#' are comments.
+// The header, and the number of data rows (the trace read as io/csv.hpp's read_named_csv reads it).
 TraceHeader read_trace_header(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the trace file");
   TraceHeader h;
   h.path = path;
-  std::string line;
-  bool header_seen = false;
-  while (std::getline(in, line)) {
-    const std::string text = trim(line);
-    if (!is_data_line(text)) continue;
-    if (header_seen) {
-      ++h.rows;
-      continue;
-    }
-    for (const std::string& name : split_cells(text)) {
-      if (name.empty()) throw InputError(path + ": the header has an empty column name");
-      if (!h.index.emplace(name, h.names.size()).second) {
-        throw InputError(path + ": the header repeats the column " + name);
-      }
-      h.names.push_back(name);
-    }
-    header_seen = true;
-  }
-  if (!header_seen) throw InputError(path + ": no header line (the file is empty)");
-  if (h.rows == 0) throw InputError(path + ": no data rows after the header");
+  const auto on_header = [&](const std::vector<std::string>& names) {
+    h.names = names;
+    for (std::size_t j = 0; j < names.size(); ++j) h.index.emplace(names[j], j);
+  };
+  read_named_csv(path, on_header, [&](const std::vector<double>&) { ++h.rows; });
   return h;
 }
 
@@ -187,27 +153,6 @@ class Envelope {
   std::size_t in_bucket_ = 0;
 };
 
-// The values of the drawn columns (`source`: their indices in the trace) on one data line.
-void parse_row(const TraceHeader& h, const std::string& text, std::size_t line_number,
-               const std::vector<std::string>& columns, const std::vector<std::size_t>& source,
-               std::vector<double>& values) {
-  const std::vector<std::string> cells = split_cells(text);
-  if (cells.size() != h.names.size()) {
-    throw InputError(h.path + ": line " + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
-                     " cells, the header has " + std::to_string(h.names.size()));
-  }
-  for (std::size_t j = 0; j < columns.size(); ++j) {
-    const std::string& cell = cells[source[j]];
-    char* end = nullptr;
-    const double v = std::strtod(cell.c_str(), &end);
-    if (cell.empty() || *end != '\0') {
-      throw InputError(h.path + ": line " + std::to_string(line_number) + ": column " + columns[j] + ": \"" + cell +
-                       "\" is not a number");
-    }
-    values[j] = v;
-  }
-}
-
 DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& columns,
                         const std::vector<std::string>& path_columns) {
   DrawData d;
@@ -226,21 +171,10 @@ DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& co
   std::string envelope = csv_header(columns) + "\n";
   std::string path = csv_header(path_columns) + "\n";
   Envelope bucket(n_cols);
-  std::ifstream in(h.path);
-  if (!in) throw InputError(h.path + ": cannot open the trace file");
-  std::string line;
-  std::size_t line_number = 0, row = 0;
-  bool header_skipped = false;
+  std::size_t row = 0;
   std::vector<double> values(n_cols);
-  while (std::getline(in, line)) {
-    ++line_number;
-    const std::string text = trim(line);
-    if (!is_data_line(text)) continue;
-    if (!header_skipped) {
-      header_skipped = true;
-      continue;
-    }
-    parse_row(h, text, line_number, columns, source, values);
+  read_named_csv(h.path, [](const std::vector<std::string>&) {}, [&](const std::vector<double>& cells) {
+    for (std::size_t j = 0; j < n_cols; ++j) values[j] = cells[source[j]];
     for (std::size_t j = 0; j < n_cols; ++j) {
       const double v = values[j];
       if (!std::isfinite(v)) continue;
@@ -259,7 +193,7 @@ DrawData read_draw_data(const TraceHeader& h, const std::vector<std::string>& co
       ++d.path_rows;
     }
     ++row;
-  }
+  });
   bucket.flush(envelope);
   d.envelope_csv = std::move(envelope);
   d.path_csv = std::move(path);
@@ -641,6 +575,13 @@ struct Figures {
     return s + plot_command("plot", path_data, curves, true);
   }
 };
+
+// gnuplot's output in a message, without the blanks around it.
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  const auto e = s.find_last_not_of(" \t\r");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
 
 std::string shell_quote(const std::string& s) {
   std::string out = "'";

@@ -204,6 +204,71 @@ TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
   std::remove(path.c_str());
 }
 
+// ---- Reading a trace back (§10.3) ----
+
+TEST(NamedCsv, ReadsAnyHeaderAndNonFiniteCellsAfterTheTime) {
+  const std::string path = write_temp_file("trace.csv", "# a trace\ntime_s,b,a\n0,1,nan\n0.001,-inf,2\n0.002,-nan,inf\n");
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  read_named_csv(path, [&](const std::vector<std::string>& n) { names = n; },
+                 [&](const std::vector<double>& v) { rows.push_back(v); });
+  EXPECT_EQ(names, (std::vector<std::string>{"time_s", "b", "a"}));
+  ASSERT_EQ(rows.size(), 3u);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(rows[0][1], 1.0);
+  EXPECT_TRUE(std::isnan(rows[0][2]));
+  EXPECT_EQ(rows[1][0], 0.001);
+  EXPECT_EQ(rows[1][1], -kInf);
+  EXPECT_TRUE(std::isnan(rows[2][1]));
+  EXPECT_EQ(rows[2][2], kInf);
+}
+
+// What a trace writes reads back: every kind of value, in both number formats.
+TEST(NamedCsv, ReadsBackWhatCsvWriterWrites) {
+  constexpr double kInf = std::numeric_limits<double>::infinity(), kNaN = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> values = {-0.0, 1e-300, -2.5e-7, 757.5, 1.0 / 3.0, 1e22, kInf, -kInf, kNaN, -kNaN};
+  for (const NumberFormat format : {NumberFormat::ten_digits, NumberFormat::full}) {
+    const std::string path = test::temp_path("written.csv");
+    CsvWriter w(path, format);
+    w.header({"time_s", "x"});
+    for (std::size_t k = 0; k < values.size(); ++k) w.row({0.001 * static_cast<double>(k), values[k]});
+    w.commit();
+    std::size_t k = 0;
+    read_named_csv(path, [](const std::vector<std::string>&) {}, [&](const std::vector<double>& v) {
+      std::string text;
+      append_number(text, values[k], format);
+      if (std::isnan(values[k])) {
+        EXPECT_TRUE(std::isnan(v[1])) << text;
+      } else {
+        EXPECT_EQ(format_number(v[1]), format_number(values[k])) << text;
+        if (format == NumberFormat::full) {
+          EXPECT_EQ(v[1], values[k]) << text;
+        }
+      }
+      ++k;
+    });
+    EXPECT_EQ(k, values.size());
+  }
+}
+
+TEST(NamedCsv, RefusesWhatNoTraceHolds) {
+  const auto refused = [](const std::string& text) {
+    const std::string path = write_temp_file("bad_trace.csv", text);
+    return test::rejection([&] { read_named_csv(path, [](const auto&) {}, [](const auto&) {}); }, path);
+  };
+  EXPECT_EQ(refused("time_s,a\n0,1\n0.5,2\n"), "accepted");
+  EXPECT_EQ(refused("time_s,a,a\n0,1,2\n"), ": line 1: the header repeats the column a");
+  EXPECT_EQ(refused("time_s,,a\n0,1,2\n"), ": line 1: the header has an empty column name");
+  EXPECT_EQ(refused("t,a\n0,1\n"), ": line 1: the header's first column must be time_s");
+  EXPECT_EQ(refused("time_s,a\n"), ": no data rows after the header");
+  EXPECT_EQ(refused(""), ": no header line: the file is empty");
+  EXPECT_EQ(refused("time_s,a\n0,1,2\n"), ": line 2: expected 2 columns, got 3");
+  EXPECT_EQ(refused("time_s,a\n0,1\n0.1,1.2.3\n"), ": line 3: column a: \"1.2.3\" is not a number");
+  EXPECT_EQ(refused("time_s,a\n0,1\n0.1,NaN\n"), ": line 3: column a: \"NaN\" is not a number");
+  EXPECT_EQ(refused("time_s,a\n0,1\nnan,1\n"), ": line 3: column time_s: \"nan\" is not a finite number");
+  EXPECT_EQ(refused("time_s,a\n0,1\n0,1\n"), ": line 3: column time_s: times must increase strictly (0 follows 0)");
+}
+
 // ---- Writing (§10.3) ----
 
 TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {

@@ -4,6 +4,7 @@
 // as printf's %.10g (an exact fast path, std::to_chars where it refuses), or in full with
 // std::to_chars (the same run gives the same bytes).
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -63,6 +64,14 @@ inline constexpr double kMinPathTimeStep = 1e-6;
 // Columns by name: time_s in [0, 1e6] with rows at least kMinPathTimeStep apart, the others in
 // [-1e4, 1e4] (a reference path's coordinates, docs/formats.md §2.2).
 TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& columns);
+
+// A CSV file quadtune wrote, read back (a trace, README.md "Trace CSV"), by the rules of every CSV
+// input but three: the header is any list of distinct, non-empty names, the first time_s; a cell
+// after time_s may also be nan, -nan, inf or -inf (what a trace writes for them, docs/formats.md
+// §10.3); and there is no limit on the rows, which are not kept. on_header gets the names, then
+// on_row each data row's values in the header's order; a file without data rows is refused.
+void read_named_csv(const std::string& path, const std::function<void(const std::vector<std::string>&)>& on_header,
+                    const std::function<void(const std::vector<double>&)>& on_row);
 
 // ---- Writing (docs/formats.md §10.3) -----------------------------------------------------------
 
