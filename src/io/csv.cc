@@ -1,13 +1,9 @@
 #include "quadtune/io/csv.hpp"
 
 #include <algorithm>
-#include <array>
-#include <bit>
 #include <charconv>
 #include <cmath>
-#include <cstdint>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -296,169 +292,19 @@ NumberFormat parse_number_format(const std::string& text) {
 
 namespace {
 
-// hi + lo = a b exactly (Dekker's product; a b finite and far from underflow).
-void exact_product(double a, double b, double& hi, double& lo) {
-  hi = a * b;
-#ifdef __FP_FAST_FMA
-  lo = std::fma(a, b, -hi);
-#else
-  constexpr double kSplit = 134217729.0;  // 2^27 + 1
-  const double ca = kSplit * a, a_hi = ca - (ca - a), a_lo = a - a_hi;
-  const double cb = kSplit * b, b_hi = cb - (cb - b), b_lo = b - b_hi;
-  lo = ((a_hi * b_hi - hi) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo;
-#endif
-}
-
-// The ten significant digits of printf's %.10g of a > 0, the fast way where that is exact
-// (std::to_chars with a precision, exact everywhere, cost most of a trace's writing time): a rounds
-// to n 10^(X - 9), n in [1e9, 1e10). For a in [1e-12, 1e10): y = a 10^k, with the k that puts y in
-// [1e9, 1e10), is exactly hi + lo (10^k is a double for k <= 22; hi the rounded product, lo its
-// error, Dekker's product); its integer part and fraction give the ten significant digits, rounded
-// to nearest. Within 1e-12 of a tie (where printf rounds the exact value half to even), and for a
-// outside that range (subnormal, huge, NaN, infinite), it returns false and to_chars is used.
-// Either way the bytes are printf's (tests/io/test_csv.cc compares them on over two million
-// values).
-//
-// lo is small: |lo| <= ulp(hi) / 2 <= 2^-20, hi being below 1e10 < 2^34. So hi alone decides the
-// decade (y >= 1e10 exactly when hi >= 1e10, the rounding being monotonic and 1e10 a double) and
-// the rounding, except within 2^-20 of a half: only there (within 1e-5) is lo formed. Near a whole
-// number lo does not change the rounding; at hi = 1e9 with lo < 0, y is just below the decade and
-// its ten digits 9999999999.99... round up to the 1000000000 that hi gives, as printf's do.
-[[gnu::always_inline]] inline bool ten_significant_digits(double a, std::int64_t& n, int& X) {
-  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-  if (!(a >= 1e-12 && a < 1e10)) return false;  // then 0 <= k <= 22
-  // a in [2^b, 2^(b+1)): X is floor(b log10 2) or one more (the integer estimate is exact for
-  // these b; were it one too high, the check on `whole` below would send x to to_chars)
-  std::uint64_t bits = 0;
-  std::memcpy(&bits, &a, sizeof bits);
-  const int b = static_cast<int>((bits >> 52) & 0x7ff) - 1023;
-  X = (b * 78913) >> 18;  // 78913 / 2^18 = 0.3010292; >> floors negative values too
-  if (X > 9) return false;
-  double hi = a * kPow10[9 - X];
-  if (hi >= 1e10) {  // the estimate was one decade low
-    if (X == 9) return false;
-    ++X;
-    hi = a * kPow10[9 - X];
-    if (hi >= 1e10) return false;
-  }
-  const auto whole = static_cast<std::int64_t>(hi);
-  const double fraction = hi - static_cast<double>(whole);  // exact; in [0, 1)
-  if (whole < 1000000000LL) return false;
-  bool up = fraction > 0.5;
-  if (std::fabs(fraction - 0.5) < 1e-5) {  // near a half (|lo| <= 2^-20 < 1e-5): the exact fraction decides
-    double product = 0.0, lo = 0.0;
-    exact_product(a, kPow10[9 - X], product, lo);  // product == hi
-    const double exact_fraction = fraction + lo;
-    if (std::fabs(exact_fraction - 0.5) < 1e-12) return false;
-    up = exact_fraction > 0.5;
-  }
-  n = whole + (up ? 1 : 0);
-  if (n == 10000000000LL) {  // rounded up into the next decade
-    n = 1000000000LL;
-    ++X;
-  }
-  return true;
-}
-
-// Up to 16 bytes of text as one integer, the first byte lowest: stored on a little-endian machine
-// (memcpy), its bytes are in reading order. The text is assembled in registers and stored whole,
-// never stored in pieces and read back (a load across two recent stores stalls).
-__extension__ typedef unsigned __int128 Text16;
-static_assert(std::endian::native == std::endian::little, "Text16 is stored little-endian");
-
-// "00" to "99": two digits at a time.
-constexpr std::array<char, 200> kDigitPairs = [] {
-  std::array<char, 200> t{};
-  for (int i = 0; i < 100; ++i) {
-    t[2 * i] = static_cast<char>('0' + i / 10);
-    t[2 * i + 1] = static_cast<char>('0' + i % 10);
-  }
-  return t;
-}();
-std::uint64_t pair_text(std::uint32_t v) {  // v < 100
-  std::uint16_t t = 0;
-  std::memcpy(&t, kDigitPairs.data() + 2 * v, 2);
-  return t;
-}
-
-// n in [1e9, 1e10) as its ten digits, and how many are left without the trailing zeros (1 to 10).
-struct TenDigits {
-  Text16 text;
-  int length;
-};
-[[gnu::always_inline]] inline TenDigits ten_digit_text(std::int64_t n) {
-  const auto top = static_cast<std::uint32_t>(n / 100000000), rest = static_cast<std::uint32_t>(n % 100000000);
-  const std::uint32_t upper = rest / 10000, lower = rest % 10000;
-  // digits 2 to 9; each '0' becomes a zero byte in `zeros`, so its high zero bytes are the trailing
-  // zeros
-  const std::uint64_t last_eight = pair_text(upper / 100) | pair_text(upper % 100) << 16 |
-                                   pair_text(lower / 100) << 32 | pair_text(lower % 100) << 48;
-  const std::uint64_t zeros = last_eight ^ 0x3030303030303030ULL;
-  // the last digit that is not '0': digit 2 + (bit_width(zeros) - 1) / 8
-  const int length = zeros != 0 ? static_cast<int>((std::bit_width(zeros) + 23) / 8) : top % 10 == 0 ? 1 : 2;
-  return {pair_text(top) | static_cast<Text16>(last_eight) << 16, length};  // top: 10 to 99
-}
-
-// The ten significant digits of a number x != 0 (ten_significant_digits of |x|).
-struct Digits {
-  std::int64_t n;
-  int X;
-  bool negative;
-};
-
-// printf's %.10g of the number of those digits at p, returning the end. At most 16 bytes
-// ("-0.0000ddddddddd", "-d.ddddddddde-12"); whole words are stored, so the bytes up to p + 28 may
-// be overwritten.
-[[gnu::always_inline]] inline char* write_ten_digits(char* p, const Digits& d) {
-  const int X = d.X;
-  const auto [digits, length] = ten_digit_text(d.n);
-  *p = '-';
-  p += d.negative ? 1 : 0;
-  if (X >= 0 && X < 10) {  // ddd.ddd: the point after X + 1 digits, then the digits from there
-    const int point = X + 1;
-    const Text16 fraction = digits >> (8 * point);
-    std::memcpy(p, &digits, sizeof digits);
-    p[point] = '.';
-    std::memcpy(p + point + 1, &fraction, sizeof fraction);
-    return p + (length > point ? length + 1 : point);
-  }
-  if (X >= -4 && X < 0) {  // 0.000ddd: -X - 1 zeros after the point
-    std::memcpy(p, "0.000000", 8);
-    p += 1 - X;
-    std::memcpy(p, &digits, sizeof digits);
-    return p + length;
-  }
-  // d.ddde-XX, or d.ddde+10 when rounded up into the next decade (X in [-12, 10])
-  std::memcpy(p + 1, &digits, sizeof digits);  // then the first digit again at p, the point after it
-  p[0] = static_cast<char>(digits & 0xff);
-  p[1] = '.';
-  p += length > 1 ? length + 1 : 1;
-  const std::uint32_t exponent = static_cast<std::uint32_t>('e') | static_cast<std::uint32_t>(X < 0 ? '-' : '+') << 8 |
-                                 static_cast<std::uint32_t>(pair_text(static_cast<std::uint32_t>(X < 0 ? -X : X))) << 16;
-  std::memcpy(p, &exponent, sizeof exponent);
-  return p + 4;
-}
-
-// The ten digits of x where the fast way finds them (not for 0: written as "0").
-bool find_ten_digits(double x, Digits& d) {
-  d.negative = x < 0.0;
-  return x != 0.0 && ten_significant_digits(std::fabs(x), d.n, d.X);
-}
-
-// The longest number either format writes ("-2.2250738585072014e-308"), and the bytes
-// write_number may use at p (its scratch included).
+// The longest number either format writes ("-2.2250738585072014e-308") and the room write_number
+// is given.
 constexpr std::size_t kNumberChars = 24;
 constexpr std::size_t kNumberRoom = 32;
 
-// x as append_number writes it, at p (kNumberRoom bytes of room), returning the end.
+// x as append_number writes it, at p (kNumberRoom bytes of room), returning the end. std::to_chars
+// with a precision is printf's %.10g (the same bytes, "nan", "-nan", "inf" and "-inf" included);
+// without one, the shortest text that reads back to x.
 char* write_number(char* p, double x, NumberFormat format) {
   if (x == 0.0) {  // "0" in both formats, never "-0"
     *p = '0';
     return p + 1;
   }
-  Digits d{};
-  if (format == NumberFormat::ten_digits && find_ten_digits(x, d)) return write_ten_digits(p, d);
   const std::to_chars_result r = format == NumberFormat::ten_digits
                                      ? std::to_chars(p, p + kNumberRoom, x, std::chars_format::general, 10)
                                      : std::to_chars(p, p + kNumberRoom, x);
@@ -548,26 +394,9 @@ void CsvWriter::row(const double* values, std::size_t n) {
   if (buffer_.size() < size_ + room) buffer_.resize(std::max(size_ + room, buffer_.capacity()));
   char* const first = buffer_.data();
   char* p = first + size_;
-  if (format_ == NumberFormat::ten_digits) {
-    // %.10g in two passes over each block of numbers: first the digits of all (independent of one
-    // another, so the processor works on several at once), then their text. The bytes are those of
-    // write_number, which writes the numbers the fast way refuses.
-    constexpr std::size_t kBlock = 64;
-    Digits digits[kBlock];
-    bool fast[kBlock];
-    for (std::size_t start = 0; start < n; start += kBlock) {
-      const std::size_t count = std::min(kBlock, n - start);
-      for (std::size_t i = 0; i < count; ++i) fast[i] = find_ten_digits(values[start + i], digits[i]);
-      for (std::size_t i = 0; i < count; ++i) {
-        p = fast[i] ? write_ten_digits(p, digits[i]) : write_number(p, values[start + i], format_);
-        *p++ = ',';
-      }
-    }
-  } else {
-    for (std::size_t i = 0; i < n; ++i) {
-      p = write_number(p, values[i], format_);
-      *p++ = ',';
-    }
+  for (std::size_t i = 0; i < n; ++i) {
+    p = write_number(p, values[i], format_);
+    *p++ = ',';
   }
   if (n > 0) --p;  // the last comma
   *p++ = '\n';

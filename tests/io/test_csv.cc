@@ -283,52 +283,19 @@ TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
     ASSERT_EQ(format_number(x), buf) << x;
   }
   EXPECT_EQ(format_number(-0.0), "0");
+  constexpr double kInf = std::numeric_limits<double>::infinity(), kNaN = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(format_number(kInf), "inf");
+  EXPECT_EQ(format_number(-kInf), "-inf");
+  EXPECT_EQ(format_number(kNaN), "nan");
+  EXPECT_EQ(format_number(-kNaN), "-nan");
 }
 
-// The fast path of %.10g (|x| in [1e-12, 1e10), src/io/csv.cc) against printf itself, where it is
-// most likely to slip: ties of the tenth digit and their neighbours, decade edges, rounding up into
-// the next decade, the switch between fixed and exponent form, and values of every size in range.
-TEST(CsvWriter, TenDigitsAreThoseOfPrintfAtTiesAndDecadeEdges) {
-  std::vector<double> values;
-  std::mt19937_64 rng(13);
-  const auto around = [&](double x) {
-    values.push_back(x);
-    values.push_back(std::nextafter(x, 0.0));
-    values.push_back(std::nextafter(x, 2.0 * x + 1.0));
-    values.push_back(-x);
-  };
-  for (int X = -18; X <= 21; ++X) {
-    around(std::pow(10.0, X));                      // a decade's edge
-    around(9.9999999995 * std::pow(10.0, X));       // rounds up into the next decade
-    around(9.99999999949999 * std::pow(10.0, X));
-  }
-  std::uniform_int_distribution<std::uint64_t> ten_digits(1000000000ULL, 9999999999ULL);
-  std::uniform_int_distribution<int> exponent(-17, 19);
-  for (int i = 0; i < 200000; ++i) {
-    const double scale = std::pow(10.0, exponent(rng) - 9);
-    around((static_cast<double>(ten_digits(rng)) + 0.5) * scale);  // a tie of the tenth digit, as near as a double gets
-  }
-  std::uniform_real_distribution<double> unit(1.0, 10.0);
-  for (int i = 0; i < 1000000; ++i) values.push_back((i % 2 ? -1.0 : 1.0) * unit(rng) * std::pow(10.0, exponent(rng)));
-  for (int i = 0; i < 100000; ++i) {
-    values.push_back(i / 1000.0);   // decimal steps: short digit strings, trailing zeros
-    values.push_back(i * 0.25);
-    values.push_back(static_cast<double>(i) * 1e5);
-  }
-  for (double x : values) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.10g", x == 0.0 ? 0.0 : x);
-    ASSERT_EQ(format_number(x), buf) << std::hexfloat << x;
-  }
-}
-
-// CsvWriter::row writes %.10g its own way (src/io/csv.cc: the digits of a block of 64 numbers
-// first, then their text, the numbers the fast way refuses through write_number): its rows are the
-// numbers of format_number (and printf's), whatever the row's width (blocks, their edges) and the
-// mix of forms, signs and refused values in it; the same for NumberFormat::full.
+// CsvWriter::row writes its numbers in place in its buffer: its rows are the numbers of
+// format_number (and printf's), whatever the row's width and the mix of forms and signs in it; the
+// same for NumberFormat::full.
 TEST(CsvWriter, RowsAreTheNumbersOfFormatNumber) {
   std::vector<double> pool = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, -1e-5, 1e-4, 9.9999999995e-5, 0.00012345,
-                              123456789.5, 1234567890.5,  // ties: refused by the fast way
+                              123456789.5, 1234567890.5,  // ties of the tenth digit
                               9999999999.0, 9999999999.5, 1e10, -1e10, 1e-12, 9.99999999e-13, 5e-324, -1e300,
                               1e22, 12.5, -757.5, 2.5e-7, -9.99999999951e-8, 4.765080855,
                               std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),

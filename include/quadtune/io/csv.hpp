@@ -1,8 +1,7 @@
 #pragma once
 // CSV files: the rotor-command schedules users replay, the reference paths they fly, and the state
-// traces quadtune writes. The input rules are docs/formats.md §10; numbers are written by default
-// as printf's %.10g (an exact fast path, std::to_chars where it refuses), or in full with
-// std::to_chars (the same run gives the same bytes).
+// traces quadtune writes. The input rules are docs/formats.md §10; numbers are written with
+// std::to_chars, by default as printf's %.10g, or in full (the same run gives the same bytes).
 #include <cstdio>
 #include <functional>
 #include <limits>
