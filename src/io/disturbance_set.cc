@@ -1,5 +1,6 @@
 #include "quadtune/io/disturbance_set.hpp"
 
+#include <algorithm>
 #include <set>
 #include <stdexcept>
 
@@ -244,6 +245,28 @@ DrawnScenario DisturbanceSet::draw_sample(int k, const std::vector<double>* valu
     d.record["sample"] = j;
     d.record["parameters"] = s.drawn;
   }
+  return d;
+}
+
+int DisturbanceSet::generator_count() const {
+  return static_cast<int>(std::count_if(entries.begin(), entries.end(), [](const auto& e) { return e.generator; }));
+}
+
+DrawnScenario DisturbanceSet::draw_held_out(DrawPool pool, int i) const {
+  const int generators = generator_count();
+  if (generators == 0)
+    throw std::invalid_argument(file + ": the set has no monte_carlo entry to draw held-out scenarios from");
+  if (i < 0 || i >= kMaxPoolDraws) throw std::out_of_range("held-out draw " + std::to_string(i) + " of " + file);
+  int g = i % generators;
+  std::size_t entry = 0;
+  while (!entries[entry].generator || g-- > 0) ++entry;
+  const DisturbanceSetEntry& e = entries[entry];
+  const int j = static_cast<int>(pool) * kPoolStride + i / generators;
+  SampleSpec s = sample_spec(file, e, j, nullptr);
+  DrawnScenario d;
+  d.scenario = Scenario::realise_sample(s.spec, j);
+  d.record = {{"set", name},     {"file", file},     {"sha256", sha256},       {"pool", pool == DrawPool::training ? "training" : "verdict"},
+              {"draw", i},       {"entry", entry},   {"sample", j},            {"parameters", s.drawn}};
   return d;
 }
 

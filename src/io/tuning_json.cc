@@ -17,34 +17,49 @@ namespace {
 
 // ---- The formats (core/json_format.hpp) ---------------------------------------------------------
 
-// {"scenario": SPEC, "count": n} (samples 0..n-1 of a spec) or {"set": FILE, "count": n} (scenarios
-// 0..n-1 of a disturbance set), docs/formats.md §2.5.
+// {"scenario": SPEC, "count": n} (samples 0..n-1 of a spec), {"set": FILE, "count": n} or
+// {"sets": [FILE, ...], "count": n} (held-out draws of disturbance sets), docs/formats.md §2.5.
 FormatPtr training_format() {
-  return share(ObjectFormat("The training scenarios: count samples of a scenario, or the first count scenarios of a "
-                            "disturbance set. Rule the loader also checks: count is at most the set's number of "
-                            "scenarios.")
+  const char* held_out = "drawn held out: more samples of its generators, never one of the scenarios validate --set "
+                         "flies (docs/formats.md §4.2)";
+  return share(ObjectFormat("The training scenarios: count samples of a scenario, or count held-out draws of one or "
+                            "more disturbance sets. Rule the loader also checks: every set has a monte_carlo entry.")
                    .integer("count", 1, 1000, "Number of training scenarios.")
-                   .when_present("set", ObjectFormat().string(
-                                            "set", "A disturbance set file (docs/formats.md §4), relative to this file."))
-                   .when_absent("set", ObjectFormat().object("scenario", scenario_format(), "")));
+                   .when_present("set", ObjectFormat().string("set", std::string("A disturbance set file (docs/formats.md "
+                                                                                 "§4), relative to this file, ") +
+                                                                         held_out + "."))
+                   .when_present("sets", ObjectFormat().strings("sets", std::string("Disturbance set files, relative to "
+                                                                                     "this file, drawn in turn, each ") +
+                                                                           held_out + "."))
+                   .when_absent("set", ObjectFormat().when_absent("sets", ObjectFormat().object(
+                                                                               "scenario", scenario_format(), ""))));
 }
 
-// Reads "training_scenarios" into t: the scenario spec, or the set's scenarios 0..count-1.
+// Reads "training_scenarios" into t: the scenario spec, or count held-out draws of the sets, scenario
+// i being draw i / S of set i mod S.
 void read_training(JsonReader r, TuningSpec& t) {
   t.training_count = static_cast<int>(r.integer("count"));
-  if (r.has("set")) {
-    const std::string file = resolve_path(r.file(), r.string("set"));
-    DisturbanceSet set;
-    try {
-      set = load_disturbance_set(file);
-    } catch (const InputError& e) {
-      r.fail("set", std::string("cannot use the disturbance set: ") + e.what());
+  if (r.has("set") || r.has("sets")) {
+    if (r.has("set") && r.has("sets")) r.fail("sets", "must be absent when set is given (name one set or a list)");
+    const std::string key = r.has("set") ? "set" : "sets";
+    const std::vector<std::string> names = key == "set" ? std::vector<std::string>{r.string("set")} : r.strings("sets");
+    if (names.empty()) r.fail("sets", "must name at least one disturbance set");
+    std::vector<DisturbanceSet> sets;
+    TrainingSet training;
+    for (const std::string& name : names) {
+      const std::string file = resolve_path(r.file(), name);
+      try {
+        sets.push_back(load_disturbance_set(file));
+      } catch (const InputError& e) {
+        r.fail(key, std::string("cannot use the disturbance set: ") + e.what());
+      }
+      if (sets.back().generator_count() == 0)
+        r.fail(key, file + " has no monte_carlo entry to draw held-out training scenarios from");
+      training.sets.push_back({file, sets.back().sha256, sets.back().name});
     }
-    if (t.training_count > set.size())
-      r.fail("count", "value " + std::to_string(t.training_count) + " must be at most the number of scenarios in " +
-                          file + " (" + std::to_string(set.size()) + ")");
-    TrainingSet training{file, set.sha256, set.name, {}};
-    for (int k = 0; k < t.training_count; ++k) training.scenarios.push_back(set.draw(k).scenario);
+    const int n = static_cast<int>(sets.size());
+    for (int i = 0; i < t.training_count; ++i)
+      training.scenarios.push_back(sets[static_cast<std::size_t>(i % n)].draw_held_out(DrawPool::training, i / n).scenario);
     t.training_set = std::move(training);
   } else {
     JsonReader spec = r.object("scenario");

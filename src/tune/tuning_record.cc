@@ -33,10 +33,12 @@ GainSet tuned_gain_set(const Problem& problem, const TuningSpec& spec, const Tun
   for (std::size_t i = 0; i < spec.stages.size(); ++i)
     record["pipeline"].push_back({{"stage", spec.stages[i].describe()}, {"evaluations", result.stages[i].evaluations}});
   record["evaluations"] = result.history.size();
-  if (spec.training_set)
-    record["training_scenarios"] = {{"set", spec.training_set->name}, {"file", spec.training_set->file},
-                                    {"sha256", spec.training_set->sha256}, {"count", spec.training_count}};
-  else
+  if (spec.training_set) {
+    nlohmann::json sets = nlohmann::json::array();
+    for (const TrainingSetFile& s : spec.training_set->sets)
+      sets.push_back({{"set", s.name}, {"file", s.file}, {"sha256", s.sha256}});
+    record["training_scenarios"] = {{"sets", sets}, {"draws", "held-out (pool training)"}, {"count", spec.training_count}};
+  } else
     record["training_scenarios"] = {{"name", spec.training.name}, {"seed", spec.training.seed}, {"count", spec.training_count}};
   record["cost_before"] = terms_json(result.start.terms);
   record["cost_after"] = terms_json(result.best.terms);

@@ -105,7 +105,12 @@ nlohmann::json journal_fingerprint(const Problem& problem, const TuningSpec& spe
   f["problem_sha256"] = problem.sha256;
   f["gain_set_sha256"] = sha256_hex(read_file_bytes(problem.gain_set_file));
   f["airframe_sha256"] = sha256_hex(read_file_bytes(problem.airframe_file));
-  f["training_set_sha256"] = spec.training_set ? spec.training_set->sha256 : std::string("none");
+  std::string sets = "none";  // the training sets' SHA-256, in order, joined by '+'
+  if (spec.training_set) {
+    sets.clear();
+    for (const TrainingSetFile& s : spec.training_set->sets) sets += (sets.empty() ? "" : "+") + s.sha256;
+  }
+  f["training_set_sha256"] = sets;
   f["options_sha256"] = sha256_hex(options.dump());
   f["tool"] = tool;
   return f;

@@ -337,36 +337,69 @@ TrainingProblem training_problem(const std::string& name, const json& training) 
   return t;
 }
 
-TEST(TrainingSet, AProblemWhoseTrainingNamesASetFliesTheSetsScenarios) {
+// Training on a set flies held-out draws (docs/formats.md §4.2): sample 2^24 + i of its generator,
+// realised as that sample would be, and never one of the scenarios validate --set flies.
+TEST(TrainingSet, AProblemWhoseTrainingNamesASetFliesHeldOutDraws) {
   const int count = 4;
   const TrainingProblem t = training_problem("named", {{"set", "sets/world.json"}, {"count", count}});
   TunableProblem tunable = load_tunable_problem(t.problem);
   ASSERT_TRUE(tunable.tuning.training_set);
-  EXPECT_EQ(tunable.tuning.training_set->file, std::filesystem::path(t.set).lexically_normal().string());
+  ASSERT_EQ(tunable.tuning.training_set->sets.size(), 1u);
+  EXPECT_EQ(tunable.tuning.training_set->sets[0].file, std::filesystem::path(t.set).lexically_normal().string());
   EXPECT_EQ(tunable.tuning.training_count, count);
   const DisturbanceSet set = load_disturbance_set(t.set);
-  EXPECT_EQ(tunable.tuning.training_set->sha256, set.sha256);
+  EXPECT_EQ(tunable.tuning.training_set->sets[0].sha256, set.sha256);
   const std::vector<Scenario> training = tunable.tuning.training_scenarios();
   ASSERT_EQ(training.size(), static_cast<std::size_t>(count));
-  for (int k = 0; k < count; ++k)
-    EXPECT_EQ(scenario_to_json(training[static_cast<std::size_t>(k)]), scenario_to_json(set.draw(k).scenario)) << k;
-  // The same flight as validation's scenario 2 of the set.
-  Problem shorter = tunable.problem;
-  shorter.timing.duration_s = 1.0;
-  EXPECT_EQ(simulate_flight(shorter, shorter.gain_set, training[2]).record.state,
-            simulate_flight(shorter, shorter.gain_set, set.draw(2).scenario).record.state);
+  const json generator = JsonReader::parse_file(t.set)["entries"][0];
+  for (int i = 0; i < count; ++i) {
+    const Scenario& s = training[static_cast<std::size_t>(i)];
+    ASSERT_TRUE(s.is_sample());
+    EXPECT_EQ(s.sample_index(), kPoolStride + i);  // pool 1 (training), one generator
+    EXPECT_EQ(s.sample_base_seed(), generator["seed"].get<std::uint64_t>());
+    EXPECT_EQ(scenario_to_json(s), scenario_to_json(set.draw_held_out(DrawPool::training, i).scenario));
+  }
+  // None is one of the set's own scenarios, which validate --set flies; the verdict pool is another.
+  for (int k = 0; k < set.size(); ++k)
+    for (const Scenario& s : training) ASSERT_NE(scenario_to_json(s), scenario_to_json(set.draw(k).scenario)) << k;
+  for (int i = 0; i < count; ++i)
+    EXPECT_EQ(set.draw_held_out(DrawPool::verdict, i).scenario.sample_index(), 2 * kPoolStride + i);
+  EXPECT_NE(scenario_to_json(set.draw_held_out(DrawPool::verdict, 0).scenario), scenario_to_json(training[0]));
+}
+
+// Two sets are drawn in turn: scenario i is draw i / 2 of set i mod 2.
+TEST(TrainingSet, SeveralSetsAreDrawnInTurn) {
+  const TrainingProblem t = training_problem("two", {{"sets", {"sets/world.json", "sets/other.json"}}, {"count", 5}});
+  std::filesystem::copy_file(test::source_path("problems/disturbances/moderate.json"), t.dir + "/sets/other.json",
+                             std::filesystem::copy_options::overwrite_existing);
+  TunableProblem tunable = load_tunable_problem(t.problem);
+  ASSERT_EQ(tunable.tuning.training_set->sets.size(), 2u);
+  const DisturbanceSet world = load_disturbance_set(t.set), other = load_disturbance_set(t.dir + "/sets/other.json");
+  const std::vector<Scenario> training = tunable.tuning.training_scenarios();
+  ASSERT_EQ(training.size(), 5u);
+  for (int i = 0; i < 5; ++i) {
+    const DisturbanceSet& from = i % 2 == 0 ? world : other;
+    EXPECT_EQ(scenario_to_json(training[static_cast<std::size_t>(i)]),
+              scenario_to_json(from.draw_held_out(DrawPool::training, i / 2).scenario)) << i;
+  }
 }
 
 TEST(TrainingSet, StrictErrorsNameTheFileThePointerAndTheRule) {
-  // Four training scenarios of a set of three.
-  const TrainingProblem big = training_problem("big", {{"set", "sets/world.json"}, {"count", 4}});
+  // A set of fixed scenarios alone has nothing to draw held out.
+  const TrainingProblem fixed = training_problem("fixed", {{"set", "sets/world.json"}, {"count", 4}});
   {
-    json set = JsonReader::parse_file(big.set);
-    set["entries"][0]["count"] = 3;
-    std::ofstream(big.set) << set.dump(2);
+    json set = JsonReader::parse_file(fixed.set);
+    const json scenario = set["entries"][0]["template"];
+    set["entries"] = {{{"type", "scenario"}, {"scenario", scenario}}};
+    set["entries"][0]["scenario"]["seed"] = 3;
+    std::ofstream(fixed.set) << set.dump(2);
   }
-  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(big.problem); }, big.problem + ": /tuning/training_scenarios/count",
-                              "must be at most the number of scenarios", "(3)");
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(fixed.problem); },
+                              fixed.problem + ": /tuning/training_scenarios/set", "has no monte_carlo entry");
+  const TrainingProblem both_sets = training_problem(
+      "both_sets", {{"set", "sets/world.json"}, {"sets", {"sets/world.json"}}, {"count", 2}});
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(both_sets.problem); },
+                              both_sets.problem + ": /tuning/training_scenarios/sets", "must be absent when set is given");
   const TrainingProblem missing = training_problem("missing", {{"set", "sets/none.json"}, {"count", 2}});
   QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(missing.problem); },
                               missing.problem + ": /tuning/training_scenarios/set", "sets/none.json");

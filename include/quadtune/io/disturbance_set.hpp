@@ -47,6 +47,14 @@ struct DisturbanceSetEntry {
 
 inline constexpr double kNormalSearchStds = 4.0;
 
+// Held-out draws (docs/formats.md §4.2): more samples of a set's generators, never one of the
+// set's own scenarios (its indices 0 .. size() - 1, what `validate --set` flies). Draw i of pool p
+// is sample j = p kPoolStride + i / G of generator i mod G (G the set's generators, in order):
+// beyond every generator's count (at most kMaxGeneratorCount), and disjoint between pools.
+enum class DrawPool { training = 1, verdict = 2 };
+inline constexpr int kPoolStride = 1 << 24;
+inline constexpr int kMaxPoolDraws = kPoolStride;  // draws i in [0, kMaxPoolDraws) per pool
+
 struct ReplaySet {
   nlohmann::json set;
   int index = 0;
@@ -70,6 +78,9 @@ struct DisturbanceSet final : ScenarioSource {
   // Scenario k with `values` (one per search_box(k) entry) in place of the drawn ones; every other
   // draw, the scenario seed included, is scenario k's. InputError if a value breaks a scenario rule.
   DrawnScenario draw_with(int k, const std::vector<double>& values) const override;
+  // Draw i of a held-out pool (above). std::invalid_argument when the set has no generator.
+  DrawnScenario draw_held_out(DrawPool pool, int i) const;
+  int generator_count() const;
   // A disturbance set of one generator whose scenario `index` is that same flight, for
   // `simulate --set FILE --scenario index` to fly.
   ReplaySet replay_set_with(int k, const std::vector<double>& values, const std::string& description) const;

@@ -49,13 +49,17 @@ struct StageSpec {
   RuleCheck validate() const;
 };
 
-// Training scenarios taken from a disturbance set (docs/formats.md §2.5): its scenarios
-// 0..count-1, drawn when the problem is read (io/tuning_json.cc), so that tuning flies the very
-// scenarios validation flies under those indices.
-struct TrainingSet {
+// Training scenarios drawn from one or more disturbance sets (docs/formats.md §2.5): held-out draws
+// of their generators (io/disturbance_set.hpp, DrawPool::training), never one of the scenarios
+// `validate --set` flies, so that a verdict on a set is taken on scenarios the tuner never saw.
+// Drawn when the problem is read (io/tuning_json.cc): scenario i is draw i / S of set i mod S.
+struct TrainingSetFile {
   std::string file;    // resolved against the problem file
   std::string sha256;  // of the set file's bytes
   std::string name;
+};
+struct TrainingSet {
+  std::vector<TrainingSetFile> sets;
   std::vector<Scenario> scenarios;
 };
 
@@ -72,7 +76,7 @@ struct TuningSpec {
   NormaliserFlights normalisers_from = NormaliserFlights::training_scenarios;
   ScenarioSpec training;  // sample i: Scenario::realise_sample(training, i); unused with training_set
   int training_count = 1;
-  std::optional<TrainingSet> training_set;  // "training_scenarios": {"set": ..., "count": ...}
+  std::optional<TrainingSet> training_set;  // "training_scenarios": {"set" or "sets": ..., "count": ...}
   std::uint64_t seed = 1;
   int threads = 1;
   std::vector<StageSpec> stages;
