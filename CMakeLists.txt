@@ -80,7 +80,7 @@ if(QUADTUNE_FUZZ)
   # only tune/tuning_spec and search_space): they are compiled plain at -O0, which takes minutes off
   # the fuzz build and loses no coverage that matters.
   set(unreached)
-  foreach(f flight_cost jet_cost jet_cost_4 jet_cost_8 jet_cost_12 jet_cost_16 jet_cost_32 tuning_cost tuner
+  foreach(f flight_cost jet_cost jet_cost_4 jet_cost_8 jet_cost_12 jet_cost_16 tuning_cost tuner
             tuning_record sensitivity nlopt_stage worst_case ceres_stage)
     list(APPEND unreached src/tune/${f}.cc)
   endforeach()

@@ -1,14 +1,12 @@
 // Speed of the tuning cost on the default problem (problems/paper.json):
 //   CostEvaluation/threads:N   one evaluation of J (all training scenarios), N threads
 //   CostGradient/threads:N     one evaluation of J with its exact Jet gradient
-//   GradientAtGains/gains:n/reverse:m   the exact gradient of both scenarios at n untied gains,
-//                      1 thread, forward Jets (m = 0) or reverse mode (m = 1, tune/adjoint_cost.hpp)
+//   GradientAtGains/gains:n   the exact Jet gradient of both scenarios at n untied gains, 1 thread
 // The gradient's cost as a multiple of a plain evaluation is the ratio of the two (compare it with
 // the 2n + 1 evaluations of central differences, n = the number of searched gains).
 #include <benchmark/benchmark.h>
 
 #include "quadtune/io/problem_file.hpp"
-#include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 #include "quadtune/tune/tuning_cost.hpp"
 
@@ -74,8 +72,8 @@ TuningSpec spec_with_gains(const DefaultProblem& d, int n) {
   return spec;
 }
 
-// One evaluation of J with its exact gradient at n gains, 1 thread, with forward Jets
-// (GradientAtGains/n/0: one flight per 16 gains) or in reverse mode (GradientAtGains/n/1).
+// One evaluation of J's residuals with their exact Jacobian at n gains, 1 thread: one Jet flight
+// per scenario and per 16 gains (tune/jet_cost.hpp).
 void GradientAtGains(benchmark::State& state) {
   const DefaultProblem& d = default_problem();
   const TuningSpec spec = spec_with_gains(d, static_cast<int>(state.range(0)));
@@ -83,20 +81,15 @@ void GradientAtGains(benchmark::State& state) {
   std::vector<double> derivative;
   std::vector<double> theta = cost.start();
   for (auto _ : state) {
-    for (int s = 0; s < cost.scenario_count(); ++s) {
-      if (state.range(1) == 0)
-        flight_cost_with_jacobian(cost.context(), cost.scenarios()[static_cast<std::size_t>(s)], cost.space(),
-                                  theta.data(), derivative);
-      else
-        flight_cost_with_gradient(cost.context(), cost.scenarios()[static_cast<std::size_t>(s)], cost.space(),
-                                  theta.data(), derivative);
-    }
+    for (int s = 0; s < cost.scenario_count(); ++s)
+      flight_cost_with_jacobian(cost.context(), cost.scenarios()[static_cast<std::size_t>(s)], cost.space(),
+                                theta.data(), derivative);
   }
   state.counters["gains"] = cost.dimension();
 }
 BENCHMARK(GradientAtGains)
-    ->Args({12, 0})->Args({12, 1})->Args({16, 0})->Args({16, 1})->Args({20, 0})->Args({20, 1})->Args({24, 0})->Args({24, 1})->Args({28, 0})->Args({28, 1})->Args({32, 0})->Args({32, 1})->Args({36, 0})->Args({36, 1})->Args({40, 0})->Args({40, 1})->Args({44, 0})->Args({44, 1})->Args({48, 0})->Args({48, 1})->Args({56, 0})->Args({56, 1})->Args({60, 0})->Args({60, 1})->Args({64, 0})->Args({64, 1})->Args({80, 0})->Args({80, 1})
-    ->ArgNames({"gains", "reverse"})->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->Arg(12)->Arg(16)->Arg(20)->Arg(24)->Arg(28)->Arg(32)->Arg(36)->Arg(40)->Arg(44)->Arg(48)->Arg(56)->Arg(60)->Arg(64)->Arg(80)
+    ->ArgName("gains")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace quadtune

@@ -52,7 +52,6 @@ quadtune_layer(tune
   tune/jet_cost_8.cc
   tune/jet_cost_12.cc
   tune/jet_cost_16.cc
-  tune/adjoint_cost.cc
   tune/tuning_cost.cc
   tune/tuner.cc
   tune/tuning_record.cc
@@ -70,7 +69,7 @@ target_link_libraries(quadtune_tune PUBLIC quadtune::sim PRIVATE NLopt::nlopt_cx
 set(jet_sources tune/jet_cost_4.cc tune/jet_cost_8.cc tune/jet_cost_12.cc tune/jet_cost_16.cc)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
   set(inlining "--param=max-inline-insns-single=2000;--param=inline-unit-growth=400;--param=large-function-growth=400")
-  set_source_files_properties(tune/flight_cost.cc tune/adjoint_cost.cc PROPERTIES COMPILE_OPTIONS "${inlining}")
+  set_source_files_properties(tune/flight_cost.cc PROPERTIES COMPILE_OPTIONS "${inlining}")
   # QUADTUNE_JET_AVX2 (top-level CMakeLists.txt): only the Jet instantiations get AVX2. Eigen's
   # alignment stays at the baseline's 16 bytes, so every struct they share with the other translation
   # units keeps its layout; without FMA and in ISO mode (no contraction) the Jet arithmetic is
@@ -85,7 +84,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADTUNE_SANITIZE)
   # Even with these limits GCC leaves many of Eigen's loops over a Jet's derivative part (12 to 32
   # doubles) as calls, and the call is most of their cost: Eigen's EIGEN_STRONG_INLINE, plain
   # `inline` on GCC, becomes always_inline here. One exact gradient at 12 gains: 112 ms -> 63 ms,
-  # the same bits (bench_tune GradientAtGains; docs/cost.md §5.3).
+  # the same bits (bench_tune GradientAtGains; docs/performance.md §1).
   set_property(SOURCE ${jet_sources} APPEND PROPERTY COMPILE_DEFINITIONS
                "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))")
 endif()

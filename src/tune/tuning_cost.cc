@@ -8,7 +8,6 @@
 
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/sim/parallel_for.hpp"
-#include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/jet_cost.hpp"
 
 namespace quadtune {
@@ -232,40 +231,7 @@ Evaluation TuningCost::evaluate_gains(const ControllerGains<double>& gains) cons
   return combine(results, nullptr);
 }
 
-Evaluation TuningCost::evaluate_in_reverse_mode(const std::vector<double>& theta) const {
-  std::vector<FlightCost<double>> results(scenarios_.size());
-  std::vector<std::vector<double>> gradients(scenarios_.size());
-  const auto n = static_cast<std::size_t>(dimension());
-  if (breaks_a_gain_rule(theta.data())) {
-    for (std::size_t s = 0; s < results.size(); ++s) {
-      results[s] = rule_penalty();
-      gradients[s].assign(n, 0.0);
-    }
-  } else {
-    for_my_scenarios([&](int s) {
-      FlightCost<double>& r = results[static_cast<std::size_t>(s)];
-      std::vector<double>& g = gradients[static_cast<std::size_t>(s)];
-      r = flight_cost_with_gradient(context_, scenarios_[static_cast<std::size_t>(s)], spec_.space, theta.data(), g);
-      // As scenario_residuals: J = 1/S sum_s J_s, and a crashed flight gives no gradient.
-      const double scale = 1.0 / std::sqrt(static_cast<double>(scenario_count()));
-      for (double& v : r.residuals) v *= scale;
-      for (double& v : g) v = r.crashed ? 0.0 : v / scenario_count();
-      r.terms = r.terms.scaled(1.0 / scenario_count());
-    });
-    exchange(results, &gradients);
-  }
-  Evaluation e = combine(results, nullptr);
-  e.gradient.assign(n, 0.0);
-  for (std::size_t s = 0; s < results.size(); ++s)  // in scenario order: the same sum on any thread count
-    for (std::size_t j = 0; j < n; ++j) e.gradient[j] += gradients[s][j];
-  const bool finite = std::isfinite(e.terms.total());  // else combine() gave the cost 1e300
-  for (double& g : e.gradient)
-    if (!finite || !std::isfinite(g)) g = 0.0;
-  return e;
-}
-
 Evaluation TuningCost::evaluate(const std::vector<double>& theta, bool gradient) const {
-  if (gradient && uses_reverse_mode()) return evaluate_in_reverse_mode(theta);
   std::vector<std::vector<double>> jacobians;
   const auto results = all_residuals(theta.data(), gradient ? &jacobians : nullptr);
   return combine(results, gradient ? &jacobians : nullptr);

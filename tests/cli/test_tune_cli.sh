@@ -2,8 +2,8 @@
 # quadtune tune from the outside: the tuned gains and the whole evaluation history are the same
 # bytes on 1 or 2 threads and on 1, 2 or 3 MPI ranks (with 3 training scenarios: shares of 2 and 1,
 # and of 1 each), a stage's time budget stops every rank at the same evaluation, and bad input under
-# mpirun exits 2 and writes nothing. The same bytes beyond 64 searched gains, where the gradient is
-# taken in reverse mode (1 process against 2 ranks). A Ceres stage whose Jet Jacobian overflows (the
+# mpirun exits 2 and writes nothing. The same bytes at 20 searched gains, whose Jet Jacobian is
+# taken in 16-column blocks (1 process against 2 ranks). A Ceres stage whose Jet Jacobian overflows (the
 # SMC of paper_compare.json on 2 s flights: its derivatives pass 1e300 and become NaN) ends that
 # stage deliberately, counted in report.json, without Ceres' log of the block.
 source "$(dirname "$0")/cli_support.sh"
@@ -35,25 +35,25 @@ for ranks in 2 3; do
   same_tuning "$work/t1" "$work/mpi$ranks" "one process and $ranks MPI ranks"
 done
 
-# Beyond 20 searched gains the gradient is taken in reverse mode (docs/cost.md §5.3): 68 untied
-# gains, LD_LBFGS alone, the same bytes on one process and on 2 MPI ranks (shares of 2 and 1).
-reverse_problem="$work/reverse.json"
-shortened_problem "$src/problems/paper.json" "$reverse_problem" '
+# Beyond 16 searched gains the Jet Jacobian is taken in 16-column blocks (tune/jet_cost.hpp): 20
+# untied gains (a 16-wide and a 4-wide flight), LD_LBFGS alone, the same bytes on one process and on
+# 2 MPI ranks (shares of 2 and 1).
+blocks_problem="$work/blocks.json"
+shortened_problem "$src/problems/paper.json" "$blocks_problem" '
 p["flight"]["duration_s"] = 1.0
 p["tuning"]["training_scenarios"]["count"] = 3
 g = json.load(open(p["gain_set"]))["channels"]
-names = ["beta", "Gamma", "sigma", "rho", "lambda", "boundary_layer", "L0", "kappa", "Delta", "rbf_width",
-         "rbf_scale_x", "rbf_scale_v", "L_min", "L_max", "c_min", "c_max", "w_max"]
+names = ["beta", "Gamma", "sigma", "rho", "lambda"]
 p["tuning"]["search_space"] = [{"gain": n, "channels": [c], "bounds": [g[c][n] / 2, g[c][n] * 2], "scale": "log"}
                                for n in names for c in ["z", "roll", "pitch", "yaw"]]
 p["tuning"]["optimizer"]["stages"] = [s for s in p["tuning"]["optimizer"]["stages"] if s.get("algorithm") == "LD_LBFGS"]'
-reverse=(tune --problem "$reverse_problem" --max-evaluations 6 --no-figures --quiet)
-"$quadtune" "${reverse[@]}" --threads 1 --out "$work/r1" || fail "a 68-gain tune failed"
-[ "$(head -1 "$work/r1/history.csv" | tr , '\n' | grep -c '\[')" -eq 68 ] || fail "the 68-gain tune's history has not 68 gains"
-[ "$(history "$work/r1" | awk -F, 'NR > 1 && $3 == 1' | wc -l)" -ge 2 ] || fail "the 68-gain tune took fewer than 2 gradients"
-timeout 300 mpirun -n 2 "$quadtune" "${reverse[@]}" --threads 1 --out "$work/rmpi2" > "$work/mpi.log" 2>&1 ||
-  fail "mpirun -n 2 of a 68-gain tune failed or hung: $(tail -5 "$work/mpi.log")"
-same_tuning "$work/r1" "$work/rmpi2" "reverse mode on one process and 2 MPI ranks"
+blocks=(tune --problem "$blocks_problem" --max-evaluations 6 --no-figures --quiet)
+"$quadtune" "${blocks[@]}" --threads 1 --out "$work/b1" || fail "a 20-gain tune failed"
+[ "$(head -1 "$work/b1/history.csv" | tr , '\n' | grep -c '\[')" -eq 20 ] || fail "the 20-gain tune's history has not 20 gains"
+[ "$(history "$work/b1" | awk -F, 'NR > 1 && $3 == 1' | wc -l)" -ge 2 ] || fail "the 20-gain tune took fewer than 2 gradients"
+timeout 300 mpirun -n 2 "$quadtune" "${blocks[@]}" --threads 1 --out "$work/bmpi2" > "$work/mpi.log" 2>&1 ||
+  fail "mpirun -n 2 of a 20-gain tune failed or hung: $(tail -5 "$work/mpi.log")"
+same_tuning "$work/b1" "$work/bmpi2" "Jacobians in blocks on one process and 2 MPI ranks"
 
 # A time budget that binds: every rank stops at rank 0's verdict, so the job ends (a rank that
 # stopped alone would leave the others waiting for it), and the report says why.

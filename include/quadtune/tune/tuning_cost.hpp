@@ -8,7 +8,6 @@
 #include <functional>
 #include <vector>
 
-#include "quadtune/tune/adjoint_cost.hpp"
 #include "quadtune/tune/flight_cost.hpp"
 #include "quadtune/tune/process_group.hpp"
 #include "quadtune/tune/tuning_spec.hpp"
@@ -34,11 +33,9 @@ class TuningCost {
   const SearchSpace& space() const { return spec_.space; }
   const std::vector<double>& start() const { return start_; }
 
-  // J and, with gradient = true, its exact derivative: one Jet flight per scenario (forward mode)
-  // up to kReverseModeAboveGains searched gains, beyond that one reverse-mode flight per scenario
-  // (tune/adjoint_cost.hpp), whose cost grows little with the number of gains.
+  // J and, with gradient = true, its exact derivative: one Jet flight per scenario (forward mode;
+  // beyond kMaxJetGains searched gains one per kMaxJetGains columns, tune/jet_cost.hpp).
   Evaluation evaluate(const std::vector<double>& theta, bool gradient) const;
-  bool uses_reverse_mode() const { return dimension() > kReverseModeAboveGains; }
   // J of a complete set of gains (a committed or exported gain set), without the theta map.
   Evaluation evaluate_gains(const ControllerGains<double>& gains) const;
   // One scenario's residuals (scaled by 1/sqrt(S) so that 1/2 sum_s ||r_s||^2 = J) and, when
@@ -55,7 +52,6 @@ class TuningCost {
   const ProcessGroup& group() const { return *group_; }
 
  private:
-  Evaluation evaluate_in_reverse_mode(const std::vector<double>& theta) const;
   // A candidate that breaks a rule between gains (the loader's rules: Gamma dt (1 + sigma) < 2, ...)
   // is not flown: each scenario costs the largest crash penalty, with a zero gradient.
   bool breaks_a_gain_rule(const double* theta) const;
