@@ -85,8 +85,6 @@ Vec3<T> euler_zyx(const Mat3<T>& R) {
 //   phi_dot = w_x + sin(phi) tan(theta) w_y + cos(phi) tan(theta) w_z
 //   theta_dot = cos(phi) w_y - sin(phi) w_z
 //   psi_dot = (sin(phi) w_y + cos(phi) w_z) / cos(theta)
-// The tuner's reverse mode records each angle in one node of q and each rate in one node of w and
-// the angles (tune/reverse_mode.hpp); called unqualified, so that overload is found.
 template <typename T>
 void euler_attitude(const Vec4<T>& q, const Vec3<T>& w, Vec3<T>& euler, Vec3<T>& euler_rate) {
   using std::cos;

@@ -13,7 +13,6 @@ namespace quadtune {
 template <typename T>
 class SmcLaw final : public ChannelLaw<T> {
  public:
-  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<SmcLaw>(*this); }
   SmcLaw(const ControllerStructure& s, const ChannelModel& m) : s_(s), m_(m) {}
   void reset(const ChannelGains<T>&) override {}
   T compute(const ChannelGains<T>& g, const ChannelSignal<T>& y) override {
@@ -25,10 +24,8 @@ class SmcLaw final : public ChannelLaw<T> {
     return this->report(e, e_dot, sv, T(m_.c_nominal), T(0.0), g(K), u);
   }
   void observe_applied(const T&) override {}
-  void visit_plain_state(PlainStateVisitor&) override {}  // none
 
  private:
-  void visit_own_state(StateVisitor<T>&) override {}  // none: the law is static
   ControllerStructure s_;
   ChannelModel m_;
 };
@@ -36,7 +33,6 @@ class SmcLaw final : public ChannelLaw<T> {
 template <typename T>
 class AnncLaw final : public ChannelLaw<T> {
  public:
-  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<AnncLaw>(*this); }
   AnncLaw(const ControllerStructure& s, const ChannelModel& m) : s_(s), m_(m), n_(neuron_count(s)) {
     phi_.resize(n_);
     w_hat_.resize(n_);
@@ -58,14 +54,8 @@ class AnncLaw final : public ChannelLaw<T> {
     return this->report(e, e_dot, sv, T(m_.c_nominal), weight_norm(w_hat_), g(K), u);
   }
   void observe_applied(const T&) override {}
-  void visit_plain_state(PlainStateVisitor&) override {}  // none
 
  private:
-  void visit_own_state(StateVisitor<T>& v) override {
-    v(phi_);
-    v(w_hat_);
-    v(w0_);
-  }
   ControllerStructure s_;
   ChannelModel m_;
   int n_;
@@ -75,7 +65,6 @@ class AnncLaw final : public ChannelLaw<T> {
 template <typename T>
 class PidLaw final : public ChannelLaw<T> {
  public:
-  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<PidLaw>(*this); }
   PidLaw(const ControllerStructure&, const ChannelModel& m) : m_(m) {}
   void reset(const ChannelGains<T>&) override {
     integral_ = T(0.0);
@@ -103,14 +92,8 @@ class PidLaw final : public ChannelLaw<T> {
     return this->report(e, e_dot, rate_error, T(m_.c_nominal), T(0.0), T(0.0), u);
   }
   void observe_applied(const T&) override {}
-  void visit_plain_state(PlainStateVisitor& v) override { v(first_); }
 
  private:
-  void visit_own_state(StateVisitor<T>& v) override {
-    v(integral_);
-    v(d_filtered_);
-    v(last_rate_error_);
-  }
   ChannelModel m_;
   T integral_ = T(0.0), d_filtered_ = T(0.0), last_rate_error_ = T(0.0);
   bool first_ = true;

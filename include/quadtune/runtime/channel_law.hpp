@@ -4,9 +4,7 @@
 // A channel law turns the channel's measurement and reference into its virtual input u, and
 // afterwards learns what the mixer actually applied (saturation may have clipped it).
 #include <Eigen/Core>
-#include <memory>
 
-#include "quadtune/core/state_visitor.hpp"
 #include "quadtune/runtime/gains.hpp"
 
 namespace quadtune {
@@ -30,16 +28,6 @@ struct ChannelTelemetry {
   T w_norm = T(0.0);      // ||w_hat||
   T L_hat = T(0.0);       // switching gain
   T u = T(0.0);           // virtual input commanded
-
-  void visit_state(StateVisitor<T>& v) {
-    v(error);
-    v(error_rate);
-    v(sliding);
-    v(c_hat);
-    v(w_norm);
-    v(L_hat);
-    v(u);
-  }
 };
 
 // What each law knows of its channel's nominal model at construction.
@@ -59,18 +47,9 @@ class ChannelLaw {
   virtual void reset(const ChannelGains<T>& gains) = 0;
   virtual T compute(const ChannelGains<T>& gains, const ChannelSignal<T>& y) = 0;
   virtual void observe_applied(const T& u_applied) = 0;
-  // A copy in the same state (QuadrotorController's copy).
-  virtual std::unique_ptr<ChannelLaw> clone() const = 0;
   const ChannelTelemetry<T>& telemetry() const { return telemetry_; }
-  // Every T value the law carries from one tick to the next (core/state_visitor.hpp).
-  void visit_state(StateVisitor<T>& v) {
-    telemetry_.visit_state(v);
-    visit_own_state(v);
-  }
-  virtual void visit_plain_state(PlainStateVisitor& v) = 0;  // the rest (core/state_visitor.hpp)
 
  protected:
-  virtual void visit_own_state(StateVisitor<T>& v) = 0;  // all but the telemetry
   // Records this tick's values and returns u.
   T report(const T& e, const T& e_dot, const T& sliding, const T& c_hat, const T& w_norm, const T& L_hat, const T& u) {
     telemetry_ = {e, e_dot, sliding, c_hat, w_norm, L_hat, u};
@@ -90,8 +69,7 @@ inline int neuron_count(const ControllerStructure& s) { return s.rbf_grid_x * s.
 inline double rbf_centre(int count, int index) { return count == 1 ? 0.0 : -1.0 + 2.0 * index / (count - 1); }
 
 // One Gaussian neuron exp(-(dx^2 + dv^2) s), dx = zx - cx, dv = zv - cv, of the scaled inputs at the
-// centre (cx, cv), s = 1 / (2 b^2). The tuner's reverse mode records it in two nodes instead of six
-// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// centre (cx, cv), s = 1 / (2 b^2).
 template <typename T>
 T gaussian_neuron(const T& zx, const T& zv, double cx, double cv, const T& inv_two_b2) {
   using std::exp;
@@ -116,23 +94,20 @@ void rbf_basis(const ControllerStructure& s, const T& x, const T& v, const T& in
       phi(j++) = gaussian_neuron(zx, zv, rbf_centre(s.rbf_grid_x, ix), rbf_centre(s.rbf_grid_v, iv), inv_two_b2);
 }
 
-// ||v||^2. The tuner's reverse mode records it as one chain of nodes instead of a product and a sum
-// per neuron (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// ||v||^2.
 template <typename T>
 T squared_norm(const NeuronVector<T>& v) {
   return v.squaredNorm();
 }
 
-// a^T b. The tuner's reverse mode records it in one node of 2n operands instead of a product and
-// a sum per neuron (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// a^T b.
 template <typename T>
 T neuron_dot(const NeuronVector<T>& a, const NeuronVector<T>& b) {
   return a.dot(b);
 }
 
 // One step of the low-pass filters (eqs. 15-17), y <- alpha y + beta x, beta = 1 - alpha, of a
-// scalar and of the regressor. The tuner's reverse mode records each entry in one node instead of
-// three (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// scalar and of the regressor.
 template <typename T>
 T low_pass(const T& y, const T& alpha, const T& beta, const T& x) {
   return alpha * y + beta * x;
@@ -143,33 +118,28 @@ void low_pass(NeuronVector<T>& y, const T& alpha, const T& beta, const NeuronVec
 }
 
 // One explicit Euler step of the weights' law (eq. 23), w <- w + step (-phi_f e - sigma (w - w_target)),
-// e = e_u / m_n. The tuner's reverse mode records each weight in one node instead of seven
-// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// e = e_u / m_n.
 template <typename T>
 void weight_step(NeuronVector<T>& w, const T& step, const NeuronVector<T>& phi_f, const T& e, const T& sigma,
                  const NeuronVector<T>& w_target) {
   w += step * (-phi_f * e - sigma * (w - w_target));
 }
 
-// The discrete derivative (now - last) / dt of a filtered signal. The tuner's reverse mode records
-// it in one node instead of two (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// The discrete derivative (now - last) / dt of a filtered signal.
 template <typename T>
 T difference_quotient(const T& now, const T& last, double dt) {
   return (now - last) / T(dt);
 }
 
 // The normaliser m_n = Delta + x_ddot_f^2 + ||phi_f||^2 of eq. 23, the squared norm of the
-// regressor Phi = [x_ddot_f; phi_f] plus Delta. The tuner's reverse mode records it in one node of
-// the n + 2 operands instead of a product, two sums and the squared norm's node (tune/reverse_mode.hpp);
-// called unqualified, so that overload is found.
+// regressor Phi = [x_ddot_f; phi_f] plus Delta.
 template <typename T>
 T regressor_norm(const T& delta, const T& x_ddot_f, const NeuronVector<T>& phi_f) {
   return delta + x_ddot_f * x_ddot_f + squared_norm(phi_f);
 }
 
 // One explicit Euler step of c_hat's law (eq. 23, the first entry of W_hat):
-// c <- c + step (x_ddot_f e_u / m_n - sigma (c - c_target)). The tuner's reverse mode records it in
-// one node instead of six (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// c <- c + step (x_ddot_f e_u / m_n - sigma (c - c_target)).
 template <typename T>
 T estimate_step(const T& c, const T& step, const T& x_ddot_f, const T& e_u, const T& m_n, const T& sigma,
                 const T& c_target) {
@@ -177,16 +147,13 @@ T estimate_step(const T& c, const T& step, const T& x_ddot_f, const T& e_u, cons
 }
 
 // One explicit Euler step of the switching gain's leakage law (eq. 43, docs/controller.md §5):
-// L <- L + dt rho (k - kappa (L - L0)), k the dead-zoned |k|. The tuner's reverse mode records it in
-// one node instead of six (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// L <- L + dt rho (k - kappa (L - L0)), k the dead-zoned |k|.
 template <typename T>
 T leaky_gain_step(const T& L, double dt, const T& rho, const T& k, const T& kappa, const T& L0) {
   return L + T(dt) * (rho * (k - kappa * (L - L0)));
 }
 
-// Projects w onto the ball ||w|| <= w_max. The tuner's reverse mode records the squared norm only
-// when it projects, as the comparison alone has no derivative (tune/reverse_mode.hpp); called
-// unqualified, so that overload is found.
+// Projects w onto the ball ||w|| <= w_max.
 template <typename T>
 void project_norm(NeuronVector<T>& w, const T& w_max) {
   using std::sqrt;
@@ -194,8 +161,7 @@ void project_norm(NeuronVector<T>& w, const T& w_max) {
   if (n2 > w_max * w_max) w *= w_max / sqrt(n2);
 }
 
-// ||w||, for the telemetry. The tuner's reverse mode records it in one node instead of two
-// (tune/reverse_mode.hpp); called unqualified, so that overload is found.
+// ||w||, for the telemetry.
 template <typename T>
 T weight_norm(const NeuronVector<T>& w) {
   using std::sqrt;

@@ -39,20 +39,6 @@ struct ControllerTelemetry {
   int saturated_rotors = 0;
   bool tilt_floor_active = false;  // the mixer's tilt compensation hit tilt_cos_floor this tick
   bool input_fault = false;
-
-  void visit_state(StateVisitor<T>& v) {
-    for (ChannelTelemetry<T>& c : channel) c.visit_state(v);
-    v(inner_reference);
-    v(horizontal_error);
-    v(virtual_input_cmd);
-    v(virtual_input_applied);
-    v(rotor_speed_cmd_radps);
-  }
-  void visit_plain_state(PlainStateVisitor& v) {
-    v(saturated_rotors);
-    v(tilt_floor_active);
-    v(input_fault);
-  }
 };
 
 template <typename T>
@@ -80,20 +66,6 @@ class QuadrotorController {
     reset();
   }
   explicit QuadrotorController(const GainSet& set) : QuadrotorController(set, set.gains.template cast<T>()) {}
-  // A copy flies on from the same state (the reverse-mode gradient restarts a flight from copies:
-  // tune/adjoint_cost.hpp).
-  QuadrotorController(const QuadrotorController& other)
-      : set_(other.set_),
-        gains_(other.gains_),
-        mixer_(other.mixer_),
-        outer_(other.outer_),
-        se3_(other.se3_),
-        telemetry_(other.telemetry_),
-        last_command_(other.last_command_) {
-    for (std::size_t i = 0; i < 4; ++i)
-      if (other.laws_[i]) laws_[i] = other.laws_[i]->clone();
-  }
-  QuadrotorController& operator=(const QuadrotorController&) = delete;
 
   void reset() {
     for (std::size_t i = 0; i < 4; ++i)
@@ -164,25 +136,6 @@ class QuadrotorController {
 
   const ControllerTelemetry<T>& telemetry() const { return telemetry_; }
   const GainSet& gain_set() const { return set_; }
-
-  // Every T value the controller holds, its gains included (core/state_visitor.hpp).
-  void visit_state(StateVisitor<T>& v) {
-    v.each(gains_.channel);
-    v(gains_.outer);
-    outer_.visit_state(v);
-    se3_.visit_state(v);
-    for (std::unique_ptr<ChannelLaw<T>>& law : laws_)
-      if (law) law->visit_state(v);
-    telemetry_.visit_state(v);
-    v(last_command_);
-  }
-  // The rest of what it carries (core/state_visitor.hpp).
-  void visit_plain_state(PlainStateVisitor& v) {
-    outer_.visit_plain_state(v);
-    for (std::unique_ptr<ChannelLaw<T>>& law : laws_)
-      if (law) law->visit_plain_state(v);
-    telemetry_.visit_plain_state(v);
-  }
 
  private:
   // The se3 law (§8.1): its wrench to the mixer as it is; the telemetry reports the errors in the

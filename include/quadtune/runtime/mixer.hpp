@@ -22,9 +22,7 @@ struct MixerOutput {
   bool tilt_floor_active = false;  // cos(phi) cos(theta) fell below the floor: U1 is under-compensated
 };
 
-// M x, M a constant matrix, each entry summed in index order from 0. The tuner's reverse mode
-// records each entry in one node of x instead of seven (tune/reverse_mode.hpp); called unqualified,
-// so that overload is found.
+// M x, M a constant matrix, each entry summed in index order from 0.
 template <typename T>
 Eigen::Matrix<T, 4, 1> constant_product(const Eigen::Matrix4d& M, const Eigen::Matrix<T, 4, 1>& x) {
   using P = Passive<T>;

@@ -27,9 +27,6 @@
 
 namespace quadtune {
 
-// The kernels of the law's tick: the tuner's reverse mode records each in one node
-// (tune/reverse_mode.hpp); called unqualified, so those overloads are found.
-//
 // The ntsm sliding variable k = e + (1/beta) sig(e_dot)^(1/a) (eq. 32's ntsm form, docs/controller.md
 // §4), inv_a = 1/a.
 template <typename T>
@@ -56,7 +53,6 @@ class NntsmcLaw final : public ChannelLaw<T> {
   using G = ChannelGains<T>;
 
  public:
-  std::unique_ptr<ChannelLaw<T>> clone() const override { return std::make_unique<NntsmcLaw>(*this); }
   NntsmcLaw(const ControllerStructure& structure, const ChannelModel& model)
       : s_(structure), m_(model), n_(neuron_count(structure)) {
     phi_.resize(n_);
@@ -120,29 +116,8 @@ class NntsmcLaw final : public ChannelLaw<T> {
   }
 
   void observe_applied(const T& u_applied) override { u_applied_ = u_applied; }
-  void visit_plain_state(PlainStateVisitor& v) override { v(first_); }
 
  private:
-  void visit_own_state(StateVisitor<T>& v) override {
-    v(phi_);
-    v(phi_f_);
-    v(w_hat_);
-    v(w_target_);
-    v(c_hat_);
-    v(c_target_);
-    v(L_hat_);
-    v(u_f_);
-    v(x_dot_f_);
-    v(u_applied_);
-    v(alpha_);
-    v(beta_f_);
-    v(step_);
-    v(inv_two_b2_);
-    v(inv_exponent_);
-    v(rate_exponent_);
-    v(beta_exponent_);
-  }
-
   void update_estimator(const G& g, const ChannelSignal<T>& y) {
     using namespace nntsmc_gain;
     using std::isfinite;

@@ -18,7 +18,6 @@
 #include <Eigen/Core>
 #include <cmath>
 
-#include "quadtune/core/state_visitor.hpp"
 #include "quadtune/runtime/flatness.hpp"
 #include "quadtune/runtime/gains.hpp"
 
@@ -37,12 +36,6 @@ class CommandFilteredOuterLoop {
   explicit CommandFilteredOuterLoop(double dt, double gravity) : dt_(dt), g_(gravity) {}
 
   void reset() { first_ = true; }
-  void visit_state(StateVisitor<T>& v) {  // core/state_visitor.hpp
-    v(out_.angle);
-    v(out_.rate);
-    v(out_.accel);
-  }
-  void visit_plain_state(PlainStateVisitor& v) { v(first_); }
 
   // e, e_dot: horizontal position and velocity errors; vel_d, accel_d: reference velocities and
   // accelerations x, y, z. The command filter's output (§7.1).

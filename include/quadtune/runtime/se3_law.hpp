@@ -22,7 +22,6 @@
 #include <Eigen/Geometry>  // cross
 #include <cmath>
 
-#include "quadtune/core/state_visitor.hpp"
 #include "quadtune/core/vehicle.hpp"
 #include "quadtune/runtime/flatness.hpp"
 #include "quadtune/runtime/gains.hpp"
@@ -62,7 +61,6 @@ class Se3Law {
 
   void reset() { f_applied_ = T(m_ * g_); }  // before the first tick: hover
   void observe_applied(const T& thrust) { f_applied_ = thrust; }
-  void visit_state(StateVisitor<T>& v) { v(f_applied_); }  // core/state_visitor.hpp
 
   Se3Output<T> compute(const ControllerGains<T>& k, const Measurement<T>& y, const ReferenceSample<T>& r) const {
     using namespace se3_gain;

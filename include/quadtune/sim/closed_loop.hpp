@@ -121,8 +121,7 @@ const char* crash_reason(const ClosedLoopSetup& setup, double min_tilt_cos, cons
 
 // What a flight carries from one tick to the next besides the controller: the plant's state, the
 // sensors' state and the commands on their way to the motors (docs/plant.md §5.4: d of them, the
-// initial speeds first). Copyable: the reverse-mode gradient restarts a flight from copies
-// (tune/adjoint_cost.hpp).
+// initial speeds first).
 template <typename T>
 struct ClosedLoopState {
   ClosedLoopState(const ClosedLoopSetup& setup, const PlantState<T>& x0)
@@ -133,16 +132,6 @@ struct ClosedLoopState {
         min_tilt_cos(std::cos(setup.limits.max_tilt_rad)),
         last_tick(setup.timing.ticks()),
         faults(setup.scenario->has_actuator_faults()) {}
-
-  void visit_state(StateVisitor<T>& v) {  // core/state_visitor.hpp
-    v(x);
-    sensed.visit_state(v);
-    v.each(in_flight);
-  }
-  void visit_plain_state(PlainStateVisitor& v) {
-    sensed.visit_plain_state(v);
-    v.length(in_flight);
-  }
 
   PlantState<T> x;
   PlantModel tick_plant;  // the true plant with this tick's motor efficiencies

@@ -9,7 +9,6 @@
 #include <deque>
 #include <vector>
 
-#include "quadtune/core/state_visitor.hpp"
 #include "quadtune/runtime/measurement.hpp"
 #include "quadtune/sim/scenario.hpp"
 
@@ -25,21 +24,6 @@ class SensedMeasurement {
     walk_.assign(sensors_.size(), Eigen::Vector3d::Zero());
   }
   bool active() const { return !sensors_.empty(); }
-  // The true values still to be read and the values held (core/state_visitor.hpp).
-  void visit_state(StateVisitor<T>& v) {
-    for (Measurement<T>& m : history_) {
-      v(m.position_W_m);
-      v(m.velocity_W_mps);
-      v(m.euler_rad);
-      v(m.euler_rate_radps);
-    }
-    v.each(held_);
-  }
-  void visit_plain_state(PlainStateVisitor& v) {
-    v.length(history_);
-    v.each(last_sample_);
-    v.each(walk_);
-  }
 
   // Tick k's measurement from the true one; call once per tick, in order.
   Measurement<T> observe(long k, const Measurement<T>& truth) {

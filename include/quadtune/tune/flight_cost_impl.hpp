@@ -104,17 +104,6 @@ class WindowSums {
     ++window_;
   }
 
-  void visit_state(StateVisitor<T>& v) {  // the open window's sums (core/state_visitor.hpp)
-    v(track_);
-    v(effort_);
-    v(chatter_);
-    v(last_cmd_);
-  }
-  void visit_plain_state(PlainStateVisitor& v) {
-    v(saturated_ticks_);
-    v(window_);
-  }
-
   int windows_closed() const { return window_; }
   long saturated_ticks() const { return saturated_ticks_; }
 
