@@ -20,9 +20,8 @@ import shutil
 import sys
 import tempfile
 
-# Files left out, each with its reason. src/tune/adjoint_cost.cc (flight_cost_with_gradient, 120
-# lines) is deleted with the reverse mode on another branch: drop the entry when that lands.
-EXEMPT = {"src/tune/adjoint_cost.cc"}
+# Files left out, each with its reason (none today).
+EXEMPT = set()
 IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
 CLASS_KEYS = {"class", "struct", "union", "enum"}
 
