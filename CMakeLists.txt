@@ -34,21 +34,23 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 option(QUADTUNE_STATIC_SOLVERS "Link Ceres' glog, SuiteSparse, LAPACK and BLAS from their static archives (GCC)"
        ${QUADTUNE_STATIC_SOLVERS_DEFAULT})
-option(QUADTUNE_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only: CMAKE_CXX_COMPILER=clang++-14)" OFF)
+option(QUADTUNE_FUZZ "Build the libFuzzer harnesses of tests/fuzz too (clang only: CMAKE_CXX_COMPILER=clang++-14)" OFF)
 
 add_compile_options(-Wall -Wextra)
-# Sanitizers (README.md, "Hardening"). Before any target: add_compile_options reaches only targets
+# Sanitizers (docs/testing.md §3.1). Before any target: add_compile_options reaches only targets
 # created after it. -fno-sanitize-recover=all: an UndefinedBehaviorSanitizer report aborts the
-# process, so it fails the test (or is a fuzzer finding) instead of scrolling past.
-if(QUADTUNE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
-endif()
-if(QUADTUNE_FUZZ)  # README.md, "Fuzzing": every library is instrumented for coverage and ASan+UBSan
+# process, so it fails the test (or is a fuzzer finding) instead of scrolling past. A fuzz build is
+# a sanitized build whose libraries also carry libFuzzer's coverage instrumentation, so one
+# instrumented build (scripts/test-sanitize.sh: build-sanitize) serves the unit tests and the fuzzers.
+if(QUADTUNE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "QUADTUNE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  set(QUADTUNE_SANITIZE ON CACHE BOOL "" FORCE)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(QUADTUNE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -64,7 +66,7 @@ endmacro()
 quadtune_require(Eigen3 libeigen3-dev 3.4 CONFIG)
 quadtune_require(nlohmann_json nlohmann-json3-dev 3.11 CONFIG)
 # SUNDIALS' CMake config calls find_dependency(OpenMP): name OpenMP's package, not SUNDIALS', when
-# it is OpenMP that is missing (clang-14's is libomp-14-dev, GCC's comes with it).
+# it is OpenMP that is missing (clang-14's is libomp-14-dev, GCC's comes with libgcc-12-dev).
 string(REGEX MATCH "^[0-9]+" quadtune_compiler_major "${CMAKE_CXX_COMPILER_VERSION}")
 set(quadtune_openmp_package libgcc-${quadtune_compiler_major}-dev)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -83,16 +85,15 @@ find_package(Threads REQUIRED)
 
 set(QUADTUNE_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_subdirectory(src)
-if(QUADTUNE_FUZZ)
-  # No loader reaches the tuner's cost, optimizer stages or their ceres::Jet instantiations (io uses
-  # only tune/tuning_spec and search_space): they are compiled plain at -O0, which takes minutes off
-  # the fuzz build and loses no coverage that matters.
-  set(unreached)
-  foreach(f flight_cost jet_cost jet_cost_4 jet_cost_8 jet_cost_12 jet_cost_16 tuning_cost tuner
-            tuning_record sensitivity nlopt_stage worst_case ceres_stage)
-    list(APPEND unreached src/tune/${f}.cc)
+if(QUADTUNE_SANITIZE)
+  # The ceres::Jet instantiations are compiled plain (-O1, no sanitizer): instrumented, each takes
+  # minutes to compile and seconds a flight, and the templates they instantiate are the ones the
+  # double flights run instrumented (tune/flight_cost_impl.hpp).
+  set(plain_jets)
+  foreach(width 4 8 12 16)
+    list(APPEND plain_jets src/tune/jet_cost_${width}.cc)
   endforeach()
-  set_source_files_properties(${unreached} DIRECTORY src PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all")
+  set_source_files_properties(${plain_jets} DIRECTORY src PROPERTIES COMPILE_OPTIONS "-O1;-fno-sanitize=all")
 endif()
 
 if(QUADTUNE_BUILD_TESTS)

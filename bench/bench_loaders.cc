@@ -1,5 +1,5 @@
 // Speed of each input loader on a shipped file (the fuzz harnesses' throughput is bounded by it:
-// README.md, "Fuzzing"). Each benchmark loads the same file again and again, reading and checking
+// docs/testing.md §3.2). Each benchmark loads the same file again and again, reading and checking
 // every section as the commands do.
 #include <benchmark/benchmark.h>
 

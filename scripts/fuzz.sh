@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
-# libFuzzer on every input loader (README.md, "Fuzzing"): builds the harnesses of tests/fuzz with
-# clang-14 in their own build directory (build-fuzz: -DQUADTUNE_FUZZ=ON, ASan+UBSan, RelWithDebInfo)
-# and runs each for a bounded time on a corpus seeded with the shipped files, one after the other.
+# libFuzzer on every input loader (docs/testing.md §3.2): builds the harnesses of tests/fuzz in the
+# sanitized clang-14 build (build-sanitize: -DQUADTUNE_FUZZ=ON, ASan+UBSan, RelWithDebInfo; the
+# same configuration as scripts/test-sanitize.sh) and runs each for a bounded time on a corpus
+# seeded with the shipped files, one after the other (libFuzzer's -seed=1).
 #   scripts/fuzz.sh [seconds-per-loader] [loader...]     (default 30 s, every loader)
 #   scripts/fuzz.sh --runs N [loader...]                  N inputs per loader, the same ones every time
-# The growing corpus stays in build-fuzz/corpus/<loader> (a later run starts from it). --runs (what
-# CI runs: scripts/test.sh) is deterministic instead: libFuzzer's -seed=1 and -runs=N from the seeds
-# alone (a fresh corpus in build-fuzz/corpus-runs/), so a clean clone fuzzes exactly the inputs this
-# checkout was fuzzed with, and a new finding comes from a change, not from chance. A finding
+# The growing corpus stays in build-sanitize/corpus/<loader> (a later run starts from it). --runs is
+# deterministic instead: -runs=N from the seeds alone (a fresh corpus in build-sanitize/corpus-runs/),
+# so it fuzzes exactly the inputs another checkout of the same commit fuzzed. A finding
 # (crash, sanitizer report, leak, exception other than InputError, a timeout over 10 s, a broken
-# FUZZ_REQUIRE) is written to build-fuzz/artifacts/<loader>/ and makes the script exit 1; reproduce
-# it with build-fuzz/fuzz/fuzz_<loader> <artifact>.
+# FUZZ_REQUIRE) is written to build-sanitize/artifacts/<loader>/ and makes the script exit 1;
+# reproduce it with build-sanitize/fuzz/fuzz_<loader> <artifact>.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=0
@@ -25,11 +25,11 @@ fi
 loaders=("$@")
 [ ${#loaders[@]} -gt 0 ] || loaders=(airframe problem gain_set disturbance_set requirements rotor_commands_csv reference_csv)
 bash scripts/setup.sh
-build=build-fuzz
+build=build-sanitize
 source scripts/build-env.sh
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 -DQUADTUNE_FUZZ=ON \
-  -DQUADTUNE_BUILD_TESTS=OFF -DQUADTUNE_BUILD_BENCHMARKS=OFF "${QUADTUNE_LAUNCHER[@]}" > /dev/null
-cmake --build "$build" -j2 --target fuzzers
+  -DQUADTUNE_BUILD_BENCHMARKS=OFF "${QUADTUNE_LAUNCHER[@]}" > /dev/null
+cmake --build "$build" -j"$(nproc)" --target fuzzers
 
 # Seeds: the shipped files of each format.
 seeds() {
@@ -74,13 +74,13 @@ PY
 }
 
 # The harnesses write every input to a scratch file (tests/fuzz/fuzz_support.hpp): on a tmpfs when
-# there is one, since writing it to disk costs more than loading it (README.md, "Fuzzing").
+# there is one, since writing it to disk costs more than loading it (docs/testing.md §3.2).
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 failed=()
 summary=()
 for loader in "${loaders[@]}"; do
   seed_dir=$build/seeds/$loader corpus=$build/corpus/$loader artifacts=$build/artifacts/$loader/
-  budget=(-max_total_time="$seconds")
+  budget=(-max_total_time="$seconds" -seed=1)
   if [ "$runs" -gt 0 ]; then
     corpus=$build/corpus-runs/$loader
     rm -rf "$corpus"

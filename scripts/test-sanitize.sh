@@ -1,21 +1,30 @@
 #!/usr/bin/env bash
-# The test suite under AddressSanitizer and UndefinedBehaviorSanitizer (README.md, "Hardening"), in
-# its own build directory (build-sanitize: RelWithDebInfo, -DQUADTUNE_SANITIZE=ON, no benchmarks).
+# The test suite under AddressSanitizer and UndefinedBehaviorSanitizer (docs/testing.md §3.1), in
+# one clang-14 build that also holds the fuzz harnesses (build-sanitize: RelWithDebInfo,
+# -DQUADTUNE_FUZZ=ON, which implies -DQUADTUNE_SANITIZE=ON; no benchmarks; scripts/fuzz.sh uses it).
 # Any sanitizer report fails the test that triggered it: UBSan is built with
 # -fno-sanitize-recover=all, ASan stops at its first report, LeakSanitizer checks every process at
-# exit (the tests that start mpirun turn it off: tests/CMakeLists.txt). Extra arguments go to ctest,
-# e.g. `scripts/test-sanitize.sh -E '^cli_tune$'` (scripts/test.sh, as CI runs it, leaves out its three
-# slowest tests so).
+# exit (the tests that start mpirun turn it off: tests/CMakeLists.txt).
+#   scripts/test-sanitize.sh [--build-only | --ci] [ctest arguments...]
+# --build-only builds and stops; --ci leaves out the tests that take minutes under the sanitizers
+# (the CLI tests that tune again and again, the schema probe that starts the loader 841 times: they
+# run in the Release suite); extra arguments go to ctest, e.g. -R '^Csv'.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+build_only=0
+ci=0
+case "${1:-}" in
+  --build-only) build_only=1; shift ;;
+  --ci) ci=1; shift ;;
+esac
 bash scripts/setup.sh
 source scripts/build-env.sh
-cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADTUNE_SANITIZE=ON -DQUADTUNE_BUILD_BENCHMARKS=OFF \
-  "${QUADTUNE_LAUNCHER[@]}"
-start=$(date +%s)
+cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 -DQUADTUNE_FUZZ=ON \
+  -DQUADTUNE_BUILD_BENCHMARKS=OFF "${QUADTUNE_LAUNCHER[@]}" > /dev/null
 cmake --build build-sanitize -j"$(nproc)"
-built=$(date +%s)
+[ $build_only -eq 1 ] && exit 0
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=0:detect_leaks=1}
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" "$@"
-echo "test-sanitize: build $((built - start)) s, tests $(($(date +%s) - built)) s"
+slow=()
+[ $ci -eq 1 ] && slow=(-E '^(cli_tune|cli_interrupt|cli_compare|schemas_shipped_files)$')
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" "${slow[@]}" "$@"

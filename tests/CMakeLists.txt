@@ -164,7 +164,7 @@ quadtune_test(test_odd_ratios tune/test_odd_ratios.cc LAYER tune)
 add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 
-# Sanitized build (README.md, "Hardening"): the tests that start `mpirun` run with LeakSanitizer off,
+# Sanitized build (docs/testing.md §3.1): the tests that start `mpirun` run with LeakSanitizer off,
 # because Open MPI's MPI_Init keeps allocations of its own to the end of the process (reported as
 # leaks that are not quadtune's). Address and UB checks stay on for them.
 if(QUADTUNE_SANITIZE)

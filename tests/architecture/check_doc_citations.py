@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Every citation of the project's own documents points at something that is there.
 
-Comments, messages and documents cite README.md by section (README.md, "Fuzzing") and docs/*.md by
+Comments, messages and documents cite README.md by section (README.md, "Metrics") and docs/*.md by
 file and numbered section (docs/cost.md §5.3). A README citation must name a heading of README.md or
 the bold lead of one of its paragraphs (**Interrupting and resuming a tune.**); a docs citation a
 file of docs/ and, with a §, a heading of it numbered so. Run with the source directory; exits 1 and
@@ -91,7 +91,7 @@ def self_test(root: pathlib.Path) -> int:
         shutil.copytree(root / "docs", copy / "docs")
         (copy / "src").mkdir()
         planted = copy / "src" / "planted.cc"
-        planted.write_text('// README.md, "No Such Section"; docs/cost.md §99.1; README.md, "Fuzzing"; docs/plant.md §2.1\n')
+        planted.write_text('// README.md, "No Such Section"; docs/cost.md §99.1; README.md, "Metrics"; docs/plant.md §2.1\n')
         found = broken_citations(copy)
         if len(found) != 2 or "No Such Section" not in found[0] or "§99.1" not in found[1]:
             print("self-test: expected exactly the two planted citations caught, got:", found)

@@ -1,4 +1,4 @@
-# libFuzzer harnesses, one per input loader (README.md, "Fuzzing"). Built only with
+# libFuzzer harnesses, one per input loader (docs/testing.md §3.2). Built only with
 # -DQUADTUNE_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++-14 in a build directory of their own
 # (scripts/fuzz.sh: build-fuzz); the libraries they link are instrumented by the top-level
 # QUADTUNE_FUZZ block. Each harness treats InputError as the loader's normal answer to bad bytes:

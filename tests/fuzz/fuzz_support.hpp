@@ -1,5 +1,5 @@
 #pragma once
-// Shared by the libFuzzer harnesses (README.md, "Fuzzing"). A harness hands the fuzzer's bytes to
+// Shared by the libFuzzer harnesses (docs/testing.md §3.2). A harness hands the fuzzer's bytes to
 // one loader, from a string when the loader has a text-taking entry point, else from a scratch
 // file. InputError is the loader's documented answer to bad input (core/strict_json.hpp; the rules
 // of docs/formats.md): it is a normal outcome. Anything else that leaves the loader (another

@@ -1,7 +1,7 @@
 #pragma once
 // NLopt algorithms by name, without ever holding an out-of-range nlopt_algorithm: NLopt's own
 // nlopt_algorithm_from_string returns -1 for an unknown name, which is not a value of the enum
-// (loading it is undefined behaviour; UBSan's enum check stops there: README.md, "Fuzzing").
+// (loading it is undefined behaviour; UBSan's enum check stops there: docs/testing.md §3.2).
 #include <string>
 
 namespace quadtune {
