@@ -62,7 +62,8 @@ EXTRA_DISTURBANCES = [
 def with_every_disturbance_and_requirement(problem):
     problem["scenario"]["disturbances"] += copy.deepcopy(EXTRA_DISTURBANCES)
     problem["scenario"].update({"com_offset_m": [0.001, 0.0, 0.0], "arm_scale": 1.0, "thrust_coefficient_scale": 1.0,
-                                "torque_coefficient_scale": 1.0, "motor_time_constant_scale": 1.0})
+                                "torque_coefficient_scale": 1.0, "motor_time_constant_scale": 1.0,
+                                "mass_scale": 1.15, "inertia_scale": [1.0, 1.1, 0.9]})
     # The optional keys no shipped problem uses: a ground, and training scenarios from a set.
     problem["flight"]["crash_limits"]["ground_z_m"] = -100.0
     problem["tuning"]["training_scenarios"] = {"set": "disturbances/severe_world.json", "count": 8}
@@ -79,7 +80,9 @@ def with_every_distribution(dset):
         "name": "every_load", "seed": 1, "mass_error": 0.0, "inertia_error": 0.0,
         "com_offset_m": [0.0, 0.0, 0.001], "arm_scale": 1.0, "thrust_coefficient_scale": 1.0,
         "torque_coefficient_scale": 1.0, "motor_time_constant_scale": 1.0,
+        "mass_scale": 1.15, "inertia_scale": [1.0, 1.1, 0.9],
         "disturbances": copy.deepcopy(EXTRA_DISTURBANCES[:2])}})
+    generator["template"].update({"mass_scale": 1.0, "inertia_scale": [1.0, 1.0, 1.0]})
 
 
 SYNTHETIC = [
@@ -102,7 +105,7 @@ CROSS_RULES = [
     "duration_s * sample_rate_hz must be at most",
     "a second time",                                 # a requirement stated twice
     "is not a crash count",                          # crashed_scenarios: a whole number of scenarios
-    "must be at most the number of scenarios",       # training from a set: count within the set
+    "has no monte_carlo entry",                      # training from a set: it needs a generator
     "must be below flight.duration_s",               # comparison.window_start_s within the flight
 ]
 
