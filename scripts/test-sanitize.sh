@@ -6,9 +6,10 @@
 # -fno-sanitize-recover=all, ASan stops at its first report, LeakSanitizer checks every process at
 # exit (the tests that start mpirun turn it off: tests/CMakeLists.txt).
 #   scripts/test-sanitize.sh [--build-only | --ci] [ctest arguments...]
-# --build-only builds and stops; --ci leaves out the tests that take minutes under the sanitizers
-# (the CLI tests that tune again and again, the schema probe that starts the loader 841 times: they
-# run in the Release suite); extra arguments go to ctest, e.g. -R '^Csv'.
+# --build-only builds and stops; --ci runs the GoogleTest unit tests alone: the command-line, schema,
+# deployment and architecture scripts (minutes each under the sanitizers: they tune again and again,
+# or start the loader hundreds of times) run in the Release suite; extra arguments go to ctest,
+# e.g. -R '^Csv'.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_only=0
@@ -26,5 +27,5 @@ cmake --build build-sanitize -j"$(nproc)"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=0:detect_leaks=1}
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 slow=()
-[ $ci -eq 1 ] && slow=(-E '^(cli_tune|cli_interrupt|cli_compare|schemas_shipped_files)$')
+[ $ci -eq 1 ] && slow=(-E '^(cli_|schema|deploy_|architecture_)')
 ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" "${slow[@]}" "$@"
