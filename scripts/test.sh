@@ -5,7 +5,7 @@
 #   release tests    every test, CTest -j2
 #   sanitize build   one clang-14 build with AddressSanitizer, UndefinedBehaviorSanitizer and
 #                    libFuzzer's coverage (build-sanitize/): the unit tests and the fuzz harnesses
-#   sanitize tests   the suite under the sanitizers but its slowest CLI tests (scripts/test-sanitize.sh)
+#   sanitize tests   the GoogleTest unit tests under the sanitizers (scripts/test-sanitize.sh --ci)
 #   fuzz             every input loader's harness for a fixed time each (scripts/fuzz.sh)
 #   scripts/test.sh [--quick | --hardening]
 # --quick stops after the Release suite; --hardening fuzzes each loader for 120 s instead of 15.
