@@ -25,9 +25,10 @@ quadtune_test(test_open_loop sim/test_open_loop.cc)
 quadtune_test(test_airframe_file io/test_airframe_file.cc)
 quadtune_test(test_csv io/test_csv.cc)
 quadtune_test(test_problem_file io/test_problem_file.cc)
-quadtune_test(test_strict_json io/test_strict_json.cc)
+quadtune_test(test_strict_json core/test_strict_json.cc LAYER core)
 quadtune_test(test_json_format core/test_json_format.cc)
-quadtune_test(test_reference sim/test_reference.cc)
+quadtune_test(test_reference sim/test_reference.cc LAYER sim)
+quadtune_test(test_reference_json io/test_reference_json.cc LAYER io)
 quadtune_test(test_flat_references sim/test_flat_references.cc)
 quadtune_test(test_scenario sim/test_scenario.cc)
 quadtune_test(test_disturbances sim/test_disturbances.cc)
@@ -61,7 +62,7 @@ add_test(NAME cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interru
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_schema_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
-quadtune_test(test_closed_loop runtime/test_closed_loop.cc)
+quadtune_test(test_closed_loop sim/test_closed_loop.cc)
 quadtune_test(test_controller_runtime runtime/test_controller_runtime.cc LIBS Ceres::ceres)
 # One step of every law by hand; linked with the runtime layer only, so it rebuilds in seconds
 # (scripts/mutate_laws.py rebuilds it once per planted mutant).
@@ -69,9 +70,9 @@ quadtune_test(test_law_equations runtime/test_law_equations.cc LAYER runtime)
 quadtune_test(test_flatness runtime/test_flatness.cc LAYER runtime)
 quadtune_test(test_se3_law runtime/test_se3_law.cc LAYER runtime)
 quadtune_test(test_smooth runtime/test_smooth.cc LIBS Ceres::ceres)
-quadtune_test(test_gain_set_file io/test_gain_set_file.cc)
+quadtune_test(test_gain_set_file runtime/test_gain_set_file.cc)
 quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
-quadtune_test(test_adjoint_cost tune/test_adjoint_cost.cc LIBS quadtune::tune Ceres::ceres)
+quadtune_test(test_jet_cost tune/test_jet_cost.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::tune)
 
 # Deployment: the installed runtime package serves a project of its own.
@@ -163,7 +164,7 @@ quadtune_test(test_odd_ratios tune/test_odd_ratios.cc LAYER tune)
 add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 
-# Sanitized build (README.md, "Hardening"): the tests that start `mpirun` run with LeakSanitizer off,
+# Sanitized build (docs/testing.md §3.1): the tests that start `mpirun` run with LeakSanitizer off,
 # because Open MPI's MPI_Init keeps allocations of its own to the end of the process (reported as
 # leaks that are not quadtune's). Address and UB checks stay on for them.
 if(QUADTUNE_SANITIZE)

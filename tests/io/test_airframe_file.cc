@@ -2,7 +2,7 @@
 // file, the JSON path, the value and the rule.
 #include <gtest/gtest.h>
 
-#include <fstream>
+#include <filesystem>
 #include <functional>
 
 #include "quadtune/io/airframe_file.hpp"
@@ -33,12 +33,7 @@ json paper_json() { return JsonReader::parse_file(test::source_path("problems/ai
 std::string rejection(const std::function<void(json&)>& edit) {
   json j = paper_json();
   edit(j);
-  try {
-    read_airframe(j, "edited.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::rejection([&] { read_airframe(j, "edited.json"); });
 }
 
 TEST(AirframeFile, RejectsUnknownKeys) {
@@ -101,14 +96,24 @@ TEST(AirframeFile, RejectsSpinsWithoutYawAuthority) {
 
 TEST(AirframeFile, ReportsMissingFilesAndBadJson) {
   EXPECT_THROW(load_airframe("/nonexistent/airframe.json"), InputError);
-  const std::string path = testing::TempDir() + "/broken_airframe.json";
-  std::ofstream(path) << "{ \"mass_kg\": 1.0, ";
+  const std::string path = test::write_temp_file("broken_airframe.json", "{ \"mass_kg\": 1.0, ");
   try {
     load_airframe(path);
     FAIL() << "accepted broken JSON";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(path + ": not valid JSON"), std::string::npos) << e.what();
   }
+}
+
+// The airframe loader reads through the strict parse (tests/core/test_strict_json.cc).
+TEST(StrictJson, TheAirframeLoaderRefusesDuplicatesAndOversizedFiles) {
+  const std::string frame = read_input_file(test::source_path("problems/airframes/paper.json"));
+  const std::string dup_frame = test::write_temp_file("dup_frame.json", "{\"mass_kg\": 2," + frame.substr(1));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_airframe(dup_frame); }, dup_frame + ": /mass_kg: duplicate key \"mass_kg\"");
+  const std::string huge = test::write_temp_file("huge.json", "[]");
+  std::filesystem::resize_file(huge, kMaxInputFileBytes + (1 << 20));  // sparse: nothing written
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_airframe(huge); }, huge + ": the file is 17 MiB");
+  std::filesystem::remove(huge);
 }
 
 }  // namespace

@@ -19,14 +19,7 @@
 namespace quadtune {
 namespace {
 
-// One file per test and process: ctest runs this binary's tests in parallel processes, and two
-// checkouts may run it at once.
-std::string write_temp(const std::string& name, const std::string& content) {
-  const std::string path = testing::TempDir() + "/" + testing::UnitTest::GetInstance()->current_test_info()->name() +
-                           "_" + std::to_string(::getpid()) + "_" + name;
-  std::ofstream(path, std::ios::binary) << content;
-  return path;
-}
+using test::write_temp_file;
 
 const std::string kHeader = "time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\n";
 
@@ -40,7 +33,7 @@ RotorCommandLimits x500_limits(double rate_hz = 1000.0) {
 }
 
 TEST(RotorCommandCsv, LoadsAndHoldsEachRowUntilTheNext) {
-  const auto path = write_temp("good.csv", "# comment\n" + kHeader + "0,1,2,3,4\n\n0.5, 5, 6, 7, 8\r\n+1.5e0,9,10,11,12\r\n");
+  const auto path = write_temp_file("good.csv", "# comment\n" + kHeader + "0,1,2,3,4\n\n0.5, 5, 6, 7, 8\r\n+1.5e0,9,10,11,12\r\n");
   const RotorCommandSchedule s = load_rotor_commands_csv(path, x500_limits());
   ASSERT_EQ(s.time_s.size(), 3u);
   EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d(1, 2, 3, 4));
@@ -59,13 +52,8 @@ TEST(RotorCommandCsv, ShippedReplaysLoad) {
 }
 
 std::string rejection(const std::string& content, const RotorCommandLimits& limits = x500_limits()) {
-  const auto path = write_temp("bad.csv", content);
-  std::string message = "accepted";
-  try {
-    load_rotor_commands_csv(path, limits);
-  } catch (const InputError& e) {
-    message = std::string(e.what()).substr(path.size());
-  }
+  const std::string path = write_temp_file("bad.csv", content);
+  const std::string message = test::rejection([&] { load_rotor_commands_csv(path, limits); }, path);
   std::remove(path.c_str());
   return message;
 }
@@ -115,7 +103,7 @@ TEST(RotorCommandCsv, RefusesEveryNonDecimalFormStrtodTakes) {
 }
 
 TEST(RotorCommandCsv, AcceptsEveryDecimalForm) {
-  const auto path = write_temp("forms.csv", kHeader + "0,1,+2,.5,4.\n0.001,1e2,1E+2,2.5e-1,1e-400\n");
+  const auto path = write_temp_file("forms.csv", kHeader + "0,1,+2,.5,4.\n0.001,1e2,1E+2,2.5e-1,1e-400\n");
   const RotorCommandSchedule s = load_rotor_commands_csv(path, x500_limits());
   EXPECT_EQ(s.speed_radps[0], Eigen::Vector4d(1, 2, 0.5, 4));
   EXPECT_EQ(s.speed_radps[1], Eigen::Vector4d(100, 100, 0.25, 0));  // an underflow reads as 0
@@ -127,7 +115,7 @@ TEST(RotorCommandCsv, ByteOrderMarkAndLineEndings) {
   // CRLF is accepted (above); a lone CR (classic Mac line endings) is refused.
   EXPECT_EQ(rejection("time_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r0,1,2,3,4\r"),
             ": line 1: a carriage return inside the line: line endings must be LF or CRLF");
-  const auto crlf = write_temp("crlf.csv", "# c\r\ntime_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r\n0,1,2,3,4\r\n");
+  const auto crlf = write_temp_file("crlf.csv", "# c\r\ntime_s,omega1_radps,omega2_radps,omega3_radps,omega4_radps\r\n0,1,2,3,4\r\n");
   EXPECT_EQ(load_rotor_commands_csv(crlf, x500_limits()).speed_radps.at(0), Eigen::Vector4d(1, 2, 3, 4));
 }
 
@@ -147,12 +135,12 @@ TEST(RotorCommandCsv, AHugeCellIsCutInTheMessage) {
 // The row → tick mapping (§10.2): a row takes effect at the tick nearest its time when within 1e-3 of
 // a period of it; farther off the grid, or two rows on one tick, is refused naming the line.
 TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
-  const auto late = write_temp("late.csv", kHeader + "0,1,1,1,1\n0.0010004,2,2,2,2\n0.002,3,3,3,3\n");
+  const auto late = write_temp_file("late.csv", kHeader + "0,1,1,1,1\n0.0010004,2,2,2,2\n0.002,3,3,3,3\n");
   const RotorCommandSchedule s = load_rotor_commands_csv(late, x500_limits());
   EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d::Constant(1));
   EXPECT_EQ(s.at_tick(1, 1000.0), Eigen::Vector4d::Constant(2));  // 0.4 us late: tick 1, not 2
   EXPECT_EQ(s.at_tick(2, 1000.0), Eigen::Vector4d::Constant(3));
-  const auto early = write_temp("early.csv", kHeader + "0,1,1,1,1\n0.0009996,2,2,2,2\n");
+  const auto early = write_temp_file("early.csv", kHeader + "0,1,1,1,1\n0.0009996,2,2,2,2\n");
   EXPECT_EQ(load_rotor_commands_csv(early, x500_limits()).at_tick(1, 1000.0), Eigen::Vector4d::Constant(2));
   EXPECT_EQ(s.at_tick(0, 1000.0), Eigen::Vector4d::Constant(1));
 
@@ -164,13 +152,13 @@ TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
   EXPECT_EQ(rejection(kHeader + "0,1,1,1,1\n# c\n0.001,2,2,2,2\n0.0010005,3,3,3,3\n"),
             ": line 5: column time_s: 0.0010005 s falls on control tick 1 as line 4 does: one row per tick at 1000 Hz");
   // 300 Hz: times written with 10 significant digits stay on the grid.
-  const auto thirds = write_temp("thirds.csv", kHeader + "0,1,1,1,1\n0.003333333333,2,2,2,2\n3000.003333,3,3,3,3\n");
+  const auto thirds = write_temp_file("thirds.csv", kHeader + "0,1,1,1,1\n0.003333333333,2,2,2,2\n3000.003333,3,3,3,3\n");
   EXPECT_EQ(load_rotor_commands_csv(thirds, x500_limits(300.0)).time_s.size(), 3u);
 }
 
 TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
   auto refusal = [](const std::string& content) -> std::string {
-    const auto path = write_temp("path.csv", content);
+    const auto path = write_temp_file("path.csv", content);
     try {
       read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
     } catch (const InputError& e) {
@@ -197,7 +185,7 @@ TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
 // kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line
 // 1), so memory stays bounded.
 TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
-  const std::string path = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "many.csv";
+  const std::string path = test::temp_path("many.csv");
   {
     std::FILE* f = std::fopen(path.c_str(), "wb");
     ASSERT_NE(f, nullptr);
@@ -216,6 +204,71 @@ TEST(TimeSeriesCsv, RefusesMoreRowsThanTheLimit) {
   std::remove(path.c_str());
 }
 
+// ---- Reading a trace back (§10.3) ----
+
+TEST(NamedCsv, ReadsAnyHeaderAndNonFiniteCellsAfterTheTime) {
+  const std::string path = write_temp_file("trace.csv", "# a trace\ntime_s,b,a\n0,1,nan\n0.001,-inf,2\n0.002,-nan,inf\n");
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  read_named_csv(path, [&](const std::vector<std::string>& n) { names = n; },
+                 [&](const std::vector<double>& v) { rows.push_back(v); });
+  EXPECT_EQ(names, (std::vector<std::string>{"time_s", "b", "a"}));
+  ASSERT_EQ(rows.size(), 3u);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(rows[0][1], 1.0);
+  EXPECT_TRUE(std::isnan(rows[0][2]));
+  EXPECT_EQ(rows[1][0], 0.001);
+  EXPECT_EQ(rows[1][1], -kInf);
+  EXPECT_TRUE(std::isnan(rows[2][1]));
+  EXPECT_EQ(rows[2][2], kInf);
+}
+
+// What a trace writes reads back: every kind of value, in both number formats.
+TEST(NamedCsv, ReadsBackWhatCsvWriterWrites) {
+  constexpr double kInf = std::numeric_limits<double>::infinity(), kNaN = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> values = {-0.0, 1e-300, -2.5e-7, 757.5, 1.0 / 3.0, 1e22, kInf, -kInf, kNaN, -kNaN};
+  for (const NumberFormat format : {NumberFormat::ten_digits, NumberFormat::full}) {
+    const std::string path = test::temp_path("written.csv");
+    CsvWriter w(path, format);
+    w.header({"time_s", "x"});
+    for (std::size_t k = 0; k < values.size(); ++k) w.row({0.001 * static_cast<double>(k), values[k]});
+    w.commit();
+    std::size_t k = 0;
+    read_named_csv(path, [](const std::vector<std::string>&) {}, [&](const std::vector<double>& v) {
+      std::string text;
+      append_number(text, values[k], format);
+      if (std::isnan(values[k])) {
+        EXPECT_TRUE(std::isnan(v[1])) << text;
+      } else {
+        EXPECT_EQ(format_number(v[1]), format_number(values[k])) << text;
+        if (format == NumberFormat::full) {
+          EXPECT_EQ(v[1], values[k]) << text;
+        }
+      }
+      ++k;
+    });
+    EXPECT_EQ(k, values.size());
+  }
+}
+
+TEST(NamedCsv, RefusesWhatNoTraceHolds) {
+  const auto refused = [](const std::string& text) {
+    const std::string path = write_temp_file("bad_trace.csv", text);
+    return test::rejection([&] { read_named_csv(path, [](const auto&) {}, [](const auto&) {}); }, path);
+  };
+  EXPECT_EQ(refused("time_s,a\n0,1\n0.5,2\n"), "accepted");
+  EXPECT_EQ(refused("time_s,a,a\n0,1,2\n"), ": line 1: the header repeats the column a");
+  EXPECT_EQ(refused("time_s,,a\n0,1,2\n"), ": line 1: the header has an empty column name");
+  EXPECT_EQ(refused("t,a\n0,1\n"), ": line 1: the header's first column must be time_s");
+  EXPECT_EQ(refused("time_s,a\n"), ": no data rows after the header");
+  EXPECT_EQ(refused(""), ": no header line: the file is empty");
+  EXPECT_EQ(refused("time_s,a\n0,1,2\n"), ": line 2: expected 2 columns, got 3");
+  EXPECT_EQ(refused("time_s,a\n0,1\n0.1,1.2.3\n"), ": line 3: column a: \"1.2.3\" is not a number");
+  EXPECT_EQ(refused("time_s,a\n0,1\n0.1,NaN\n"), ": line 3: column a: \"NaN\" is not a number");
+  EXPECT_EQ(refused("time_s,a\n0,1\nnan,1\n"), ": line 3: column time_s: \"nan\" is not a finite number");
+  EXPECT_EQ(refused("time_s,a\n0,1\n0,1\n"), ": line 3: column time_s: times must increase strictly (0 follows 0)");
+}
+
 // ---- Writing (§10.3) ----
 
 TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
@@ -230,52 +283,19 @@ TEST(CsvWriter, TenDigitsAreThoseOfPrintf) {
     ASSERT_EQ(format_number(x), buf) << x;
   }
   EXPECT_EQ(format_number(-0.0), "0");
+  constexpr double kInf = std::numeric_limits<double>::infinity(), kNaN = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(format_number(kInf), "inf");
+  EXPECT_EQ(format_number(-kInf), "-inf");
+  EXPECT_EQ(format_number(kNaN), "nan");
+  EXPECT_EQ(format_number(-kNaN), "-nan");
 }
 
-// The fast path of %.10g (|x| in [1e-12, 1e10), src/io/csv.cc) against printf itself, where it is
-// most likely to slip: ties of the tenth digit and their neighbours, decade edges, rounding up into
-// the next decade, the switch between fixed and exponent form, and values of every size in range.
-TEST(CsvWriter, TenDigitsAreThoseOfPrintfAtTiesAndDecadeEdges) {
-  std::vector<double> values;
-  std::mt19937_64 rng(13);
-  const auto around = [&](double x) {
-    values.push_back(x);
-    values.push_back(std::nextafter(x, 0.0));
-    values.push_back(std::nextafter(x, 2.0 * x + 1.0));
-    values.push_back(-x);
-  };
-  for (int X = -18; X <= 21; ++X) {
-    around(std::pow(10.0, X));                      // a decade's edge
-    around(9.9999999995 * std::pow(10.0, X));       // rounds up into the next decade
-    around(9.99999999949999 * std::pow(10.0, X));
-  }
-  std::uniform_int_distribution<std::uint64_t> ten_digits(1000000000ULL, 9999999999ULL);
-  std::uniform_int_distribution<int> exponent(-17, 19);
-  for (int i = 0; i < 200000; ++i) {
-    const double scale = std::pow(10.0, exponent(rng) - 9);
-    around((static_cast<double>(ten_digits(rng)) + 0.5) * scale);  // a tie of the tenth digit, as near as a double gets
-  }
-  std::uniform_real_distribution<double> unit(1.0, 10.0);
-  for (int i = 0; i < 1000000; ++i) values.push_back((i % 2 ? -1.0 : 1.0) * unit(rng) * std::pow(10.0, exponent(rng)));
-  for (int i = 0; i < 100000; ++i) {
-    values.push_back(i / 1000.0);   // decimal steps: short digit strings, trailing zeros
-    values.push_back(i * 0.25);
-    values.push_back(static_cast<double>(i) * 1e5);
-  }
-  for (double x : values) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.10g", x == 0.0 ? 0.0 : x);
-    ASSERT_EQ(format_number(x), buf) << std::hexfloat << x;
-  }
-}
-
-// CsvWriter::row writes %.10g its own way (src/io/csv.cc: the digits of a block of 64 numbers
-// first, then their text, the numbers the fast way refuses through write_number): its rows are the
-// numbers of format_number (and printf's), whatever the row's width (blocks, their edges) and the
-// mix of forms, signs and refused values in it; the same for NumberFormat::full.
+// CsvWriter::row writes its numbers in place in its buffer: its rows are the numbers of
+// format_number (and printf's), whatever the row's width and the mix of forms and signs in it; the
+// same for NumberFormat::full.
 TEST(CsvWriter, RowsAreTheNumbersOfFormatNumber) {
   std::vector<double> pool = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, -1e-5, 1e-4, 9.9999999995e-5, 0.00012345,
-                              123456789.5, 1234567890.5,  // ties: refused by the fast way
+                              123456789.5, 1234567890.5,  // ties of the tenth digit
                               9999999999.0, 9999999999.5, 1e10, -1e10, 1e-12, 9.99999999e-13, 5e-324, -1e300,
                               1e22, 12.5, -757.5, 2.5e-7, -9.99999999951e-8, 4.765080855,
                               std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
@@ -345,7 +365,7 @@ TEST(CsvWriter, FullPrecisionReadsBackToTheSameDouble) {
 }
 
 TEST(CsvWriter, AFileIsWholeOrNotThere) {
-  const std::string path = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "writer.csv";
+  const std::string path = test::temp_path("writer.csv");
   std::remove(path.c_str());
   CsvWriter text;
   {
@@ -369,7 +389,7 @@ TEST(CsvWriter, AFileIsWholeOrNotThere) {
   EXPECT_TRUE(written == text.text()) << "the file is not the text";  // (no diff of megabytes)
   EXPECT_EQ(text.text(), csv_header({"a", "b"}) + text.text().substr(4));
 
-  const std::string abandoned = testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + "abandoned.csv";
+  const std::string abandoned = test::temp_path("abandoned.csv");
   std::remove(abandoned.c_str());
   {
     CsvWriter file(abandoned);

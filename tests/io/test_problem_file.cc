@@ -2,7 +2,7 @@
 // wind disturbance are read strictly.
 #include <gtest/gtest.h>
 
-#include <fstream>
+#include <filesystem>
 #include <functional>
 
 #include "quadtune/io/problem_file.hpp"
@@ -33,22 +33,11 @@ TEST(ProblemFile, ShippedProblemsLoadWithValidationAndTuning) {
 
 // Edits the paper problem (with absolute paths) and returns the loader's message.
 std::string rejection(const std::function<void(json&)>& edit) {
-  json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
-  j["airframe"] = test::source_path("problems/airframes/paper.json");
-  j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
+  json j = test::paper_problem_json();
   edit(j);
-  // One file per test and call: ctest runs the tests of this binary in parallel processes.
-  static int calls = 0;
-  const std::string path = testing::TempDir() + "/edited_problem_" +
-                           testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
-                           std::to_string(++calls) + ".json";
-  std::ofstream(path) << j.dump(2);
-  try {
-    load_problem(path);
-  } catch (const InputError& e) {
-    return std::string(e.what()).substr(path.size());
-  }
-  return "accepted";
+  static int calls = 0;  // one file per call
+  const std::string path = test::write_temp_file("edited_" + std::to_string(++calls) + ".json", j.dump(2));
+  return test::rejection([&] { load_problem(path); }, path);
 }
 
 TEST(ProblemFile, RejectsBadValidationSections) {
@@ -82,11 +71,9 @@ TEST(ProblemFile, ReadsTheFlightStart) {
   const auto start_of = [](const char* value) {
     json j = JsonReader::parse_file(test::source_path("problems/paper.json"));
     if (value) j["flight"]["start"] = value;
-    const std::string path = testing::TempDir() + "/start_" + (value ? value : "absent") + ".json";
     j["airframe"] = test::source_path("problems/airframes/paper.json");
     j["gain_set"] = test::source_path("problems/gainsets/paper_nntsmc.json");
-    std::ofstream(path) << j.dump(2);
-    return load_problem(path).start;
+    return load_problem(test::write_temp_file(std::string("start_") + (value ? value : "absent") + ".json", j.dump(2))).start;
   };
   EXPECT_EQ(start_of(nullptr), FlightStart::at_rest);
   EXPECT_EQ(start_of("at_rest"), FlightStart::at_rest);
@@ -175,6 +162,34 @@ TEST(Wind, IsTheMeanPlusBoundedSeededGustsAndActsThroughDrag) {
   }
   EXPECT_LE(max_dev, 1.5 + 1e-12);
   EXPECT_GT(max_dev, 1.49);
+}
+
+// The paper problem with absolute paths, as text whose first key is `first_key_text`.
+std::string paper_problem_with(const std::string& first_key_text) {
+  return "{" + first_key_text + test::paper_problem_json().dump(2).substr(1);
+}
+
+// The problem loader reads through the strict parse (tests/core/test_strict_json.cc).
+TEST(StrictJson, TheProblemLoaderRefusesDuplicatesDepthAndOverflow) {
+  const std::string ok = test::write_temp_file("ok.json", paper_problem_with(""));
+  EXPECT_NO_THROW(load_problem(ok));
+  const std::string dup = test::write_temp_file("dup.json", paper_problem_with("\"name\": \"first\",\n"));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(dup); }, dup + ": /name: duplicate key \"name\"",
+                              "first at line 1, column 2");
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_tunable_problem(dup); }, dup + ": /name: duplicate key");
+  const std::string deep = test::write_temp_file("deep.json", paper_problem_with("\"x\": " + test::nested_arrays(100000) + ",\n"));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(deep); }, deep + ": /x/0/0", "nested deeper than 64");
+  json j = json::parse(paper_problem_with(""));
+  std::string text = j.dump(2);
+  const std::string key = "\"duration_s\": ";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at + key.size(), text.find_first_of(",\n}", at + key.size()) - at - key.size(), "1e400");
+  const std::string big = test::write_temp_file("big.json", text);
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(big); }, big + ": /flight/duration_s: number 1e400");
+  const std::string dir = test::temp_path("a_directory.json");
+  std::filesystem::create_directories(dir);
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_problem(dir); }, dir + ": is a directory");
 }
 
 }  // namespace

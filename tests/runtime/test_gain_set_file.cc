@@ -137,8 +137,8 @@ TEST(GainSetFile, FlightFromTheLoadedFileIsBitwiseTheInMemoryFlight) {
       GainSet set = starting_gain_set(paper, type, mode, 1000.0);
       // Values with long decimal expansions, so that a lossy writer would show.
       for (auto& channel : set.gains.channel) channel *= 1.0 + 1.0 / 3.0 * 1e-3;
-      const std::string path = testing::TempDir() + "/gainset_" + to_string(type) + "_" + to_string(mode) + ".json";
-      std::ofstream(path) << gain_set_to_string(set);
+      const std::string path =
+          test::write_temp_file(std::string(to_string(type)) + "_" + to_string(mode) + ".json", gain_set_to_string(set));
       const GainSet loaded = load_gain_set(path);
       const Reference& reference = mode == FlightMode::attitude ? static_cast<const Reference&>(attitude_ref)
                                                                 : static_cast<const Reference&>(position_ref);
@@ -162,12 +162,7 @@ std::string rejection(const std::function<void(json&)>& edit, ControllerType typ
                       FlightMode mode = FlightMode::attitude) {
   json j = base_json(type, mode);
   edit(j);
-  try {
-    read_gain_set(j, "edited.json");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::rejection([&] { read_gain_set(j, "edited.json"); });
 }
 
 TEST(GainSetFileRejects, NothingInTheUneditedFiles) {
@@ -438,13 +433,7 @@ TEST(GainSetFileRejects, SingularSpinOnRealAirframes) {
              {"cw", "cw", "cw", "cw"}, {"ccw", "ccw", "ccw", "ccw"}}) {
       json j = json::parse(gain_set_to_string(set));
       j["nominal_vehicle"]["rotors"]["spin"] = spin;
-      std::string message = "accepted";
-      try {
-        read_gain_set(j, "edited.json");
-      } catch (const InputError& e) {
-        message = e.what();
-      }
-      EXPECT_EQ(message, singular) << airframe << " " << spin[0] << " x 4";
+      EXPECT_EQ(test::rejection([&] { read_gain_set(j, "edited.json"); }), singular) << airframe << " " << spin[0] << " x 4";
     }
   }
 }
@@ -475,14 +464,40 @@ TEST(GainSetFile, ReportsMissingFilesAndBadJson) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), "/nonexistent/gains.json: cannot open the file: No such file or directory");
   }
-  const std::string path = testing::TempDir() + "/broken_gainset.json";
-  std::ofstream(path) << "{ \"format\": \"quadtune.gainset\", ";
+  const std::string path = test::write_temp_file("broken_gainset.json", "{ \"format\": \"quadtune.gainset\", ");
   try {
     load_gain_set(path);
     FAIL() << "accepted broken JSON";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()).rfind(path + ": not valid JSON at line 1, column 33", 0), 0u) << e.what();
   }
+}
+
+// The gain-set loader reads through the strict parse (tests/core/test_strict_json.cc), and its
+// messages name the key a misspelt one probably means.
+TEST(StrictJson, TheGainSetLoaderRefusesDuplicatesDepthAndDevices) {
+  const std::string gains = read_input_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  const std::string dup = test::write_temp_file("dup_gains.json", "{\"mode\": \"attitude\"," + gains.substr(1));
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_gain_set(dup); }, dup + ": /mode: duplicate key \"mode\"");
+  std::string deep_text = gains;
+  const std::string tuning = "\"tuning\": null";
+  ASSERT_NE(deep_text.find(tuning), std::string::npos);
+  deep_text.replace(deep_text.find(tuning), tuning.size(), "\"tuning\": {\"a\": " + test::nested_arrays(100000) + "}");
+  const std::string deep = test::write_temp_file("deep_gains.json", deep_text);
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { load_gain_set(deep); }, deep + ": /provenance/tuning/a/0/0",
+                              "nested deeper than 64");
+  QUADTUNE_EXPECT_INPUT_ERROR([] { load_gain_set("/dev/zero"); }, "/dev/zero: is a character device");
+}
+
+TEST(StrictJson, AMisspeltKeyIsNamedWithTheKeyItProbablyMeans) {
+  nlohmann::json j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  j["structure"]["tilt_cos_flor"] = j["structure"]["tilt_cos_floor"];
+  j["structure"].erase("tilt_cos_floor");
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); },
+                              "edited.json: /structure/tilt_cos_floor: missing required key (is \"tilt_cos_flor\" a misspelling of it?)");
+  j = JsonReader::parse_file(test::source_path("problems/gainsets/paper_nntsmc.json"));
+  j["structure"]["switching"] = "satt";
+  QUADTUNE_EXPECT_INPUT_ERROR([&] { read_gain_set(j, "edited.json"); }, "did you mean \"sat\"?");
 }
 
 }  // namespace
