@@ -53,6 +53,7 @@ quadtune_layer(tune
   tune/jet_cost_8.cc
   tune/jet_cost_12.cc
   tune/jet_cost_16.cc
+  tune/risk_measure.cc
   tune/tuning_cost.cc
   tune/tuner.cc
   tune/tuning_record.cc

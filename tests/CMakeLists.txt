@@ -73,6 +73,7 @@ quadtune_test(test_smooth runtime/test_smooth.cc LIBS Ceres::ceres)
 quadtune_test(test_gain_set_file runtime/test_gain_set_file.cc)
 quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_jet_cost tune/test_jet_cost.cc LIBS quadtune::tune Ceres::ceres)
+quadtune_test(test_risk_measure tune/test_risk_measure.cc LIBS quadtune::tune)
 quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::tune)
 
 # Deployment: the installed runtime package serves a project of its own.

@@ -125,6 +125,12 @@ FormatPtr make_tuning_format() {
                    "N_c per reference channel (z, roll, pitch, yaw or x, y, z, yaw), m^2 or rad^2 (ise), m s or rad s (itae).")
           .numbers("effort", 4, Range::positive(1e12), "E_c per virtual input (u_z, u_roll, u_pitch, u_yaw), N^2 or (N m)^2.")
           .number("chatter", Range::positive(1e12), "C, (rad/s)^2 of rotor-command increment."));
+  ObjectFormat aggregate("How the training scenarios' costs J_s make J (docs/cost.md §5.3).");
+  aggregate.choice("measure", {"mean", "cvar", "worst"},
+                   "Their mean, CVaR_alpha (the mean of the worst (1 - alpha) share) or the worst one.")
+      .when("measure", "cvar",
+            ObjectFormat().number("alpha", Range{0.0, 1.0, true, false},
+                                  "The share of the best scenarios CVaR leaves out, 0 <= alpha < 1."));
   const FormatPtr cost = share(ObjectFormat("The cost J (docs/cost.md).")
                                    .choice("tracking", {"ise", "itae"}, "Tracking integral.")
                                    .object("weights", weights, "")
@@ -137,6 +143,9 @@ FormatPtr make_tuning_format() {
                                            "normalised by (docs/cost.md §3), the training scenarios' mean "
                                            "(default) or the nominal scenario's alone (no parameter error, no "
                                            "disturbance), which does not change with the training set.")
+                                   .optional()
+                                   .object("aggregate", share(std::move(aggregate)),
+                                           "Absent: the mean over the training scenarios.")
                                    .optional());
   const FormatPtr optimizer = share(ObjectFormat("The optimizer pipeline.")
                                         .integer("seed", 0, kMaxScenarioSeed, "Seed of the optimizers.")
@@ -331,6 +340,12 @@ TuningSpec read_tuning_spec(JsonReader& reader, const GainSet& start) {
     if (t.normalisers)
       cost.fail("normalisers_from", "must be absent when normalisers are stated (they are used as they are)");
     t.normalisers_from = static_cast<NormaliserFlights>(cost.choice("normalisers_from"));
+  }
+  if (cost.has("aggregate")) {
+    JsonReader a = cost.object("aggregate");
+    t.aggregate.measure = static_cast<RiskMeasure>(a.choice("measure"));
+    if (t.aggregate.measure == RiskMeasure::cvar) t.aggregate.alpha = a.number("alpha");
+    a.finish();
   }
   weights.finish();
   cost.finish();

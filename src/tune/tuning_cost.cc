@@ -143,23 +143,31 @@ void TuningCost::exchange(std::vector<FlightCost<double>>& results, std::vector<
   }
 }
 
-FlightCost<double> TuningCost::scenario_residuals(int s, const double* theta, std::vector<double>* jacobian) const {
+FlightCost<double> TuningCost::scenario_flight(int s, const double* theta, std::vector<double>* jacobian) const {
   const Scenario& scenario = scenarios_[static_cast<std::size_t>(s)];
-  FlightCost<double> out;
-  if (jacobian != nullptr) {
-    out = flight_cost_with_jacobian(context_, scenario, spec_.space, theta, *jacobian);
-  } else {
-    out = flight_cost<double>(context_, scenario, spec_.space.gains<double>(problem_.gain_set.gains, theta));
-  }
+  if (jacobian == nullptr)
+    return flight_cost<double>(context_, scenario, spec_.space.gains<double>(problem_.gain_set.gains, theta));
+  FlightCost<double> out = flight_cost_with_jacobian(context_, scenario, spec_.space, theta, *jacobian);
   // A crashed flight's derivatives describe a divergence (they reach 1e140), not a direction to
   // improve: its residuals keep their value, but give no gradient.
-  if (jacobian != nullptr && out.crashed) std::fill(jacobian->begin(), jacobian->end(), 0.0);
-  const double scale = 1.0 / std::sqrt(static_cast<double>(scenario_count()));
-  for (double& r : out.residuals) r *= scale;
-  if (jacobian != nullptr)
-    for (double& j : *jacobian) j *= scale;
-  out.terms = out.terms.scaled(1.0 / scenario_count());
+  if (out.crashed) std::fill(jacobian->begin(), jacobian->end(), 0.0);
   return out;
+}
+
+void TuningCost::weigh(std::vector<FlightCost<double>>& results, std::vector<std::vector<double>>* jacobians) const {
+  const auto S = static_cast<double>(scenario_count());
+  std::vector<double> costs;
+  for (const FlightCost<double>& r : results) costs.push_back(r.terms.total());
+  const std::vector<double> w = spec_.aggregate.weights(costs);
+  for (std::size_t s = 0; s < results.size(); ++s) {
+    const bool mean = spec_.aggregate.measure == RiskMeasure::mean;  // 1/sqrt(S) and 1/S as such
+    const double scale = mean ? 1.0 / std::sqrt(S) : std::sqrt(w[s]);
+    FlightCost<double>& out = results[s];
+    for (double& r : out.residuals) r *= scale;
+    if (jacobians != nullptr)
+      for (double& j : (*jacobians)[s]) j *= scale;
+    out.terms = out.terms.scaled(mean ? 1.0 / S : w[s]);
+  }
 }
 
 bool TuningCost::breaks_a_gain_rule(const double* theta) const {
@@ -167,6 +175,7 @@ bool TuningCost::breaks_a_gain_rule(const double* theta) const {
   return !gain_rule_violation(candidate).empty();
 }
 
+// Every scenario costs the same penalty, already weighed by 1/S: every aggregate's J is the penalty.
 FlightCost<double> TuningCost::rule_penalty() const {
   const double penalty = 2.0 * context_.weights.crash;
   FlightCost<double> r;
@@ -190,9 +199,10 @@ std::vector<FlightCost<double>> TuningCost::all_residuals(const double* theta,
   }
   for_my_scenarios([&](int s) {
     results[static_cast<std::size_t>(s)] =
-        scenario_residuals(s, theta, jacobians ? &(*jacobians)[static_cast<std::size_t>(s)] : nullptr);
+        scenario_flight(s, theta, jacobians ? &(*jacobians)[static_cast<std::size_t>(s)] : nullptr);
   });
   exchange(results, jacobians);
+  weigh(results, jacobians);
   return results;
 }
 
@@ -225,9 +235,9 @@ Evaluation TuningCost::evaluate_gains(const ControllerGains<double>& gains) cons
   std::vector<FlightCost<double>> results(scenarios_.size());
   for_my_scenarios([&](int s) {
     results[static_cast<std::size_t>(s)] = flight_cost<double>(context_, scenarios_[static_cast<std::size_t>(s)], gains);
-    results[static_cast<std::size_t>(s)].terms = results[static_cast<std::size_t>(s)].terms.scaled(1.0 / scenario_count());
   });
   exchange(results, nullptr);
+  weigh(results, nullptr);
   return combine(results, nullptr);
 }
 

@@ -64,9 +64,10 @@ def with_every_disturbance_and_requirement(problem):
     problem["scenario"].update({"com_offset_m": [0.001, 0.0, 0.0], "arm_scale": 1.0, "thrust_coefficient_scale": 1.0,
                                 "torque_coefficient_scale": 1.0, "motor_time_constant_scale": 1.0,
                                 "mass_scale": 1.15, "inertia_scale": [1.0, 1.1, 0.9]})
-    # The optional keys no shipped problem uses: a ground, and training scenarios from a set.
+    # The optional keys no shipped problem uses: a ground, training scenarios from a set, a risk measure.
     problem["flight"]["crash_limits"]["ground_z_m"] = -100.0
     problem["tuning"]["training_scenarios"] = {"set": "disturbances/severe_world.json", "count": 8}
+    problem["tuning"]["cost"]["aggregate"] = {"measure": "cvar", "alpha": 0.8}
     problem["validation"]["requirements"] += [
         {"metric": "rms_error.roll", "percentile": 100, "max": 0.5},
         {"metric": "control_effort_rms.u_yaw_Nm", "percentile": 0.5, "max": 1e9},

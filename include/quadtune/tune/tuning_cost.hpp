@@ -1,6 +1,7 @@
 #pragma once
-// The tuning objective J(theta) = 1/S sum_s J_s(theta) over S training scenarios with fixed seeds
-// (common random numbers), evaluated in parallel across threads. Scenario results are summed in
+// The tuning objective J(theta) = sum_s w_s J_s(theta) over S training scenarios with fixed seeds
+// (common random numbers): their mean (w_s = 1/S), CVaR or worst case (tune/risk_measure.hpp),
+// evaluated in parallel across threads. Scenario results are summed in
 // scenario order, so the value does not depend on the thread count. A diverging candidate crashes,
 // ends its flight early and returns its finite crash penalty: no NaN reaches an optimizer.
 // Under `mpirun -n K quadtune tune` the scenarios are also spread over the job's processes
@@ -16,7 +17,7 @@ namespace quadtune {
 
 struct Evaluation {
   double cost = 0.0;
-  CostTerms terms;  // averaged over the scenarios
+  CostTerms terms;  // weighted over the scenarios (averaged for the mean)
   int crashed = 0;  // scenarios that crashed
   std::vector<double> gradient;  // dJ/dtheta when asked for
 };
@@ -38,10 +39,9 @@ class TuningCost {
   Evaluation evaluate(const std::vector<double>& theta, bool gradient) const;
   // J of a complete set of gains (a committed or exported gain set), without the theta map.
   Evaluation evaluate_gains(const ControllerGains<double>& gains) const;
-  // One scenario's residuals (scaled by 1/sqrt(S) so that 1/2 sum_s ||r_s||^2 = J) and, when
-  // jacobian is not null, their row-major Jacobian with respect to theta.
-  FlightCost<double> scenario_residuals(int s, const double* theta, std::vector<double>* jacobian) const;
-  // All scenarios' residuals (in parallel); jacobians (one per scenario) when not null.
+  // All scenarios' residuals (in parallel), each scaled by sqrt(w_s) so that 1/2 sum_s ||r_s||^2 = J
+  // (terms by w_s), and their row-major Jacobians with respect to theta (one per scenario) when
+  // jacobians is not null.
   std::vector<FlightCost<double>> all_residuals(const double* theta, std::vector<std::vector<double>>* jacobians) const;
   // Sums scenario results in scenario order into one evaluation.
   Evaluation combine(const std::vector<FlightCost<double>>& results,
@@ -56,6 +56,11 @@ class TuningCost {
   // is not flown: each scenario costs the largest crash penalty, with a zero gradient.
   bool breaks_a_gain_rule(const double* theta) const;
   FlightCost<double> rule_penalty() const;
+  // One scenario's flight, unweighted; a crashed flight's Jacobian is zero.
+  FlightCost<double> scenario_flight(int s, const double* theta, std::vector<double>* jacobian) const;
+  // Scales each scenario's residuals and Jacobian by sqrt(w_s) and its terms by w_s (the aggregate's
+  // weights of the scenarios' J_s).
+  void weigh(std::vector<FlightCost<double>>& results, std::vector<std::vector<double>>* jacobians) const;
   // body(s) for this process's scenarios (s mod K = rank), on this process's threads.
   void for_my_scenarios(const std::function<void(int)>& body) const;
   // Hands every process the other processes' entries of results (and jacobians when not null).

@@ -7,6 +7,7 @@
 
 #include "quadtune/sim/scenario.hpp"
 #include "quadtune/tune/flight_cost.hpp"
+#include "quadtune/tune/risk_measure.hpp"
 #include "quadtune/tune/search_space.hpp"
 
 namespace quadtune {
@@ -74,6 +75,7 @@ struct TuningSpec {
   // own means, over the flights `normalisers_from` names (docs/cost.md §3).
   std::optional<CostNormalisers> normalisers;
   NormaliserFlights normalisers_from = NormaliserFlights::training_scenarios;
+  CostAggregate aggregate;  // cost.aggregate: how the scenarios' J_s make J (docs/cost.md §5.3)
   ScenarioSpec training;  // sample i: Scenario::realise_sample(training, i); unused with training_set
   int training_count = 1;
   std::optional<TrainingSet> training_set;  // "training_scenarios": {"set" or "sets": ..., "count": ...}
