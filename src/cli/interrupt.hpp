@@ -1,5 +1,5 @@
 #pragma once
-// Ctrl-C (SIGINT) and SIGTERM during tune and validate (README "Interrupting and resuming a tune"):
+// Ctrl-C (SIGINT) and SIGTERM during tune and validate (docs/commands.md §2.1):
 // the handler only sets a flag; the run looks at it between evaluations or flights, stops, writes
 // what it keeps and exits with 128 + the signal's number (130 for SIGINT, 143 for SIGTERM). A
 // second signal ends the process at once (the default action is restored by the first).

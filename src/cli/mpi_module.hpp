@@ -1,5 +1,5 @@
 #pragma once
-// The boundary between the tool and Open MPI (README.md, "Beyond one machine"). MPI lives in its own
+// The boundary between the tool and Open MPI (docs/commands.md §5). MPI lives in its own
 // loadable module, quadtune_mpi.so beside the quadtune executable, which MpiWorld loads with dlopen
 // only when mpirun started the process: a plain `quadtune simulate` never maps Open MPI and the
 // libraries it pulls in (hwloc, libevent, PMIx: about 6 ms of every start-up).

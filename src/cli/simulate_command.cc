@@ -54,7 +54,7 @@ struct SimulateOptions {
   std::vector<std::string> replay_options_given;  // --airframe, --position, ... as given
 };
 
-// The ranges of the replay's initial-state options (README.md "quadtune simulate").
+// The ranges of the replay's initial-state options (docs/commands.md §3).
 const Range kInitialPositionRange = Range::closed(-1e4, 1e4);  // m, as a reference's coordinates
 const Range kInitialVelocityRange = Range::closed(-100.0, 100.0);  // m/s
 const Range kRollYawRange = Range::closed(-M_PI, M_PI);            // rad
@@ -82,7 +82,7 @@ void apply_integrator_overrides(const SimulateOptions& o, IntegratorOptions& int
   if (o.has_substeps) integrator.rk4_substeps = o.substeps;
   if (o.has_rtol) integrator.cvode_rtol = o.rtol;
   if (o.has_atol) integrator.cvode_atol = o.atol;
-  // An option of the other integrator would be ignored: refused (README.md "quadtune simulate").
+  // An option of the other integrator would be ignored: refused (docs/commands.md §3).
   const bool rk4 = integrator.method == IntegratorMethod::rk4;
   const char* method = rk4 ? "rk4" : "cvode";
   if (rk4 && (o.has_rtol || o.has_atol))
@@ -94,8 +94,8 @@ void apply_integrator_overrides(const SimulateOptions& o, IntegratorOptions& int
 }
 
 // A warning when the RK4 step h = 1 / (rate * substeps) exceeds the smallest motor time constant
-// tau_m > 0: the motor lag is then integrated with a step longer than itself (README.md
-// "quadtune simulate"). Printed on stderr, even with --quiet.
+// tau_m > 0: the motor lag is then integrated with a step longer than itself (docs/commands.md
+// §3). Printed on stderr, even with --quiet.
 void warn_rk4_step(const IntegratorOptions& integrator, double rate_hz, double tau_m_s, const std::string& airframe) {
   if (integrator.method != IntegratorMethod::rk4 || !(tau_m_s > 0.0)) return;
   const double h = 1.0 / (rate_hz * integrator.rk4_substeps);
@@ -153,7 +153,7 @@ int run_closed_loop(const SimulateOptions& o) {
   return 0;
 }
 
-// One value of an initial-state option: finite and in `range` (README.md "quadtune simulate").
+// One value of an initial-state option: finite and in `range` (docs/commands.md §3).
 double initial_value(const std::string& option, double value, const Range& range) {
   if (auto broken = check_number(option, value, range)) throw InputError(option + ": " + broken->message);
   return value;

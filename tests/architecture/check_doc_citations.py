@@ -4,9 +4,10 @@
 Comments, messages and documents cite README.md by section (README.md, "Metrics") and docs/*.md by
 file and numbered section (docs/cost.md §5.3). A README citation must name a heading of README.md or
 the bold lead of one of its paragraphs (**Interrupting and resuming a tune.**); a docs citation a
-file of docs/ and, with a §, a heading of it numbered so. Run with the source directory; exits 1 and
-names every citation that points nowhere. With --self-test it plants one of each kind in a copy of a
-source file and checks that both are caught.
+file of docs/ and, with a §, a heading of it numbered so. Every relative Markdown link or image of
+README.md and docs/*.md ([text](path), ![alt](path)) must name an existing file. Run with the source
+directory; exits 1 and names every citation and link that points nowhere. With --self-test it plants
+one of each kind in a copy (a README citation, a docs citation, a link) and checks that all are caught.
 """
 import pathlib
 import re
@@ -20,6 +21,7 @@ SUFFIXES = {".cc", ".hpp", ".h", ".py", ".sh", ".cmake", ".txt", ".md", ".json",
 # README.md, "X" / README.md "X" / README "X" / README's "X" / README.md ("X"; quotes may be escaped in C++ strings.
 README_CITATION = re.compile(r'README(?:\.md)?(?:\'s)?,?\s+\(?\\?"([^"\\]+)\\?"')
 DOCS_CITATION = re.compile(r'docs/([A-Za-z0-9_\-]+\.md)(?:,?\s*§\s*([0-9]+(?:\.[0-9]+)*))?')
+MARKDOWN_LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 HEADING = re.compile(r"^#+\s+(.*)$")
 BOLD_LEAD = re.compile(r"^\*\*([^*]+?)\.?\*\*")
 
@@ -83,6 +85,21 @@ def broken_citations(root: pathlib.Path):
     return found
 
 
+def broken_links(root: pathlib.Path):
+    found = []
+    for path in [root / "README.md"] + sorted((root / "docs").glob("*.md")):
+        if not path.is_file():
+            continue
+        for number, line in enumerate(path.read_text().splitlines(), 1):
+            for m in MARKDOWN_LINK.finditer(line):
+                target = m.group(1).split("#")[0]
+                if not target or re.match(r"[a-z]+:", target):  # an anchor, http:, mailto:
+                    continue
+                if not (path.parent / target).exists():
+                    found.append(f"{path.relative_to(root)}:{number}: link to {target}, which does not exist")
+    return found
+
+
 def self_test(root: pathlib.Path) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         copy = pathlib.Path(tmp)
@@ -96,7 +113,13 @@ def self_test(root: pathlib.Path) -> int:
         if len(found) != 2 or "No Such Section" not in found[0] or "§99.1" not in found[1]:
             print("self-test: expected exactly the two planted citations caught, got:", found)
             return 1
-    print("self-test: both planted citations caught, the two good ones passed")
+        before = set(broken_links(copy))  # README's links into results/, not copied
+        (copy / "docs" / "planted.md").write_text("[there](plant.md) ![gone](figures/no_such_figure.png)\n")
+        found = [f for f in broken_links(copy) if f not in before]
+        if len(found) != 1 or "no_such_figure.png" not in found[0]:
+            print("self-test: expected exactly the planted link caught, got:", found)
+            return 1
+    print("self-test: the planted citations and link caught, the good ones passed")
     return 0
 
 
@@ -104,10 +127,10 @@ def main() -> int:
     root = pathlib.Path(sys.argv[1]).resolve()
     if "--self-test" in sys.argv:
         return self_test(root)
-    found = broken_citations(root)
+    found = broken_citations(root) + broken_links(root)
     for f in found:
         print(f)
-    print(f"{len(found)} citation(s) point nowhere")
+    print(f"{len(found)} citation(s) or link(s) point nowhere")
     return 1 if found else 0
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Ctrl-C and --resume from the outside (README "Interrupting and resuming a tune"): SIGINT or SIGTERM
+# Ctrl-C and --resume from the outside (docs/commands.md §2.1): SIGINT or SIGTERM
 # during a tune's search ends it with 130 or 143, gains.json holds the best point so far marked
 # incomplete, history.csv the evaluations made, and no temporary is left; `tune --resume DIR` then
 # ends on the very bytes of an uninterrupted run (gains.json with cmp, history.csv but for its

@@ -65,7 +65,7 @@ TEST(ExportedHeader, FliesTheTrajectoryOfTheJsonBitForBitInDoubleAndCloseInFloat
     max_position = std::max(max_position, (position_W(a) - position_W(b)).norm());
     max_attitude = std::max(max_attitude, (quaternion_WB(a) - quaternion_WB(b)).norm());
   }
-  // Measured 1.8e-7 m and 9.6e-10 (README "quadtune export"): the gains rounded to float move the
+  // Measured 1.8e-7 m and 9.6e-10 (docs/commands.md §6): the gains rounded to float move the
   // 10 s flight by a fraction of a micrometre.
   EXPECT_GT(max_position, 0.0);
   EXPECT_LT(max_position, 4e-7);

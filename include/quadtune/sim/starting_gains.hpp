@@ -1,7 +1,7 @@
 #pragma once
 // Hand-chosen starting gains for any airframe: a documented rule of thumb, scaled by the
 // airframe's nominal mass and inertia so that each channel gets the same closed-loop shape
-// (README.md, "`quadtune init-gains`"). These are what flies before any tuning.
+// (docs/commands.md §8). These are what flies before any tuning.
 #include "quadtune/plant/airframe.hpp"
 #include "quadtune/runtime/gains.hpp"
 

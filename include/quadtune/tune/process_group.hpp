@@ -1,6 +1,6 @@
 #pragma once
-// The processes one tuning job is spread over (`mpirun -n K quadtune tune`, README "Beyond one
-// machine"). Every process runs the same optimizer pipeline in lockstep; an evaluation flies only
+// The processes one tuning job is spread over (`mpirun -n K quadtune tune`, docs/commands.md §5).
+// Every process runs the same optimizer pipeline in lockstep; an evaluation flies only
 // this process's share of the training scenarios (scenario s on process s mod K), and all_gather
 // hands every process every share, bit for bit. Every process then sums the same numbers in the same
 // order and takes the same next step, so the tuned gains are those of one process on any K.

@@ -1,6 +1,6 @@
 #pragma once
-// The work of `quadtune compare` (issue 11, "the paper's Table 1 measured fairly"; README.md
-// "quadtune compare"): each controller of a problem's comparison (the problem's own controller from
+// The work of `quadtune compare` (issue 11, "the paper's Table 1 measured fairly"; docs/commands.md
+// §7): each controller of a problem's comparison (the problem's own controller from
 // its gain_set and tuning section, the others from the "comparison" section) tuned with the same
 // pipeline, training scenarios, cost and budget, then validated on the same scenarios with
 // validate's machinery (sim/monte_carlo, sim/requirements). plan_comparison loads and checks every

@@ -1,6 +1,6 @@
 #pragma once
-// How a run of the workflow layer stops for a signal (README.md "Interrupting and resuming a
-// tune"): the command's handler (cli/interrupt.hpp) sets a flag to the signal's number; the run
+// How a run of the workflow layer stops for a signal (docs/commands.md §2.1):
+// the command's handler (cli/interrupt.hpp) sets a flag to the signal's number; the run
 // looks at it between evaluations, flights and files and throws Interrupted. A null flag is
 // never set.
 #include <atomic>

@@ -1,5 +1,5 @@
 #pragma once
-// The work of `quadtune simulate` (README.md "quadtune simulate"): one closed-loop flight of a
+// The work of `quadtune simulate` (docs/commands.md §3): one closed-loop flight of a
 // problem, or an open-loop replay of commanded rotor speeds (docs/formats.md §10.2), its trace
 // streamed to <out>/trace.csv as it goes (memory bounded whatever its length; the file appears
 // under its name only once the flight has ended), and the record of what was flown: metrics.json

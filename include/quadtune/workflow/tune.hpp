@@ -1,5 +1,5 @@
 #pragma once
-// The work of `quadtune tune` (README.md "quadtune tune"): a problem's gains searched with its
+// The work of `quadtune tune` (docs/commands.md §2): a problem's gains searched with its
 // optimizer pipeline, every evaluation journalled (io/tuning_journal.hpp) so that an interrupted run
 // can be resumed, and the outputs written into a directory: gains.json (the tuned gain set, the
 // format the runtime consumes), history.csv (every evaluation), report.json, convergence.png and

@@ -1,5 +1,5 @@
 #pragma once
-// The work of `quadtune validate` and `quadtune merge` (README.md "quadtune validate"): a gain set
+// The work of `quadtune validate` and `quadtune merge` (docs/commands.md §4): a gain set
 // flown through every scenario of a disturbance set (or of the problem's validation section), the
 // requirements judged and the outputs written (docs/formats.md §7): scenarios.json, scenarios.csv,
 // aggregates.csv, error_distributions.png, requirement_margins.png, worst_scenario/ (trace and
