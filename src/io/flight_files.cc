@@ -46,7 +46,7 @@ nlohmann::ordered_json metrics_to_json(const FlightMetrics& m) {
 
 namespace {
 
-// Which columns a trace has (README.md "Closed-loop trace CSV"): the mode's and the controller's.
+// Which columns a trace has (docs/formats.md §10.4): the mode's and the controller's.
 struct TraceLayout {
   bool position, adaptive_c, adaptive_w, switching_gain;
   TraceLayout(FlightMode mode, ControllerType type)

@@ -108,7 +108,7 @@ def self_test(root: pathlib.Path) -> int:
         shutil.copytree(root / "docs", copy / "docs")
         (copy / "src").mkdir()
         planted = copy / "src" / "planted.cc"
-        planted.write_text('// README.md, "No Such Section"; docs/cost.md §99.1; README.md, "Metrics"; docs/plant.md §2.1\n')
+        planted.write_text('// README.md, "No Such Section"; docs/cost.md §99.1; README.md, "The two commands"; docs/plant.md §2.1\n')
         found = broken_citations(copy)
         if len(found) != 2 or "No Such Section" not in found[0] or "§99.1" not in found[1]:
             print("self-test: expected exactly the two planted citations caught, got:", found)

@@ -1,4 +1,4 @@
-// libFuzzer: airframe files (io/airframe_file.hpp; README.md "Airframe files"). Text entry point:
+// libFuzzer: airframe files (io/airframe_file.hpp; docs/formats.md §11). Text entry point:
 // parse_json_text + read_airframe, exactly what load_airframe does after reading the file.
 #include "fuzz_support.hpp"
 #include "quadtune/io/airframe_file.hpp"

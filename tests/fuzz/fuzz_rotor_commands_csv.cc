@@ -1,4 +1,4 @@
-// libFuzzer: rotor-command CSV files (io/csv.hpp; README.md "Rotor-command CSV"). The loader takes
+// libFuzzer: rotor-command CSV files (io/csv.hpp; docs/formats.md §10.2). The loader takes
 // a path. An accepted schedule keeps the documented rules: starts at 0, strictly increasing times,
 // finite speeds >= 0.
 #include <cmath>

@@ -114,7 +114,7 @@ TEST(Integrators, Rk4ConvergesAtFourthOrder) {
 // default problem's 10 s flight with its tuned gains under its scenario. The largest position
 // difference over the whole flight is the global error validate's metrics carry. Measured:
 // 2.7e-11 m for RK4 x1 and 1.8e-8 m for CVODE at 1e-12, which is re-initialised at every tick and
-// accumulates its local error over 10000 ticks (README, "Accuracy"). The bounds sit near these.
+// accumulates its local error over 10000 ticks (docs/plant.md §4.1). The bounds sit near these.
 TEST(Integrators, TheDefaultKeepsTheGlobalErrorOfATenSecondFlightBelowAMicrometre) {
   Problem problem = load_problem(test::source_path("problems/paper.json"));
   const GainSet gains = load_gain_set(test::source_path("results/paper/gains.json"));

@@ -1,5 +1,5 @@
 #pragma once
-// problems/airframes/*.json: the format is documented in README.md ("Airframe files") and in
+// problems/airframes/*.json: the format is documented in docs/formats.md §11 and in
 // schemas/airframe.schema.json (generated from airframe_format()). Loading is strict (core/strict_json.hpp).
 #include <nlohmann/json.hpp>
 #include <string>

@@ -64,7 +64,7 @@ inline constexpr double kMinPathTimeStep = 1e-6;
 // [-1e4, 1e4] (a reference path's coordinates, docs/formats.md §2.2).
 TimeSeriesCsv read_time_series_csv(const std::string& path, const std::vector<std::string>& columns);
 
-// A CSV file quadtune wrote, read back (a trace, README.md "Trace CSV"), by the rules of every CSV
+// A CSV file quadtune wrote, read back (a trace, docs/formats.md §10.4), by the rules of every CSV
 // input but three: the header is any list of distinct, non-empty names, the first time_s; a cell
 // after time_s may also be nan, -nan, inf or -inf (what a trace writes for them, docs/formats.md
 // §10.3); and there is no limit on the rows, which are not kept. on_header gets the names, then
@@ -117,7 +117,7 @@ class CsvWriter {
   std::FILE* file_ = nullptr;
 };
 
-// ---- Open-loop traces (README.md "Trace CSV") -------------------------------------------------
+// ---- Open-loop traces (docs/formats.md §10.4) ------------------------------------------
 
 // The trace's columns (time_s, the state columns, cmd1_radps..cmd4_radps) and one sample's row.
 std::vector<std::string> open_loop_trace_columns();

@@ -1,6 +1,6 @@
 #pragma once
 // The files a closed-loop flight leaves: its metrics as JSON and its per-tick trace as CSV
-// (README.md, "Closed-loop trace CSV").
+// (docs/formats.md §12, §10.4).
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>

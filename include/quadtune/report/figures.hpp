@@ -3,7 +3,7 @@
 // the paper's Figs. 3-6: tracking of each channel, tracking error, control inputs and adaptive
 // parameters; in position mode also the 3D path and its top view.
 //
-// The trace's columns are found by their header names (README.md, "Trace CSV"). gnuplot reads a
+// The trace's columns are found by their header names (docs/formats.md §10.4). gnuplot reads a
 // reduced copy holding only the plotted columns: at most 2000 min/max pairs per column over time,
 // so a long 1 kHz flight draws in about a second and sliding-mode chattering still shows as the
 // band it is. A column with no finite value at all (an estimate that is NaN from the start) is

@@ -1,6 +1,6 @@
 #pragma once
 // What a closed-loop flight leaves behind: the per-tick record (io/flight_files.hpp writes it),
-// and the metrics computed from it (each defined in README.md, "Metrics").
+// and the metrics computed from it (each defined in docs/formats.md §12).
 #include <array>
 #include <deque>
 #include <optional>

@@ -12,7 +12,7 @@
 
 namespace quadtune {
 
-// The per-scenario metrics that requirements and aggregates name (README.md, "Metrics"):
+// The per-scenario metrics that requirements and aggregates name (docs/formats.md §12):
 //   rms_error.<ch>, max_abs_error.<ch>     ch: z, roll, pitch, yaw (+ x, y in position mode)
 //   position_rms_error_m, position_max_error_m, saturation_time_s, tilt_floor_time_s,
 //   control_effort_rms.<u>                 u: u_z_N, u_roll_Nm, u_pitch_Nm, u_yaw_Nm
