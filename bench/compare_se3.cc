@@ -1,4 +1,4 @@
-// The position-mode comparison of issue 8 (README, "NN-TSMC against a geometric SE(3) controller"):
+// The position-mode comparison of issue 8 (docs/comparison.md §2):
 // flies gain sets on one problem's reference, on the nominal plant and under the problem's own
 // scenario (its parameter errors, disturbances and sensors), and prints one Markdown table row per
 // gain set with the position RMS error |p - p_d| after the first 2 s (the start-up transient).

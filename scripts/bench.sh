@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The benchmarks whose figures README.md quotes: the plant and integrators, the tuning cost and its
+# The benchmarks whose figures docs/performance.md §5 quotes: the plant and integrators, the tuning cost and its
 # gradient, one closed-loop tick against a lean step, and the optimizer race on the default problem.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The distributed-tuning benchmark README.md quotes: the default problem (problems/paper.json) with
+# The distributed-tuning benchmark docs/performance.md §5 quotes: the default problem (problems/paper.json) with
 # 8 training scenarios and a fixed budget (--max-evaluations 20 per NLopt stage, the Ceres stage's
 # iterations), on 1 process of 1 thread, 1 process of 2 threads and 2 MPI ranks of 1 thread; prints
 # wall times and the parallel efficiency T1 / (n Tn). The tuned gains and the history (without its

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The validation benchmark README.md quotes: 1000 scenarios of the default problem (problems/paper.json,
+# The validation benchmark docs/performance.md §5 quotes: 1000 scenarios of the default problem (problems/paper.json,
 # 10 s flights at 1 kHz, tuned gains) from problems/disturbances/moderate.json, on 1 and 2 threads
 # and on 2 MPI ranks of 1 thread; prints wall times and the parallel efficiency T1 / (n Tn).
 # Every run must write the same bytes (checked with cmp). usage: scripts/bench_validate.sh [count]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The position-mode comparison of issue 8 (README, "NN-TSMC against a geometric SE(3) controller"):
+# The position-mode comparison of issue 8 (docs/comparison.md §2):
 # on the circle (problems/crazyflie2_circle.json) and the figure-eight (problems/x500_figure_eight.json),
 # the position RMS error after the first 2 s of
 #   the tuned NN-TSMC (results/<problem>/gains.json),

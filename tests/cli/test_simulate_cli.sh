@@ -12,9 +12,9 @@ head -1 "$work/a/trace.csv" | grep -q '^time_s,x_m,y_m,z_m,vx_mps' || fail "unex
 "$quadtune" simulate --airframe "$src/problems/airframes/x500.json" \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --out "$work/b" --quiet || fail "second replay failed"
 cmp -s "$work/a/trace.csv" "$work/b/trace.csv" || fail "the same replay gave different bytes"
-# The shipped replay (README, results/x500_replay) is what this build flies.
+# The shipped replay (docs/commands.md §3, results/x500_replay) is what this build flies.
 cmp -s "$work/a/trace.csv" "$src/results/x500_replay/trace.csv" ||
-  fail "results/x500_replay/trace.csv is stale: re-run the README's replay command with --force"
+  fail "results/x500_replay/trace.csv is stale: re-run the replay command of docs/commands.md §3 with --force"
 "$quadtune" simulate --airframe "$src/problems/airframes/x500.json" --integrator cvode \
   --rotor-commands "$src/problems/replays/x500_manoeuvre.csv" --out "$work/c" --quiet || fail "cvode replay failed"
 

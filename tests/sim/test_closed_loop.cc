@@ -288,7 +288,7 @@ TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
       feedforward_effect("crazyflie2_circle", without_drag(shipped_airframe("crazyflie2")), Scenario::nominal());
   const FeedforwardEffect eight =
       feedforward_effect("x500_figure_eight", without_drag(shipped_airframe("x500")), Scenario::nominal());
-  // Measured (gains re-tuned with the widened outer-loop bounds, README): circle 0.71 mm with the flat
+  // Measured (the shipped tuned gains, docs/comparison.md §2): circle 0.71 mm with the flat
   // outputs against 3.20 mm with the command filter (started at rest). The figure-eight starts on the
   // reference (docs/plant.md §7): with the flat outputs the drag-free nominal x500 then has almost nothing
   // to correct, 0.17 um, against 1.00 mm with the command filter's lag.
@@ -302,9 +302,9 @@ TEST(ClosedLoop, FlatFeedforwardLowersTheTrackingErrorOfTheTunedNntsmc) {
 TEST(ClosedLoop, FlatFeedforwardOnTheShippedProblemsWithDrag) {
   // With the airframes' drag. The Crazyflie's is in its rotor aerodynamics, which drag_ff does not
   // model: the along-track drag dominates its error, and the command filter's lag happens to help (it
-  // turns the centripetal thrust slightly forward, against the drag; README, "NN-TSMC against a
-  // geometric SE(3) controller"). The x500's is linear, which drag_ff = k_h / m feeds forward: the flat
-  // outputs then beat the filter. Recorded as measured, 1 % tolerance:
+  // turns the centripetal thrust slightly forward, against the drag; docs/comparison.md §2). The x500's
+  // is linear, which drag_ff = k_h / m feeds forward: the flat outputs then beat the filter. Recorded
+  // as measured, 1 % tolerance:
   //   crazyflie2_circle nominal 10.75 mm (flat) / 7.81 mm (filter), own scenario 10.73 / 7.80 mm;
   //   x500_figure_eight (on the reference, tuned on the SE(3)'s normalisers) nominal 0.078 / 0.955 mm,
   //   own scenario 11.44 / 11.52 mm.

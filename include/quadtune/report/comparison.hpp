@@ -1,5 +1,5 @@
 #pragma once
-// What `quadtune compare` writes (README.md "Comparison", docs/formats.md §7.1): every controller
+// What `quadtune compare` writes (docs/comparison.md §4, docs/formats.md §7.1): every controller
 // tuned on the same problem with the same pipeline and budget, then validated on the same
 // scenarios; comparison.json, comparison.md (the table, the paper's Table 1 beside it) and
 // comparison.csv, each metric in two readings (the whole flight and t >= the problem's window),

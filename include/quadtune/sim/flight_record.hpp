@@ -110,14 +110,14 @@ FlightMetrics compute_metrics(const MetricSeries& series);
 FlightMetrics compute_metrics(const FlightRecord& record, double hover_thrust_N);
 
 // The metrics over the ticks at t >= from_s only, every metric as compute_metrics defines it over
-// that window (quadtune compare reports both readings, README.md "Comparison"): from_s at or
+// that window (quadtune compare reports both readings, docs/comparison.md §4): from_s at or
 // before the first tick gives compute_metrics(record) bit for bit.
 FlightMetrics compute_metrics_from(const FlightRecord& record, double hover_thrust_N, double from_s);
 
 // The controller's own effort: the RMS over the ticks at t >= from_s of u_applied - u_ff per inner
 // channel, u_ff = c_nom (r_ddot - f_nom) the reference's feedforward on the nominal model
 // (c_nom = m, I_xx, I_yy, I_zz; f_nom = -g in z, 0 for the angles), r_ddot the central second
-// difference of the inner reference (one-sided at the ends). README.md "Comparison".
+// difference of the inner reference (one-sided at the ends). docs/comparison.md §4.
 Eigen::Vector4d effort_above_feedforward_rms(const FlightRecord& record, const Eigen::Vector4d& nominal_c,
                                              double gravity_mps2, double from_s);
 
