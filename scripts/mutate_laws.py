@@ -10,7 +10,7 @@ not counted. By default each mutant is run
 against test_law_equations, test_flatness and test_se3_law (the hand-computed one-step tests,
 linked with the runtime layer only, so a rebuild takes seconds); with --full, a mutant that survives it is also run against
 test_controller_runtime and test_closed_loop (these link the whole stack: a rebuild takes minutes).
-The build directory must already be configured (see the README's build line). Exit status 0 when
+The build directory must already be configured (scripts/run.sh and scripts/test.sh configure build/). Exit status 0 when
 every mutant is caught, 1 otherwise.
 """
 import argparse
