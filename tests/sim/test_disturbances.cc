@@ -14,6 +14,7 @@
 #include "quadtune/plant/rk4.hpp"
 #include "quadtune/sim/closed_loop.hpp"
 #include "quadtune/sim/distribution.hpp"
+#include "quadtune/runtime/flatness.hpp"
 #include "quadtune/sim/sensors.hpp"
 #include "quadtune/sim/simulation.hpp"
 #include "test_support.hpp"
@@ -420,6 +421,25 @@ TEST(Sensors, NoiseHasTheConfiguredStandardDeviationAndBias) {
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(mean(i), want_bias(i), 5 * want_std(i) / std::sqrt(N)) << i;
     EXPECT_NEAR(std(i), want_std(i), 5 * want_std(i) / std::sqrt(2.0 * N)) << i;
+  }
+}
+
+TEST(Sensors, AGyroErrsInBodyRates) {
+  // A bias of the attitude-rate sensor is a body-rate bias: mapped back to body rates (W(eta), the
+  // inverse of eq. 4, runtime/flatness.hpp) the Euler-rate error is the bias itself, at any attitude.
+  const Eigen::Vector3d bias(0.01, -0.02, 0.03);
+  const Scenario s =
+      scenario_of(json::array({sensor_json("attitude_rate", {0, 0, 0}, {bias(0), bias(1), bias(2)}, 1000.0, 0)}));
+  for (const Eigen::Vector3d& euler : {Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.3, 1.0, -0.7),
+                                      Eigen::Vector3d(-0.8, -0.4, 2.0)}) {
+    SensedMeasurement<double> sensed(s, 1e-3);  // sampled afresh at tick 0
+    Measurement<double> truth;
+    truth.euler_rad = euler;
+    truth.euler_rate_radps = Eigen::Vector3d(0.5, -0.2, 0.1);
+    const Measurement<double> y = sensed.observe(0, truth);
+    const Eigen::Vector3d body_error = body_rates_from_euler<double>(euler, y.euler_rate_radps - truth.euler_rate_radps);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(body_error(i), bias(i), 1e-15) << "attitude " << euler.transpose();
+    EXPECT_EQ(y.euler_rad, euler) << "the angles are another sensor's";
   }
 }
 

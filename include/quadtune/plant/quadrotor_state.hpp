@@ -86,16 +86,23 @@ Vec3<T> euler_zyx(const Mat3<T>& R) {
 //   theta_dot = cos(phi) w_y - sin(phi) w_z
 //   psi_dot = (sin(phi) w_y + cos(phi) w_z) / cos(theta)
 template <typename T>
-void euler_attitude(const Vec4<T>& q, const Vec3<T>& w, Vec3<T>& euler, Vec3<T>& euler_rate) {
+Vec3<T> euler_rates_of_body_rates(const Vec3<T>& euler, const Vec3<T>& w) {
   using std::cos;
   using std::sin;
   using std::tan;
-  euler = euler_zyx<T>(rotation_WB<T>(q));
   const T sphi = sin(euler(0)), cphi = cos(euler(0));
   const T ctheta = cos(euler(1)), ttheta = tan(euler(1));
+  Vec3<T> euler_rate;
   euler_rate(0) = w(0) + sphi * ttheta * w(1) + cphi * ttheta * w(2);
   euler_rate(1) = cphi * w(1) - sphi * w(2);
   euler_rate(2) = (sphi * w(1) + cphi * w(2)) / ctheta;
+  return euler_rate;
+}
+
+template <typename T>
+void euler_attitude(const Vec4<T>& q, const Vec3<T>& w, Vec3<T>& euler, Vec3<T>& euler_rate) {
+  euler = euler_zyx<T>(rotation_WB<T>(q));
+  euler_rate = euler_rates_of_body_rates<T>(euler, w);
 }
 
 // Unit quaternion (w, x, y, z) of R = Rz(psi) Ry(theta) Rx(phi).

@@ -9,6 +9,7 @@
 #include <deque>
 #include <vector>
 
+#include "quadtune/plant/quadrotor_state.hpp"
 #include "quadtune/runtime/measurement.hpp"
 #include "quadtune/sim/scenario.hpp"
 
@@ -39,12 +40,17 @@ class SensedMeasurement {
             for (int c = 0; c < 3; ++c) walk_[i](c) += s.walk_step(m, c);
         last_sample_[i] = n;
         const std::size_t back = std::min(static_cast<std::size_t>(s.spec.delay_ticks), history_.size() - 1);
-        Eigen::Matrix<T, 3, 1> v = field(history_[history_.size() - 1 - back], s.spec.quantity);
+        const Measurement<T>& sampled = history_[history_.size() - 1 - back];
+        Eigen::Matrix<T, 3, 1> error;
         for (int c = 0; c < 3; ++c) {
           const double bias = s.walks() ? s.spec.bias(c) + walk_[i](c) : s.spec.bias(c);
-          v(c) += T(bias + s.spec.noise_std(c) * s.noise(n, c));
+          error(c) = T(bias + s.spec.noise_std(c) * s.noise(n, c));
         }
-        held_[i] = v;
+        // A gyro errs in body rates: its error reaches the Euler-angle rates through the map of the
+        // paper's eq. (4) at the true attitude (docs/plant.md §5.5).
+        if (s.spec.quantity == SensedQuantity::attitude_rate)
+          error = euler_rates_of_body_rates<T>(sampled.euler_rad, error);
+        held_[i] = field(sampled, s.spec.quantity) + error;
       }
       field(y, s.spec.quantity) = held_[i];
     }
