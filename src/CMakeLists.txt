@@ -118,6 +118,7 @@ quadtune_layer(workflow
   workflow/validate.cc
   workflow/tune.cc
   workflow/compare.cc
+  workflow/robust.cc
 )
 target_link_libraries(quadtune_workflow PUBLIC quadtune::report)
 
@@ -128,6 +129,7 @@ add_executable(quadtune
   cli/tune_command.cc
   cli/validate_command.cc
   cli/compare_command.cc
+  cli/robust_command.cc
   cli/mpi_world.cc
   cli/mpi_deadline.cc
   cli/export_command.cc

@@ -55,6 +55,9 @@ add_test(NAME cli_compare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_compare_c
          ${QUADTUNE_SOURCE_DIR})
 add_test(NAME cli_tune COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tune_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
+# robust: rounds on held-out check draws, the same bytes on threads and MPI ranks, validate's verdict.
+add_test(NAME cli_robust COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_robust_cli.sh $<TARGET_FILE:quadtune>
+         ${QUADTUNE_SOURCE_DIR})
 # Output directories checked before any work and replaced whole; Ctrl-C, SIGTERM and --resume.
 add_test(NAME cli_output_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_output_dir_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
@@ -74,6 +77,7 @@ quadtune_test(test_gain_set_file runtime/test_gain_set_file.cc)
 quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_jet_cost tune/test_jet_cost.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_risk_measure tune/test_risk_measure.cc LIBS quadtune::tune)
+quadtune_test(test_robust workflow/test_robust.cc LIBS quadtune::workflow)
 quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::tune)
 
 # Deployment: the installed runtime package serves a project of its own.

@@ -73,5 +73,6 @@ void add_validate_command(CLI::App& app, Action& run);  // and merge
 void add_schema_command(CLI::App& app, Action& run);
 void add_export_command(CLI::App& app, Action& run);
 void add_compare_command(CLI::App& app, Action& run);
+void add_robust_command(CLI::App& app, Action& run);
 
 }  // namespace quadtune::cli

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   quadtune::cli::add_schema_command(app, run);
   quadtune::cli::add_export_command(app, run);
   quadtune::cli::add_compare_command(app, run);
+  quadtune::cli::add_robust_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

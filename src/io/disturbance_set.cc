@@ -265,7 +265,7 @@ DrawnScenario DisturbanceSet::draw_held_out(DrawPool pool, int i) const {
   SampleSpec s = sample_spec(file, e, j, nullptr);
   DrawnScenario d;
   d.scenario = Scenario::realise_sample(s.spec, j);
-  d.record = {{"set", name},     {"file", file},     {"sha256", sha256},       {"pool", pool == DrawPool::training ? "training" : "verdict"},
+  d.record = {{"set", name},     {"file", file},     {"sha256", sha256},       {"pool", pool == DrawPool::training ? "training" : "check"},
               {"draw", i},       {"entry", entry},   {"sample", j},            {"parameters", s.drawn}};
   return d;
 }

@@ -359,12 +359,12 @@ TEST(TrainingSet, AProblemWhoseTrainingNamesASetFliesHeldOutDraws) {
     EXPECT_EQ(s.sample_base_seed(), generator["seed"].get<std::uint64_t>());
     EXPECT_EQ(scenario_to_json(s), scenario_to_json(set.draw_held_out(DrawPool::training, i).scenario));
   }
-  // None is one of the set's own scenarios, which validate --set flies; the verdict pool is another.
+  // None is one of the set's own scenarios, which validate --set flies; the check pool is another.
   for (int k = 0; k < set.size(); ++k)
     for (const Scenario& s : training) ASSERT_NE(scenario_to_json(s), scenario_to_json(set.draw(k).scenario)) << k;
   for (int i = 0; i < count; ++i)
-    EXPECT_EQ(set.draw_held_out(DrawPool::verdict, i).scenario.sample_index(), 2 * kPoolStride + i);
-  EXPECT_NE(scenario_to_json(set.draw_held_out(DrawPool::verdict, 0).scenario), scenario_to_json(training[0]));
+    EXPECT_EQ(set.draw_held_out(DrawPool::check, i).scenario.sample_index(), 2 * kPoolStride + i);
+  EXPECT_NE(scenario_to_json(set.draw_held_out(DrawPool::check, 0).scenario), scenario_to_json(training[0]));
 }
 
 // Two sets are drawn in turn: scenario i is draw i / 2 of set i mod 2.

@@ -51,7 +51,7 @@ inline constexpr double kNormalSearchStds = 4.0;
 // set's own scenarios (its indices 0 .. size() - 1, what `validate --set` flies). Draw i of pool p
 // is sample j = p kPoolStride + i / G of generator i mod G (G the set's generators, in order):
 // beyond every generator's count (at most kMaxGeneratorCount), and disjoint between pools.
-enum class DrawPool { training = 1, verdict = 2 };
+enum class DrawPool { training = 1, check = 2 };  // check: the robust rounds' (workflow/robust.hpp)
 inline constexpr int kPoolStride = 1 << 24;
 inline constexpr int kMaxPoolDraws = kPoolStride;  // draws i in [0, kMaxPoolDraws) per pool
 
