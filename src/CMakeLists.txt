@@ -130,6 +130,7 @@ add_executable(quadtune
   cli/validate_command.cc
   cli/compare_command.cc
   cli/robust_command.cc
+  cli/version.cc
   cli/mpi_world.cc
   cli/mpi_deadline.cc
   cli/export_command.cc
@@ -153,7 +154,8 @@ execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${QUADTU
 if(NOT QUADTUNE_GIT_COMMIT)
   set(QUADTUNE_GIT_COMMIT unknown)
 endif()
-target_compile_definitions(quadtune PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}" QUADTUNE_GIT_COMMIT="${QUADTUNE_GIT_COMMIT}")
+target_compile_definitions(quadtune PRIVATE QUADTUNE_VERSION="${PROJECT_VERSION}" QUADTUNE_GIT_COMMIT="${QUADTUNE_GIT_COMMIT}"
+                                            QUADTUNE_BUILD_TYPE="$<IF:$<CONFIG:>,unspecified,$<CONFIG>>")
 
 # Deployment: `cmake --install` puts the runtime library, its headers and a package config under
 # the prefix; another project then uses find_package(quadtune CONFIG) and quadtune::runtime.

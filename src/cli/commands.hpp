@@ -75,4 +75,7 @@ void add_export_command(CLI::App& app, Action& run);
 void add_compare_command(CLI::App& app, Action& run);
 void add_robust_command(CLI::App& app, Action& run);
 
+// What quadtune --version prints: version, commit, build type, the dependencies' versions.
+std::string version_text();
+
 }  // namespace quadtune::cli

@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   const quadtune::cli::MpiWorld& world = *started;
   quadtune::cli::set_mpi_world(&world);
   CLI::App app{"quadtune: tune, validate and deploy the gains of an NN-TSMC quadrotor controller"};
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);
+  app.set_version_flag("--version", quadtune::cli::version_text());
   // CLI11's own refusals (an option's type, range or set, a missing option) begin as ours do.
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
     return "quadtune: error: " + std::string(e.what()) + "\nRun with --help for more information.\n";
@@ -42,8 +43,14 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
+    return 2;
+  }
+  if (!run) {  // neither a command nor --version
+    std::cerr << "quadtune: error: a command is required\nRun with --help for more information.\n";
     return 2;
   }
   try {

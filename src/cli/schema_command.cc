@@ -61,6 +61,8 @@ void add_schema_command(CLI::App& app, Action& run) {
       if (!o->check.empty()) {
         if (!o->out.empty()) throw InputError("--check and --out: give one of them");
         f.load(o->check);
+        std::cout << o->check << ": accepted as a " << o->format << " file by its loader (every rule of "
+                  << "docs/formats.md, the rules between values too)\n";
         return 0;
       }
       if (!o->out.empty()) check_output_file(o->out, o->force, "--out");

@@ -2,6 +2,7 @@
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
+#include <sundials/sundials_config.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
@@ -11,6 +12,8 @@
 #include <string>
 
 namespace quadtune {
+
+std::string sundials_version() { return SUNDIALS_VERSION; }
 namespace {
 
 void check(int flag, const char* call) {

@@ -1,4 +1,5 @@
 #pragma once
+#include <string>
 // SUNDIALS CVODE (6.4) behind PlantIntegrator. The held input jumps at every control tick, so each
 // advance() re-initialises CVODE at t0 and stops exactly at t0 + dt (SUNDIALS' cv_kpr example style).
 // Every return code is checked and turned into an exception naming the call.
@@ -7,6 +8,10 @@
 #include "quadtune/plant/integrator.hpp"
 
 namespace quadtune {
+
+// The SUNDIALS release compiled in (quadtune --version).
+std::string sundials_version();
+
 
 class CvodeIntegrator final : public PlantIntegrator {
  public:

@@ -9,4 +9,7 @@ namespace quadtune {
 // The NLopt code of an algorithm name ("GN_CRS2_LM" -> NLOPT_GN_CRS2_LM), or -1 if it names none.
 int nlopt_algorithm_code(const std::string& name);
 
+// "Ceres 2.1.0, NLopt 2.7.1": the optimizer libraries built with (quadtune --version).
+std::string optimizer_versions();
+
 }  // namespace quadtune
