@@ -362,5 +362,60 @@ TEST(ClosedLoop, Se3TextbookGainsTrackTheCircle) {
   EXPECT_NEAR(own_rms, 0.0627, 0.0006);
 }
 
+
+// A constant disturbance (docs/controller.md §10): a step of torque about the roll axis and one of
+// force along z, each the paper's design disturbance 0.5 (rad/s^2 on roll: 0.5 Ixx N m; m/s^2 on z:
+// 0.5 m N), from t = 2 s, while the shipped tuned gains of problems/paper.json hold every channel
+// at 0. The error must settle below a bound within 3 s of the step and stay there.
+struct StepRejection {
+  double peak = 0.0;     // max |e| of the disturbed channel after the step
+  double settled = 0.0;  // max |e| from 3 s after the step to the end
+};
+
+StepRejection reject_step(const GainSet& gains, const ExternalLoadSpec& load, int channel) {
+  const Airframe paper = shipped_airframe("paper");
+  ScenarioSpec spec;
+  spec.name = "step";
+  spec.disturbances.push_back(load);
+  const ChannelReference hold({sines(0.0), sines(0.0), sines(0.0), sines(0.0)});
+  const auto flight = fly(paper, gains, hold, Scenario::realise(spec), 10.0);
+  EXPECT_FALSE(flight.metrics.crashed);
+  StepRejection r;
+  for (std::size_t k = 0; k < flight.record.size(); ++k) {
+    const double t = flight.record.time_s[k], e = std::abs(flight.record.channel[k][static_cast<std::size_t>(channel)].error);
+    if (t >= load.start_s) r.peak = std::max(r.peak, e);
+    if (t >= load.start_s + 3.0) r.settled = std::max(r.settled, e);
+  }
+  return r;
+}
+
+TEST(ClosedLoop, TunedNntsmcRejectsAStepOfTorqueAndOfForce) {
+  const Airframe paper = shipped_airframe("paper");
+  const GainSet tuned = load_gain_set(test::source_path("results/paper/gains.json"));
+  ExternalLoadSpec torque;
+  torque.quantity = LoadQuantity::torque;
+  torque.frame = LoadFrame::body;
+  torque.profile = LoadProfile::step;
+  torque.amplitude = Eigen::Vector3d(0.5 * paper.inertia_kgm2(0), 0.0, 0.0);
+  torque.start_s = 2.0;
+  ExternalLoadSpec force = torque;
+  force.quantity = LoadQuantity::force;
+  force.frame = LoadFrame::world;
+  force.amplitude = Eigen::Vector3d(0.0, 0.0, 0.5 * paper.mass_kg);
+  const StepRejection roll = reject_step(tuned, torque, 1), z = reject_step(tuned, force, 0);
+  std::printf("step torque 0.5 Ixx on roll: peak %.3g rad, after 3 s %.3g rad; step force 0.5 m on z: peak %.3g m, "
+              "after 3 s %.3g m\n", roll.peak, roll.settled, z.peak, z.settled);
+  // Measured: 6.55e-6 rad and 3.4e-5 m, about 3 s after steps that peak at 1.26e-4 rad and 2.59e-4 m.
+  EXPECT_LT(roll.settled, 2e-5);
+  EXPECT_LT(z.settled, 1e-4);
+  // The offset left is the leak's (sigma pulls the weights toward their targets, docs/controller.md
+  // §10): without it the constant neuron integrates the disturbance away (measured 1.65e-12 rad and
+  // 9.4e-8 m); sigma = 0.5 leaves 4.5e-4 rad and 2.3e-3 m. rho changes neither (x0 to x100).
+  GainSet no_leak = tuned;
+  for (ChannelGains<double>& c : no_leak.gains.channel) c(nntsmc_gain::sigma) = 0.0;
+  EXPECT_LT(reject_step(no_leak, torque, 1).settled, 1e-10);
+  EXPECT_LT(reject_step(no_leak, force, 0).settled, 1e-6);
+}
+
 }  // namespace
 }  // namespace quadtune
