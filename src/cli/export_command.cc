@@ -35,6 +35,7 @@ struct ExportOptions {
 // The validation record's verdict on this gain file, or why it gives none.
 struct GateVerdict {
   bool passes = false;
+  bool failed = false;  // the record judged these gains and they failed: validating again cannot help
   std::string reason;  // why it does not pass
   std::string problem_file, problem_sha256;
 };
@@ -72,6 +73,7 @@ GateVerdict judge_record(const std::string& path, const std::string& gain_sha256
     record.verdict = "none";  // the record says nothing about this gain set
   } else if (record.verdict != "pass") {
     v.reason = path + " records the verdict \"" + record.verdict + "\" for this gain set";
+    v.failed = true;
   } else {
     v.passes = true;
   }
@@ -178,6 +180,11 @@ int run_export(const ExportOptions& o) {
   record.gain_set_file = o.gains_file;
   record.gain_set_sha256 = sha256_hex(bytes);
   const GateVerdict gate = judge_record(o.validation_file, record.gain_set_sha256, record);
+  if (!gate.passes && !o.force && gate.failed)
+    throw InputError("refusing to export " + o.gains_file + ": " + gate.reason +
+                     ". Validating the same gains again gives the same verdict: tune gains for the set's world with "
+                     "`quadtune robust --problem P --set SET` (docs/robust.md), which validates what it keeps, or give "
+                     "--force (the export then records \"forced\")");
   if (!gate.passes && !o.force)
     throw InputError("refusing to export " + o.gains_file + ": " + gate.reason +
                      ". An autopilot flies validated gains only: run `quadtune validate --problem P --gains " +

@@ -115,10 +115,21 @@ std::vector<std::string> write_validation_figures(const std::vector<ScenarioOutc
   return {distributions, margins};
 }
 
+namespace {
+
+// "every requirement holds" or "3 of 6 requirements hold".
+std::string requirements_held(const ValidationVerdict& v) {
+  const auto held = std::count_if(v.requirements.begin(), v.requirements.end(), [](const auto& r) { return r.holds; });
+  if (v.passed()) return "every requirement holds";
+  return std::to_string(held) + " of " + std::to_string(v.requirements.size()) + " requirements hold";
+}
+
+}  // namespace
+
 std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int scenarios) {
   std::ostringstream s;
-  s << (v.passed() ? "PASS" : "FAIL") << ": " << scenarios << " scenarios, " << v.crashed << " crashed, worst scenario "
-    << v.worst_scenario << "\n";
+  s << (v.passed() ? "PASS" : "FAIL") << ": " << requirements_held(v) << "; " << scenarios << " scenarios, "
+    << v.crashed << " crashed, worst scenario " << v.worst_scenario << "\n";
   for (const RequirementResult& r : v.requirements) {
     s << "  " << (r.holds ? "ok  " : "FAIL") << "  " << r.requirement.describe() << ": ";
     if (!r.value)
@@ -129,6 +140,9 @@ std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int 
     s << "\n";
   }
   char line[160];
+  const int flown = v.aggregates.empty() ? scenarios : v.aggregates.front().count;
+  if (flown < scenarios)
+    s << "  statistics over the " << flown << " of " << scenarios << " scenarios that did not crash:\n";
   std::snprintf(line, sizeof line, "  %-26s %10s %10s %10s %10s %10s %8s\n", "metric", "mean", "p50", "p95", "p99",
                 "worst", "scenario");
   s << line;
@@ -177,9 +191,8 @@ std::string validation_html(const ValidationInputs& inputs, const ValidationVerd
        "th{background:#eee}td.l{text-align:left}.pass{color:#2a7a2a}.fail{color:#c62828}img{max-width:100%}"
        "code{font-size:90%}</style></head><body>\n";
   h << "<h1>" << html_escape(title) << "</h1>\n<p class=\"" << (pass ? "pass" : "fail") << "\"><b>"
-    << (pass ? "PASS" : "FAIL") << "</b>: every requirement " << (pass ? "holds" : "does not hold") << " over "
-    << inputs.value("count", 0) << " scenarios; " << v.crashed << " crashed; worst scenario " << v.worst_scenario
-    << ".</p>\n";
+    << (pass ? "PASS" : "FAIL") << "</b>: " << requirements_held(v) << " over " << inputs.value("count", 0)
+    << " scenarios; " << v.crashed << " crashed; worst scenario " << v.worst_scenario << ".</p>\n";
   h << "<h2>Inputs</h2>\n<table><tr><th>input</th><th>file</th><th>SHA-256</th></tr>\n";
   for (const char* key : {"problem", "gain_set", "scenarios", "requirements"}) {
     if (!inputs.contains(key)) continue;

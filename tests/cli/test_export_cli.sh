@@ -28,6 +28,8 @@ JSON
 [ $? -eq 1 ] || fail "validate against an impossible requirement did not fail (exit 1)"
 expect_exit_2 'records the verdict "fail"' "$work/out.json" export --gains "$gains" --format json \
   --validation "$work/failing/validation.json" --out "$work/out.json"
+grep -qF "quadtune robust" "$work/stderr" || fail "a failing verdict's refusal does not point to the robust workflow"
+! grep -qF "run \`quadtune validate" "$work/stderr" || fail "a failing verdict's refusal says to validate again"
 expect_exit_2 "--scalar: applies to --format c-header only" "$work/out.json" export --gains "$gains" --format json \
   --scalar float --validation "$work/valid/validation.json" --out "$work/out.json"
 expect_exit_2 "--snap: a pid gain set has no exponent" "$work/out.json" export --gains "$src/problems/gainsets/paper_pid.json" \

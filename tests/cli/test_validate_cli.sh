@@ -81,7 +81,8 @@ JSON
   > "$work/stdout" 2> "$work/stderr"
 status=$?
 [ "$status" -eq 1 ] || fail "a failed requirement gave exit status $status, not 1"
-grep -q '^FAIL' "$work/stdout" || fail "no FAIL verdict on the terminal: $(cat "$work/stdout")"
+grep -q '^FAIL: 1 of 2 requirements hold; 6 scenarios' "$work/stdout" ||
+  fail "the FAIL verdict does not count the requirements that hold: $(cat "$work/stdout")"
 grep -q 'FAIL  p50 of rms_error.z <= 1e-06: value [0-9.e-]*, margin -[0-9.e-]*, scenario [0-5]' "$work/stdout" ||
   fail "the failed requirement is not named with value, margin and scenario: $(cat "$work/stdout")"
 grep -q '"verdict": "fail"' "$work/strict/validation.json" || fail "validation.json does not record the failure"
