@@ -139,6 +139,22 @@ double cell_value(std::string_view cell, const CsvColumn& column, bool non_finit
   return *v;
 }
 
+// The next line of `in` into `line` (without its '\n'), or false at the end of the file; a line
+// longer than kMaxCsvLineBytes is fail()ed once that many bytes have been read.
+template <typename Fail>
+bool next_line(std::istream& in, std::string& line, Fail&& fail) {
+  line.resize(kMaxCsvLineBytes + 1);
+  in.getline(line.data(), static_cast<std::streamsize>(line.size()));
+  const auto read = static_cast<std::size_t>(in.gcount());
+  if (in.fail() && !in.eof() && read == line.size() - 1)  // filled the buffer before any '\n'
+    fail("longer than " + std::to_string(kMaxCsvLineBytes) + " bytes, the limit of a line of a CSV input "
+         "(docs/formats.md §10.1)");
+  if (read == 0 && in.eof()) return false;
+  line.resize(in.eof() ? read : read - 1);  // the '\n' is counted when it was read
+  in.clear(in.eof() ? std::ios::eofbit : std::ios::goodbit);
+  return true;
+}
+
 // Reads `path` row by row (docs/formats.md §10.1): on_header(cells, fail) checks the header's
 // cells and returns the columns, then on_row(line, values, fail) gets each data row's values.
 // Every rule of the format is checked here; the callbacks add the caller's own.
@@ -156,8 +172,9 @@ void parse_time_series(const std::string& path, const CsvRules& rules, OnHeader&
   std::vector<CsvColumn> columns;  // empty until the header
   std::vector<std::string_view> cells;
   std::vector<double> values;
-  while (std::getline(in, line)) {
+  while (true) {
     ++line_number;
+    if (!next_line(in, line, fail)) break;
     if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
       fail("UTF-8 byte-order mark at the start of the file: save it without BOM (plain UTF-8 or ASCII)");
     if (!line.empty() && line.back() == '\r') line.pop_back();  // CRLF line endings

@@ -120,13 +120,13 @@ TEST(RotorCommandCsv, ByteOrderMarkAndLineEndings) {
 }
 
 TEST(RotorCommandCsv, AHugeCellIsCutInTheMessage) {
-  const std::string cell(10 * 1024 * 1024, '7');
+  const std::string cell(60000, '7');  // within a line's limit, kMaxCsvLineBytes
   const std::string got = rejection(kHeader + "0,1,2,3," + cell + "x\n");
-  EXPECT_EQ(got, ": line 2: column omega4_radps: \"" + std::string(40, '7') + "…\" (10485761 bytes) is not a finite number");
-  // Ten million digits overflow a double; "2000.000…" is a number out of range.
+  EXPECT_EQ(got, ": line 2: column omega4_radps: \"" + std::string(40, '7') + "…\" (60001 bytes) is not a finite number");
+  // Sixty thousand digits overflow a double; "2000.000…" is a number out of range.
   EXPECT_EQ(rejection(kHeader + "0,1,2,3," + cell + "\n"),
-            ": line 2: column omega4_radps: \"" + std::string(40, '7') + "…\" (10485760 bytes) is not a finite number");
-  EXPECT_EQ(rejection(kHeader + "0,1,2,3,2000." + std::string(10 * 1024 * 1024, '0') + "\n"),
+            ": line 2: column omega4_radps: \"" + std::string(40, '7') + "…\" (60000 bytes) is not a finite number");
+  EXPECT_EQ(rejection(kHeader + "0,1,2,3,2000." + std::string(60000, '0') + "\n"),
             ": line 2: column omega4_radps: value 2000." + std::string(35, '0') +
                 "… is out of range: must be in [0, 1000] (the rotor speed limits speed_min_radps, speed_max_radps of "
                 "x500.json)");
@@ -180,6 +180,29 @@ TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
   EXPECT_EQ(refusal(header + "0,0,0,0\n1,0,0,0\n1.0000009,0,0,0\n"),
             ": line 4: column time_s: rows must be at least 1e-06 s apart (1.0000009 follows 1)");
   EXPECT_EQ(refusal(header + "0,0,0,0\n0.000001,1,0,0\n1,0,0,0\n"), "accepted");
+}
+
+// A line of kMaxCsvLineBytes loads (as far as its cells go); one byte more, or a file with no line
+// end at all, is refused at that line once the limit is read, not read whole.
+TEST(TimeSeriesCsv, RefusesALineLongerThanTheLimit) {
+  auto refusal = [](const std::string& content) -> std::string {
+    const auto path = write_temp_file("long.csv", content);
+    try {
+      read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
+    } catch (const InputError& e) {
+      return std::string(e.what()).substr(path.size());
+    }
+    return "accepted";
+  };
+  const std::string header = "time_s,x_m,y_m,z_m\n", rows = "0,0,0,0\n1,0,0,0\n";
+  const std::string limit = "longer than " + std::to_string(kMaxCsvLineBytes) +
+                            " bytes, the limit of a line of a CSV input (docs/formats.md §10.1)";
+  const std::string comment = "#" + std::string(kMaxCsvLineBytes - 1, 'c');  // exactly at the limit
+  EXPECT_EQ(refusal(header + comment + "\n" + rows), "accepted");
+  EXPECT_EQ(refusal(header + comment + "\r\n" + rows), ": line 2: " + limit) << "the CR is a byte of the line";
+  EXPECT_EQ(refusal(header + comment + "c\n" + rows), ": line 2: " + limit);
+  EXPECT_EQ(refusal(header + rows + "2," + std::string(3 * kMaxCsvLineBytes, '0')), ": line 4: " + limit);
+  EXPECT_EQ(refusal(header + rows + "2,0,0,0"), "accepted") << "a last line without its end";
 }
 
 // kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line

@@ -18,6 +18,9 @@ namespace quadtune {
 // At most this many data rows in a CSV input (an hour at 1 kHz and some margin): the loader stops
 // and refuses at the next row, so memory stays bounded (about 48 bytes a rotor-command row).
 inline constexpr long kMaxCsvRows = 4'000'000;
+// The longest line a CSV input may hold, in bytes without its end (docs/formats.md §10.1): a file
+// without line ends is refused at this length, not read whole.
+inline constexpr std::size_t kMaxCsvLineBytes = 64 * 1024;
 // An echoed cell is cut to this many bytes (then "…").
 inline constexpr std::size_t kEchoedCellBytes = 40;
 
