@@ -40,6 +40,29 @@ struct GateVerdict {
   std::string problem_file, problem_sha256;
 };
 
+// A record's verdict must follow from its own contents: at least one scenario, a crash count within
+// it, and "pass" exactly when every requirement it lists holds (a hand-edited record is refused).
+void check_record_agrees(const nlohmann::json& j, const std::string& path) {
+  const nlohmann::json& count = j.at(nlohmann::json::json_pointer("/inputs/count"));
+  if (count.get<long>() < 1) throw InputError(path + ": /inputs/count: must be at least 1 (the scenarios flown)");
+  const nlohmann::json crashed = j.value("crashed_scenarios", nlohmann::json());
+  if (!crashed.is_number_integer() || crashed.get<long>() < 0 || crashed.get<long>() > count.get<long>())
+    throw InputError(path + ": /crashed_scenarios: must be a whole number in [0, /inputs/count]");
+  const nlohmann::json requirements = j.value("requirements", nlohmann::json());
+  if (!requirements.is_array() || requirements.empty())
+    throw InputError(path + ": /requirements: must list the requirements judged");
+  bool all_hold = true;
+  for (std::size_t i = 0; i < requirements.size(); ++i) {
+    const nlohmann::json& r = requirements[i];
+    if (!r.is_object() || !r.contains("holds") || !r.at("holds").is_boolean())
+      throw InputError(path + ": /requirements/" + std::to_string(i) + "/holds: must be true or false");
+    all_hold = all_hold && r.at("holds").get<bool>();
+  }
+  if (j.at("verdict") != (all_hold ? "pass" : "fail"))
+    throw InputError(path + ": /verdict: \"" + j.at("verdict").get<std::string>() + "\" does not follow from its "
+                     "requirements (" + (all_hold ? "every one holds" : "one does not hold") + ")");
+}
+
 GateVerdict judge_record(const std::string& path, const std::string& gain_sha256, ExportRecord& record) {
   GateVerdict v;
   if (path.empty()) {
@@ -60,6 +83,7 @@ GateVerdict judge_record(const std::string& path, const std::string& gain_sha256
   const nlohmann::json& count = field("/inputs/count");
   if (!verdict.is_string() || !sha.is_string() || !count.is_number_integer())
     throw InputError(path + ": /verdict, /inputs/gain_set/sha256 and /inputs/count must be two strings and an integer");
+  check_record_agrees(j, path);
   record.validation_file = path;
   record.validation_sha256 = sha256_hex(text);
   record.verdict = verdict.get<std::string>();

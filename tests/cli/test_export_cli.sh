@@ -18,6 +18,23 @@ expect_exit_2 "no validation record" "$work/out.json" export --gains "$gains" --
 grep -qF "quadtune validate --problem P --gains" "$work/stderr" || fail "the refusal does not say how to get a record"
 expect_exit_2 "validated another gain set" "$work/out.json" export --gains "$other" --format json \
   --validation "$work/valid/validation.json" --out "$work/out.json"
+# A hand-edited record: its verdict must follow from its own contents.
+edited() {  # edited <python statement on r> <file>
+  /usr/bin/python3 -c "
+import json, sys
+r = json.load(open(sys.argv[1]))
+$1
+json.dump(r, open(sys.argv[2], 'w'))" "$work/valid/validation.json" "$2"
+}
+edited "r['inputs']['count'] = -5" "$work/negative.json"
+expect_exit_2 "/inputs/count: must be at least 1" "$work/out.json" export --gains "$gains" --format json \
+  --validation "$work/negative.json" --out "$work/out.json"
+edited "r['requirements'][0]['holds'] = False" "$work/contradicted.json"
+expect_exit_2 '/verdict: "pass" does not follow from its requirements' "$work/out.json" export --gains "$gains" \
+  --format json --validation "$work/contradicted.json" --out "$work/out.json"
+edited "r['crashed_scenarios'] = 5" "$work/crashes.json"
+expect_exit_2 "/crashed_scenarios: must be a whole number in [0, /inputs/count]" "$work/out.json" export \
+  --gains "$gains" --format json --validation "$work/crashes.json" --out "$work/out.json"
 # A failing record: the same gains judged against a requirement they cannot meet.
 cat > "$work/impossible.json" <<'JSON'
 {"format": "quadtune.requirements", "version": 1, "name": "impossible", "description": "nothing flies this well",
