@@ -119,6 +119,7 @@ quadtune_layer(workflow
   workflow/tune.cc
   workflow/compare.cc
   workflow/robust.cc
+  workflow/margins.cc
 )
 target_link_libraries(quadtune_workflow PUBLIC quadtune::report)
 

@@ -78,6 +78,7 @@ quadtune_test(test_tuning tune/test_tuning.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_jet_cost tune/test_jet_cost.cc LIBS quadtune::tune Ceres::ceres)
 quadtune_test(test_risk_measure tune/test_risk_measure.cc LIBS quadtune::tune)
 quadtune_test(test_robust workflow/test_robust.cc LIBS quadtune::workflow)
+quadtune_test(test_margins workflow/test_margins.cc LIBS quadtune::workflow)
 quadtune_test(test_shipped_results tune/test_shipped_results.cc LIBS quadtune::tune)
 
 # Deployment: the installed runtime package serves a project of its own.

@@ -31,6 +31,7 @@
 #include "quadtune/io/scenario_json.hpp"
 #include "quadtune/io/validation_files.hpp"
 #include "quadtune/report/validation_report.hpp"
+#include "quadtune/workflow/margins.hpp"
 #include "quadtune/workflow/validate.hpp"
 
 namespace quadtune::cli {
@@ -44,6 +45,8 @@ struct ValidateOptions {
   int threads = 0;
   bool figures = true, quiet = false, force = false;
   bool has_shard = false;  // given, even as ""
+  bool margins = false;
+  MarginOptions margin_options;
 };
 
 ValidationJob load_job(const ValidateOptions& o) { return load_validation_job(o.request, stderr_warnings(o.quiet)); }
@@ -118,6 +121,24 @@ nlohmann::ordered_json write_worst_case(const ValidationJob& job, const Validate
 
 // The outputs of a whole validation (a single run or merged shards) into the staging directory,
 // then swapped in; returns the exit status.
+int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+// --margins: the loop-gain and delay margins over the first scenarios (workflow/margins.hpp).
+nlohmann::ordered_json measure_and_print_margins(const ValidationJob& job, const ValidateOptions& o) {
+  const Margins m = measure_margins(job, o.margin_options, o.threads > 0 ? o.threads : default_threads(), &g_interrupt);
+  if (!o.quiet) {
+    if (!m.nominal_holds)
+      std::cout << "margins: the requirements do not hold on the first " << m.scenarios
+                << " scenarios as they are: no margin\n";
+    else
+      std::cout << "margins over the first " << m.scenarios << " scenarios: every requirement holds for loop gains "
+                << m.gain_down << " to " << m.gain_up << " (searched " << o.margin_options.gain_min << " to "
+                << o.margin_options.gain_max << ") and " << m.delay_ticks << " extra ticks of command delay ("
+                << m.delay_s * 1e3 << " ms; searched to " << o.margin_options.max_delay_ticks << ")\n";
+  }
+  return margins_json(m, o.margin_options);
+}
+
 int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& outcomes, OutputDirectory& staging,
                   const ValidateOptions& o) {
   const std::string& out = staging.path();
@@ -127,15 +148,14 @@ int write_outputs(const ValidationJob& job, const std::vector<ScenarioOutcome>& 
       o.request.worst_case
           ? write_worst_case(job, o, verdict.worst_scenario, out, validation_title(job), staging.target())
           : nlohmann::ordered_json();
+  const nlohmann::ordered_json margins = o.margins ? measure_and_print_margins(job, o) : nlohmann::ordered_json();
   throw_if_interrupted();
   // The verdict last: a validation.json present means every other file is complete.
-  write_file_atomically(out + "/validation.json", validation_json(job.inputs, verdict, kTool, worst_case));
+  write_file_atomically(out + "/validation.json", validation_json(job.inputs, verdict, kTool, worst_case, margins));
   staging.commit();
   if (!o.quiet) std::cout << "wrote " << staging.target() << "\n";
   return verdict.passed() ? 0 : 1;
 }
-
-int default_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 // mpirun -n K: rank r flies shard r + 1 of K, rank 0 gathers the shards, merges them and writes
 // what a single process writes; every rank returns rank 0's exit status.
@@ -262,6 +282,14 @@ void add_validate_command(CLI::App& app, Action& run) {
   auto* shard = cmd->add_option("--shard", o->shard, "Fly slice I of N only and write shard-I-of-N.json (quadtune merge combines them)");
   cmd->add_flag("--worst-case", r.worst_case,
                 "Then search the set's parameter box from the worst scenario for a worse one (NLopt)");
+  cmd->add_flag("--margins", o->margins,
+                "Then measure the loop-gain and command-delay margins over the first --margin-count scenarios");
+  cmd->add_option("--margin-count", o->margin_options.count, "Scenarios each margin trial flies [20]")
+      ->check(whole_number_in(1, 100000));
+  cmd->add_option("--margin-steps", o->margin_options.steps, "Bisection halvings of each loop-gain interval [6]")
+      ->check(whole_number_in(1, MarginOptions::kMaxSteps));
+  cmd->add_option("--margin-max-delay", o->margin_options.max_delay_ticks, "Longest extra delay searched, ticks [32]")
+      ->check(whole_number_in(0, MarginOptions::kMaxDelayTicks));
   cmd->add_option("--worst-case-evaluations", r.worst.max_evaluations, "Flights the worst-case search may use [200]")
       ->check(whole_number_in(2, 100000));
   cmd->add_option("--worst-case-algorithm", r.worst.algorithm,

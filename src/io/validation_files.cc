@@ -112,7 +112,7 @@ nlohmann::ordered_json outcome_to_json(const ScenarioOutcome& o) {
 }
 
 std::string validation_json(const ValidationInputs& inputs, const ValidationVerdict& verdict, const std::string& tool,
-                            const nlohmann::ordered_json& worst_case) {
+                            const nlohmann::ordered_json& worst_case, const nlohmann::ordered_json& margins) {
   nlohmann::ordered_json j;
   j["format"] = "quadtune.validation";
   j["version"] = kValidationFormatVersion;
@@ -126,6 +126,7 @@ std::string validation_json(const ValidationInputs& inputs, const ValidationVerd
   j["aggregates"] = nlohmann::ordered_json::object();
   for (const MetricSummary& s : verdict.aggregates) j["aggregates"][s.metric] = summary_json(s);
   if (!worst_case.is_null()) j["worst_case"] = worst_case;
+  if (!margins.is_null()) j["margins"] = margins;
   return j.dump(2) + "\n";
 }
 

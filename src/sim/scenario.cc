@@ -226,6 +226,14 @@ double Sensor::walk_step(long sample, int component) const {
   return spec.random_walk(component) * std::sqrt(1.0 / spec.sample_rate_hz) * counter_normal(walk_seed, sample, component);
 }
 
+Scenario Scenario::with_loop_changes(double gain, int extra_delay_ticks) const {
+  Scenario changed = *this;
+  changed.parameter_errors_.thrust_coefficient_scale *= gain;
+  changed.parameter_errors_.torque_coefficient_scale *= gain;
+  if (extra_delay_ticks > 0) changed.disturbances_.push_back(CommandDelay{CommandDelaySpec{extra_delay_ticks}});
+  return changed;
+}
+
 int Scenario::command_delay_ticks() const {
   int ticks = 0;
   for (const Disturbance& d : disturbances_)

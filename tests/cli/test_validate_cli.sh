@@ -87,6 +87,18 @@ grep -q 'FAIL  p50 of rms_error.z <= 1e-06: value [0-9.e-]*, margin -[0-9.e-]*, 
   fail "the failed requirement is not named with value, margin and scenario: $(cat "$work/stdout")"
 grep -q '"verdict": "fail"' "$work/strict/validation.json" || fail "validation.json does not record the failure"
 
+# --margins: on the terminal and in validation.json, within the searched ranges.
+"$quadtune" validate "${common[@]}" --margins --margin-count 3 --margin-max-delay 8 --no-figures --out "$work/margins" ||
+  fail "validate --margins failed"
+/usr/bin/python3 - "$work/margins/validation.json" <<'PY' || fail "validation.json holds no margins"
+import json, sys
+m = json.load(open(sys.argv[1]))["margins"]
+assert m["scenarios"] == 3 and m["nominal_holds"], m
+assert 0.5 <= m["loop_gain"]["down"] <= 1.0 <= m["loop_gain"]["up"] <= 2.0, m
+assert 0 <= m["delay"]["ticks"] <= 8 and m["delay"]["searched_ticks"] == 8, m
+PY
+expect_exit_2 "--margin-steps" "$work/bad_margins" validate "${common[@]}" --margins --margin-steps 0 --out "$work/bad_margins"
+
 # The worst-case search: never better than where it starts, written as a set that simulate flies to
 # the same metrics.
 "$quadtune" validate --problem "$problem" --gains "$gains" --set "$src/problems/disturbances/severe.json" --count 8 \

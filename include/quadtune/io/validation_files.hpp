@@ -40,7 +40,8 @@ nlohmann::ordered_json outcome_to_json(const ScenarioOutcome& outcome);
 nlohmann::ordered_json requirement_json(const RequirementResult& result);
 // `worst_case`: the summary of validate --worst-case, or null.
 std::string validation_json(const ValidationInputs& inputs, const ValidationVerdict& verdict, const std::string& tool,
-                            const nlohmann::ordered_json& worst_case = nullptr);
+                            const nlohmann::ordered_json& worst_case = nullptr,
+                            const nlohmann::ordered_json& margins = nullptr);
 std::string scenarios_json(const ValidationInputs& inputs, const std::vector<ScenarioOutcome>& outcomes);
 std::string scenarios_csv(const std::vector<ScenarioOutcome>& outcomes, FlightMode mode);
 std::string aggregates_csv(const ValidationVerdict& verdict);

@@ -349,6 +349,10 @@ class Scenario {
     }
   }
   std::vector<const Sensor*> sensors() const;
+  // This scenario with the loop gain at the plant's input scaled by `gain` (the true thrust and
+  // torque coefficients b and k times it: every rotor's thrust and torque for a command) and
+  // `extra_delay_ticks` more command delay: what validate --margins flies (docs/robust.md §4).
+  Scenario with_loop_changes(double gain, int extra_delay_ticks) const;
   // The command delay in control ticks: the sum of the CommandDelay kinds (docs/plant.md §5.4).
   int command_delay_ticks() const;
   // Actuator faults (MotorFault, ThrustDecay): the true plant's motor efficiencies at time t.
