@@ -88,6 +88,25 @@ bool ValidationVerdict::passed() const {
   return std::all_of(requirements.begin(), requirements.end(), [](const RequirementResult& r) { return r.holds; });
 }
 
+double failure_probability_bound(int failed, int scenarios, double confidence) {
+  if (failed >= scenarios) return 1.0;
+  // P(X <= f | n, p), summed in log space; decreasing in p: bisection for the p where it is 1 - c.
+  const auto cdf = [&](double p) {
+    double sum = 0.0;
+    for (int k = 0; k <= failed; ++k)
+      sum += std::exp(std::lgamma(scenarios + 1.0) - std::lgamma(k + 1.0) - std::lgamma(scenarios - k + 1.0) +
+                      k * std::log(p) + (scenarios - k) * std::log1p(-p));
+    return sum;
+  };
+  if (failed == 0) return 1.0 - std::pow(1.0 - confidence, 1.0 / scenarios);
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-15; ++i) {
+    const double middle = 0.5 * (lo + hi);
+    (cdf(middle) > 1.0 - confidence ? lo : hi) = middle;
+  }
+  return hi;
+}
+
 ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std::vector<Requirement>& requirements,
                         FlightMode mode, double planned_duration_s) {
   ValidationVerdict v;
@@ -97,6 +116,7 @@ ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std:
   double worst = std::numeric_limits<double>::infinity();
   for (const ScenarioOutcome& o : outcomes) {
     v.crashed += o.metrics.crashed ? 1 : 0;
+    v.failed += tightest_margin(requirements, o.metrics) < 0.0 ? 1 : 0;  // -inf for a crash
     const double score = severity_score(requirements, o.metrics, planned_duration_s);
     if (v.worst_scenario < 0 || score < worst) {
       worst = score;
@@ -120,6 +140,11 @@ std::string validation_json(const ValidationInputs& inputs, const ValidationVerd
   j["verdict"] = verdict.passed() ? "pass" : "fail";
   j["inputs"] = inputs;
   j["crashed_scenarios"] = verdict.crashed;
+  const int n = inputs.value("count", 0);
+  j["evidence"] = {{"scenarios", n},
+                   {"failed_scenarios", verdict.failed},
+                   {"confidence", kEvidenceConfidence},
+                   {"failure_probability_bound", n > 0 ? failure_probability_bound(verdict.failed, n, kEvidenceConfidence) : 1.0}};
   j["worst_scenario"] = verdict.worst_scenario;
   j["requirements"] = nlohmann::ordered_json::array();
   for (const RequirementResult& r : verdict.requirements) j["requirements"].push_back(requirement_json(r));

@@ -130,6 +130,13 @@ std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int 
   std::ostringstream s;
   s << (v.passed() ? "PASS" : "FAIL") << ": " << requirements_held(v) << "; " << scenarios << " scenarios, "
     << v.crashed << " crashed, worst scenario " << v.worst_scenario << "\n";
+  char evidence[200];
+  std::snprintf(evidence, sizeof evidence,
+                "  evidence: %d of %d scenarios failed (crashed or broke a bound on their own flight): a scenario of "
+                "this world fails with probability at most %.3g at %.0f %% confidence (Clopper-Pearson)\n",
+                v.failed, scenarios, failure_probability_bound(v.failed, scenarios, kEvidenceConfidence),
+                100.0 * kEvidenceConfidence);
+  s << evidence;
   for (const RequirementResult& r : v.requirements) {
     s << "  " << (r.holds ? "ok  " : "FAIL") << "  " << r.requirement.describe() << ": ";
     if (!r.value)

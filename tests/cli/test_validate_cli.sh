@@ -86,6 +86,8 @@ grep -q '^FAIL: 1 of 2 requirements hold; 6 scenarios' "$work/stdout" ||
 grep -q 'FAIL  p50 of rms_error.z <= 1e-06: value [0-9.e-]*, margin -[0-9.e-]*, scenario [0-5]' "$work/stdout" ||
   fail "the failed requirement is not named with value, margin and scenario: $(cat "$work/stdout")"
 grep -q '"verdict": "fail"' "$work/strict/validation.json" || fail "validation.json does not record the failure"
+grep -q '^  evidence: 6 of 6 scenarios failed' "$work/stdout" || fail "the evidence line does not count the failures"
+grep -q '"failure_probability_bound": 1.0' "$work/strict/validation.json" || fail "6 failures of 6 bound nothing"
 
 # --margins: on the terminal and in validation.json, within the searched ranges.
 "$quadtune" validate "${common[@]}" --margins --margin-count 3 --margin-max-delay 8 --no-figures --out "$work/margins" ||

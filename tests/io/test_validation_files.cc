@@ -162,5 +162,28 @@ TEST(RequirementsFile, AFileNamesItsFormat) {
                               "bad.json: /format: value \"quadtune.problem\" must be \"quadtune.requirements\"");
 }
 
+
+// The evidence bound against its definition and the known sample sizes of 95 %/95 % (Wilks): 0
+// failures need 59 scenarios, 1 failure 93, 2 failures 124.
+TEST(Evidence, ClopperPearsonBoundAndTheScenariosA95Per95VerdictNeeds) {
+  EXPECT_LT(failure_probability_bound(0, 59, 0.95), 0.05);
+  EXPECT_GT(failure_probability_bound(0, 58, 0.95), 0.05);
+  EXPECT_LT(failure_probability_bound(1, 93, 0.95), 0.05);
+  EXPECT_GT(failure_probability_bound(1, 92, 0.95), 0.05);
+  EXPECT_LT(failure_probability_bound(2, 124, 0.95), 0.05);
+  EXPECT_GT(failure_probability_bound(2, 123, 0.95), 0.05);
+  EXPECT_EQ(failure_probability_bound(5, 5, 0.95), 1.0);
+  // At the bound p, P(X <= f | n, p) = 1 - confidence, summed here term by term.
+  for (const auto& [f, n] : {std::pair{0, 20}, std::pair{3, 200}, std::pair{13, 200}}) {
+    const double p = failure_probability_bound(f, n, 0.95);
+    double cdf = 0.0, term = std::pow(1.0 - p, n);  // k = 0
+    for (int k = 0; k <= f; ++k) {
+      cdf += term;
+      term *= (n - k) / (k + 1.0) * p / (1.0 - p);
+    }
+    EXPECT_NEAR(cdf, 0.05, 1e-9) << f << " of " << n;
+  }
+}
+
 }  // namespace
 }  // namespace quadtune

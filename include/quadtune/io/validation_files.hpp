@@ -28,9 +28,17 @@ struct ValidationVerdict {
   std::vector<RequirementResult> requirements;
   std::vector<MetricSummary> aggregates;
   int crashed = 0;
+  int failed = 0;  // scenarios that crashed or broke a requirement's bound on their own flight
   int worst_scenario = -1;  // the lowest severity_score (sim/requirements.hpp), ties to the lower index
   bool passed() const;
 };
+
+// The evidence of a verdict (docs/formats.md §7): with f of n scenarios failed, the one-sided
+// Clopper-Pearson upper bound on the probability that a scenario of the same world fails, at
+// `confidence`: the p with P(X <= f | n, p) = 1 - confidence (f = 0: 1 - (1 - confidence)^(1/n),
+// so 0 failures in 59 scenarios bound it by 5 % at 95 %). 1 when f = n.
+double failure_probability_bound(int failed, int scenarios, double confidence);
+inline constexpr double kEvidenceConfidence = 0.95;
 
 // planned_duration_s: the flights' duration, against which severity_score measures a crash's time.
 ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std::vector<Requirement>& requirements,
