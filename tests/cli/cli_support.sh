@@ -37,3 +37,12 @@ exec(edits)
 json.dump(p, open(target, "w"), indent=2)
 PY
 }
+
+# wait_for_staging <name>: waits (up to 30 s) until a run has made its staging directory
+# $work/.<name>.tmp.<pid> (io/output_files.hpp), i.e. has got past its checks into the work.
+wait_for_staging() {
+  for _ in $(seq 1 1500); do
+    ls -a "$work" | grep -q "^\.$1\.tmp\." && return 0
+    sleep 0.02
+  done
+}

@@ -83,10 +83,7 @@ p["tuning"]["training_scenarios"]["count"] = 2'
 timeout 300 mpirun -n 2 "$quadtune" tune --problem "$work/slow.json" --no-figures --threads 1 --out "$work/killed" \
   > "$work/mpi.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 1500); do
-  ls -a "$work" | grep -q '^\.killed\.tmp\.' && break
-  sleep 0.02
-done
+wait_for_staging killed
 kill -INT "$pid" 2> /dev/null || fail "the hour-long tune under mpirun ended before Ctrl-C"
 wait "$pid"
 [ "$(head -1 "$work/killed/tuning_journal.bin")" = "quadtune tuning journal v1" ] ||

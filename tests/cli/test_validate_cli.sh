@@ -40,10 +40,7 @@ status=$?
 # staging directory; now each rank stops after its flight in the air and nothing is left.
 mpirun -n 2 "$quadtune" validate "${base[@]}" --threads 1 --no-figures --out "$work/mpi_stopped" > "$work/mpi.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 1500); do
-  ls -a "$work" | grep -q '^\.mpi_stopped\.tmp\.' && break
-  sleep 0.02
-done
+wait_for_staging mpi_stopped
 kill -INT "$pid" 2> /dev/null || fail "validate under mpirun ended before Ctrl-C"
 wait "$pid"
 [ ! -e "$work/mpi_stopped" ] || fail "validate stopped under mpirun wrote $work/mpi_stopped"

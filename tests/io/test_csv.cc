@@ -156,53 +156,46 @@ TEST(RotorCommandCsv, EachRowFallsOnAControlTick) {
   EXPECT_EQ(load_rotor_commands_csv(thirds, x500_limits(300.0)).time_s.size(), 3u);
 }
 
+// What reading `content` as a reference path CSV gives: "accepted", or the refusal after the path.
+std::string path_refusal(const std::string& content) {
+  const auto path = write_temp_file("path.csv", content);
+  try {
+    read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
+  } catch (const InputError& e) {
+    return std::string(e.what()).substr(path.size());
+  }
+  return "accepted";
+}
+
 TEST(TimeSeriesCsv, ReferenceCoordinatesAndTimesHaveRanges) {
-  auto refusal = [](const std::string& content) -> std::string {
-    const auto path = write_temp_file("path.csv", content);
-    try {
-      read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
-    } catch (const InputError& e) {
-      return std::string(e.what()).substr(path.size());
-    }
-    return "accepted";
-  };
   const std::string header = "time_s,x_m,y_m,z_m\n";
-  EXPECT_EQ(refusal(header + "0,0,0,0\n1,10000,-10000,1\n"), "accepted");
-  EXPECT_EQ(refusal(header + "0,0,0,0\n1,10000.5,0,1\n"),
+  EXPECT_EQ(path_refusal(header + "0,0,0,0\n1,10000,-10000,1\n"), "accepted");
+  EXPECT_EQ(path_refusal(header + "0,0,0,0\n1,10000.5,0,1\n"),
             ": line 3: column x_m: value 10000.5 is out of range: must be in [-10000, 10000]");
-  EXPECT_EQ(refusal(header + "0,0,-1e5,0\n"), ": line 2: column y_m: value -1e5 is out of range: must be in [-10000, 10000]");
-  EXPECT_EQ(refusal(header + "0,0,0,0\n2e6,0,0,0\n"),
+  EXPECT_EQ(path_refusal(header + "0,0,-1e5,0\n"), ": line 2: column y_m: value -1e5 is out of range: must be in [-10000, 10000]");
+  EXPECT_EQ(path_refusal(header + "0,0,0,0\n2e6,0,0,0\n"),
             ": line 3: column time_s: value 2e6 is out of range: must be in [0, 1000000]");
-  EXPECT_EQ(refusal("\xEF\xBB\xBF" + header).substr(0, 40), ": line 1: UTF-8 byte-order mark at the s");
+  EXPECT_EQ(path_refusal("\xEF\xBB\xBF" + header).substr(0, 40), ": line 1: UTF-8 byte-order mark at the s");
   // Rows at least kMinPathTimeStep (1 µs) apart: fuzz_reference_csv's finding, a subnormal spacing.
-  EXPECT_EQ(refusal(header + "0,0,1,0e30\n5e-324,0,0,1\n1,1,0.5,3.25e2\n"),
+  EXPECT_EQ(path_refusal(header + "0,0,1,0e30\n5e-324,0,0,1\n1,1,0.5,3.25e2\n"),
             ": line 3: column time_s: rows must be at least 1e-06 s apart (5e-324 follows 0)");
-  EXPECT_EQ(refusal(header + "0,0,0,0\n1,0,0,0\n1.0000009,0,0,0\n"),
+  EXPECT_EQ(path_refusal(header + "0,0,0,0\n1,0,0,0\n1.0000009,0,0,0\n"),
             ": line 4: column time_s: rows must be at least 1e-06 s apart (1.0000009 follows 1)");
-  EXPECT_EQ(refusal(header + "0,0,0,0\n0.000001,1,0,0\n1,0,0,0\n"), "accepted");
+  EXPECT_EQ(path_refusal(header + "0,0,0,0\n0.000001,1,0,0\n1,0,0,0\n"), "accepted");
 }
 
 // A line of kMaxCsvLineBytes loads (as far as its cells go); one byte more, or a file with no line
 // end at all, is refused at that line once the limit is read, not read whole.
 TEST(TimeSeriesCsv, RefusesALineLongerThanTheLimit) {
-  auto refusal = [](const std::string& content) -> std::string {
-    const auto path = write_temp_file("long.csv", content);
-    try {
-      read_time_series_csv(path, std::vector<std::string>{"time_s", "x_m", "y_m", "z_m"});
-    } catch (const InputError& e) {
-      return std::string(e.what()).substr(path.size());
-    }
-    return "accepted";
-  };
   const std::string header = "time_s,x_m,y_m,z_m\n", rows = "0,0,0,0\n1,0,0,0\n";
   const std::string limit = "longer than " + std::to_string(kMaxCsvLineBytes) +
                             " bytes, the limit of a line of a CSV input (docs/formats.md §10.1)";
   const std::string comment = "#" + std::string(kMaxCsvLineBytes - 1, 'c');  // exactly at the limit
-  EXPECT_EQ(refusal(header + comment + "\n" + rows), "accepted");
-  EXPECT_EQ(refusal(header + comment + "\r\n" + rows), ": line 2: " + limit) << "the CR is a byte of the line";
-  EXPECT_EQ(refusal(header + comment + "c\n" + rows), ": line 2: " + limit);
-  EXPECT_EQ(refusal(header + rows + "2," + std::string(3 * kMaxCsvLineBytes, '0')), ": line 4: " + limit);
-  EXPECT_EQ(refusal(header + rows + "2,0,0,0"), "accepted") << "a last line without its end";
+  EXPECT_EQ(path_refusal(header + comment + "\n" + rows), "accepted");
+  EXPECT_EQ(path_refusal(header + comment + "\r\n" + rows), ": line 2: " + limit) << "the CR is a byte of the line";
+  EXPECT_EQ(path_refusal(header + comment + "c\n" + rows), ": line 2: " + limit);
+  EXPECT_EQ(path_refusal(header + rows + "2," + std::string(3 * kMaxCsvLineBytes, '0')), ": line 4: " + limit);
+  EXPECT_EQ(path_refusal(header + rows + "2,0,0,0"), "accepted") << "a last line without its end";
 }
 
 // kMaxCsvRows data rows load; the next is refused at its line (kMaxCsvRows + 2: the header is line
