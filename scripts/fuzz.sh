@@ -2,7 +2,7 @@
 # libFuzzer on every input loader (docs/testing.md §3.2): builds the harnesses of tests/fuzz in the
 # sanitized clang-14 build (build-sanitize: -DQUADTUNE_FUZZ=ON, ASan+UBSan, RelWithDebInfo; the
 # same configuration as scripts/test-sanitize.sh) and runs each for a bounded time on a corpus
-# seeded with the shipped files, one after the other (libFuzzer's -seed=1).
+# seeded with the shipped files, as many at a time as there are cores (libFuzzer's -seed=1).
 #   scripts/fuzz.sh [seconds-per-loader] [loader...]     (default 30 s, every loader)
 #   scripts/fuzz.sh --runs N [loader...]                  N inputs per loader, the same ones every time
 # The growing corpus stays in build-sanitize/corpus/<loader> (a later run starts from it). --runs is
@@ -76,11 +76,11 @@ PY
 # The harnesses write every input to a scratch file (tests/fuzz/fuzz_support.hpp): on a tmpfs when
 # there is one, since writing it to disk costs more than loading it (docs/testing.md §3.2).
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
-failed=()
-summary=()
-for loader in "${loaders[@]}"; do
-  seed_dir=$build/seeds/$loader corpus=$build/corpus/$loader artifacts=$build/artifacts/$loader/
-  budget=(-max_total_time="$seconds" -seed=1)
+# fuzz_one LOADER: one harness for its budget; its line of the summary goes to $build/fuzz_LOADER.result.
+fuzz_one() {
+  local loader=$1
+  local seed_dir=$build/seeds/$loader corpus=$build/corpus/$loader artifacts=$build/artifacts/$loader/
+  local budget=(-max_total_time="$seconds" -seed=1)
   if [ "$runs" -gt 0 ]; then
     corpus=$build/corpus-runs/$loader
     rm -rf "$corpus"
@@ -89,20 +89,33 @@ for loader in "${loaders[@]}"; do
   rm -rf "$seed_dir" && mkdir -p "$seed_dir" "$corpus" "$artifacts"
   for f in $(seeds "$loader"); do cp "$f" "$seed_dir/${f//\//_}"; done  # results/*/gains.json share a name
   dictionary "$loader" "$build/$loader.dict"
-  log=$build/fuzz_$loader.log
+  local log=$build/fuzz_$loader.log result=$build/fuzz_$loader.result
   echo "fuzz_$loader: ${budget[*]} (log $log)"
-  status=0
+  local status=0 start executed
   start=$(date +%s)
   "$build/fuzz/fuzz_$loader" "${budget[@]}" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -dict="$build/$loader.dict" -artifact_prefix="$artifacts" "$corpus" "$seed_dir" > "$log" 2>&1 || status=$?
   executed=$(grep -Eo '^#[0-9]+[[:space:]]+DONE' "$log" | grep -Eo '[0-9]+' || true)
   if [ $status -ne 0 ] || [ -z "$executed" ]; then
-    failed+=("$loader")
-    summary+=("fuzz_$loader: FINDING (exit $status), see $log and $artifacts")
+    echo "FINDING fuzz_$loader: exit $status, see $log and $artifacts" > "$result"
     tail -40 "$log" >&2
   else
-    summary+=("fuzz_$loader: #$executed DONE in $(( $(date +%s) - start )) s, clean (corpus $(ls "$corpus" | wc -l) inputs)")
+    echo "fuzz_$loader: #$executed DONE in $(( $(date +%s) - start )) s, clean (corpus $(ls "$corpus" | wc -l) inputs)" > "$result"
   fi
+}
+
+# As many harnesses at a time as there are cores; each is one process with its own corpus.
+for loader in "${loaders[@]}"; do
+  rm -f "$build/fuzz_$loader.result"
+  while [ "$(jobs -rp | wc -l)" -ge "$(nproc)" ]; do wait -n || true; done
+  fuzz_one "$loader" &
 done
-printf '%s\n' "${summary[@]}"
+wait
+failed=()
+for loader in "${loaders[@]}"; do
+  result=$build/fuzz_$loader.result
+  [ -f "$result" ] || echo "FINDING fuzz_$loader: the harness left no result" > "$result"
+  cat "$result"
+  grep -q '^FINDING' "$result" && failed+=("$loader")
+done
 [ ${#failed[@]} -eq 0 ] || { echo "fuzz: findings in: ${failed[*]}" >&2; exit 1; }

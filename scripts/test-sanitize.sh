@@ -8,7 +8,8 @@
 #   scripts/test-sanitize.sh [--build-only | --ci] [ctest arguments...]
 # --build-only builds and stops; --ci runs the GoogleTest unit tests alone: the command-line, schema,
 # deployment and architecture scripts (minutes each under the sanitizers: they tune again and again,
-# or start the loader hundreds of times) run in the Release suite; extra arguments go to ctest,
+# or start the loader hundreds of times) run in the Release suite, as does the optimum scan below;
+# extra arguments go to ctest,
 # e.g. -R '^Csv'.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,5 +28,8 @@ cmake --build build-sanitize -j"$(nproc)"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=0:detect_leaks=1}
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 slow=()
-[ $ci -eq 1 ] && slow=(-E '^(cli_|schema|deploy_|architecture_)')
+# The scan of one gain's optimum (Tuner.OptimizersFind...) flies about a thousand flights to check the
+# optimizers' accuracy, 78 s instrumented; the other Tuner tests run the NLopt algorithms and the
+# Jet Ceres stage instrumented (the numeric-Jacobian Ceres stage then runs in the Release suite only).
+[ $ci -eq 1 ] && slow=(-E '^(cli_|schema|deploy_|architecture_|Tuner\.OptimizersFindTheScannedOptimumOfOneGain$)')
 ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" "${slow[@]}" "$@"

@@ -116,9 +116,9 @@ int run_robust_command(const RobustCommandOptions& o) {
   // The final verdict's job, loaded (and its --count checked) before any work.
   final_job(o, plan, gain_set_to_string(problem.gain_set), out);
   std::unique_ptr<OutputDirectory> staging;
-  if (world.rank() == 0) staging = std::make_unique<OutputDirectory>(out, o.force, "--out");
   const int threads = plan.tunable.tuning.threads;
   return run_interruptible("robust", "nothing written", [&] {
+    if (world.rank() == 0) staging = std::make_unique<OutputDirectory>(out, o.force, "--out");
     StderrProgress progress(quiet);
     RoundPrinter printer(quiet);
     const RobustOutcome outcome =

@@ -117,6 +117,9 @@ int run_tune(const TuneOptions& o) {
   const nlohmann::json fingerprint = journal_fingerprint(problem, spec, tool_description());
   JournalRecord earlier;
   if (!o.resume_dir.empty()) earlier = journal_to_resume(o.resume_dir, fingerprint);
+  // Installed before the staging directory exists: a signal from then on is a flag the run looks at
+  // (mpirun's SIGTERM in between killed rank 0 and left the directory behind, under load).
+  InterruptHandler handler;
   std::unique_ptr<OutputDirectory> staging;  // rank 0 writes
   if (world.rank() == 0)
     staging = std::make_unique<OutputDirectory>(out, o.force, "--out", resuming_in_place, carried_over);
@@ -126,7 +129,6 @@ int run_tune(const TuneOptions& o) {
   if (world.rank() == 0) journal = std::make_unique<JournalFile>(dir + "/" + kJournalFile, fingerprint, std::move(earlier.entries));
 
   const bool quiet = o.quiet || world.rank() != 0;
-  InterruptHandler handler;
   std::unique_ptr<SigkillDeadline> deadline;  // mpirun's SIGKILL follows its SIGTERM (cli/mpi_deadline.hpp)
   if (staging && world.size() > 1)
     deadline = std::make_unique<SigkillDeadline>(

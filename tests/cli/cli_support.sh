@@ -46,3 +46,9 @@ wait_for_staging() {
     sleep 0.02
   done
 }
+
+# $default_sigint <command...> runs the command with SIGINT at its default action, as in a
+# terminal's foreground job (a simple command, so that $! is the command's own process). A script
+# started in the background hands its background jobs SIGINT ignored (POSIX), bash cannot undo
+# that, and mpirun then loses Ctrl-C.
+default_sigint=(/usr/bin/python3 -c 'import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execvp(sys.argv[1], sys.argv[1:])')

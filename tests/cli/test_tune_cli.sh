@@ -80,14 +80,14 @@ status=$?
 shortened_problem "$src/problems/paper.json" "$work/slow.json" '
 p["flight"]["duration_s"] = 3600.0
 p["tuning"]["training_scenarios"]["count"] = 2'
-timeout 300 mpirun -n 2 "$quadtune" tune --problem "$work/slow.json" --no-figures --threads 1 --out "$work/killed" \
+"${default_sigint[@]}" timeout 300 mpirun -n 2 "$quadtune" tune --problem "$work/slow.json" --no-figures --threads 1 --out "$work/killed" \
   > "$work/mpi.log" 2>&1 &
 pid=$!
 wait_for_staging killed
 kill -INT "$pid" 2> /dev/null || fail "the hour-long tune under mpirun ended before Ctrl-C"
 wait "$pid"
 [ "$(head -1 "$work/killed/tuning_journal.bin")" = "quadtune tuning journal v1" ] ||
-  fail "Ctrl-C under mpirun kept no journal: $(ls -a "$work/killed" 2>&1) $(tail -3 "$work/mpi.log")"
+  fail "Ctrl-C under mpirun kept no journal: $(ls -a "$work" "$work/killed" 2>&1) $(cat "$work/mpi.log")"
 grep -qF "quadtune tune --problem $work/slow.json --resume $work/killed" "$work/mpi.log" ||
   fail "Ctrl-C under mpirun does not say how to resume: $(tail -3 "$work/mpi.log")"
 ! ls -a "$work" | grep -q '\.tmp\.' || fail "Ctrl-C under mpirun left a temporary: $(ls -a "$work")"

@@ -38,7 +38,7 @@ status=$?
 [ ! -e "$work/mpi_rejected" ] || fail "bad input under mpirun wrote $work/mpi_rejected"
 # Ctrl-C under mpirun: mpirun sends the ranks SIGTERM, which killed rank 0 at once and left its
 # staging directory; now each rank stops after its flight in the air and nothing is left.
-mpirun -n 2 "$quadtune" validate "${base[@]}" --threads 1 --no-figures --out "$work/mpi_stopped" > "$work/mpi.log" 2>&1 &
+"${default_sigint[@]}" mpirun -n 2 "$quadtune" validate "${base[@]}" --threads 1 --no-figures --out "$work/mpi_stopped" > "$work/mpi.log" 2>&1 &
 pid=$!
 wait_for_staging mpi_stopped
 kill -INT "$pid" 2> /dev/null || fail "validate under mpirun ended before Ctrl-C"

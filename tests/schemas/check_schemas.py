@@ -158,8 +158,13 @@ class Schema:
                 stack.append(s.get("then", {}))
         return out
 
+    def accepts(self, nodes, value):
+        """Whether every one of nodes (the subschemas that apply to a value) accepts value."""
+        return all(self.validator.evolve(schema=s).is_valid(value) for s in nodes)
+
     def ranges(self, instance, path=(), node=None):
-        """(path, schema node, bound keyword) for every bound stated on a number of instance."""
+        """(path, schema node, bound keyword, every node that applies there) for every bound stated
+        on a number of instance."""
         nodes = self.applicable(self.root if node is None else node, instance)
         if isinstance(instance, bool):
             return
@@ -167,7 +172,7 @@ class Schema:
             for s in nodes:
                 for b in BOUNDS:
                     if b in s:
-                        yield path, s, b
+                        yield path, s, b, nodes
         elif isinstance(instance, dict):
             for key, value in instance.items():
                 for s in nodes:
@@ -297,7 +302,7 @@ def collect_probes(schemas, src):
             print(f"FAIL {rel} as probed: {[e.message[:80] for e in schema.errors(original)[:3]]}")
             continue
         probes.append(Probe(kind, rel, original, (), "unchanged", False, "the document itself"))
-        for value_path, node, bound in list(schema.ranges(original)):
+        for value_path, node, bound, applicable in list(schema.ranges(original)):
             key = (where[id(node)], bound)
             if key in probed[kind]:
                 continue
@@ -306,7 +311,9 @@ def collect_probes(schemas, src):
                 data = copy.deepcopy(original)
                 set_at(data, value_path, value)
                 probe = Probe(kind, rel, data, value_path, value, refuse, f"{bound} of {key[0]}")
-                if bool(schema.errors(data)) != refuse:
+                # Only this value differs from the document, which the schema accepts: the subschemas
+                # that apply to it decide (a whole-document validation per probe costs 30 times more).
+                if schema.accepts(applicable, value) == refuse:
                     failures += 1
                     print(f"FAIL {probe.desc}: the schema {'accepts' if refuse else 'refuses'} it")
                 else:

@@ -360,8 +360,12 @@ TEST(TrainingSet, AProblemWhoseTrainingNamesASetFliesHeldOutDraws) {
     EXPECT_EQ(scenario_to_json(s), scenario_to_json(set.draw_held_out(DrawPool::training, i).scenario));
   }
   // None is one of the set's own scenarios, which validate --set flies; the check pool is another.
-  for (int k = 0; k < set.size(); ++k)
-    for (const Scenario& s : training) ASSERT_NE(scenario_to_json(s), scenario_to_json(set.draw(k).scenario)) << k;
+  std::vector<json> drawn;
+  for (const Scenario& s : training) drawn.push_back(scenario_to_json(s));
+  for (int k = 0; k < set.size(); ++k) {
+    const json own = scenario_to_json(set.draw(k).scenario);
+    for (const json& d : drawn) ASSERT_NE(d, own) << k;
+  }
   for (int i = 0; i < count; ++i)
     EXPECT_EQ(set.draw_held_out(DrawPool::check, i).scenario.sample_index(), 2 * kPoolStride + i);
   EXPECT_NE(scenario_to_json(set.draw_held_out(DrawPool::check, 0).scenario), scenario_to_json(training[0]));
