@@ -166,27 +166,48 @@ DrydenTurbulence DrydenTurbulence::realise(const DrydenSpec& spec, ScenarioRng& 
   for (int j = 0; j < 3; ++j)
     d.filters[static_cast<std::size_t>(j)] = make_filter(j == 0, d.sigma_mps(j), d.length_m(j) / spec.airspeed_mps, dt);
   const auto n = static_cast<std::size_t>(std::ceil(spec.duration_s * spec.sample_rate_hz)) + 1;
-  d.series_uvw.resize(n);
-  ScenarioRng noise(d.noise_seed);
-  std::array<Eigen::Vector2d, 3> x;
-  for (std::size_t j = 0; j < 3; ++j) {
-    const double n1 = standard_normal(noise), n2 = standard_normal(noise);
-    x[j] = d.filters[j].P_chol * Eigen::Vector2d(n1, n2);  // stationary from the start
-  }
-  for (std::size_t k2 = 0; k2 < n; ++k2) {
-    for (std::size_t j = 0; j < 3; ++j) {
-      d.series_uvw[k2](static_cast<Eigen::Index>(j)) = (d.filters[j].C * x[j])(0, 0);
-      const double n1 = standard_normal(noise), n2 = standard_normal(noise);
-      x[j] = d.filters[j].Phi * x[j] + d.filters[j].Q_chol * Eigen::Vector2d(n1, n2);
-    }
-  }
+  d.series = std::make_shared<const DrydenSeries>(d.filters, d.noise_seed, n);
   return d;
+}
+
+DrydenSeries::DrydenSeries(const std::array<DrydenFilter, 3>& filters, std::uint64_t noise_seed, std::size_t samples)
+    : filters_(filters), size_(samples), noise_(noise_seed), blocks_((samples + kBlock - 1) / kBlock) {
+  for (std::size_t j = 0; j < 3; ++j) {
+    const double n1 = standard_normal(noise_), n2 = standard_normal(noise_);
+    state_[j] = filters_[j].P_chol * Eigen::Vector2d(n1, n2);  // stationary from the start
+  }
+}
+
+const Eigen::Vector3d& DrydenSeries::operator[](std::size_t k) const {
+  const std::size_t block = k / kBlock;
+  if (block >= made_.load(std::memory_order_acquire)) make_through(block);
+  return blocks_[block][k % kBlock];
+}
+
+std::size_t DrydenSeries::samples_made() const {
+  const std::size_t made = made_.load(std::memory_order_acquire);
+  return made == 0 ? 0 : (made - 1) * kBlock + blocks_[made - 1].size();
+}
+
+void DrydenSeries::make_through(std::size_t block) const {
+  const std::lock_guard lock(mutex_);
+  for (std::size_t b = made_.load(std::memory_order_relaxed); b <= block; ++b) {
+    std::vector<Eigen::Vector3d>& out = blocks_[b];
+    out.resize(std::min(kBlock, size_ - b * kBlock));
+    for (Eigen::Vector3d& sample : out)
+      for (std::size_t j = 0; j < 3; ++j) {
+        sample(static_cast<Eigen::Index>(j)) = (filters_[j].C * state_[j])(0, 0);
+        const double n1 = standard_normal(noise_), n2 = standard_normal(noise_);
+        state_[j] = filters_[j].Phi * state_[j] + filters_[j].Q_chol * Eigen::Vector2d(n1, n2);
+      }
+    made_.store(b + 1, std::memory_order_release);
+  }
 }
 
 Eigen::Vector3d DrydenTurbulence::uvw_at(double t) const {
   const double i = std::floor(std::max(t, 0.0) * spec.sample_rate_hz);
-  const auto last = static_cast<double>(series_uvw.size() - 1);
-  return series_uvw[static_cast<std::size_t>(std::min(i, last))];
+  const auto last = static_cast<double>(series->size() - 1);
+  return (*series)[static_cast<std::size_t>(std::min(i, last))];
 }
 
 Eigen::Vector3d DrydenTurbulence::at(double t) const {

@@ -14,6 +14,7 @@
 #include "quadtune/plant/rk4.hpp"
 #include "quadtune/sim/closed_loop.hpp"
 #include "quadtune/sim/distribution.hpp"
+#include "quadtune/sim/distribution.hpp"
 #include "quadtune/runtime/flatness.hpp"
 #include "quadtune/sim/sensors.hpp"
 #include "quadtune/sim/simulation.hpp"
@@ -332,16 +333,17 @@ TEST(Disturbances, DrydenHasTheSpecifiedVarianceAndAutocorrelation) {
   spec.sample_rate_hz = 50.0;
   ScenarioRng rng(2024);
   const DrydenTurbulence d = DrydenTurbulence::realise(spec, rng);
-  const std::size_t n = d.series_uvw.size();
+  const DrydenSeries& series = *d.series;
+  const std::size_t n = series.size();
   for (int j = 0; j < 3; ++j) {
     const double sigma = d.sigma_mps(j);
     const double T = d.length_m(j) / spec.airspeed_mps;
     double mean = 0;
-    for (const auto& v : d.series_uvw) mean += v(j);
+    for (std::size_t k = 0; k < n; ++k) mean += series[k](j);
     mean /= static_cast<double>(n);
     auto cov = [&](std::size_t lag) {
       double c = 0;
-      for (std::size_t k = 0; k + lag < n; ++k) c += (d.series_uvw[k](j) - mean) * (d.series_uvw[k + lag](j) - mean);
+      for (std::size_t k = 0; k + lag < n; ++k) c += (series[k](j) - mean) * (series[k + lag](j) - mean);
       return c / static_cast<double>(n - lag);
     };
     // Sampling error of the variance ~ sigma^2 sqrt(2 T / duration) (< 2 % here); 5 %.
@@ -360,8 +362,60 @@ TEST(Disturbances, DrydenHasTheSpecifiedVarianceAndAutocorrelation) {
   }
   // Seeded: the same draw gives the same series; it enters through the wind, in world axes.
   ScenarioRng rng2(2024);
-  EXPECT_EQ(DrydenTurbulence::realise(spec, rng2).series_uvw[777], d.series_uvw[777]);
-  EXPECT_EQ(d.at(15.55), d.series_uvw[777]);  // heading 0: u along world x
+  EXPECT_EQ((*DrydenTurbulence::realise(spec, rng2).series)[777], series[777]);
+  EXPECT_EQ(d.at(15.55), series[777]);  // heading 0: u along world x
+}
+
+// The series is made on demand, block by block (sim/scenario.hpp): the numbers are those of the
+// whole series made at once in sample order (the recursion below), read in any order and from
+// several threads at once, and a flight holds only the samples it reached: 2 s of an hour's spec.
+TEST(Disturbances, DrydenSeriesIsMadeOnDemandWithTheNumbersOfTheWholeSeries) {
+  DrydenSpec spec;
+  spec.severity = DrydenSeverity::moderate;
+  spec.duration_s = 3600.0;
+  spec.sample_rate_hz = 100.0;
+  ScenarioRng rng(99);
+  const DrydenTurbulence d = DrydenTurbulence::realise(spec, rng);
+  const std::size_t n = d.series->size();
+  ASSERT_EQ(n, 360001u);
+  // The whole series, made at once: x_0 from the stationary covariance, then per sample and axis
+  // the output and the next state, two N(0, 1) draws each, in that order.
+  std::vector<Eigen::Vector3d> whole(n);
+  ScenarioRng noise(d.noise_seed);
+  std::array<Eigen::Vector2d, 3> x;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const double n1 = standard_normal(noise), n2 = standard_normal(noise);
+    x[j] = d.filters[j].P_chol * Eigen::Vector2d(n1, n2);
+  }
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = 0; j < 3; ++j) {
+      whole[k](static_cast<Eigen::Index>(j)) = (d.filters[j].C * x[j])(0, 0);
+      const double n1 = standard_normal(noise), n2 = standard_normal(noise);
+      x[j] = d.filters[j].Phi * x[j] + d.filters[j].Q_chol * Eigen::Vector2d(n1, n2);
+    }
+
+  // A flight of 2 s: at most one block beyond the samples it reached.
+  for (double t = 0.0; t <= 2.0; t += 0.001) d.at(t);
+  EXPECT_GE(d.series->samples_made(), 201u);
+  EXPECT_LE(d.series->samples_made(), 201u + 4096u);
+  for (std::size_t k = 0; k <= 200; ++k) ASSERT_EQ((*d.series)[k], whole[k]) << k;
+
+  // A fresh series read from its end first, then by four threads at once.
+  ScenarioRng again(99);
+  const DrydenTurbulence e = DrydenTurbulence::realise(spec, again);
+  EXPECT_EQ((*e.series)[n - 1], whole[n - 1]);
+  EXPECT_EQ(e.series->samples_made(), n);
+  ScenarioRng third(99);
+  const DrydenTurbulence f = DrydenTurbulence::realise(spec, third);
+  std::vector<int> mismatches(4, 0);
+  std::vector<std::thread> readers;
+  for (int r = 0; r < 4; ++r)
+    readers.emplace_back([&, r] {
+      for (std::size_t k = static_cast<std::size_t>(r); k < n; k += 3)
+        mismatches[static_cast<std::size_t>(r)] += (*f.series)[k] != whole[k] ? 1 : 0;
+    });
+  for (std::thread& t : readers) t.join();
+  for (int r = 0; r < 4; ++r) EXPECT_EQ(mismatches[static_cast<std::size_t>(r)], 0) << r;
 }
 
 TEST(Disturbances, NewKindsDrawAfterTheExistingOnes) {

@@ -15,6 +15,9 @@
 // Definitions: docs/plant.md §5.
 #include <cstdint>
 #include <array>
+#include <mutex>
+#include <memory>
+#include <atomic>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -236,7 +239,7 @@ struct Gust {
 // Each filter is discretised exactly at the sample period (zero-order hold of nothing: the exact
 // discrete Gauss-Markov process with the filter's covariance), started from its stationary
 // distribution and driven by N(0, 1) draws from mt19937_64 seeded by one draw of the scenario's
-// generator; the series is generated once at realise(), then held between samples and after its end.
+// generator; the series (DrydenSeries) is held between samples and after its end.
 struct DrydenFilter {
   Eigen::Matrix2d Phi = Eigen::Matrix2d::Zero();        // state transition over one sample
   Eigen::Matrix2d Q_chol = Eigen::Matrix2d::Zero();     // Cholesky factor of the process noise
@@ -247,13 +250,36 @@ struct DrydenFilter {
   Eigen::Matrix2d P = Eigen::Matrix2d::Zero();
 };
 
+// The samples of a Dryden series, made on demand: block b (kBlock samples) is made, in order, the
+// first time a flight reaches it, so a flight of T s holds about T sample_rate_hz samples whatever
+// duration_s is (docs/plant.md §5.3); the numbers are those of making the whole series at once.
+// Flights on several threads share one series: a block once made is read without a lock.
+class DrydenSeries {
+ public:
+  DrydenSeries(const std::array<DrydenFilter, 3>& filters, std::uint64_t noise_seed, std::size_t samples);
+  std::size_t size() const { return size_; }
+  const Eigen::Vector3d& operator[](std::size_t k) const;  // u, v, w of sample k < size()
+  std::size_t samples_made() const;
+
+ private:
+  static constexpr std::size_t kBlock = 4096;
+  void make_through(std::size_t block) const;
+  std::array<DrydenFilter, 3> filters_;
+  std::size_t size_ = 0;
+  mutable std::mutex mutex_;
+  mutable ScenarioRng noise_;
+  mutable std::array<Eigen::Vector2d, 3> state_;
+  mutable std::vector<std::vector<Eigen::Vector3d>> blocks_;  // ceil(size / kBlock) slots, made in order
+  mutable std::atomic<std::size_t> made_{0};                   // blocks made
+};
+
 struct DrydenTurbulence {
   DrydenSpec spec;
   Eigen::Vector3d sigma_mps = Eigen::Vector3d::Zero();   // u, v, w
   Eigen::Vector3d length_m = Eigen::Vector3d::Zero();    // L_u, L_v, L_w
   std::uint64_t noise_seed = 0;
   std::array<DrydenFilter, 3> filters;
-  std::vector<Eigen::Vector3d> series_uvw;               // one sample per 1/sample_rate_hz
+  std::shared_ptr<const DrydenSeries> series;            // one sample per 1/sample_rate_hz
 
   static DrydenTurbulence realise(const DrydenSpec& spec, ScenarioRng& rng);
   static DrydenFilter make_filter(bool first_order, double sigma, double T, double dt);
