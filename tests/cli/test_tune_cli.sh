@@ -77,10 +77,12 @@ status=$?
 # odls_base_sigkill_timeout), SIGKILL: an evaluation in flight longer than that (hour-long flights)
 # left nothing but rank 0's staging directory. Rank 0 now commits it, with the journal of the
 # evaluations made, before the SIGKILL: tune --resume continues it. The exit status is mpirun's.
+# The SIGKILL comes 4 s after the SIGTERM here (rank 0 commits after half of it): at the default
+# second, a suite busy on both cores left the staging directory now and then.
 shortened_problem "$src/problems/paper.json" "$work/slow.json" '
 p["flight"]["duration_s"] = 3600.0
 p["tuning"]["training_scenarios"]["count"] = 2'
-"${default_sigint[@]}" timeout 300 mpirun -n 2 "$quadtune" tune --problem "$work/slow.json" --no-figures --threads 1 --out "$work/killed" \
+"${default_sigint[@]}" timeout 300 mpirun --mca odls_base_sigkill_timeout 4 -n 2 "$quadtune" tune --problem "$work/slow.json" --no-figures --threads 1 --out "$work/killed" \
   > "$work/mpi.log" 2>&1 &
 pid=$!
 wait_for_staging killed
