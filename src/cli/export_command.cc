@@ -15,6 +15,7 @@
 #include "quadtune/io/output_files.hpp"
 #include "quadtune/io/problem_file.hpp"
 #include "quadtune/io/sha256.hpp"
+#include "quadtune/io/validation_files.hpp"
 #include "quadtune/runtime/gain_set_file.hpp"
 #include "quadtune/tune/odd_ratios.hpp"
 #include "quadtune/tune/tuning_cost.hpp"
@@ -36,6 +37,7 @@ struct ExportOptions {
 struct GateVerdict {
   bool passes = false;
   bool failed = false;  // the record judged these gains and they failed: validating again cannot help
+  int scenarios_needed = 0;  // > 0: they passed on too few scenarios for the bound the gate applies
   std::string reason;  // why it does not pass
   std::string problem_file, problem_sha256;
 };
@@ -58,9 +60,41 @@ void check_record_agrees(const nlohmann::json& j, const std::string& path) {
       throw InputError(path + ": /requirements/" + std::to_string(i) + "/holds: must be true or false");
     all_hold = all_hold && r.at("holds").get<bool>();
   }
-  if (j.at("verdict") != (all_hold ? "pass" : "fail"))
-    throw InputError(path + ": /verdict: \"" + j.at("verdict").get<std::string>() + "\" does not follow from its "
-                     "requirements (" + (all_hold ? "every one holds" : "one does not hold") + ")");
+  const std::string verdict = j.at("verdict").get<std::string>();
+  if (all_hold ? verdict != "pass" : verdict != "fail" && verdict != "not_enough_evidence")
+    throw InputError(path + ": /verdict: \"" + verdict + "\" does not follow from its requirements (" +
+                     (all_hold ? "every one holds" : "one does not hold") + ")");
+  // The evidence: its counts agree with the record's, and its bound is the one they give.
+  const nlohmann::json evidence = j.value("evidence", nlohmann::json());
+  const auto whole = [&](const char* key) { return evidence.contains(key) && evidence.at(key).is_number_integer(); };
+  if (!evidence.is_object() || !whole("scenarios") || !whole("failed_scenarios"))
+    throw InputError(path + ": /evidence: must hold the scenarios and the failed_scenarios as whole numbers");
+  if (evidence.at("scenarios") != count)
+    throw InputError(path + ": /evidence/scenarios: must equal /inputs/count");
+  const long failed = evidence.at("failed_scenarios").get<long>();
+  if (failed < crashed.get<long>() || failed > count.get<long>())
+    throw InputError(path + ": /evidence/failed_scenarios: must lie in [/crashed_scenarios, /inputs/count] (a crash fails)");
+}
+
+// The record's failure_probability requirement, else the gate's default: at most 5 % at 95 %.
+void required_evidence(const nlohmann::json& j, const std::string& path, ExportRecord& record) {
+  record.required_bound = 0.05;
+  record.confidence = kEvidenceConfidence;
+  record.required_by = "the export gate's default";
+  const nlohmann::json& requirements = j.at("requirements");
+  for (std::size_t i = 0; i < requirements.size(); ++i) {
+    const nlohmann::json& r = requirements[i];
+    if (r.value("metric", "") != kFailureProbability) continue;
+    const std::string at = path + ": /requirements/" + std::to_string(i);
+    const nlohmann::json max = r.value("max", nlohmann::json()), confidence = r.value("confidence", nlohmann::json());
+    if (!max.is_number() || !(max.get<double>() > 0.0 && max.get<double>() < 1.0))
+      throw InputError(at + "/max: must be a probability in (0, 1)");
+    if (!confidence.is_number() || !(confidence.get<double>() > 0.0 && confidence.get<double>() < 1.0))
+      throw InputError(at + "/confidence: must be in (0, 1)");
+    record.required_bound = max.get<double>();
+    record.confidence = confidence.get<double>();
+    record.required_by = "the record's requirement";
+  }
 }
 
 GateVerdict judge_record(const std::string& path, const std::string& gain_sha256, ExportRecord& record) {
@@ -97,9 +131,30 @@ GateVerdict judge_record(const std::string& path, const std::string& gain_sha256
     record.verdict = "none";  // the record says nothing about this gain set
   } else if (record.verdict != "pass") {
     v.reason = path + " records the verdict \"" + record.verdict + "\" for this gain set";
-    v.failed = true;
+    v.failed = record.verdict == "fail";
   } else {
     v.passes = true;
+  }
+  // The evidence, recomputed from the record's counts (its own bound is not trusted), against the
+  // bound the deployment asks for.
+  required_evidence(j, path, record);
+  record.failed_scenarios = j.at("evidence").at("failed_scenarios").get<long>();
+  record.failure_probability_bound =
+      failure_probability_bound(static_cast<int>(record.failed_scenarios), static_cast<int>(record.validated_scenarios),
+                                record.confidence);
+  if (record.verdict == "not_enough_evidence" && !v.passes && v.reason.find("another gain set") == std::string::npos)
+    v.scenarios_needed = scenarios_needed(record.required_bound, record.confidence);
+  if (v.passes && record.failure_probability_bound > record.required_bound) {
+    v.passes = false;
+    char line[400];
+    std::snprintf(line, sizeof line,
+                  "%s passes on too little evidence for a deployment: %ld of %ld scenarios failed, so a scenario fails "
+                  "with probability at most %.3g at %.0f %% confidence, and %s asks at most %.3g",
+                  path.c_str(), record.failed_scenarios, record.validated_scenarios, record.failure_probability_bound,
+                  100.0 * record.confidence, record.required_by.c_str(), record.required_bound);
+    v.reason = line;
+    v.failed = static_cast<double>(record.failed_scenarios) >= record.required_bound * record.validated_scenarios;
+    v.scenarios_needed = v.failed ? 0 : scenarios_needed(record.required_bound, record.confidence);
   }
   return v;
 }
@@ -209,6 +264,13 @@ int run_export(const ExportOptions& o) {
                      ". Validating the same gains again gives the same verdict: tune gains for the set's world with "
                      "`quadtune robust --problem P --set SET` (docs/robust.md), which validates what it keeps, or give "
                      "--force (the export then records \"forced\")");
+  if (!gate.passes && !o.force && gate.scenarios_needed > 0)
+    throw InputError("refusing to export " + o.gains_file + ": " + gate.reason +
+                     ". More scenarios may give the evidence: validate again with --count " +
+                     std::to_string(std::max(gate.scenarios_needed, static_cast<int>(record.validated_scenarios) + 1)) +
+                     " or more (at least " + std::to_string(scenarios_needed(record.required_bound, record.confidence)) +
+                     " with none failing), state the bound the deployment needs as a failure_probability requirement "
+                     "(docs/formats.md §6), or give --force (the export then records \"forced\")");
   if (!gate.passes && !o.force)
     throw InputError("refusing to export " + o.gains_file + ": " + gate.reason +
                      ". An autopilot flies validated gains only: run `quadtune validate --problem P --gains " +

@@ -218,6 +218,15 @@ int run_validate(const ValidateOptions& given) {
   const ValidationJob job = load_job(o);
   const std::string out = o.out_dir.empty() ? "results/" + job.problem.name + "/validate" : o.out_dir;
   const int threads = o.threads > 0 ? o.threads : default_threads();
+  if (!o.quiet)
+    for (const Requirement& r : job.requirements)
+      if (r.is_evidence()) {
+        const int needed = scenarios_needed(r.max, r.confidence);
+        std::cerr << "quadtune validate: " << r.describe() << " needs at least " << needed
+                  << " scenarios, none failing; this run flies " << job.count
+                  << (job.count < needed ? ": too few to pass, give --count " + std::to_string(needed) + " or more" : "")
+                  << "\n";
+      }
   if (mpi_world().size() > 1) {
     const int status =
         run_interruptible("validate", "nothing written", [&] { return run_validate_ranks(job, o, out, threads); });

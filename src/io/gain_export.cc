@@ -1,6 +1,7 @@
 #include "quadtune/io/gain_export.hpp"
 
 #include <charconv>
+#include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -213,6 +214,17 @@ std::string provenance_lines(const GainSet& set, const std::string& prefix) {
       out << " over " << validation.value("scenarios", 0L) << " scenarios, record " << validation.value("file", "")
           << " (SHA-256 " << validation.value("sha256", "") << ")";
     out << "\n";
+    if (validation.contains("evidence")) {
+      const Json& e = validation.at("evidence");
+      char line[320];
+      std::snprintf(line, sizeof line,
+                    "evidence: %ld of %ld scenarios failed: a scenario fails with probability at most %.3g at %.0f %% "
+                    "confidence (Clopper-Pearson); %s asks at most %.3g\n",
+                    e.value("failed_scenarios", 0L), validation.value("scenarios", 0L),
+                    e.value("failure_probability_bound", 1.0), 100.0 * e.value("confidence", 0.0),
+                    e.value("required_by", std::string()).c_str(), e.value("required_bound", 0.0));
+      out << prefix << line;
+    }
     if (record.value("forced", false))
       out << prefix << "FORCED: exported with --force, without a passing validation record for this gain set\n";
     if (record.value("snapped", false))
@@ -247,6 +259,12 @@ nlohmann::ordered_json ExportRecord::to_json() const {
   j["gain_set_sha256"] = gain_set_sha256;
   j["validation"] = {{"verdict", verdict}, {"file", validation_file}, {"sha256", validation_sha256},
                      {"scenarios", validated_scenarios}};
+  if (!required_by.empty())
+    j["validation"]["evidence"] = {{"failed_scenarios", failed_scenarios},
+                                   {"failure_probability_bound", failure_probability_bound},
+                                   {"confidence", confidence},
+                                   {"required_bound", required_bound},
+                                   {"required_by", required_by}};
   j["forced"] = forced;
   j["snapped"] = snapped;
   j["snapped_from_sha256"] = snapped_from_sha256;

@@ -18,6 +18,7 @@ namespace {
 std::vector<std::string> requirement_metrics() {
   std::vector<std::string> m = scenario_metric_names(FlightMode::position);
   m.push_back(kCrashedScenarios);
+  m.push_back(kFailureProbability);
   return m;
 }
 
@@ -25,14 +26,19 @@ std::vector<std::string> requirement_metrics() {
 // checked by read_requirement (and named in the description).
 FormatPtr make_requirement_format() {
   return share(
-      ObjectFormat("A bound on a statistic of one per-scenario metric, or on the crash count (docs/formats.md §6). "
-                   "Rules the loader also checks: percentile is required, except for crashed_scenarios, which takes "
-                   "none and whose max is a whole number of scenarios in [0, 1000000]; x and y only in position "
-                   "mode; the same metric and percentile at most once in a list.",
+      ObjectFormat("A bound on a statistic of one per-scenario metric, on the crash count, or on the probability "
+                   "that a scenario fails (docs/formats.md §6). Rules the loader also checks: percentile is "
+                   "required, except for crashed_scenarios, which takes none and whose max is a whole number of "
+                   "scenarios in [0, 1000000], and failure_probability, which takes none, needs confidence and a max "
+                   "in (0, 1); confidence only with failure_probability; x and y only in position mode; the same "
+                   "metric and percentile at most once in a list.",
                    "requirement")
           .choice("metric", requirement_metrics(), "The metric bounded.")
           .number("percentile", Range::left_open(0.0, 100.0),
                   "Nearest rank, ceil(p N / 100); a crashed scenario ranks above every flown one.")
+          .optional()
+          .number("confidence", Range::open(0.0, 1.0),
+                  "failure_probability only: the confidence of the one-sided Clopper-Pearson bound.")
           .optional()
           .number("max", Range::non_negative(1e9), "Largest value allowed, in the metric's unit."));
 }
@@ -54,7 +60,15 @@ Requirement read_requirement(JsonReader r, FlightMode mode) {
   Requirement q;
   q.metric = requirement_metrics()[r.choice("metric")];
   q.max = r.number("max");
-  if (q.metric == kCrashedScenarios) {
+  if (q.metric != kFailureProbability && r.has("confidence"))
+    r.fail("confidence", "not allowed: only failure_probability has a confidence");
+  if (q.metric == kFailureProbability) {
+    if (r.has("percentile")) r.fail("percentile", "not allowed: failure_probability bounds the share of failing scenarios");
+    if (!r.has("confidence")) r.fail("confidence", "missing required key (failure_probability states its confidence)");
+    q.confidence = r.number("confidence");
+    if (!(q.max > 0.0 && q.max < 1.0))
+      r.fail("max", "value " + describe_value(q.max) + " is not a probability in (0, 1)");
+  } else if (q.metric == kCrashedScenarios) {
     if (r.has("percentile")) r.fail("percentile", "not allowed: crashed_scenarios counts every crash");
     if (q.max != std::floor(q.max) || q.max > 1e6)
       r.fail("max", "value " + describe_value(q.max) +

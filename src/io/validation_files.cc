@@ -46,7 +46,9 @@ nlohmann::ordered_json requirement_json(const RequirementResult& r) {
   nlohmann::ordered_json j;
   j["requirement"] = r.requirement.describe();
   j["metric"] = r.requirement.metric;
-  if (r.requirement.metric != kCrashedScenarios) j["percentile"] = r.requirement.percentile;
+  if (r.requirement.metric != kCrashedScenarios && !r.requirement.is_evidence())
+    j["percentile"] = r.requirement.percentile;
+  if (r.requirement.is_evidence()) j["confidence"] = r.requirement.confidence;
   j["max"] = r.requirement.max;
   j["holds"] = r.holds;
   j["value"] = optional_json(r.value);
@@ -88,6 +90,23 @@ bool ValidationVerdict::passed() const {
   return std::all_of(requirements.begin(), requirements.end(), [](const RequirementResult& r) { return r.holds; });
 }
 
+bool ValidationVerdict::not_enough_evidence() const {
+  return !passed() && std::all_of(requirements.begin(), requirements.end(), [this](const RequirementResult& r) {
+    return r.holds || (r.requirement.is_evidence() && failed < r.requirement.max * scenarios);
+  });
+}
+
+const char* ValidationVerdict::name() const {
+  return passed() ? "pass" : not_enough_evidence() ? "not_enough_evidence" : "fail";
+}
+
+int scenarios_needed(double max_probability, double confidence) {
+  int n = static_cast<int>(std::ceil(std::log1p(-confidence) / std::log1p(-max_probability)));
+  while (n > 1 && failure_probability_bound(0, n - 1, confidence) <= max_probability) --n;  // rounding at the edge
+  while (failure_probability_bound(0, n, confidence) > max_probability) ++n;
+  return std::max(n, 1);
+}
+
 double failure_probability_bound(int failed, int scenarios, double confidence) {
   if (failed >= scenarios) return 1.0;
   // P(X <= f | n, p), summed in log space; decreasing in p: bisection for the p where it is 1 - c.
@@ -110,8 +129,13 @@ double failure_probability_bound(int failed, int scenarios, double confidence) {
 ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std::vector<Requirement>& requirements,
                         FlightMode mode, double planned_duration_s) {
   ValidationVerdict v;
+  v.scenarios = static_cast<int>(outcomes.size());
   const std::vector<ScenarioMetrics> view = metrics_view(outcomes);
-  for (const Requirement& r : requirements) v.requirements.push_back(evaluate(r, view));
+  for (const Requirement& r : requirements) {
+    RequirementResult result;
+    if (!r.is_evidence()) result = evaluate(r, view);
+    v.requirements.push_back(result);  // evidence: judged below, over the failures
+  }
   v.aggregates = summarise(view, mode);
   double worst = std::numeric_limits<double>::infinity();
   for (const ScenarioOutcome& o : outcomes) {
@@ -122,6 +146,16 @@ ValidationVerdict judge(const std::vector<ScenarioOutcome>& outcomes, const std:
       worst = score;
       v.worst_scenario = o.index;
     }
+  }
+  for (std::size_t i = 0; i < requirements.size(); ++i) {
+    const Requirement& q = requirements[i];
+    if (!q.is_evidence()) continue;
+    RequirementResult& r = v.requirements[i];
+    r.requirement = q;
+    r.value = v.scenarios > 0 ? failure_probability_bound(v.failed, v.scenarios, q.confidence) : 1.0;
+    r.margin = q.max - *r.value;
+    r.relative_margin = *r.margin / q.max;
+    r.holds = *r.value <= q.max;
   }
   return v;
 }
@@ -137,7 +171,7 @@ std::string validation_json(const ValidationInputs& inputs, const ValidationVerd
   j["format"] = "quadtune.validation";
   j["version"] = kValidationFormatVersion;
   j["tool"] = tool;
-  j["verdict"] = verdict.passed() ? "pass" : "fail";
+  j["verdict"] = verdict.name();
   j["inputs"] = inputs;
   j["crashed_scenarios"] = verdict.crashed;
   const int n = inputs.value("count", 0);

@@ -173,7 +173,7 @@ std::string comparison_json(const ComparisonRun& run) {
     o["window"] = reading_json(c.window);
     o["robustness"] = {{"pass_rate", c.pass_rate},
                        {"crashed", c.crashed},
-                       {"verdict", c.verdict.passed() ? "pass" : "fail"},
+                       {"verdict", c.verdict.name()},
                        {"tracking_error_p95_whole", number_or_null(c.whole.tracking_p95)},
                        {"tracking_error_worst_whole", number_or_null(c.whole.tracking_worst)},
                        {"tracking_error_p95_window", number_or_null(c.window.tracking_p95)},

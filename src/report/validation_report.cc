@@ -121,14 +121,20 @@ namespace {
 std::string requirements_held(const ValidationVerdict& v) {
   const auto held = std::count_if(v.requirements.begin(), v.requirements.end(), [](const auto& r) { return r.holds; });
   if (v.passed()) return "every requirement holds";
+  if (v.not_enough_evidence()) return "every requirement on the flights holds, the evidence is too thin";
   return std::to_string(held) + " of " + std::to_string(v.requirements.size()) + " requirements hold";
+}
+
+// "PASS", "FAIL" or "NOT ENOUGH EVIDENCE".
+const char* verdict_word(const ValidationVerdict& v) {
+  return v.passed() ? "PASS" : v.not_enough_evidence() ? "NOT ENOUGH EVIDENCE" : "FAIL";
 }
 
 }  // namespace
 
 std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int scenarios) {
   std::ostringstream s;
-  s << (v.passed() ? "PASS" : "FAIL") << ": " << requirements_held(v) << "; " << scenarios << " scenarios, "
+  s << verdict_word(v) << ": " << requirements_held(v) << "; " << scenarios << " scenarios, "
     << v.crashed << " crashed, worst scenario " << v.worst_scenario << "\n";
   char evidence[200];
   std::snprintf(evidence, sizeof evidence,
@@ -137,6 +143,11 @@ std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int 
                 v.failed, scenarios, failure_probability_bound(v.failed, scenarios, kEvidenceConfidence),
                 100.0 * kEvidenceConfidence);
   s << evidence;
+  for (const RequirementResult& r : v.requirements)
+    if (r.requirement.is_evidence() && !r.holds && v.failed < r.requirement.max * scenarios)
+      s << "  " << r.requirement.describe() << " needs at least "
+        << scenarios_needed(r.requirement.max, r.requirement.confidence)
+        << " scenarios with none failing (more when some fail): validate with a larger --count\n";
   for (const RequirementResult& r : v.requirements) {
     s << "  " << (r.holds ? "ok  " : "FAIL") << "  " << r.requirement.describe() << ": ";
     if (!r.value)
@@ -198,7 +209,7 @@ std::string validation_html(const ValidationInputs& inputs, const ValidationVerd
        "th{background:#eee}td.l{text-align:left}.pass{color:#2a7a2a}.fail{color:#c62828}img{max-width:100%}"
        "code{font-size:90%}</style></head><body>\n";
   h << "<h1>" << html_escape(title) << "</h1>\n<p class=\"" << (pass ? "pass" : "fail") << "\"><b>"
-    << (pass ? "PASS" : "FAIL") << "</b>: " << requirements_held(v) << " over " << inputs.value("count", 0)
+    << verdict_word(v) << "</b>: " << requirements_held(v) << " over " << inputs.value("count", 0)
     << " scenarios; " << v.crashed << " crashed; worst scenario " << v.worst_scenario << ".</p>\n";
   h << "<h2>Inputs</h2>\n<table><tr><th>input</th><th>file</th><th>SHA-256</th></tr>\n";
   for (const char* key : {"problem", "gain_set", "scenarios", "requirements"}) {

@@ -88,6 +88,8 @@ std::string Requirement::describe() const {
   s.precision(6);
   if (metric == kCrashedScenarios)
     s << "crashed scenarios <= " << max;
+  else if (is_evidence())
+    s << "failure probability <= " << max << " at " << 100.0 * confidence << " % confidence";
   else
     s << "p" << percentile << " of " << metric << " <= " << max;
   return s.str();
@@ -102,7 +104,15 @@ int nearest_rank(double percentile, int n) {
   return std::clamp(static_cast<int>(std::ceil(exact)), 1, n);
 }
 
+std::vector<Requirement> without_evidence(const std::vector<Requirement>& requirements) {
+  std::vector<Requirement> out;
+  for (const Requirement& r : requirements)
+    if (!r.is_evidence()) out.push_back(r);
+  return out;
+}
+
 RequirementResult evaluate(const Requirement& req, const std::vector<ScenarioMetrics>& scenarios) {
+  if (req.is_evidence()) throw std::invalid_argument("evaluate: " + req.describe() + " is judged over the failures");
   RequirementResult r;
   r.requirement = req;
   if (req.metric == kCrashedScenarios) {
@@ -163,7 +173,7 @@ double tightest_margin(const std::vector<Requirement>& requirements, const Fligh
   if (m.crashed) return -std::numeric_limits<double>::infinity();
   double tightest = std::numeric_limits<double>::infinity();
   for (const Requirement& req : requirements) {
-    if (req.metric == kCrashedScenarios) continue;
+    if (req.metric == kCrashedScenarios || req.is_evidence()) continue;
     const double v = scenario_metric(m, req.metric);
     tightest = std::min(tightest, req.max > 0.0 ? (req.max - v) / req.max : -v);
   }

@@ -53,7 +53,8 @@ bool requirements_hold(const ValidationJob& job, int count, double gain, int ext
   const auto outcomes = fly_scenarios(job.problem, job.gains, source, 0, count, std::max(threads, 1),
                                       [](const Scenario& s) { return scenario_to_json(s); },
                                       [interrupt](int, int) { throw_if_interrupted(interrupt); });
-  return judge(outcomes, job.requirements, job.problem.mode, job.problem.timing.duration_s).passed();
+  // A trial of a few scenarios is judged on metrics and crashes, not on the evidence they give.
+  return judge(outcomes, without_evidence(job.requirements), job.problem.mode, job.problem.timing.duration_s).passed();
 }
 
 Margins measure_margins(const ValidationJob& job, const MarginOptions& options, int threads,

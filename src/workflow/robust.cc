@@ -47,7 +47,9 @@ std::vector<ScenarioOutcome> check_round(const RobustPlan& plan, const RobustOpt
   round.check_count = options.check_count;
   const HeldOutDraws draws(plan.set, DrawPool::check, round.check_first, round.check_count);
   std::vector<ScenarioOutcome> outcomes = fly_on_every_process(problem, round.gains, draws, draws.size(), threads, group, interrupt);
-  round.check = judge(outcomes, plan.requirements, problem.mode, problem.timing.duration_s);
+  // A round's check (a few dozen draws) is judged on metrics and crashes; the evidence the
+  // requirements ask for is the final verdict's, on the set's own scenarios.
+  round.check = judge(outcomes, without_evidence(plan.requirements), problem.mode, problem.timing.duration_s);
   round.worst_score = severity_score(plan.requirements, outcomes[static_cast<std::size_t>(round.check.worst_scenario)].metrics,
                                      problem.timing.duration_s);
   round.check_wall_s = seconds_since(t0);

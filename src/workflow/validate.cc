@@ -86,7 +86,7 @@ nlohmann::ordered_json worst_case_json(const ValidationJob& job, const WorstCase
                                {"drawn", w.box[i].drawn}, {"worst", w.values[i]}});
   bool holds = true;
   s["requirements"] = nlohmann::ordered_json::array();
-  for (const Requirement& r : job.requirements) {
+  for (const Requirement& r : without_evidence(job.requirements)) {
     const RequirementResult result = evaluate(r, {{0, &w.metrics}});
     holds = holds && result.holds;
     s["requirements"].push_back(requirement_json(result));

@@ -8,8 +8,41 @@ source "$(dirname "$0")/cli_support.sh"
 
 problem="$src/problems/paper.json"
 gains="$src/results/paper/gains.json"
-"$quadtune" validate --problem "$problem" --gains "$gains" --count 4 --no-figures --quiet --out "$work/valid" ||
-  fail "validate of the shipped gains failed"
+# The problem's requirements and a failure probability of at most 0.6 at 95 %, which 4 scenarios
+# none failing give (1 - 0.05^(1/4) = 0.527).
+requirements_with() {  # requirements_with <max> <confidence> <file>: the problem's, plus evidence
+  /usr/bin/python3 - "$problem" "$1" "$2" "$3" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+req = p["validation"]["requirements"] + [
+    {"metric": "failure_probability", "confidence": float(sys.argv[3]), "max": float(sys.argv[2])}]
+json.dump({"format": "quadtune.requirements", "version": 1, "name": "evidence", "description": "test",
+           "requirements": req}, open(sys.argv[4], "w"))
+PY
+}
+requirements_with 0.6 0.95 "$work/loose.json"
+"$quadtune" validate --problem "$problem" --gains "$gains" --count 4 --requirements "$work/loose.json" --no-figures \
+  --quiet --out "$work/valid" || fail "validate of the shipped gains failed"
+# Without a failure_probability requirement the gate applies 5 % at 95 %: 4 scenarios cannot give it.
+"$quadtune" validate --problem "$problem" --gains "$gains" --count 4 --no-figures --quiet --out "$work/thin" ||
+  fail "validate of the shipped gains on the problem's requirements failed"
+expect_exit_2 "passes on too little evidence for a deployment: 0 of 4 scenarios failed" "$work/out.json" export \
+  --gains "$gains" --format json --validation "$work/thin/validation.json" --out "$work/out.json"
+grep -qF "the export gate's default asks at most 0.05" "$work/stderr" || fail "the refusal does not name the default bound"
+grep -qF "validate again with --count 59 or more" "$work/stderr" || fail "the refusal does not say how many scenarios"
+# A requirement of 5 % at 95 % over 4 scenarios: validate says up front it needs 59, the verdict is
+# "not enough evidence", and export asks for more scenarios.
+requirements_with 0.05 0.95 "$work/strict.json"
+"$quadtune" validate --problem "$problem" --gains "$gains" --count 4 --requirements "$work/strict.json" --no-figures \
+  --out "$work/too_few" > "$work/stdout" 2> "$work/stderr"
+[ $? -eq 1 ] || fail "a verdict on too few scenarios did not exit 1"
+grep -qF "failure probability <= 0.05 at 95 % confidence needs at least 59 scenarios, none failing; this run flies 4: too few" \
+  "$work/stderr" || fail "validate does not say up front how many scenarios the evidence needs: $(cat "$work/stderr")"
+grep -q "^NOT ENOUGH EVIDENCE: " "$work/stdout" || fail "the verdict is not NOT ENOUGH EVIDENCE: $(head -3 "$work/stdout")"
+grep -qF '"verdict": "not_enough_evidence"' "$work/too_few/validation.json" || fail "validation.json's verdict"
+expect_exit_2 'records the verdict "not_enough_evidence"' "$work/out.json" export --gains "$gains" --format json \
+  --validation "$work/too_few/validation.json" --out "$work/out.json"
+grep -qF "validate again with --count 59 or more" "$work/stderr" || fail "the refusal does not ask for 59 scenarios"
 other="$work/other_gains.json"
 sed 's/"note": "/"note": "edited /' "$gains" > "$other"  # the same gains, other bytes: another gain set
 cp "$other" "$work/other_copy.json"
@@ -32,6 +65,9 @@ expect_exit_2 "/inputs/count: must be at least 1" "$work/out.json" export --gain
 edited "r['requirements'][0]['holds'] = False" "$work/contradicted.json"
 expect_exit_2 '/verdict: "pass" does not follow from its requirements' "$work/out.json" export --gains "$gains" \
   --format json --validation "$work/contradicted.json" --out "$work/out.json"
+edited "r['evidence']['failed_scenarios'] = 5" "$work/more_failed.json"
+expect_exit_2 "/evidence/failed_scenarios: must lie in [/crashed_scenarios, /inputs/count]" "$work/out.json" export \
+  --gains "$gains" --format json --validation "$work/more_failed.json" --out "$work/out.json"
 edited "r['crashed_scenarios'] = 5" "$work/crashes.json"
 expect_exit_2 "/crashed_scenarios: must be a whole number in [0, /inputs/count]" "$work/out.json" export \
   --gains "$gains" --format json --validation "$work/crashes.json" --out "$work/out.json"
@@ -84,6 +120,8 @@ expect_exit_2 "exists; give --force" - export --gains "$gains" --format json --v
   --out "$work/params.yaml" || fail "ROS 2 export failed"
 "$quadtune" export --gains "$gains" --format c-header --scalar float --validation "$work/valid/validation.json" --quiet \
   --out "$work/gains.hpp" || fail "header export failed"
+grep -qF "evidence: 0 of 4 scenarios failed: a scenario fails with probability at most 0.527 at 95 % confidence" \
+  "$work/gains.hpp" || fail "the header's opening comment does not state the evidence"
 "$quadtune" export --gains "$other" --format json --force --quiet --out "$work/forced.json" || fail "--force did not pass the gate"
 "$quadtune" export --gains "$gains" --format json --snap --validation "$work/valid/validation.json" --problem "$problem" \
   --quiet --out "$work/snapped.json" || fail "--snap export failed"
@@ -101,6 +139,9 @@ assert out == source, "the JSON export changed more than provenance.export"
 assert record["gain_set_sha256"] == hashlib.sha256(open(gains, "rb").read()).hexdigest(), "gain-set SHA-256"
 assert record["validation"]["verdict"] == "pass" and not record["forced"] and not record["snapped"], record
 assert record["validation"]["sha256"] == hashlib.sha256(open(f"{work}/valid/validation.json", "rb").read()).hexdigest()
+evidence = record["validation"]["evidence"]
+assert evidence["failed_scenarios"] == 0 and evidence["required_by"] == "the record's requirement", evidence
+assert evidence["required_bound"] == 0.6 and abs(evidence["failure_probability_bound"] - (1 - 0.05 ** 0.25)) < 1e-12, evidence
 forced = json.load(open(f"{work}/forced.json"))["provenance"]["export"]
 assert forced["forced"] and forced["validation"]["verdict"] == "none", forced
 params = yaml.safe_load(open(f"{work}/params.yaml"))

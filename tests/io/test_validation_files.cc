@@ -149,6 +149,18 @@ TEST(RequirementsFile, RefusesWhatItCannotJudge) {
   QUADTUNE_EXPECT_INPUT_ERROR([] { read_array("[]"); }, "/requirements: must hold at least one requirement");
   QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "rms_error.z", "percentile": 95}])"); },
                               "/requirements/0/max");
+  QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "failure_probability", "max": 0.05}])"); },
+                              "/requirements/0/confidence: missing required key");
+  QUADTUNE_EXPECT_INPUT_ERROR(
+      [] { read_array(R"([{"metric": "failure_probability", "confidence": 0.95, "percentile": 95, "max": 0.05}])"); },
+      "/requirements/0/percentile: not allowed");
+  QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "failure_probability", "confidence": 0.95, "max": 1}])"); },
+                              "/requirements/0/max", "not a probability in (0, 1)");
+  QUADTUNE_EXPECT_INPUT_ERROR([] { read_array(R"([{"metric": "failure_probability", "confidence": 1, "max": 0.05}])"); },
+                              "/requirements/0/confidence");
+  QUADTUNE_EXPECT_INPUT_ERROR(
+      [] { read_array(R"([{"metric": "rms_error.z", "percentile": 95, "confidence": 0.9, "max": 1}])"); },
+      "/requirements/0/confidence: not allowed");
 }
 
 TEST(RequirementsFile, AFileNamesItsFormat) {
@@ -183,6 +195,48 @@ TEST(Evidence, ClopperPearsonBoundAndTheScenariosA95Per95VerdictNeeds) {
     }
     EXPECT_NEAR(cdf, 0.05, 1e-9) << f << " of " << n;
   }
+}
+
+// n flights, the first `failing` of them above a p50 bound on the position error (one flight
+// each breaks it on its own flight), the rest within it.
+std::vector<ScenarioOutcome> flights(int n, int failing) {
+  std::vector<ScenarioOutcome> out;
+  for (int k = 0; k < n; ++k) {
+    ScenarioOutcome o = outcome(k);
+    o.metrics = awkward_metrics(false);
+    o.metrics.position_rms_error_m = k < failing ? 2.0 : 0.5;
+    out.push_back(o);
+  }
+  return out;
+}
+
+// failure_probability is judged over the scenarios that fail: 0 of 59 and 1 of 93 pass at 5 %/95 %;
+// 58 and 92 are too few ("not enough evidence": fewer failed than 5 % of them); 3 of 59 fail
+// outright (3 >= 0.05 x 59), as does thin evidence beside a broken bound on a metric.
+TEST(Evidence, AFailureProbabilityRequirementPassesOnEnoughScenariosOnly) {
+  const std::vector<Requirement> req = read_array(R"([{"metric": "position_rms_error_m", "percentile": 50, "max": 1},
+      {"metric": "failure_probability", "confidence": 0.95, "max": 0.05}])");
+  auto verdict = [&](int n, int failing) { return judge(flights(n, failing), req, FlightMode::position, 10.0); };
+  const ValidationVerdict enough = verdict(59, 0);
+  EXPECT_STREQ(enough.name(), "pass");
+  EXPECT_EQ(*enough.requirements[1].value, failure_probability_bound(0, 59, 0.95));
+  EXPECT_STREQ(verdict(93, 1).name(), "pass");
+  EXPECT_EQ(verdict(93, 1).failed, 1);
+  for (const auto& [n, failing] : {std::pair{58, 0}, std::pair{92, 1}}) {
+    const ValidationVerdict thin = verdict(n, failing);
+    EXPECT_STREQ(thin.name(), "not_enough_evidence") << n;
+    EXPECT_TRUE(thin.requirements[0].holds);
+    EXPECT_FALSE(thin.requirements[1].holds);
+  }
+  EXPECT_STREQ(verdict(59, 3).name(), "fail");
+  EXPECT_STREQ(verdict(58, 40).name(), "fail");  // p50 broken
+  // The confidence is the requirement's: 0 of 59 bounds it by 5 % at 95 % but not at 99 %.
+  std::vector<Requirement> strict = req;
+  strict[1].confidence = 0.99;
+  EXPECT_STREQ(judge(flights(59, 0), strict, FlightMode::position, 10.0).name(), "not_enough_evidence");
+  EXPECT_EQ(scenarios_needed(0.05, 0.95), 59);
+  EXPECT_EQ(scenarios_needed(0.01, 0.99), 459);
+  EXPECT_EQ(scenarios_needed(0.05, 0.99), 90);
 }
 
 }  // namespace

@@ -71,6 +71,7 @@ def with_every_disturbance_and_requirement(problem):
     problem["validation"]["requirements"] += [
         {"metric": "rms_error.roll", "percentile": 100, "max": 0.5},
         {"metric": "control_effort_rms.u_yaw_Nm", "percentile": 0.5, "max": 1e9},
+        {"metric": "failure_probability", "confidence": 0.95, "max": 0.5},
     ]
 
 
@@ -86,9 +87,14 @@ def with_every_distribution(dset):
     generator["template"].update({"mass_scale": 1.0, "inertia_scale": [1.0, 1.0, 1.0]})
 
 
+def with_evidence(requirements):
+    requirements["requirements"].append({"metric": "failure_probability", "confidence": 0.95, "max": 0.5})
+
+
 SYNTHETIC = [
     ("problem", os.path.join("problems", "x500_figure_eight.json"), with_every_disturbance_and_requirement),
     ("disturbance_set", os.path.join("problems", "disturbances", "mild.json"), with_every_distribution),
+    ("requirements", os.path.join("problems", "requirements", "paper_strict.json"), with_evidence),
 ]
 
 

@@ -21,6 +21,13 @@ struct ExportRecord {
   std::string validation_sha256;
   std::string verdict = "none";  // the record's verdict: pass, fail, or none
   long validated_scenarios = 0;
+  // The record's evidence (validation.json "evidence") and the bound the gate applied to it: the
+  // record's failure_probability requirement, else the gate's default (docs/formats.md §8).
+  long failed_scenarios = 0;
+  double failure_probability_bound = 1.0;
+  double confidence = 0.95;
+  double required_bound = 0.05;
+  std::string required_by;  // empty: no record was read
   bool forced = false;  // exported without a passing record for this gain set (--force)
   bool snapped = false; // exponents moved to odd ratios h/n (--snap): not the validated gains
   std::string snapped_from_sha256;

@@ -30,8 +30,18 @@ struct ValidationVerdict {
   int crashed = 0;
   int failed = 0;  // scenarios that crashed or broke a requirement's bound on their own flight
   int worst_scenario = -1;  // the lowest severity_score (sim/requirements.hpp), ties to the lower index
+  int scenarios = 0;
   bool passed() const;
+  // Not passed, yet every requirement on metrics and crashes holds and each failure_probability one
+  // that fails does so for want of scenarios: fewer failed than max of those flown, so that more
+  // scenarios failing at the same rate would bound it.
+  bool not_enough_evidence() const;
+  const char* name() const;  // "pass", "fail" or "not_enough_evidence" (validation.json's verdict)
 };
+
+// The fewest scenarios, none failing, whose bound at confidence is at most max_probability:
+// ceil(ln(1 - confidence) / ln(1 - max_probability)), 59 for 5 % at 95 %.
+int scenarios_needed(double max_probability, double confidence);
 
 // The evidence of a verdict (docs/formats.md §7): with f of n scenarios failed, the one-sided
 // Clopper-Pearson upper bound on the probability that a scenario of the same world fails, at

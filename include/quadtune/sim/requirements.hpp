@@ -22,16 +22,25 @@ std::vector<std::string> scenario_metric_names(FlightMode mode);
 double scenario_metric(const FlightMetrics& metrics, const std::string& name);
 
 inline const std::string kCrashedScenarios = "crashed_scenarios";
+// Evidence (docs/formats.md §6): "a scenario of this world fails with probability at most max, at
+// confidence": the one-sided Clopper-Pearson bound over the scenarios flown, a scenario failing when
+// it crashes or breaks a metric's bound on its own flight (io/validation_files.hpp judges it).
+inline const std::string kFailureProbability = "failure_probability";
 
-// "the p-th percentile of metric over the scenarios is at most max", or for kCrashedScenarios
-// "at most max scenarios crash". A crashed scenario ranks above every flown one (its metrics cover
+// "the p-th percentile of metric over the scenarios is at most max", for kCrashedScenarios
+// "at most max scenarios crash", for kFailureProbability the bound above. A crashed scenario ranks above every flown one (its metrics cover
 // only the flight until the crash), so a percentile that reaches a crash fails.
 struct Requirement {
   std::string metric;
   double percentile = 100.0;  // (0, 100]; not used by kCrashedScenarios
   double max = 0.0;           // >= 0, in the metric's unit
+  double confidence = 0.95;   // kFailureProbability only: in (0, 1)
   std::string describe() const;  // e.g. "p95 of rms_error.z <= 0.05"
+  bool is_evidence() const { return metric == kFailureProbability; }
 };
+
+// The requirements on metrics and crashes alone (what one flight, or a few, can be judged by).
+std::vector<Requirement> without_evidence(const std::vector<Requirement>& requirements);
 
 // 1-based nearest rank of the p-th percentile of n >= 1 values.
 int nearest_rank(double percentile, int n);
@@ -52,6 +61,7 @@ struct ScenarioMetrics {
   const FlightMetrics* metrics = nullptr;
 };
 
+// A requirement on a metric or on crashes (std::invalid_argument for kFailureProbability).
 RequirementResult evaluate(const Requirement& requirement, const std::vector<ScenarioMetrics>& scenarios);
 
 // Aggregates of one metric over the scenarios that did not crash (count may be 0: then the
@@ -65,7 +75,8 @@ struct MetricSummary {
 
 std::vector<MetricSummary> summarise(const std::vector<ScenarioMetrics>& scenarios, FlightMode mode);
 
-// The smallest relative margin over the requirements (not kCrashedScenarios) for one flight, as if
+// The smallest relative margin over the requirements on metrics (not kCrashedScenarios or
+// kFailureProbability) for one flight, as if
 // it were the whole set: max - value over max (minus the value when max is 0); +inf when no
 // requirement bounds a metric, -inf for a crashed flight.
 double tightest_margin(const std::vector<Requirement>& requirements, const FlightMetrics& metrics);
