@@ -1,5 +1,6 @@
 #include "quadtune/io/scenario_json.hpp"
 
+#include <cstdio>
 #include <tuple>
 #include <utility>
 
@@ -211,6 +212,9 @@ GustSpec read_gust(JsonReader& r) {
   return g;
 }
 
+// The Dryden samples one scenario may hold, its entries together (read_scenario_spec).
+constexpr double kMaxDrydenSamplesPerScenario = 4e6;
+
 DrydenSpec read_dryden(JsonReader& r) {
   DrydenSpec d;
   const std::size_t severity = r.choice("severity");
@@ -336,6 +340,17 @@ ScenarioSpec read_scenario_spec(JsonReader& reader) {
   if (r.has("torque_coefficient_scale")) e.torque_coefficient_scale = r.number("torque_coefficient_scale");
   if (r.has("motor_time_constant_scale")) e.motor_time_constant_scale = r.number("motor_time_constant_scale");
   for (JsonReader d : r.objects("disturbances")) s.disturbances.push_back(read_disturbance(d));
+  // The memory the Dryden series of one flight may take, all entries together: a flight as long as
+  // their duration_s makes every sample (sim/scenario.hpp DrydenSeries), 24 bytes each.
+  double dryden_samples = 0.0;
+  for (const DisturbanceSpec& d : s.disturbances)
+    if (const auto* dryden = std::get_if<DrydenSpec>(&d)) dryden_samples += dryden->duration_s * dryden->sample_rate_hz;
+  if (dryden_samples > kMaxDrydenSamplesPerScenario) {
+    char held[32];
+    std::snprintf(held, sizeof held, "%.6g", dryden_samples);
+    r.fail("disturbances", std::string("its dryden entries hold ") + held +
+                               " samples in all (duration_s * sample_rate_hz summed): at most 4e6 (96 MB) per scenario");
+  }
   r.finish();
   return s;
 }

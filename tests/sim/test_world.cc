@@ -428,6 +428,16 @@ TEST(WorldKeys, StrictReadingNamesTheFilePointerAndRule) {
     return j;
   };
   rejects(with("arm_scale", 2.5), "/arm_scale", "must be in [0.5, 2]");
+  // Five Dryden entries of 1e6 samples each, every one within its own bound: 5e6 in all.
+  json dryden = {{"type", "dryden"}, {"severity", "light"}, {"altitude_m", 10.0}, {"airspeed_mps", 5.0},
+                 {"heading_rad", 0.0}, {"duration_s", 1000.0}, {"sample_rate_hz", 1000.0}};
+  rejects(scenario_json(json::array({dryden, dryden, dryden, dryden, dryden})), "/disturbances",
+          "hold 5e+06 samples in all");
+  {
+    const json four = scenario_json(json::array({dryden, dryden, dryden, dryden}));
+    JsonReader r(four, "x.json");
+    EXPECT_EQ(read_scenario_spec(r).disturbances.size(), 4u);  // 4e6: at the bound
+  }
   rejects(with("thrust_coefficient_scale", 0.4), "/thrust_coefficient_scale", "must be in [0.5, 2]");
   rejects(with("torque_coefficient_scale", 3), "/torque_coefficient_scale", "must be in [0.5, 2]");
   rejects(with("motor_time_constant_scale", 0.0), "/motor_time_constant_scale", "must be in (0, 10]");
