@@ -271,8 +271,11 @@ std::string shard_json(const ValidationInputs& inputs, int shard, int shards, co
 FlightMetrics metrics_from_json(const nlohmann::json& j, const std::string& file, const std::string& pointer) {
   FlightMetrics m;
   if (!j.is_object()) bad(file, pointer, "must be an object of flight metrics");
+  // Every metric a flight writes is a length, an angle, a time, an effort or a variation: >= 0.
   auto num = [&](const nlohmann::json& obj, const std::string& key, const std::string& at) {
-    return number_at(obj, key, file, at);
+    const double v = number_at(obj, key, file, at);
+    if (!(v >= 0.0)) bad(file, at + "/" + key, "value " + describe_value(v) + " must be >= 0 (a flight metric)");
+    return v;
   };
   m.duration_s = num(j, "duration_s", pointer);
   if (!j.contains("crashed") || !j.at("crashed").is_boolean()) bad(file, pointer + "/crashed", "must be true or false");
@@ -290,7 +293,7 @@ FlightMetrics metrics_from_json(const nlohmann::json& j, const std::string& file
     ChannelMetrics ch{num(c, "rms_error", at), num(c, "max_abs_error", at), num(c, "iae", at), num(c, "itae", at), {}, {}};
     if (c.contains("settling_time_s") && !c.at("settling_time_s").is_null()) ch.settling_time_s = num(c, "settling_time_s", at);
     if (c.contains("overshoot_percent") && !c.at("overshoot_percent").is_null())
-      ch.overshoot_percent = num(c, "overshoot_percent", at);
+      ch.overshoot_percent = number_at(c, "overshoot_percent", file, at);
     m.channel_names.emplace_back(name);
     m.channel.push_back(ch);
   }
@@ -313,15 +316,19 @@ Shard load_shard(const std::string& path) { return shard_from_text(read_input_fi
 
 Shard shard_from_text(const std::string& text, const std::string& path) {
   const nlohmann::json j = parse_json_text(text, path);
-  if (!j.is_object() || j.value("format", "") != "quadtune.validation_shard")
+  if (!j.is_object() || !j.contains("format") || j.at("format") != "quadtune.validation_shard")
     bad(path, "/format", "must be \"quadtune.validation_shard\" (a file written by quadtune validate --shard)");
-  if (j.value("version", 0) != kValidationFormatVersion)
-    bad(path, "/version", "must be " + std::to_string(kValidationFormatVersion));
+  // Whole numbers: 1.0 or "1" is not a version, 2.5 not a shard.
+  const auto whole = [&](const char* key, long lo, long hi) {
+    if (!j.contains(key) || !j.at(key).is_number_integer() || j.at(key).get<long>() < lo || j.at(key).get<long>() > hi)
+      bad(path, std::string("/") + key, "must be a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(j.at(key).get<long>());
+  };
+  whole("version", kValidationFormatVersion, kValidationFormatVersion);
   Shard s;
   s.file = path;
-  s.shard = static_cast<int>(number_at(j, "shard", path, ""));
-  s.shards = static_cast<int>(number_at(j, "shards", path, ""));
-  if (!(s.shards >= 1 && s.shard >= 1 && s.shard <= s.shards)) bad(path, "/shard", "must be in [1, shards]");
+  s.shards = whole("shards", 1, 1000000);
+  s.shard = whole("shard", 1, s.shards);
   if (!j.contains("inputs") || !j.at("inputs").is_object()) bad(path, "/inputs", "must be an object");
   s.inputs = ordered(j.at("inputs"));
   if (!j.contains("scenarios") || !j.at("scenarios").is_array()) bad(path, "/scenarios", "must be an array");

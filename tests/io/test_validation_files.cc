@@ -110,6 +110,28 @@ TEST(ValidationFiles, MergingNeedsEveryShardOnceWithTheSameInputs) {
                               "not_a_shard.json: /format: must be \"quadtune.validation_shard\"");
 }
 
+// A shard is read by the rules of what validate writes: whole numbers where it writes them, and
+// flight metrics >= 0 (each edit below was accepted and copied into the merged outputs before).
+TEST(ValidationFiles, AShardOfWrongTypesOrNegativeMetricsIsRefused) {
+  const ValidationInputs inputs = {{"count", 1}};
+  const nlohmann::json shard = nlohmann::json::parse(shard_json(inputs, 1, 1, {outcome(0)}));
+  auto refused = [&](const std::string& pointer, const nlohmann::json& value, const std::string& rule) {
+    nlohmann::json edited = shard;
+    edited[nlohmann::json::json_pointer(pointer)] = value;
+    QUADTUNE_EXPECT_INPUT_ERROR([&] { load_shard(write_temp_file("edited_shard.json", edited.dump())); },
+                                "edited_shard.json: " + pointer, rule);
+  };
+  EXPECT_EQ(load_shard(write_temp_file("edited_shard.json", shard.dump())).outcomes.size(), 1u);
+  refused("/version", 1.0, "must be a whole number in [1, 1]");
+  refused("/version", "1", "must be a whole number in [1, 1]");
+  refused("/format", 7, "must be \"quadtune.validation_shard\"");
+  refused("/shard", 2.5, "must be a whole number in [1, 1]");
+  refused("/shards", 0, "must be a whole number in [1, 1000000]");
+  refused("/scenarios/0/metrics/saturation_time_s", -1.0, "must be >= 0");
+  refused("/scenarios/0/metrics/channels/z/iae", -0.5, "must be >= 0");
+  refused("/scenarios/0/metrics/position_rms_error_m", -1e-9, "must be >= 0");
+}
+
 std::vector<Requirement> read_array(const std::string& array_json, FlightMode mode = FlightMode::position) {
   const nlohmann::json j = nlohmann::json::parse("{\"requirements\": " + array_json + "}");
   JsonReader r(j, "req.json", "", &requirements_file_format());
