@@ -43,6 +43,7 @@ quadtune_test(test_validation_files io/test_validation_files.cc LAYER io)
 quadtune_test(test_output_files io/test_output_files.cc LAYER io)
 quadtune_test(test_flight_files io/test_flight_files.cc LAYER io)
 quadtune_test(test_figures report/test_figures.cc)
+quadtune_test(test_validation_report report/test_validation_report.cc)
 
 # The command line: exit status 2 and nothing written on bad input; a replay writes its files.
 add_test(NAME cli_simulate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulate_cli.sh $<TARGET_FILE:quadtune>
@@ -134,7 +135,7 @@ endforeach()
 add_test(NAME schemas_shipped_files COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/schemas/check_schemas.py
          ${QUADTUNE_SOURCE_DIR} $<TARGET_FILE:quadtune>)
 
-# Export: headers written by `quadtune export --format c-header` from shipped gain sets (forced: the
+# Export: headers written by `quadtune export --format cpp-header` from shipped gain sets (forced: the
 # build has no validation record). Each compiles alone, with nothing but the standard library, under
 # -Wall -Wextra -Wpedantic -Werror in C++17 and C++20 (a build failure if not), and test_exported_headers
 # loads them into the runtime and flies them against the JSON.
@@ -148,7 +149,7 @@ foreach(spec "paper_double:paper:double" "paper_float:paper:float" "crazyflie2_c
   list(GET parts 2 scalar)
   add_custom_command(OUTPUT ${EXPORTED_DIR}/${header_name}.hpp
     COMMAND ${CMAKE_COMMAND} -E remove -f ${EXPORTED_DIR}/${header_name}.hpp
-    COMMAND $<TARGET_FILE:quadtune> export --gains ${QUADTUNE_SOURCE_DIR}/results/${result}/gains.json --format c-header
+    COMMAND $<TARGET_FILE:quadtune> export --gains ${QUADTUNE_SOURCE_DIR}/results/${result}/gains.json --format cpp-header
             --scalar ${scalar} --namespace ${header_name} --force --quiet --out ${EXPORTED_DIR}/${header_name}.hpp
     DEPENDS quadtune ${QUADTUNE_SOURCE_DIR}/results/${result}/gains.json
     COMMENT "quadtune export: ${header_name}.hpp")

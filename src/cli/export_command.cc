@@ -235,10 +235,10 @@ GainSet report_odd_ratios(const ExportOptions& o, const GainSet& set, const std:
 }
 
 int run_export(const ExportOptions& o) {
-  if (o.scalar.size() && o.format != "c-header")
-    throw InputError("--scalar: applies to --format c-header only (JSON and ROS 2 parameters hold doubles)");
+  if (o.scalar.size() && o.format != "cpp-header")
+    throw InputError("--scalar: applies to --format cpp-header only (JSON and ROS 2 parameters hold doubles)");
   const ExportScalar scalar = o.scalar == "float" ? ExportScalar::float32 : ExportScalar::float64;
-  if (o.format == "c-header" && !is_namespace_name(o.name))
+  if (o.format == "cpp-header" && !is_namespace_name(o.name))
     throw InputError("--namespace: \"" + o.name + "\" must be a C++ identifier of at most 64 characters that is no "
                      "keyword, not std, posix or quadtune and not reserved (a leading _, a __)");
   if (o.format == "ros2-params" && !is_identifier(o.node))
@@ -297,13 +297,13 @@ int run_export(const ExportOptions& o) {
   if (o.format == "json") {
     text = gain_set_to_string(exported);
     read_gain_set(parse_json_text(text, o.out_file), o.out_file);  // what we write must load
-  } else if (o.format == "c-header") {
+  } else if (o.format == "cpp-header") {
     try {
       rounded_to(exported, scalar);
     } catch (const InputError& e) {
       throw InputError(std::string("--scalar float: rounded to float, the gains break a rule: ") + e.what());
     }
-    text = c_header_text(exported, scalar, o.name);
+    text = cpp_header_text(exported, scalar, o.name);
   } else {
     text = ros2_params_text(exported, o.node);
   }
@@ -320,9 +320,16 @@ void add_export_command(CLI::App& app, Action& run) {
   auto o = std::make_shared<ExportOptions>();
   CLI::App* cmd = app.add_subcommand("export", "Export a validated gain set as JSON, a C++ header or ROS 2 parameters");
   cmd->add_option("--gains", o->gains_file, "Gain set to export (e.g. results/paper/gains.json)")->required();
-  cmd->add_option("--format", o->format, "json | c-header | ros2-params")
+  cmd->add_option("--format", o->format, "json | cpp-header | ros2-params")
       ->required()
-      ->check(CLI::IsMember({"json", "c-header", "ros2-params"}));
+      ->check(CLI::Validator(
+          [](std::string& value) -> std::string {
+            if (value == "c-header") return "c-header is now cpp-header: the header is C++17 (a namespace, constexpr), not C";
+            if (value != "json" && value != "cpp-header" && value != "ros2-params")
+              return "\"" + value + "\" is not one of json, cpp-header, ros2-params";
+            return "";
+          },
+          "FORMAT"));
   cmd->add_option("--scalar", o->scalar, "float | double: the header's number type [double]")
       ->check(CLI::IsMember({"float", "double"}));
   cmd->add_option("--validation", o->validation_file,

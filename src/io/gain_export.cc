@@ -283,7 +283,7 @@ GainSet rounded_to(const GainSet& set, ExportScalar scalar) {
   return read_gain_set(nlohmann::json::parse(j.dump()), "the gain set rounded to float");
 }
 
-std::string c_header_text(const GainSet& set, ExportScalar scalar, const std::string& name) {
+std::string cpp_header_text(const GainSet& set, ExportScalar scalar, const std::string& name) {
   if (!is_namespace_name(name)) throw std::logic_error("export: bad namespace " + name);
   GainSet copy = rounded_to(set, scalar);
   copy.provenance.tuning_json.clear();  // the tuning record stays in the JSON; the header keeps its hashes
@@ -295,7 +295,7 @@ std::string c_header_text(const GainSet& set, ExportScalar scalar, const std::st
   std::ostringstream out;
   out << "// " << name << ": a quadtune controller configuration for firmware without a file system.\n"
       << provenance_lines(copy, "// ")
-      << "// Written by `quadtune export --format c-header` (docs/formats.md §8): do not edit by hand.\n"
+      << "// Written by `quadtune export --format cpp-header` (docs/formats.md §8): do not edit by hand.\n"
       << "// Scalar: " << (scalar == ExportScalar::float32 ? "float (each value rounded to the nearest float)"
                                                             : "double (each value exact)")
       << ". Needs C++17 and the standard library only.\n"

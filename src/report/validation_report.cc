@@ -55,6 +55,15 @@ double bound_ratio(const RequirementResult& r) {
   return r.holds ? 0.0 : 2.0;
 }
 
+// The unit of a metric the distributions show: m for positions, rad for angles.
+std::string metric_unit(const std::string& metric) {
+  const std::string channel = metric.substr(metric.rfind('.') + 1);
+  if (metric.size() > 2 && metric.compare(metric.size() - 2, 2, "_m") == 0) return "m";
+  if (channel == "x" || channel == "y" || channel == "z") return "m";
+  if (channel == "roll" || channel == "pitch" || channel == "yaw") return "rad";
+  return "";
+}
+
 std::string ecdf_panel(const std::vector<ScenarioOutcome>& outcomes, const ValidationVerdict& verdict,
                        const std::string& metric, int block) {
   std::vector<double> v;
@@ -65,34 +74,46 @@ std::string ecdf_panel(const std::vector<ScenarioOutcome>& outcomes, const Valid
   for (std::size_t i = 0; i < v.size(); ++i)
     s += format_number(v[i]) + " " + format_number(static_cast<double>(i + 1) / static_cast<double>(v.size())) + "\n";
   s += "EOD\n";
-  s += "set title " + gnuplot_quote(metric) + "\nunset arrow\n";
+  const std::string unit = metric_unit(metric);
+  s += "set title " + gnuplot_quote(metric) + "\nunset arrow\nset xlabel " +
+       gnuplot_quote(unit.empty() ? metric : metric + " (" + unit + ")") + "\n";
   double x_max = v.empty() ? 0.0 : v.back();
   for (const RequirementResult& r : verdict.requirements)
     if (r.requirement.metric == metric) x_max = std::max(x_max, r.requirement.max);
   s += "set xrange [0:" + format_number(x_max > 0.0 ? 1.05 * x_max : 1.0) + "]\n";
+  bool holds = false, fails = false;
   for (const RequirementResult& r : verdict.requirements)
-    if (r.requirement.metric == metric)
+    if (r.requirement.metric == metric) {
       s += "set arrow from " + format_number(r.requirement.max) + ", graph 0 to " + format_number(r.requirement.max) +
            ", graph 1 nohead lw 2 lc rgb '" + (r.holds ? "#2a9d2a" : "#d62728") + "'\n";
-  if (v.empty()) return s + "set label 1 'every scenario crashed' at graph 0.5, 0.5 center\nplot [0:1] NaN notitle\nunset label 1\n";
-  return s + "plot $d" + std::to_string(block) + " using 1:2 with steps lw 2 lc rgb '#1f77b4' notitle\n";
+      (r.holds ? holds : fails) = true;
+    }
+  // The arrows have no legend entry of their own: empty curves of their colours name them.
+  std::string legend;
+  if (holds) legend += ", NaN with lines lw 2 lc rgb '#2a9d2a' title 'bound, holds'";
+  if (fails) legend += ", NaN with lines lw 2 lc rgb '#d62728' title 'bound, fails'";
+  if (v.empty())
+    return s + "set label 1 'every scenario crashed' at graph 0.5, 0.5 center\nplot [0:1] NaN notitle" + legend +
+           "\nunset label 1\n";
+  return s + "plot $d" + std::to_string(block) + " using 1:2 with steps lw 2 lc rgb '#1f77b4' title 'scenarios'" +
+         legend + "\n";
 }
+
+int distribution_rows(FlightMode mode) { return static_cast<int>((rms_metrics(mode).size() + 1) / 2); }
 
 }  // namespace
 
-std::vector<std::string> write_validation_figures(const std::vector<ScenarioOutcome>& outcomes,
-                                                  const ValidationVerdict& verdict, FlightMode mode,
-                                                  const std::string& out_dir, const std::string& title) {
+std::string distributions_script(const std::vector<ScenarioOutcome>& outcomes, const ValidationVerdict& verdict,
+                                 FlightMode mode, const std::string& title) {
   const std::vector<std::string> metrics = rms_metrics(mode);
-  const int cols = 2, rows = static_cast<int>((metrics.size() + 1) / 2);
-  std::string body = "set multiplot layout " + std::to_string(rows) + "," + std::to_string(cols) + " title " +
+  std::string body = "set multiplot layout " + std::to_string(distribution_rows(mode)) + ",2 title " +
                      gnuplot_quote(title + ": distribution over the scenarios that did not crash (empirical CDF)") +
-                     "\nset grid\nset ylabel 'fraction of scenarios'\nset yrange [0:1.02]\n";
+                     "\nset grid\nset key bottom right\nset ylabel 'fraction of scenarios'\nset yrange [0:1.02]\n";
   for (std::size_t i = 0; i < metrics.size(); ++i) body += ecdf_panel(outcomes, verdict, metrics[i], static_cast<int>(i));
-  body += "unset multiplot\n";
-  const std::string distributions = out_dir + "/error_distributions.png";
-  render_png(distributions, body, 1000, 300 * rows + 100);
+  return body + "unset multiplot\n";
+}
 
+std::string margins_script(const ValidationVerdict& verdict, const std::string& title) {
   std::string bars = "$m << EOD\n";
   double y_max = 1.2;
   for (std::size_t i = 0; i < verdict.requirements.size(); ++i) {
@@ -110,8 +131,25 @@ std::vector<std::string> write_validation_figures(const std::vector<ScenarioOutc
           "set yrange [0:" + format_number(y_max) + "]\nset xrange [-0.6:" + std::to_string(verdict.requirements.size()) + "-0.4]\n"
           "set bmargin 12\nset rmargin 12\n"
           "plot $m using 1:2:3:xtic(4) with boxes lc rgb variable notitle, 1 with lines dt 2 lc rgb 'black' title 'bound'\n";
+  // A bar whose rank reached a crash has no value: it stands at 2, marked, not as a small miss.
+  std::string marks;
+  for (std::size_t i = 0; i < verdict.requirements.size(); ++i) {
+    const RequirementResult& r = verdict.requirements[i];
+    if (r.value) continue;
+    marks += "set label " + std::to_string(i + 1) + " " +
+             gnuplot_quote("crashed (scenario " + std::to_string(r.scenario) + ")") + " at " + std::to_string(i) +
+             ", 1 center rotate by 90 front\n";  // upright inside the bar: neighbours' marks do not overlap
+  }
+  return bars.insert(bars.rfind("plot $m"), marks);
+}
+
+std::vector<std::string> write_validation_figures(const std::vector<ScenarioOutcome>& outcomes,
+                                                  const ValidationVerdict& verdict, FlightMode mode,
+                                                  const std::string& out_dir, const std::string& title) {
+  const std::string distributions = out_dir + "/error_distributions.png";
+  render_png(distributions, distributions_script(outcomes, verdict, mode, title), 1000, 300 * distribution_rows(mode) + 100);
   const std::string margins = out_dir + "/requirement_margins.png";
-  render_png(margins, bars, 1000, 600);
+  render_png(margins, margins_script(verdict, title), 1000, 600);
   return {distributions, margins};
 }
 

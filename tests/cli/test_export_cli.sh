@@ -83,7 +83,10 @@ expect_exit_2 'records the verdict "fail"' "$work/out.json" export --gains "$gai
   --validation "$work/failing/validation.json" --out "$work/out.json"
 grep -qF "quadtune robust" "$work/stderr" || fail "a failing verdict's refusal does not point to the robust workflow"
 ! grep -qF "run \`quadtune validate" "$work/stderr" || fail "a failing verdict's refusal says to validate again"
-expect_exit_2 "--scalar: applies to --format c-header only" "$work/out.json" export --gains "$gains" --format json \
+# The header is C++17, not C: the old name is refused with the new one.
+expect_exit_2 "c-header is now cpp-header: the header is C++17" "$work/out.json" export --gains "$gains" \
+  --format c-header --force --out "$work/out.json"
+expect_exit_2 "--scalar: applies to --format cpp-header only" "$work/out.json" export --gains "$gains" --format json \
   --scalar float --validation "$work/valid/validation.json" --out "$work/out.json"
 expect_exit_2 "--snap: a pid gain set has no exponent" "$work/out.json" export --gains "$src/problems/gainsets/paper_pid.json" \
   --format json --snap --force --out "$work/out.json"
@@ -91,7 +94,7 @@ expect_exit_2 "--snap: a pid gain set has no exponent" "$work/out.json" export -
 # name reserved to the implementation are refused by name.
 for bad in std class requires _gains a__b std2 posix; do
   expect_exit_2 "--namespace: \"$bad\" must be a C++ identifier" "$work/ns.hpp" export --gains "$other" \
-    --format c-header --force --namespace "$bad" --out "$work/ns.hpp"
+    --format cpp-header --force --namespace "$bad" --out "$work/ns.hpp"
 done
 # --force overwrites a file, never a device, a FIFO or the gain set it exports (it was renamed over:
 # as root, /dev/null. A device of the test's own, where it may make one, so that old code run
@@ -118,7 +121,7 @@ expect_exit_2 "exists; give --force" - export --gains "$gains" --format json --v
   --out "$work/out.json"
 "$quadtune" export --gains "$gains" --format ros2-params --validation "$work/valid/validation.json" --quiet \
   --out "$work/params.yaml" || fail "ROS 2 export failed"
-"$quadtune" export --gains "$gains" --format c-header --scalar float --validation "$work/valid/validation.json" --quiet \
+"$quadtune" export --gains "$gains" --format cpp-header --scalar float --validation "$work/valid/validation.json" --quiet \
   --out "$work/gains.hpp" || fail "header export failed"
 grep -qF "evidence: 0 of 4 scenarios failed: a scenario fails with probability at most 0.527 at 95 % confidence" \
   "$work/gains.hpp" || fail "the header's opening comment does not state the evidence"

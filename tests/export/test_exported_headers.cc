@@ -1,4 +1,4 @@
-// Headers written by `quadtune export --format c-header` (generated at build time from the shipped
+// Headers written by `quadtune export --format cpp-header` (generated at build time from the shipped
 // gain sets: tests/CMakeLists.txt), loaded into the runtime: in double they configure exactly the
 // controller of the JSON and fly its trajectory bit for bit; in float they configure the JSON's
 // gains rounded to float and fly within a stated distance of it.

@@ -46,7 +46,7 @@ GainSet rounded_to(const GainSet& set, ExportScalar scalar);
 // holds Scalar, the aggregate types, `inline constexpr Config kConfig`, for_each_field(config, f)
 // and to_runtime<quadtune::GainSet>() (runtime/exported_gain_set.hpp). Doubles print with 17
 // significant digits (round trip exact), floats with 9.
-std::string c_header_text(const GainSet& set, ExportScalar scalar, const std::string& name);
+std::string cpp_header_text(const GainSet& set, ExportScalar scalar, const std::string& name);
 
 // A ROS 2 parameter file: `node: ros__parameters:` with the gain set's fields as nested parameters
 // (doubles always with a decimal point, homogeneous arrays), the export record under provenance.

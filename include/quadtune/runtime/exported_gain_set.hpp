@@ -1,5 +1,5 @@
 #pragma once
-// The runtime's configuration from a header written by `quadtune export --format c-header`
+// The runtime's configuration from a header written by `quadtune export --format cpp-header`
 // (docs/formats.md §8). The header is self-contained (the standard library only): a constexpr
 // aggregate of the whole gain set, and for_each_field(config, f), which calls f(pointer, value)
 // with the JSON pointer of every field of the gain-set format. Its to_runtime<quadtune::GainSet>()
