@@ -171,6 +171,11 @@ quadtune_test(test_odd_ratios tune/test_odd_ratios.cc LAYER tune)
 add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export_cli.sh $<TARGET_FILE:quadtune>
          ${QUADTUNE_SOURCE_DIR})
 
+# The tests that start `mpirun` run one at a time: cli_tune's Ctrl-C under mpirun lost its journal
+# now and then (4 of 7 full runs here) when cli_validate, whose Ctrl-C under mpirun ends its job,
+# ran beside it; one at a time it has not failed since.
+set_tests_properties(cli_validate cli_tune cli_robust PROPERTIES RESOURCE_LOCK mpirun)
+
 # Sanitized build (docs/testing.md §3.1): the tests that start `mpirun` run with LeakSanitizer off,
 # because Open MPI's MPI_Init keeps allocations of its own to the end of the process (reported as
 # leaks that are not quadtune's). Address and UB checks stay on for them.

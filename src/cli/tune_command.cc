@@ -99,6 +99,9 @@ void print_done(const TuneOptions& o, const TuneOutcome& t, const Problem& probl
 }
 
 int run_tune(const TuneOptions& o) {
+  // First: a Ctrl-C reaches every rank of mpirun's process group at once, and a rank still loading
+  // the problem without a handler died of it, which ended the job before rank 0 could commit.
+  InterruptHandler handler;
   TunableProblem tunable = load_tunable_problem(o.problem_file);
   const Problem& problem = tunable.problem;
   TuningSpec& spec = tunable.tuning;
@@ -117,9 +120,6 @@ int run_tune(const TuneOptions& o) {
   const nlohmann::json fingerprint = journal_fingerprint(problem, spec, tool_description());
   JournalRecord earlier;
   if (!o.resume_dir.empty()) earlier = journal_to_resume(o.resume_dir, fingerprint);
-  // Installed before the staging directory exists: a signal from then on is a flag the run looks at
-  // (mpirun's SIGTERM in between killed rank 0 and left the directory behind, under load).
-  InterruptHandler handler;
   std::unique_ptr<OutputDirectory> staging;  // rank 0 writes
   if (world.rank() == 0)
     staging = std::make_unique<OutputDirectory>(out, o.force, "--out", resuming_in_place, carried_over);

@@ -86,6 +86,9 @@ p["tuning"]["training_scenarios"]["count"] = 2'
   > "$work/mpi.log" 2>&1 &
 pid=$!
 wait_for_staging killed
+# timeout hands the SIGINT to its whole process group, as a terminal's Ctrl-C does: every rank gets it
+# too. A rank still in MPI_Init has no handler yet and dies of it, so the Ctrl-C comes a second in.
+sleep 1
 kill -INT "$pid" 2> /dev/null || fail "the hour-long tune under mpirun ended before Ctrl-C"
 wait "$pid"
 [ "$(head -1 "$work/killed/tuning_journal.bin")" = "quadtune tuning journal v1" ] ||
