@@ -23,7 +23,7 @@ else
   shift || true
 fi
 loaders=("$@")
-[ ${#loaders[@]} -gt 0 ] || loaders=(airframe problem gain_set disturbance_set requirements rotor_commands_csv reference_csv)
+[ ${#loaders[@]} -gt 0 ] || loaders=(airframe problem gain_set disturbance_set requirements rotor_commands_csv reference_csv shard journal)
 bash scripts/setup.sh
 build=build-sanitize
 source scripts/build-env.sh
@@ -41,6 +41,8 @@ seeds() {
     requirements) ls problems/requirements/*.json ;;
     rotor_commands_csv) ls problems/replays/*.csv ;;
     reference_csv) ls tests/fuzz/seeds/reference_csv/*.csv ;;
+    shard) ls tests/fuzz/seeds/shard/*.json ;;
+    journal) ls tests/fuzz/seeds/journal/*.bin ;;
     *) echo "unknown loader '$1'" >&2; exit 2 ;;
   esac
 }
@@ -50,6 +52,7 @@ dictionary() {
   case $1 in
     airframe) schema=airframe ;; problem) schema=problem ;; gain_set) schema=gainset ;;
     disturbance_set) schema=disturbance_set ;; requirements) schema=requirements ;;
+    shard | journal) cp tests/fuzz/json.dict "$2"; return ;;
     *) cp tests/fuzz/csv.dict "$2"; return ;;
   esac
   cp tests/fuzz/json.dict "$2"
