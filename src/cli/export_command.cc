@@ -84,7 +84,7 @@ void required_evidence(const nlohmann::json& j, const std::string& path, ExportR
   const nlohmann::json& requirements = j.at("requirements");
   for (std::size_t i = 0; i < requirements.size(); ++i) {
     const nlohmann::json& r = requirements[i];
-    if (r.value("metric", "") != kFailureProbability) continue;
+    if (!r.contains("metric") || r.at("metric") != kFailureProbability) continue;
     const std::string at = path + ": /requirements/" + std::to_string(i);
     const nlohmann::json max = r.value("max", nlohmann::json()), confidence = r.value("confidence", nlohmann::json());
     if (!max.is_number() || !(max.get<double>() > 0.0 && max.get<double>() < 1.0))
@@ -105,26 +105,39 @@ GateVerdict judge_record(const std::string& path, const std::string& gain_sha256
   }
   const std::string text = read_input_file(path);
   const nlohmann::json j = parse_json_text(text, path);
-  auto field = [&](const char* pointer) -> const nlohmann::json& {
-    const nlohmann::json::json_pointer p(pointer);
-    if (!j.contains(p)) throw InputError(path + ": " + pointer + ": missing (not a validation.json of quadtune validate)");
-    return j.at(p);
+  // The value at a path of object keys, or nullptr when an object on the way or the key is missing.
+  auto find = [&](std::initializer_list<const char*> keys) -> const nlohmann::json* {
+    const nlohmann::json* at = &j;
+    for (const char* key : keys) {
+      if (!at->is_object() || !at->contains(key)) return nullptr;
+      at = &at->at(key);
+    }
+    return at;
   };
-  if (!j.is_object() || j.value("format", "") != "quadtune.validation")
+  auto field = [&](std::initializer_list<const char*> keys, const char* pointer) -> const nlohmann::json& {
+    const nlohmann::json* at = find(keys);
+    if (!at) throw InputError(path + ": " + pointer + ": missing (not a validation.json of quadtune validate)");
+    return *at;
+  };
+  const nlohmann::json* format = find({"format"});
+  if (!format || *format != "quadtune.validation")
     throw InputError(path + ": /format: must be \"quadtune.validation\" (the validation.json quadtune validate writes)");
-  const nlohmann::json& verdict = field("/verdict");
-  const nlohmann::json& sha = field("/inputs/gain_set/sha256");
-  const nlohmann::json& count = field("/inputs/count");
+  const nlohmann::json& verdict = field({"verdict"}, "/verdict");
+  const nlohmann::json& sha = field({"inputs", "gain_set", "sha256"}, "/inputs/gain_set/sha256");
+  const nlohmann::json& count = field({"inputs", "count"}, "/inputs/count");
   if (!verdict.is_string() || !sha.is_string() || !count.is_number_integer())
     throw InputError(path + ": /verdict, /inputs/gain_set/sha256 and /inputs/count must be two strings and an integer");
+  if (count.get<double>() > 1e7)
+    throw InputError(path + ": /inputs/count: must be at most 1e7 (more scenarios than one validation flies)");
   check_record_agrees(j, path);
   record.validation_file = path;
   record.validation_sha256 = sha256_hex(text);
   record.verdict = verdict.get<std::string>();
   record.validated_scenarios = count.get<long>();
-  if (j.contains(nlohmann::json::json_pointer("/inputs/problem/file"))) {
-    v.problem_file = j.at(nlohmann::json::json_pointer("/inputs/problem/file")).get<std::string>();
-    v.problem_sha256 = j.value(nlohmann::json::json_pointer("/inputs/problem/sha256"), std::string());
+  const nlohmann::json *problem_file = find({"inputs", "problem", "file"}), *problem_sha = find({"inputs", "problem", "sha256"});
+  if (problem_file && problem_sha && problem_file->is_string() && problem_sha->is_string()) {
+    v.problem_file = problem_file->get<std::string>();
+    v.problem_sha256 = problem_sha->get<std::string>();
   }
   if (sha.get<std::string>() != gain_sha256) {
     v.reason = path + " validated another gain set (SHA-256 " + sha.get<std::string>() + ", this one is " + gain_sha256 + ")";

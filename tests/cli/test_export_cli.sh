@@ -65,6 +65,22 @@ expect_exit_2 "/inputs/count: must be at least 1" "$work/out.json" export --gain
 edited "r['requirements'][0]['holds'] = False" "$work/contradicted.json"
 expect_exit_2 '/verdict: "pass" does not follow from its requirements' "$work/out.json" export --gains "$gains" \
   --format json --validation "$work/contradicted.json" --out "$work/out.json"
+# Fields of the wrong type were read by the JSON library and ended with its raw exception (exit 1).
+edited "r['format'] = 7" "$work/format_number.json"
+expect_exit_2 '/format: must be "quadtune.validation"' "$work/out.json" export --gains "$gains" --format json \
+  --validation "$work/format_number.json" --out "$work/out.json"
+edited "r['inputs'] = [1, 2]" "$work/inputs_array.json"
+expect_exit_2 "/inputs/gain_set/sha256: missing" "$work/out.json" export --gains "$gains" --format json \
+  --validation "$work/inputs_array.json" --out "$work/out.json"
+edited "r['inputs']['problem']['file'] = 3" "$work/problem_number.json"
+"$quadtune" export --gains "$gains" --format json --validation "$work/problem_number.json" --quiet \
+  --out "$work/problem_number_out.json" || fail "a record naming its problem by a number was not read as one without"
+edited "r['requirements'][0]['metric'] = 5" "$work/metric_number.json"
+"$quadtune" export --gains "$gains" --format json --validation "$work/metric_number.json" --quiet \
+  --out "$work/metric_number_out.json" || fail "a requirement whose metric is a number stopped the gate"
+edited "r['inputs']['count'] = 10**12; r['evidence']['scenarios'] = 10**12" "$work/huge.json"
+expect_exit_2 "/inputs/count: must be at most 1e7" "$work/out.json" export --gains "$gains" --format json \
+  --validation "$work/huge.json" --out "$work/out.json"
 edited "r['evidence']['failed_scenarios'] = 5" "$work/more_failed.json"
 expect_exit_2 "/evidence/failed_scenarios: must lie in [/crashed_scenarios, /inputs/count]" "$work/out.json" export \
   --gains "$gains" --format json --validation "$work/more_failed.json" --out "$work/out.json"
