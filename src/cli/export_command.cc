@@ -155,7 +155,7 @@ GateVerdict judge_record(const std::string& path, const std::string& gain_sha256
   record.failure_probability_bound =
       failure_probability_bound(static_cast<int>(record.failed_scenarios), static_cast<int>(record.validated_scenarios),
                                 record.confidence);
-  if (record.verdict == "not_enough_evidence" && !v.passes && v.reason.find("another gain set") == std::string::npos)
+  if (record.verdict == "not_enough_evidence")  // a record of another gain set has the verdict "none"
     v.scenarios_needed = scenarios_needed(record.required_bound, record.confidence);
   if (v.passes && record.failure_probability_bound > record.required_bound) {
     v.passes = false;

@@ -92,8 +92,12 @@ bool ValidationVerdict::passed() const {
 
 bool ValidationVerdict::not_enough_evidence() const {
   return !passed() && std::all_of(requirements.begin(), requirements.end(), [this](const RequirementResult& r) {
-    return r.holds || (r.requirement.is_evidence() && failed < r.requirement.max * scenarios);
+    return r.holds || wants_more_scenarios(r);
   });
+}
+
+bool ValidationVerdict::wants_more_scenarios(const RequirementResult& r) const {
+  return r.requirement.is_evidence() && !r.holds && failed < r.requirement.max * scenarios;
 }
 
 const char* ValidationVerdict::name() const {

@@ -182,7 +182,7 @@ std::string validation_summary(const ValidationVerdict& v, FlightMode mode, int 
                 100.0 * kEvidenceConfidence);
   s << evidence;
   for (const RequirementResult& r : v.requirements)
-    if (r.requirement.is_evidence() && !r.holds && v.failed < r.requirement.max * scenarios)
+    if (v.wants_more_scenarios(r))
       s << "  " << r.requirement.describe() << " needs at least "
         << scenarios_needed(r.requirement.max, r.requirement.confidence)
         << " scenarios with none failing (more when some fail): validate with a larger --count\n";

@@ -374,8 +374,11 @@ TEST(Disturbances, DrydenSeriesIsMadeOnDemandWithTheNumbersOfTheWholeSeries) {
   spec.severity = DrydenSeverity::moderate;
   spec.duration_s = 3600.0;
   spec.sample_rate_hz = 100.0;
-  ScenarioRng rng(99);
-  const DrydenTurbulence d = DrydenTurbulence::realise(spec, rng);
+  auto realised = [&spec] {  // a fresh series of the same draw each time
+    ScenarioRng rng(99);
+    return DrydenTurbulence::realise(spec, rng);
+  };
+  const DrydenTurbulence d = realised();
   const std::size_t n = d.series->size();
   ASSERT_EQ(n, 360001u);
   // The whole series, made at once: x_0 from the stationary covariance, then per sample and axis
@@ -401,12 +404,10 @@ TEST(Disturbances, DrydenSeriesIsMadeOnDemandWithTheNumbersOfTheWholeSeries) {
   for (std::size_t k = 0; k <= 200; ++k) ASSERT_EQ((*d.series)[k], whole[k]) << k;
 
   // A fresh series read from its end first, then by four threads at once.
-  ScenarioRng again(99);
-  const DrydenTurbulence e = DrydenTurbulence::realise(spec, again);
+  const DrydenTurbulence e = realised();
   EXPECT_EQ((*e.series)[n - 1], whole[n - 1]);
   EXPECT_EQ(e.series->samples_made(), n);
-  ScenarioRng third(99);
-  const DrydenTurbulence f = DrydenTurbulence::realise(spec, third);
+  const DrydenTurbulence f = realised();
   std::vector<int> mismatches(4, 0);
   std::vector<std::thread> readers;
   for (int r = 0; r < 4; ++r)

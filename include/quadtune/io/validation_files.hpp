@@ -36,6 +36,8 @@ struct ValidationVerdict {
   // that fails does so for want of scenarios: fewer failed than max of those flown, so that more
   // scenarios failing at the same rate would bound it.
   bool not_enough_evidence() const;
+  // A failure_probability requirement that fails, with fewer failures than max of the scenarios.
+  bool wants_more_scenarios(const RequirementResult& r) const;
   const char* name() const;  // "pass", "fail" or "not_enough_evidence" (validation.json's verdict)
 };
 
